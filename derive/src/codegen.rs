@@ -1,0 +1,819 @@
+//! Rust code generation: each spec becomes a module of plain `no_std`
+//! functions that evaluate the Lagrange residuals and the closed-form
+//! unknowns from (q, q̇, q̈), with the parameters folded in as constants.
+//!
+//! Pipeline: fold the parameters exactly into each coefficient; rewrite
+//! `cos φ·φ̈ − sin φ·φ̇²` as one helper d²(sin φ)/dt² and
+//! `sin φ·φ̈ + cos φ·φ̇²` as −d²(cos φ)/dt² wherever both halves occur with
+//! matching coefficients (an identity, so nothing is lost when they don't);
+//! factor greedily (multivariate Horner); hash-cons the resulting
+//! expression graph so that common subexpressions are computed once; emit
+//! with `quote!` and format with prettyplease.
+
+use crate::algebra::{Kind, Mono, Poly, Var};
+use crate::mechanics::Equations;
+use crate::rational::Rational;
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::{BTreeMap, HashMap};
+
+/// Operation counts of the generated inverse dynamics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CodeStats {
+    /// Additions, subtractions, multiplications and negations after CSE.
+    pub ops: usize,
+    /// Of which multiplications.
+    pub muls: usize,
+    /// Calls of `sincos` (or `sin`/`cos`).
+    pub trig_calls: usize,
+}
+
+/// A coefficient: exact when the parameter values multiply out in `i128`,
+/// otherwise the `f64` value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Coef {
+    Exact(Rational),
+    Approx(f64),
+}
+
+impl Coef {
+    fn f64(self) -> f64 {
+        match self {
+            Coef::Exact(r) => r.to_f64(),
+            Coef::Approx(x) => x,
+        }
+    }
+    fn f32(self) -> f32 {
+        match self {
+            Coef::Exact(r) => r.to_f32(),
+            Coef::Approx(x) => x as f32,
+        }
+    }
+    fn neg(self) -> Coef {
+        match self {
+            Coef::Exact(r) => Coef::Exact(-r),
+            Coef::Approx(x) => Coef::Approx(-x),
+        }
+    }
+    fn abs(self) -> Coef {
+        match self {
+            Coef::Exact(r) => Coef::Exact(r.abs()),
+            Coef::Approx(x) => Coef::Approx(x.abs()),
+        }
+    }
+    fn is_negative(self) -> bool {
+        self.f64() < 0.0
+    }
+    fn is_one(self) -> bool {
+        match self {
+            Coef::Exact(r) => r.is_one(),
+            Coef::Approx(x) => x == 1.0,
+        }
+    }
+}
+
+type NumPoly = Vec<(Mono, Coef)>;
+
+/// Folds the parameters of `p` into the coefficients of its kinematic
+/// monomials.
+fn fold(eq: &Equations, p: &Poly) -> NumPoly {
+    p.collect(|v| v.kind() != Kind::Param)
+        .into_iter()
+        .filter_map(|(m, cof)| {
+            let c = match cof.eval_exact(|v| eq.symbols.param_value(v)) {
+                Some(r) if r.is_zero() => return None,
+                Some(r) => Coef::Exact(r),
+                None => Coef::Approx(cof.eval(|v| eq.symbols.params[v.index()].value.to_f64())),
+            };
+            Some((m, c))
+        })
+        .collect()
+}
+
+// Helper variables (Kind::Aux): q̇_j², d²(sin φ_j)/dt², −d²(cos φ_j)/dt².
+fn vel_sq(j: usize) -> Var {
+    Var::aux(3 * j)
+}
+fn dd_sin(j: usize) -> Var {
+    Var::aux(3 * j + 1)
+}
+fn dd_cos_neg(j: usize) -> Var {
+    Var::aux(3 * j + 2)
+}
+
+/// Monomials as sorted factor lists, so that helpers can be multiplied in.
+type Term = (Vec<(Var, u8)>, Coef);
+
+fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
+    // q̇² → helper.
+    let mut terms: BTreeMap<Vec<(Var, u8)>, Coef> = BTreeMap::new();
+    for (m, c) in p {
+        let mut f: Vec<(Var, u8)> = Vec::new();
+        for &(v, e) in m.factors() {
+            if v.kind() == Kind::Vel && e >= 2 {
+                f.push((vel_sq(v.index()), e / 2));
+                if e % 2 == 1 {
+                    f.push((v, 1));
+                }
+            } else {
+                f.push((v, e));
+            }
+        }
+        f.sort();
+        terms.insert(f, c);
+    }
+    let strip = |f: &[(Var, u8)], a: Var, b: Var| -> Option<Vec<(Var, u8)>> {
+        let (mut seen_a, mut seen_b) = (false, false);
+        let mut rest = Vec::new();
+        for &(v, e) in f {
+            if v == a && e == 1 {
+                seen_a = true;
+            } else if v == b && e == 1 {
+                seen_b = true;
+            } else {
+                rest.push((v, e));
+            }
+        }
+        (seen_a && seen_b).then_some(rest)
+    };
+    let with = |rest: &[(Var, u8)], vs: &[Var]| {
+        let mut f = rest.to_vec();
+        f.extend(vs.iter().map(|&v| (v, 1)));
+        f.sort();
+        f
+    };
+    for j in 0..angles {
+        let (c, s, a, w) = (Var::cos(j), Var::sin(j), Var::acc(j), vel_sq(j));
+        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
+        for k in keys {
+            let Some(&coef) = terms.get(&k) else { continue };
+            let Some(rest) = strip(&k, c, a) else { continue };
+            if rest.iter().any(|f| f.0 == s) {
+                continue;
+            }
+            // cos·q̈·R (coef) with sin·q̇²·R (−coef) → d²(sin)/dt²·R (coef).
+            let partner = with(&rest, &[s, w]);
+            if terms.get(&partner).is_some_and(|&p| p == coef.neg()) {
+                terms.remove(&k);
+                terms.remove(&partner);
+                *terms.entry(with(&rest, &[dd_sin(j)])).or_insert(Coef::Exact(Rational::ZERO)) = coef;
+            }
+        }
+        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
+        for k in keys {
+            let Some(&coef) = terms.get(&k) else { continue };
+            let Some(rest) = strip(&k, s, a) else { continue };
+            if rest.iter().any(|f| f.0 == c) {
+                continue;
+            }
+            // sin·q̈·R (coef) with cos·q̇²·R (coef) → −d²(cos)/dt²·R (coef).
+            let partner = with(&rest, &[c, w]);
+            if terms.get(&partner).is_some_and(|&p| p == coef) {
+                terms.remove(&k);
+                terms.remove(&partner);
+                terms.insert(with(&rest, &[dd_cos_neg(j)]), coef);
+            }
+        }
+    }
+    terms.into_iter().collect()
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+enum Node {
+    Const(u64),
+    Input(Var),
+    Add(usize, usize),
+    Sub(usize, usize),
+    Mul(usize, usize),
+    Neg(usize),
+}
+
+/// A hash-consed expression graph; node ids are creation order, so every
+/// node's operands precede it.
+#[derive(Default)]
+struct Dag {
+    nodes: Vec<Node>,
+    index: HashMap<Node, usize>,
+    consts: HashMap<u64, Coef>,
+}
+
+/// A node id and whether its value is to be negated.
+#[derive(Clone, Copy)]
+struct Signed(usize, bool);
+
+impl Dag {
+    fn node(&mut self, n: Node) -> usize {
+        let n = match n {
+            Node::Add(a, b) if a > b => Node::Add(b, a),
+            Node::Mul(a, b) if a > b => Node::Mul(b, a),
+            n => n,
+        };
+        if let Some(&i) = self.index.get(&n) {
+            return i;
+        }
+        self.nodes.push(n);
+        self.index.insert(n, self.nodes.len() - 1);
+        self.nodes.len() - 1
+    }
+    fn constant(&mut self, c: Coef) -> usize {
+        let bits = c.f64().to_bits();
+        self.consts.entry(bits).or_insert(c);
+        self.node(Node::Const(bits))
+    }
+    /// The value of an input or helper variable.
+    fn input(&mut self, v: Var) -> usize {
+        if v.kind() != Kind::Aux {
+            return self.node(Node::Input(v));
+        }
+        let j = v.index() / 3;
+        let (c, s, a, w) = (Var::cos(j), Var::sin(j), Var::acc(j), Var::vel(j));
+        match v.index() % 3 {
+            0 => {
+                let w = self.input(w);
+                self.node(Node::Mul(w, w))
+            }
+            1 => {
+                let ca = self.mul_vars(c, a);
+                let sw = self.mul_vars(s, vel_sq(j));
+                self.node(Node::Sub(ca, sw))
+            }
+            _ => {
+                let sa = self.mul_vars(s, a);
+                let cw = self.mul_vars(c, vel_sq(j));
+                self.node(Node::Add(sa, cw))
+            }
+        }
+    }
+    fn mul_vars(&mut self, a: Var, b: Var) -> usize {
+        let (a, b) = (self.input(a), self.input(b));
+        self.node(Node::Mul(a, b))
+    }
+    fn is_one(&self, id: usize) -> bool {
+        matches!(self.nodes[id], Node::Const(bits) if f64::from_bits(bits) == 1.0)
+    }
+    fn mul(&mut self, a: Signed, b: Signed) -> Signed {
+        let sign = a.1 ^ b.1;
+        if self.is_one(a.0) {
+            return Signed(b.0, sign);
+        }
+        if self.is_one(b.0) {
+            return Signed(a.0, sign);
+        }
+        Signed(self.node(Node::Mul(a.0, b.0)), sign)
+    }
+    fn add(&mut self, a: Signed, b: Signed) -> Signed {
+        match (a.1, b.1) {
+            (false, false) => Signed(self.node(Node::Add(a.0, b.0)), false),
+            (true, true) => Signed(self.node(Node::Add(a.0, b.0)), true),
+            (false, true) => Signed(self.node(Node::Sub(a.0, b.0)), false),
+            (true, false) => Signed(self.node(Node::Sub(b.0, a.0)), false),
+        }
+    }
+    fn resolve(&mut self, s: Signed) -> usize {
+        if s.1 {
+            self.node(Node::Neg(s.0))
+        } else {
+            s.0
+        }
+    }
+    fn term(&mut self, t: &Term) -> Signed {
+        let mut acc: Option<Signed> = None;
+        let c = t.1;
+        if !c.is_one() && !c.neg().is_one() || t.0.is_empty() {
+            acc = Some(Signed(self.constant(c.abs()), false));
+        }
+        for &(v, e) in &t.0 {
+            for _ in 0..e {
+                let x = Signed(self.input(v), false);
+                acc = Some(match acc {
+                    None => x,
+                    Some(a) => self.mul(a, x),
+                });
+            }
+        }
+        let s = acc.expect("term has a factor");
+        Signed(s.0, s.1 ^ c.is_negative())
+    }
+    /// Greedy multivariate Horner form of a sum of terms.
+    fn horner(&mut self, terms: &[Term]) -> Signed {
+        match terms {
+            [] => return Signed(self.constant(Coef::Exact(Rational::ZERO)), false),
+            [t] => return self.term(t),
+            _ => {}
+        }
+        let mut count: BTreeMap<Var, usize> = BTreeMap::new();
+        for (f, _) in terms {
+            for &(v, _) in f {
+                *count.entry(v).or_default() += 1;
+            }
+        }
+        // Most frequent variable; ties go to the first in canonical order.
+        let best = count.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
+        let Some((&v, &k)) = best.filter(|b| *b.1 > 1) else {
+            let mut acc = self.term(&terms[0]);
+            for t in &terms[1..] {
+                let x = self.term(t);
+                acc = self.add(acc, x);
+            }
+            return acc;
+        };
+        let _ = k;
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        for (f, c) in terms {
+            match f.iter().position(|x| x.0 == v) {
+                Some(i) => {
+                    let mut g = f.clone();
+                    if g[i].1 == 1 {
+                        g.remove(i);
+                    } else {
+                        g[i].1 -= 1;
+                    }
+                    with.push((g, *c));
+                }
+                None => without.push((f.clone(), *c)),
+            }
+        }
+        let inner = self.horner(&with);
+        let x = Signed(self.input(v), false);
+        let prod = self.mul(x, inner);
+        if without.is_empty() {
+            prod
+        } else {
+            let rest = self.horner(&without);
+            self.add(prod, rest)
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Float {
+    F64,
+    F32,
+}
+
+/// One generated function: named outputs over a DAG.
+struct Function {
+    dag: Dag,
+    outputs: Vec<(Ident, usize)>,
+    /// Outputs returned, in order.
+    result: Vec<usize>,
+}
+
+fn build_residuals(eq: &Equations, dag: &mut Dag) -> Vec<usize> {
+    let n = eq.model.segments.len();
+    eq.lagrange
+        .iter()
+        .map(|l| {
+            let terms = rewrite(fold(eq, &l.lhs), n);
+            let s = dag.horner(&terms);
+            dag.resolve(s)
+        })
+        .collect()
+}
+
+fn ident(prefix: &str, name: &str) -> Ident {
+    Ident::new(&format!("{prefix}{name}"), Span::call_site())
+}
+
+fn residual_function(eq: &Equations) -> Function {
+    let mut dag = Dag::default();
+    let e = build_residuals(eq, &mut dag);
+    let outputs = eq
+        .lagrange
+        .iter()
+        .zip(&e)
+        .map(|(l, &id)| (ident("e_", &eq.symbols.coords[l.coord].name), id))
+        .collect();
+    Function {
+        dag,
+        outputs,
+        result: e,
+    }
+}
+
+fn inverse_function(eq: &Equations) -> Function {
+    let mut dag = Dag::default();
+    let e = build_residuals(eq, &mut dag);
+    let n = eq.model.segments.len();
+    let mut outputs: Vec<(Ident, usize)> = eq
+        .lagrange
+        .iter()
+        .zip(&e)
+        .map(|(l, &id)| (ident("e_", &eq.symbols.coords[l.coord].name), id))
+        .collect();
+    let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
+    for step in &eq.solution {
+        let mut acc: Option<Signed> = None;
+        for &(q, w) in &step.weights {
+            let x = Signed(e[q], w < 0);
+            acc = Some(match acc {
+                None => x,
+                Some(a) => dag.add(a, x),
+            });
+        }
+        let mut acc = acc.expect("row has an equation");
+        for (v, coef) in &step.others {
+            let terms = rewrite(fold(eq, coef), n);
+            let c = dag.horner(&terms);
+            let uv = Signed(unknown_node[*v], false);
+            let prod = dag.mul(c, uv);
+            acc = dag.add(acc, Signed(prod.0, !prod.1));
+        }
+        let pivot = step.pivot;
+        if !pivot.is_one() {
+            let inv = Coef::Exact(Rational::ONE / pivot);
+            let k = Signed(dag.constant(inv.abs()), inv.is_negative());
+            acc = dag.mul(acc, k);
+        }
+        let id = dag.resolve(acc);
+        unknown_node[step.unknown] = id;
+        outputs.push((ident("", &eq.symbols.unknowns[step.unknown].name), id));
+    }
+    Function {
+        dag,
+        outputs,
+        result: unknown_node,
+    }
+}
+
+impl Function {
+    fn stats(&self) -> CodeStats {
+        let mut live = vec![false; self.dag.nodes.len()];
+        let mut stack: Vec<usize> = self.result.clone();
+        while let Some(i) = stack.pop() {
+            if std::mem::replace(&mut live[i], true) {
+                continue;
+            }
+            match self.dag.nodes[i] {
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
+                Node::Neg(a) => stack.push(a),
+                _ => {}
+            }
+        }
+        let mut s = CodeStats::default();
+        let mut trig = std::collections::BTreeSet::new();
+        for (i, n) in self.dag.nodes.iter().enumerate() {
+            if !live[i] {
+                continue;
+            }
+            match n {
+                Node::Mul(..) => {
+                    s.ops += 1;
+                    s.muls += 1;
+                }
+                Node::Add(..) | Node::Sub(..) | Node::Neg(..) => s.ops += 1,
+                Node::Input(v) if matches!(v.kind(), Kind::Sin | Kind::Cos) => {
+                    trig.insert(v.index());
+                }
+                _ => {}
+            }
+        }
+        s.trig_calls = trig.len();
+        s
+    }
+
+    fn body(&self, eq: &Equations, ty: Float) -> TokenStream {
+        let tyt = match ty {
+            Float::F64 => quote!(f64),
+            Float::F32 => quote!(f32),
+        };
+        let dag = &self.dag;
+        let mut uses = vec![0usize; dag.nodes.len()];
+        for n in &dag.nodes {
+            match *n {
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => {
+                    uses[a] += 1;
+                    uses[b] += 1;
+                }
+                Node::Neg(a) => uses[a] += 1,
+                _ => {}
+            }
+        }
+        let named: HashMap<usize, Ident> = self.outputs.iter().map(|(n, i)| (*i, n.clone())).collect();
+        for (_, i) in &self.outputs {
+            uses[*i] += 2;
+        }
+        // Live nodes only.
+        let mut live = vec![false; dag.nodes.len()];
+        let mut stack: Vec<usize> = self.outputs.iter().map(|o| o.1).collect();
+        while let Some(i) = stack.pop() {
+            if std::mem::replace(&mut live[i], true) {
+                continue;
+            }
+            match dag.nodes[i] {
+                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
+                Node::Neg(a) => stack.push(a),
+                _ => {}
+            }
+        }
+        let mut bound: HashMap<usize, Ident> = HashMap::new();
+        let mut stmts = Vec::new();
+        // sin/cos of the angles that occur.
+        let mut trig: BTreeMap<usize, (bool, bool)> = BTreeMap::new();
+        for (i, n) in dag.nodes.iter().enumerate() {
+            if let (true, Node::Input(v)) = (live[i], n) {
+                match v.kind() {
+                    Kind::Sin => trig.entry(v.index()).or_default().0 = true,
+                    Kind::Cos => trig.entry(v.index()).or_default().1 = true,
+                    _ => {}
+                }
+            }
+        }
+        let (sc, sn, cs) = match ty {
+            Float::F64 => (quote!(libm::sincos), quote!(libm::sin), quote!(libm::cos)),
+            Float::F32 => (quote!(libm::sincosf), quote!(libm::sinf), quote!(libm::cosf)),
+        };
+        for (&j, &(s, c)) in &trig {
+            let (si, ci) = (format_ident!("s{}", j), format_ident!("c{}", j));
+            let jl = Literal::usize_unsuffixed(j);
+            stmts.push(match (s, c) {
+                (true, true) => quote!(let (#si, #ci) = #sc(q[#jl]);),
+                (true, false) => quote!(let #si = #sn(q[#jl]);),
+                _ => quote!(let #ci = #cs(q[#jl]);),
+            });
+        }
+        let mut tmp = 0usize;
+        for i in 0..dag.nodes.len() {
+            if !live[i] {
+                continue;
+            }
+            let leaf = matches!(dag.nodes[i], Node::Const(_) | Node::Input(_));
+            if leaf || (uses[i] < 2 && !named.contains_key(&i)) {
+                continue;
+            }
+            let e = self.expr(i, &bound, ty, true);
+            let name = named.get(&i).cloned().unwrap_or_else(|| {
+                tmp += 1;
+                format_ident!("t{}", tmp)
+            });
+            stmts.push(quote!(let #name: #tyt = #e;));
+            bound.insert(i, name);
+        }
+        let res: Vec<TokenStream> = self
+            .result
+            .iter()
+            .map(|&i| {
+                let e = self.expr(i, &bound, ty, false);
+                quote!(#e)
+            })
+            .collect();
+        let _ = eq;
+        quote! {
+            #(#stmts)*
+            [#(#res),*]
+        }
+    }
+
+    fn expr(&self, i: usize, bound: &HashMap<usize, Ident>, ty: Float, top: bool) -> TokenStream {
+        if !top {
+            if let Some(b) = bound.get(&i) {
+                return quote!(#b);
+            }
+        }
+        let sub = |j: usize| self.expr(j, bound, ty, false);
+        let is_sum = |j: usize| {
+            !bound.contains_key(&j) && matches!(self.dag.nodes[j], Node::Add(..) | Node::Sub(..) | Node::Neg(..))
+        };
+        let paren = |j: usize| {
+            let e = sub(j);
+            if is_sum(j) {
+                quote!((#e))
+            } else {
+                e
+            }
+        };
+        match self.dag.nodes[i] {
+            Node::Const(bits) => {
+                let c = self.dag.consts[&bits];
+                let lit = match ty {
+                    Float::F64 => Literal::f64_unsuffixed(c.f64()),
+                    Float::F32 => Literal::f32_unsuffixed(c.f32()),
+                };
+                quote!(#lit)
+            }
+            Node::Input(v) => {
+                let j = Literal::usize_unsuffixed(v.index());
+                match v.kind() {
+                    Kind::Cos => {
+                        let c = format_ident!("c{}", v.index());
+                        quote!(#c)
+                    }
+                    Kind::Sin => {
+                        let s = format_ident!("s{}", v.index());
+                        quote!(#s)
+                    }
+                    Kind::Vel => quote!(qd[#j]),
+                    Kind::Acc => quote!(qdd[#j]),
+                    Kind::Coord => quote!(q[#j]),
+                    _ => unreachable!("helpers are nodes"),
+                }
+            }
+            Node::Add(a, b) => {
+                let (a, b) = (sub(a), sub(b));
+                quote!(#a + #b)
+            }
+            Node::Sub(a, b) => {
+                let a = sub(a);
+                let b = paren(b);
+                quote!(#a - #b)
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = (paren(a), paren(b));
+                quote!(#a * #b)
+            }
+            Node::Neg(a) => {
+                let a = paren(a);
+                quote!(-#a)
+            }
+        }
+    }
+}
+
+fn f64_lit(x: f64) -> TokenStream {
+    if x == f64::INFINITY {
+        quote!(f64::INFINITY)
+    } else if x == f64::NEG_INFINITY {
+        quote!(f64::NEG_INFINITY)
+    } else {
+        let l = Literal::f64_unsuffixed(x);
+        quote!(#l)
+    }
+}
+
+fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
+    let v: Vec<TokenStream> = xs.into_iter().map(f64_lit).collect();
+    quote!([#(#v),*])
+}
+
+/// The generated module for one model, formatted, with its header.
+pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
+    let m = &eq.model;
+    let n = m.segments.len();
+    let nq = n + 2;
+    let sy = &eq.symbols;
+    let inv = inverse_function(eq);
+    let res = residual_function(eq);
+    let stats = inv.stats();
+    let rstats = res.stats();
+    let inv_body = inv.body(eq, Float::F64);
+    let inv_body32 = inv.body(eq, Float::F32);
+    let res_body = res.body(eq, Float::F64);
+
+    let name = &m.name;
+    let spec = &m.path;
+    let nql = Literal::usize_unsuffixed(nq);
+    let nsl = Literal::usize_unsuffixed(n);
+    let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
+    let coord_units: Vec<String> = sy.coords.iter().map(|c| if c.dim.l == 0 { "rad".into() } else { c.dim.unit_name() }).collect();
+    let mut unknown_order: Vec<usize> = (0..sy.unknowns.len()).collect();
+    unknown_order.sort();
+    let unknowns: Vec<&str> = sy.unknowns.iter().map(|u| u.name.as_str()).collect();
+    let unknown_units: Vec<String> = sy.unknowns.iter().map(|u| u.dim.unit_name()).collect();
+    let segs: Vec<&str> = m.segments.iter().map(|s| s.name.as_str()).collect();
+    let parents: Vec<TokenStream> = m
+        .segments
+        .iter()
+        .map(|s| match s.parent {
+            None => quote!(None),
+            Some(p) => {
+                let p = Literal::usize_unsuffixed(p);
+                quote!(Some(#p))
+            }
+        })
+        .collect();
+    let attach = f64_array(m.segments.iter().map(|s| match (s.parent, s.attach) {
+        (None, _) => 0.0,
+        (Some(p), None) => m.segments[p].length.to_f64(),
+        (Some(_), Some(a)) => a.to_f64(),
+    }));
+    let length = f64_array(m.segments.iter().map(|s| s.length.to_f64()));
+    let com = f64_array(m.segments.iter().map(|s| s.com.to_f64()));
+    let mass = f64_array(m.segments.iter().map(|s| s.mass.to_f64()));
+    let inertia = f64_array(m.segments.iter().map(|s| s.inertia.to_f64()));
+    let direction = f64_array(m.segments.iter().map(|s| s.direction.sign() as f64));
+    let amin = f64_array(m.segments.iter().map(|s| s.limits.map_or(f64::NEG_INFINITY, |l| l.0)));
+    let amax = f64_array(m.segments.iter().map(|s| s.limits.map_or(f64::INFINITY, |l| l.1)));
+    let joints: Vec<&str> = m.segments.iter().map(|s| s.joint.as_ref().map_or("", |j| j.name.as_str())).collect();
+    let contact = &m.contacts[0];
+    let contact_seg = Literal::usize_unsuffixed(contact.segment);
+    let contact_at = f64_lit(contact.at.to_f64());
+    let total_mass = f64_lit(eq.total_mass().to_f64());
+    let gravity = f64_lit(m.gravity.to_f64());
+    let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical).to_f64()));
+    let mcoef_x = f64_array(eq.mass.iter().map(|c| eq.value(&c.horizontal).to_f64()));
+    let ops = Literal::usize_unsuffixed(stats.ops);
+
+    let doc_inv = format!(
+        " The unknowns [{}] of the Lagrange equations (2) of `{name}` from the state (q, q̇, q̈),\n \
+         by the closed-form solution printed in `generated/{name}.md` (section \"Closed-form unknowns\").\n\n \
+         Units: q in [{}], q̇ per second, q̈ per second squared; results in [{}].\n\n \
+         Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
+        unknowns.join(", "),
+        coord_units.join(", "),
+        unknown_units.join(", "),
+        stats.ops,
+        stats.muls,
+        stats.trig_calls
+    );
+    let doc_inv32 = " [`inverse_dynamics`] in `f32`, for embedded targets (same expression graph, constants rounded once to `f32`).".to_string();
+    let doc_res = format!(
+        " The left sides E_q = d/dt(∂L/∂q̇) − ∂L/∂q of the Lagrange equations (2), one per coordinate [{}],\n \
+         in the units of the generalized forces. With the unknowns they satisfy E_q = Q_q; with no forces acting, E_q = 0\n \
+         is the free motion (used by the tests for forward dynamics).\n\n \
+         Cost after CSE: {} operations and {} sine/cosine evaluations.",
+        coords.join(", "),
+        rstats.ops,
+        rstats.trig_calls
+    );
+    let lines = |s: &str| -> Vec<String> { s.split('\n').map(|l| format!(" {}", l.trim_start())).collect() };
+    let (doc_inv, doc_inv32, doc_res) = (lines(&doc_inv), lines(&doc_inv32), lines(&doc_res));
+    let title = format!(" Model `{name}`: {}", m.title);
+    let source = format!(" Parameters: {}", m.source);
+    let tokens = quote! {
+        #![doc = #title]
+        #![doc = ""]
+        #![doc = #source]
+        #![allow(non_snake_case, clippy::all, clippy::pedantic)]
+
+        /// Model name (the spec's `model.name`).
+        pub const NAME: &str = #name;
+        /// The spec this module was generated from.
+        pub const SPEC: &str = #spec;
+        /// Number of generalized coordinates (= number of unknowns).
+        pub const N: usize = #nql;
+        /// Number of segments; coordinate `i < SEGMENT_COUNT` is the angle of segment `i`.
+        pub const SEGMENT_COUNT: usize = #nsl;
+        /// Generalized coordinates: segment angles, then the base point's x and y.
+        pub const COORDINATES: [&str; N] = [#(#coords),*];
+        /// Units of the coordinates.
+        pub const COORDINATE_UNITS: [&str; N] = [#(#coord_units),*];
+        /// The unknowns in the order [`inverse_dynamics`] returns them.
+        pub const UNKNOWNS: [&str; N] = [#(#unknowns),*];
+        /// Units of the unknowns.
+        pub const UNKNOWN_UNITS: [&str; N] = [#(#unknown_units),*];
+        /// Segment names, parents first.
+        pub const SEGMENTS: [&str; SEGMENT_COUNT] = [#(#segs),*];
+        /// Joint names (empty for the segment on the base point).
+        pub const JOINTS: [&str; SEGMENT_COUNT] = [#(#joints),*];
+        /// Parent of each segment (`None`: the base point).
+        pub const PARENT: [Option<usize>; SEGMENT_COUNT] = [#(#parents),*];
+        /// Attachment distance along the parent [m].
+        pub const ATTACH: [f64; SEGMENT_COUNT] = #attach;
+        /// Segment lengths [m].
+        pub const LENGTH: [f64; SEGMENT_COUNT] = #length;
+        /// Centres of mass from the proximal joint [m].
+        pub const COM: [f64; SEGMENT_COUNT] = #com;
+        /// Segment masses [kg].
+        pub const MASS: [f64; SEGMENT_COUNT] = #mass;
+        /// Moments of inertia about the centres of mass [kg·m²].
+        pub const INERTIA: [f64; SEGMENT_COUNT] = #inertia;
+        /// σ of u = (sin φ, σ cos φ): +1 for segments that point up at φ = 0, −1 down.
+        pub const DIRECTION: [f64; SEGMENT_COUNT] = #direction;
+        /// Lower limits of the segment angles [rad] (the paper's f_i ≤ 0).
+        pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = #amin;
+        /// Upper limits of the segment angles [rad].
+        pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = #amax;
+        /// Segment in contact with the ground.
+        pub const CONTACT_SEGMENT: usize = #contact_seg;
+        /// Contact point along that segment [m].
+        pub const CONTACT_AT: f64 = #contact_at;
+        /// Total mass M [kg].
+        pub const TOTAL_MASS: f64 = #total_mass;
+        /// Gravitational acceleration g [m/s²].
+        pub const GRAVITY: f64 = #gravity;
+        /// Mass coefficients M_i [kg·m] of R_y = M(g + Ÿ) + Σ M_i d²(cos φ_i)/dt² (the paper's eq. 14).
+        pub const MASS_COEFFICIENTS: [f64; SEGMENT_COUNT] = #mcoef;
+        /// Horizontal mass coefficients [kg·m] of R_x = M·Ẍ + Σ Mx_i d²(sin φ_i)/dt².
+        pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = #mcoef_x;
+        /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
+        pub const OPERATIONS: usize = #ops;
+
+        #(#[doc = #doc_inv])*
+        #[inline]
+        #[must_use]
+        pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+            #inv_body
+        }
+
+        #(#[doc = #doc_inv32])*
+        #[inline]
+        #[must_use]
+        pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
+            #inv_body32
+        }
+
+        #(#[doc = #doc_res])*
+        #[inline]
+        #[must_use]
+        pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+            #res_body
+        }
+    };
+    let file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
+    let body = prettyplease::unparse(&file);
+    let header = format!(
+        "//! @generated by touchdown-derive from {spec}. Do not edit: `cargo build` regenerates it,\n\
+         //! or run `cargo run -p touchdown-derive -- generate {spec} --out generated`.\n"
+    );
+    (format!("{header}{body}"), stats)
+}

@@ -1,0 +1,33 @@
+//! `touchdown-derive`: from a declarative planar body spec to exact
+//! Lagrange equations (the paper's eq. 2), their closed-form solution for
+//! the ground reaction and the joint moments, an audit of every equation,
+//! and generated `no_std` Rust that evaluates them.
+//!
+//! The stages are pure: [`parse`] (text → [`Model`]), [`derive`]
+//! ([`Model`] → [`Equations`]), [`emit_rust`] and [`emit_audit`]
+//! ([`Equations`] → text). Only [`generate`] touches the filesystem.
+//!
+//! ```
+//! let src = include_str!("../../model-spec/single-rod.toml");
+//! let model = touchdown_derive::parse("model-spec/single-rod.toml", src).unwrap();
+//! let eq = touchdown_derive::derive(&model).unwrap();
+//! assert_eq!(eq.solution.len(), 3); // R_x, R_y and the ground moment
+//! ```
+
+mod algebra;
+mod audit;
+mod codegen;
+mod generate;
+mod mechanics;
+mod rational;
+mod spec;
+mod units;
+
+pub use algebra::{Kind, Mono, Names, Poly, Var};
+pub use audit::emit_audit;
+pub use codegen::{emit_rust, CodeStats};
+pub use generate::{ensure_file_contents, generate, generate_dir, render, render_dir, Check, GenerateError, Generated};
+pub use mechanics::{derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols};
+pub use rational::Rational;
+pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};
+pub use units::{parse_quantity, Dim, Quantity};

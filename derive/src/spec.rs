@@ -1,0 +1,769 @@
+//! The declarative body spec (`model-spec/*.toml`): parsing and checking.
+//!
+//! [`parse`] turns TOML text into a checked [`Model`] or a list of
+//! [`SpecError`]s, each with the file, line and column of the offending
+//! value. The format is documented in `docs/spec-format.md`.
+
+use crate::rational::Rational;
+use crate::units::{parse_quantity, Dim, Quantity};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+use toml::Spanned;
+
+/// One problem in a spec, located by file, line and column (1-based).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpecError {
+    pub file: String,
+    pub line: usize,
+    pub col: usize,
+    pub message: String,
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}: {}", self.file, self.line, self.col, self.message)
+    }
+}
+
+/// All problems found in one spec, in source order.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpecErrors(pub Vec<SpecError>);
+
+impl fmt::Display for SpecErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for e in &self.0 {
+            writeln!(f, "error: {e}")?;
+        }
+        let n = self.0.len();
+        write!(f, "found {n} error{}", if n == 1 { "" } else { "s" })
+    }
+}
+
+impl std::error::Error for SpecErrors {}
+
+/// Which way a segment points when its angle is zero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// φ = 0 points from the proximal joint along +y; the unit vector is
+    /// (sin φ, cos φ), and φ grows as the distal end moves forward (+x).
+    Up,
+    /// φ = 0 points along −y; the unit vector is (sin φ, −cos φ).
+    Down,
+}
+
+impl Direction {
+    /// The sign σ of the vertical component: u = (sin φ, σ cos φ).
+    pub fn sign(self) -> i64 {
+        match self {
+            Direction::Up => 1,
+            Direction::Down => -1,
+        }
+    }
+}
+
+/// A joint between a segment and its parent segment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    /// The symbol of the joint moment: the moment the parent exerts on the
+    /// segment, positive in the sense of increasing φ of the segment.
+    pub moment: String,
+}
+
+/// One rigid segment. Invariants (checked by [`parse`]): `mass > 0`,
+/// `length > 0`, `0 ≤ com ≤ length`, `inertia ≥ 0`, `0 ≤ attach ≤ parent
+/// length`, `limits.0 ≤ limits.1`; the root (parent `None`) has no joint and
+/// every other segment has one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    pub name: String,
+    /// Index of the parent segment, `None` for the segment on the base point.
+    /// Parents come before children in [`Model::segments`].
+    pub parent: Option<usize>,
+    /// Distance from the parent's proximal joint along the parent, or `None`
+    /// for the parent's distal end (also `None` for the root).
+    pub attach: Option<Rational>,
+    pub direction: Direction,
+    /// Name of the angle coordinate φ.
+    pub angle: String,
+    pub mass: Rational,
+    pub length: Rational,
+    /// Centre of mass, measured from the proximal joint along the segment.
+    pub com: Rational,
+    /// Moment of inertia about the centre of mass, for rotation in the plane.
+    pub inertia: Rational,
+    /// Admissible range of φ in radians (the paper's f_i ≤ 0).
+    pub limits: Option<(f64, f64)>,
+    pub joint: Option<Joint>,
+}
+
+/// A contact of a segment with the ground, and which reactions are unknown.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    pub segment: usize,
+    /// Point of application, from the segment's proximal joint along it.
+    pub at: Rational,
+    pub force_x: Option<String>,
+    pub force_y: Option<String>,
+    /// The ground moment on the segment about the contact point, positive
+    /// in the sense of increasing φ of the segment.
+    pub moment: Option<String>,
+}
+
+/// A published value to set beside a derived mass coefficient.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    pub name: String,
+    pub segment: usize,
+    pub value: Rational,
+    pub note: String,
+}
+
+/// A checked model: a planar tree of segments on a floating base point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub name: String,
+    pub title: String,
+    pub source: String,
+    /// The spec's path as given to [`parse`] (used in provenance lines).
+    pub path: String,
+    pub gravity: Rational,
+    pub base_name: String,
+    pub base_x: String,
+    pub base_y: String,
+    pub segments: Vec<Segment>,
+    pub contacts: Vec<Contact>,
+    pub references: Vec<Reference>,
+}
+
+impl Model {
+    pub fn total_mass(&self) -> Rational {
+        self.segments
+            .iter()
+            .fold(Rational::ZERO, |a, s| a + s.mass)
+    }
+    /// Indices of the segments in the subtree of `k` (itself included).
+    pub fn subtree(&self, k: usize) -> Vec<usize> {
+        let mut out = vec![k];
+        let mut i = 0;
+        while i < out.len() {
+            let p = out[i];
+            out.extend(
+                self.segments
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, s)| s.parent == Some(p))
+                    .map(|(c, _)| c),
+            );
+            i += 1;
+        }
+        out.sort_unstable();
+        out
+    }
+    /// Segments from the root down to `k`.
+    pub fn path_to(&self, k: usize) -> Vec<usize> {
+        let mut p = vec![k];
+        while let Some(q) = self.segments[*p.last().unwrap()].parent {
+            p.push(q);
+        }
+        p.reverse();
+        p
+    }
+}
+
+// ----------------------------------------------------------------------------
+// Raw TOML form
+
+type S<T> = Spanned<T>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    model: S<RawModel>,
+    base: S<RawBase>,
+    #[serde(default)]
+    segment: Vec<S<RawSegment>>,
+    #[serde(default)]
+    contact: Vec<S<RawContact>>,
+    #[serde(default)]
+    reference: Vec<S<RawReference>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: S<String>,
+    #[serde(default)]
+    title: Option<S<String>>,
+    source: S<String>,
+    gravity: S<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBase {
+    name: S<String>,
+    x: S<String>,
+    y: S<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    name: S<String>,
+    parent: S<String>,
+    #[serde(default)]
+    attach: Option<S<String>>,
+    direction: S<String>,
+    angle: S<String>,
+    #[serde(default)]
+    mass: Option<S<String>>,
+    length: S<String>,
+    #[serde(default)]
+    com: Option<S<String>>,
+    #[serde(default)]
+    inertia: Option<S<String>>,
+    #[serde(default)]
+    part: Vec<S<RawPart>>,
+    #[serde(default)]
+    limits: Option<S<RawLimits>>,
+    #[serde(default)]
+    joint: Option<S<RawJoint>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPart {
+    name: S<String>,
+    mass: S<String>,
+    com: S<String>,
+    inertia: S<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    min: S<String>,
+    max: S<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    name: S<String>,
+    moment: S<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawContact {
+    segment: S<String>,
+    at: S<String>,
+    #[serde(default)]
+    force_x: Option<S<String>>,
+    #[serde(default)]
+    force_y: Option<S<String>>,
+    #[serde(default)]
+    moment: Option<S<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawReference {
+    name: S<String>,
+    segment: S<String>,
+    value: S<String>,
+    #[serde(default)]
+    note: Option<S<String>>,
+}
+
+// ----------------------------------------------------------------------------
+
+struct Ctx<'a> {
+    file: &'a str,
+    src: &'a str,
+    errors: Vec<(usize, SpecError)>,
+}
+
+impl Ctx<'_> {
+    fn err(&mut self, span: Range<usize>, message: impl Into<String>) {
+        let (line, col) = line_col(self.src, span.start);
+        self.errors.push((
+            span.start,
+            SpecError {
+                file: self.file.to_string(),
+                line,
+                col,
+                message: message.into(),
+            },
+        ));
+    }
+
+    /// A quantity of the given dimension; `None` (with an error) otherwise.
+    fn quantity(&mut self, what: &str, s: &S<String>, dim: Dim) -> Option<Quantity> {
+        match parse_quantity(s.get_ref()) {
+            Err(e) => {
+                self.err(s.span(), format!("{what}: {e}"));
+                None
+            }
+            Ok(q) if q.dim != dim => {
+                self.err(
+                    s.span(),
+                    format!(
+                        "{what}: expected a quantity in {}, found {} (\"{}\")",
+                        dim.unit_name(),
+                        q.dim.unit_name(),
+                        s.get_ref()
+                    ),
+                );
+                None
+            }
+            Ok(q) if q.degrees && dim == Dim::NONE && !what.contains("limit") => {
+                self.err(s.span(), format!("{what}: degrees are only allowed for angle limits"));
+                None
+            }
+            Ok(q) => Some(q),
+        }
+    }
+
+    fn ident(&mut self, what: &str, s: &S<String>) -> Option<String> {
+        let t = s.get_ref();
+        match check_ident(t) {
+            Ok(()) => Some(t.clone()),
+            Err(e) => {
+                self.err(s.span(), format!("{what} \"{t}\": {e}"));
+                None
+            }
+        }
+    }
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(src.len());
+    let before = &src[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+const KEYWORDS: &[&str] = &[
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for",
+    "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return",
+    "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use", "where",
+    "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
+];
+
+/// Names from the spec become Rust identifiers and LaTeX symbols: ASCII
+/// letters, digits and `_`, starting with a letter, not a Rust keyword.
+pub fn check_ident(t: &str) -> Result<(), String> {
+    if t.is_empty() {
+        return Err("is empty".into());
+    }
+    if !t.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        return Err("must start with an ASCII letter".into());
+    }
+    if !t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err("may hold only ASCII letters, digits and '_'".into());
+    }
+    if KEYWORDS.contains(&t) {
+        return Err("is a Rust keyword".into());
+    }
+    Ok(())
+}
+
+/// Parses and checks a spec. `file` names it in errors and provenance.
+pub fn parse(file: &str, src: &str) -> Result<Model, SpecErrors> {
+    let mut cx = Ctx {
+        file,
+        src,
+        errors: Vec::new(),
+    };
+    let raw: RawSpec = match toml::from_str(src) {
+        Ok(r) => r,
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            cx.err(span, e.message().trim_end_matches('.').to_string());
+            return Err(finish(cx));
+        }
+    };
+    let model = check(&mut cx, raw);
+    if cx.errors.is_empty() {
+        Ok(model.expect("no errors means a model"))
+    } else {
+        Err(finish(cx))
+    }
+}
+
+fn finish(mut cx: Ctx) -> SpecErrors {
+    cx.errors.sort_by_key(|e| e.0);
+    SpecErrors(cx.errors.into_iter().map(|e| e.1).collect())
+}
+
+fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
+    let m = raw.model.into_inner();
+    let name = cx.ident("model name", &m.name);
+    let gravity = cx.quantity("gravity", &m.gravity, Dim::ACCEL).map(|q| q.value);
+    if let Some(g) = gravity {
+        if g.is_negative() {
+            cx.err(m.gravity.span(), "gravity: must be ≥ 0 (it points along −y)");
+        }
+    }
+    let base_span = raw.base.span();
+    let b = raw.base.into_inner();
+    let base_name = b.name.get_ref().clone();
+    // All symbols share one namespace: coordinates, moments, reactions.
+    let mut symbols: BTreeMap<String, Range<usize>> = BTreeMap::new();
+    let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>| -> Option<String> {
+        let id = cx.ident(what, s)?;
+        if symbols.insert(id.clone(), s.span()).is_some() {
+            cx.err(s.span(), format!("{what} \"{id}\": the symbol is already used"));
+            return None;
+        }
+        Some(id)
+    };
+    let base_x = symbol(cx, "base coordinate", &b.x);
+    let base_y = symbol(cx, "base coordinate", &b.y);
+
+    // Segment names, then parents.
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    for (i, s) in raw.segment.iter().enumerate() {
+        let s = s.get_ref();
+        if let Some(n) = cx.ident("segment name", &s.name) {
+            if n == base_name {
+                cx.err(s.name.span(), format!("segment \"{n}\": the name is taken by the base point"));
+            } else if index.insert(n.clone(), i).is_some() {
+                cx.err(s.name.span(), format!("segment \"{n}\": duplicate segment name"));
+            }
+        }
+    }
+    if raw.segment.is_empty() {
+        cx.err(base_span.clone(), "the model has no [[segment]]");
+    }
+    let n = raw.segment.len();
+    let mut parent: Vec<Option<Option<usize>>> = vec![None; n];
+    for (i, s) in raw.segment.iter().enumerate() {
+        let s = s.get_ref();
+        let p = s.parent.get_ref();
+        if *p == base_name {
+            parent[i] = Some(None);
+        } else if let Some(&j) = index.get(p) {
+            if j == i {
+                cx.err(s.parent.span(), format!("segment \"{}\": a segment cannot be its own parent", s.name.get_ref()));
+            } else {
+                parent[i] = Some(Some(j));
+            }
+        } else {
+            cx.err(
+                s.parent.span(),
+                format!(
+                    "segment \"{}\": unknown parent \"{p}\" (not a segment, nor the base point \"{base_name}\")",
+                    s.name.get_ref()
+                ),
+            );
+        }
+    }
+    // Exactly one root; no cycles.
+    let roots: Vec<usize> = (0..n).filter(|&i| parent[i] == Some(None)).collect();
+    if n > 0 && roots.is_empty() && parent.iter().all(|p| p.is_some()) {
+        cx.err(base_span.clone(), format!("no segment has the base point \"{base_name}\" as parent"));
+    }
+    for &r in roots.iter().skip(1) {
+        cx.err(
+            raw.segment[r].get_ref().parent.span(),
+            format!(
+                "segment \"{}\": only one segment may hang on the base point (\"{}\" does); attach it to that segment with `attach`",
+                raw.segment[r].get_ref().name.get_ref(),
+                raw.segment[roots[0]].get_ref().name.get_ref()
+            ),
+        );
+    }
+    let mut order: Vec<usize> = Vec::new();
+    if parent.iter().all(|p| p.is_some()) {
+        // Topological order from the root; what is not reached is on a cycle.
+        let mut placed = vec![false; n];
+        let mut frontier: Vec<usize> = roots.clone();
+        while let Some(i) = frontier.first().copied() {
+            frontier.remove(0);
+            if placed[i] {
+                continue;
+            }
+            placed[i] = true;
+            order.push(i);
+            frontier.extend((0..n).filter(|&c| parent[c] == Some(Some(i))));
+        }
+        for i in 0..n {
+            if !placed[i] {
+                let s = raw.segment[i].get_ref();
+                cx.err(
+                    s.parent.span(),
+                    format!("segment \"{}\": the parent chain is a cycle and never reaches the base point", s.name.get_ref()),
+                );
+                break;
+            }
+        }
+    }
+
+    // Segment data.
+    let mut segs: Vec<Option<Segment>> = Vec::new();
+    let mut lengths: Vec<Option<Rational>> = vec![None; n];
+    for (i, s) in raw.segment.iter().enumerate() {
+        let sn = s.get_ref().name.get_ref().clone();
+        let what = |f: &str| format!("segment \"{sn}\": {f}");
+        let r = s.get_ref();
+        let length = cx.quantity(&what("length"), &r.length, Dim::LENGTH).map(|q| q.value);
+        if let Some(l) = length {
+            if l <= Rational::ZERO {
+                cx.err(r.length.span(), what("length must be > 0 m"));
+            }
+        }
+        lengths[i] = length;
+        let direction = match r.direction.get_ref().as_str() {
+            "up" => Some(Direction::Up),
+            "down" => Some(Direction::Down),
+            d => {
+                cx.err(r.direction.span(), what(&format!("direction \"{d}\" must be \"up\" or \"down\"")));
+                None
+            }
+        };
+        let angle = symbol(cx, &what("angle"), &r.angle);
+        // Mass, com and inertia: given directly or combined from parts.
+        let (mass, com, inertia) = if r.part.is_empty() {
+            let need = |cx: &mut Ctx, f: &str, v: &Option<S<String>>, dim| match v {
+                Some(v) => cx.quantity(&what(f), v, dim).map(|q| (q.value, v.span())),
+                None => {
+                    cx.err(s.span(), what(&format!("missing field `{f}` (or give [[segment.part]]s)")));
+                    None
+                }
+            };
+            (
+                need(cx, "mass", &r.mass, Dim::MASS),
+                need(cx, "com", &r.com, Dim::LENGTH),
+                need(cx, "inertia", &r.inertia, Dim::INERTIA),
+            )
+        } else {
+            for (f, v) in [("mass", &r.mass), ("com", &r.com), ("inertia", &r.inertia)] {
+                if let Some(v) = v {
+                    cx.err(v.span(), what(&format!("`{f}` is computed from the parts; remove it or the parts")));
+                }
+            }
+            combine_parts(cx, &sn, &r.part)
+        };
+        if let Some((m, sp)) = &mass {
+            if *m <= Rational::ZERO {
+                cx.err(sp.clone(), what("mass must be > 0 kg"));
+            }
+        }
+        if let (Some((c, sp)), Some(l)) = (&com, length) {
+            if c.is_negative() || *c > l {
+                cx.err(
+                    sp.clone(),
+                    what(&format!("centre of mass {} m lies outside the segment [0, {} m]", c.to_f64(), l.to_f64())),
+                );
+            }
+        }
+        if let Some((j, sp)) = &inertia {
+            if j.is_negative() {
+                cx.err(sp.clone(), what("inertia must be ≥ 0 kg·m^2"));
+            }
+        }
+        let limits = r.limits.as_ref().and_then(|l| {
+            let lim = l.get_ref();
+            let lo = cx.quantity(&what("lower limit"), &lim.min, Dim::NONE);
+            let hi = cx.quantity(&what("upper limit"), &lim.max, Dim::NONE);
+            let (lo, hi) = (lo?.radians(), hi?.radians());
+            if lo > hi {
+                cx.err(l.span(), what(&format!("limits have min {lo:.4} rad > max {hi:.4} rad")));
+                return None;
+            }
+            Some((lo, hi))
+        });
+        let is_root = parent[i] == Some(None);
+        let joint = match (&r.joint, is_root) {
+            (Some(j), true) => {
+                cx.err(j.span(), what("the segment on the base point has no joint (the base is a point); remove `joint`"));
+                None
+            }
+            (None, false) if parent[i].is_some() => {
+                cx.err(s.span(), what("missing field `joint` (every segment but the root has a joint)"));
+                None
+            }
+            (Some(j), false) => {
+                let j = j.get_ref();
+                let jn = cx.ident(&what("joint name"), &j.name);
+                let mo = symbol(cx, &what("joint moment"), &j.moment);
+                jn.zip(mo).map(|(name, moment)| Joint { name, moment })
+            }
+            _ => None,
+        };
+        let attach = match (&r.attach, is_root) {
+            (Some(a), true) => {
+                cx.err(a.span(), what("the segment on the base point cannot have `attach`"));
+                None
+            }
+            (Some(a), false) => cx.quantity(&what("attach"), a, Dim::LENGTH).map(|q| (q.value, a.span())),
+            _ => None,
+        };
+        segs.push(Some(Segment {
+            name: sn.clone(),
+            parent: parent[i].flatten(),
+            attach: attach.as_ref().map(|a| a.0),
+            direction: direction.unwrap_or(Direction::Up),
+            angle: angle.unwrap_or_default(),
+            mass: mass.map_or(Rational::ONE, |m| m.0),
+            length: length.unwrap_or(Rational::ONE),
+            com: com.map_or(Rational::ZERO, |c| c.0),
+            inertia: inertia.map_or(Rational::ZERO, |j| j.0),
+            limits,
+            joint,
+        }));
+        if let (Some((a, sp)), Some(Some(p))) = (attach, parent[i]) {
+            if let Some(pl) = lengths.get(p).copied().flatten().or_else(|| {
+                parse_quantity(raw.segment[p].get_ref().length.get_ref()).ok().map(|q| q.value)
+            }) {
+                if a.is_negative() || a > pl {
+                    cx.err(
+                        sp,
+                        what(&format!("attach point {} m lies outside the parent [0, {} m]", a.to_f64(), pl.to_f64())),
+                    );
+                }
+            }
+        }
+    }
+
+    // Contacts.
+    if raw.contact.is_empty() {
+        cx.err(base_span.clone(), "the model has no [[contact]]: the ground reaction needs a contact");
+    }
+    let mut contacts = Vec::new();
+    for c in &raw.contact {
+        let r = c.get_ref();
+        let seg = match index.get(r.segment.get_ref()) {
+            Some(&i) => Some(i),
+            None => {
+                cx.err(r.segment.span(), format!("contact: unknown segment \"{}\"", r.segment.get_ref()));
+                None
+            }
+        };
+        let at = cx.quantity("contact: at", &r.at, Dim::LENGTH).map(|q| q.value);
+        if let (Some(i), Some(a)) = (seg, at) {
+            if let Some(l) = lengths[i] {
+                if a.is_negative() || a > l {
+                    cx.err(r.at.span(), format!("contact: point {} m lies outside segment \"{}\" [0, {} m]", a.to_f64(), r.segment.get_ref(), l.to_f64()));
+                }
+            }
+        }
+        let fx = r.force_x.as_ref().and_then(|s| symbol(cx, "contact force_x", s));
+        let fy = r.force_y.as_ref().and_then(|s| symbol(cx, "contact force_y", s));
+        let mo = r.moment.as_ref().and_then(|s| symbol(cx, "contact moment", s));
+        if r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
+            cx.err(c.span(), "contact: names no unknown reaction (give force_x, force_y and/or moment)");
+        }
+        if let (Some(segment), Some(at)) = (seg, at) {
+            contacts.push(Contact {
+                segment,
+                at,
+                force_x: fx,
+                force_y: fy,
+                moment: mo,
+            });
+        }
+    }
+    let mut references = Vec::new();
+    for rf in &raw.reference {
+        let r = rf.get_ref();
+        let seg = index.get(r.segment.get_ref()).copied();
+        if seg.is_none() {
+            cx.err(r.segment.span(), format!("reference: unknown segment \"{}\"", r.segment.get_ref()));
+        }
+        let v = cx.quantity("reference value", &r.value, Dim::MASS_LENGTH);
+        if let (Some(segment), Some(v)) = (seg, v) {
+            references.push(Reference {
+                name: r.name.get_ref().clone(),
+                segment,
+                value: v.value,
+                note: r.note.as_ref().map(|n| n.get_ref().clone()).unwrap_or_default(),
+            });
+        }
+    }
+
+    if !cx.errors.is_empty() {
+        return None;
+    }
+    // Reorder segments topologically (parents first) and remap indices.
+    let mut new_of = vec![0; n];
+    for (k, &i) in order.iter().enumerate() {
+        new_of[i] = k;
+    }
+    let segments: Vec<Segment> = order
+        .iter()
+        .map(|&i| {
+            let mut s = segs[i].clone().unwrap();
+            s.parent = s.parent.map(|p| new_of[p]);
+            s
+        })
+        .collect();
+    for c in &mut contacts {
+        c.segment = new_of[c.segment];
+    }
+    for r in &mut references {
+        r.segment = new_of[r.segment];
+    }
+    Some(Model {
+        name: name?,
+        title: m.title.map(|t| t.into_inner()).unwrap_or_default(),
+        source: m.source.into_inner(),
+        path: cx.file.to_string(),
+        gravity: gravity?,
+        base_name,
+        base_x: base_x?,
+        base_y: base_y?,
+        segments,
+        contacts,
+        references,
+    })
+}
+
+type Located = Option<(Rational, Range<usize>)>;
+
+/// Mass, centre of mass and inertia of a segment made of parts
+/// (parallel-axis theorem, exact).
+fn combine_parts(cx: &mut Ctx, seg: &str, parts: &[S<RawPart>]) -> (Located, Located, Located) {
+    let mut ok = true;
+    let mut data = Vec::new();
+    for p in parts {
+        let r = p.get_ref();
+        let what = |f: &str| format!("segment \"{seg}\", part \"{}\": {f}", r.name.get_ref());
+        let m = cx.quantity(&what("mass"), &r.mass, Dim::MASS);
+        let c = cx.quantity(&what("com"), &r.com, Dim::LENGTH);
+        let j = cx.quantity(&what("inertia"), &r.inertia, Dim::INERTIA);
+        match (m, c, j) {
+            (Some(m), Some(c), Some(j)) => {
+                if m.value <= Rational::ZERO {
+                    cx.err(r.mass.span(), what("mass must be > 0 kg"));
+                    ok = false;
+                }
+                if j.value.is_negative() {
+                    cx.err(r.inertia.span(), what("inertia must be ≥ 0 kg·m^2"));
+                    ok = false;
+                }
+                data.push((m.value, c.value, j.value));
+            }
+            _ => ok = false,
+        }
+    }
+    if !ok {
+        return (None, None, None);
+    }
+    let span = parts[0].span();
+    let mass = data.iter().fold(Rational::ZERO, |a, d| a + d.0);
+    let com = data.iter().fold(Rational::ZERO, |a, d| a + d.0 * d.1) / mass;
+    let inertia = data.iter().fold(Rational::ZERO, |a, d| {
+        let off = d.1 - com;
+        a + d.2 + d.0 * off * off
+    });
+    (Some((mass, span.clone())), Some((com, span.clone())), Some((inertia, span)))
+}
