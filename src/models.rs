@@ -49,7 +49,13 @@ impl Model {
     }
     /// The unknowns (see [`Model::unknowns`]) from q, q̇, q̈ into `out`.
     #[inline]
-    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) -> Result<(), LengthMismatch> {
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), LengthMismatch> {
         if (self.inverse)(q, qd, qdd, out) {
             Ok(())
         } else {
@@ -58,7 +64,13 @@ impl Model {
     }
     /// The Lagrange left sides E_q (free motion: all zero) into `out`.
     #[inline]
-    pub fn residuals(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) -> Result<(), LengthMismatch> {
+    pub fn residuals(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), LengthMismatch> {
         if (self.residuals)(q, qd, qdd, out) {
             Ok(())
         } else {

@@ -202,11 +202,7 @@ fn push_reduced(out: &mut Vec<(Mono, Rational)>, m: Mono, c: Rational) {
     let mut binom: i64 = 1;
     for i in 0..=half {
         let coef = if i % 2 == 0 { binom } else { -binom };
-        push_reduced(
-            out,
-            base.with(cos, (2 * i) as u8),
-            c * Rational::int(coef),
-        );
+        push_reduced(out, base.with(cos, (2 * i) as u8), c * Rational::int(coef));
         binom = binom * (half - i) / (i + 1);
     }
 }
@@ -316,12 +312,7 @@ impl Poly {
         Poly::from_terms(raw)
     }
     pub fn mul_var(&self, v: Var) -> Poly {
-        Poly::from_terms(
-            self.terms
-                .iter()
-                .map(|&(m, c)| (m.with(v, 1), c))
-                .collect(),
-        )
+        Poly::from_terms(self.terms.iter().map(|&(m, c)| (m.with(v, 1), c)).collect())
     }
     pub fn pow(&self, e: u32) -> Poly {
         let mut r = Poly::int(1);
@@ -354,7 +345,10 @@ impl Poly {
     /// ∂/∂q_j for coordinate `j`, through `q_j`, `cos q_j` and `sin q_j`.
     pub fn diff_coord(&self, j: usize) -> Poly {
         let d = self.diff(Var::coord(j));
-        let dc = self.diff(Var::cos(j)).mul_var(Var::sin(j)).scale(-Rational::ONE);
+        let dc = self
+            .diff(Var::cos(j))
+            .mul_var(Var::sin(j))
+            .scale(-Rational::ONE);
         let ds = self.diff(Var::sin(j)).mul_var(Var::cos(j));
         Poly::sum([&d, &dc, &ds])
     }
@@ -505,7 +499,9 @@ impl fmt::Debug for Mono {
 
 impl fmt::Debug for Poly {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_list().entries(self.terms.iter().map(|(m, c)| (m, c.to_string()))).finish()
+        f.debug_list()
+            .entries(self.terms.iter().map(|(m, c)| (m, c.to_string())))
+            .finish()
     }
 }
 
@@ -595,9 +591,17 @@ mod parse {
                 b'+' | b'-' if depth == 0 => {
                     let prev = s[..i].trim_end();
                     // An exponent or e-notation sign is not a separator.
-                    if !(prev.ends_with('^') || prev.ends_with('e') && prev.len() > 1 && prev[..prev.len() - 1].ends_with(|c: char| c.is_ascii_digit())) {
+                    if !(prev.ends_with('^')
+                        || prev.ends_with('e')
+                            && prev.len() > 1
+                            && prev[..prev.len() - 1].ends_with(|c: char| c.is_ascii_digit()))
+                    {
                         pieces.push((sign, &s[start..i]));
-                        sign = if b == b'-' { -Rational::ONE } else { Rational::ONE };
+                        sign = if b == b'-' {
+                            -Rational::ONE
+                        } else {
+                            Rational::ONE
+                        };
                         start = i + 1;
                     }
                 }
@@ -615,7 +619,11 @@ mod parse {
             for factor in piece.split('*') {
                 let factor = factor.trim();
                 let (base, exp) = match factor.rsplit_once('^') {
-                    Some((b, e)) => (b, e.parse::<u8>().map_err(|_| format!("bad exponent in \"{factor}\""))?),
+                    Some((b, e)) => (
+                        b,
+                        e.parse::<u8>()
+                            .map_err(|_| format!("bad exponent in \"{factor}\""))?,
+                    ),
                     None => (factor, 1),
                 };
                 if let Some((n, d)) = base.split_once('/') {
@@ -651,7 +659,9 @@ mod parse {
         if let Some(n) = t.strip_suffix('\'') {
             return Ok(Var::vel(coord(n)?));
         }
-        names.lookup(t).ok_or_else(|| format!("unknown name \"{t}\""))
+        names
+            .lookup(t)
+            .ok_or_else(|| format!("unknown name \"{t}\""))
     }
 }
 
@@ -698,14 +708,25 @@ mod tests {
         // several angles, and sin^a·cos^b·sin^c·cos^d multiplies exactly.
         for a in 0..=6u32 {
             for b in 0..=(6 - a) {
-                let m = Poly::var(Var::sin(0)).pow(a).mul(&Poly::var(Var::cos(0)).pow(b));
+                let m = Poly::var(Var::sin(0))
+                    .pow(a)
+                    .mul(&Poly::var(Var::cos(0)).pow(b));
                 for t in m.terms() {
                     assert!(t.0.degree_of(Var::sin(0)) <= 1);
                 }
                 for x in [0.3f64, 1.7, -2.2] {
-                    let got = m.eval(|v| if v.kind() == Kind::Sin { x.sin() } else { x.cos() });
+                    let got = m.eval(|v| {
+                        if v.kind() == Kind::Sin {
+                            x.sin()
+                        } else {
+                            x.cos()
+                        }
+                    });
                     let want = x.sin().powi(a as i32) * x.cos().powi(b as i32);
-                    assert!((got - want).abs() < 1e-12, "sin^{a} cos^{b} at {x}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() < 1e-12,
+                        "sin^{a} cos^{b} at {x}: {got} vs {want}"
+                    );
                 }
             }
         }
@@ -752,7 +773,10 @@ mod tests {
     #[test]
     fn substitution_and_collection() {
         let e = p("p0*q0 + q0^2");
-        assert_eq!(e.subs(Var::coord(0), &p("p1 + 1")), p("p0*p1 + p0 + p1^2 + 2*p1 + 1"));
+        assert_eq!(
+            e.subs(Var::coord(0), &p("p1 + 1")),
+            p("p0*p1 + p0 + p1^2 + 2*p1 + 1")
+        );
         let g = p("p0*cos(q0) + p1*cos(q0) + p2").collect(|v| v.kind() != Kind::Param);
         assert_eq!(g.len(), 2);
         assert_eq!(g[&Mono::var(Var::cos(0))], p("p0 + p1"));

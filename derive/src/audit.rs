@@ -11,8 +11,9 @@ use crate::spec::Direction;
 use std::fmt::Write;
 
 const GREEK: &[&str] = &[
-    "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa", "lambda", "mu",
-    "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi", "omega",
+    "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
+    "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi",
+    "omega",
 ];
 
 /// LaTeX of a spec name: `phi1` → `\varphi_{1}`, `m_torso` → `m_{\mathrm{torso}}`.
@@ -109,7 +110,9 @@ fn block(out: &mut String, lhs: &str, body: &str, unit: &str) {
 }
 
 fn unit_tex(u: &str) -> String {
-    u.replace('·', "\\cdot ").replace("^2", "^{2}").replace("^-1", "^{-1}")
+    u.replace('·', "\\cdot ")
+        .replace("^2", "^{2}")
+        .replace("^-1", "^{-1}")
 }
 
 fn num(r: Rational) -> String {
@@ -117,7 +120,10 @@ fn num(r: Rational) -> String {
     if x == 0.0 {
         "0".into()
     } else if x.abs() >= 1e-3 && x.abs() < 1e6 {
-        format!("{:.6}", x).trim_end_matches('0').trim_end_matches('.').to_string()
+        format!("{:.6}", x)
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
     } else {
         format!("{x:e}")
     }
@@ -145,29 +151,94 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
     writeln!(w, "| segment | parent | attach [m] | direction | angle | joint (moment) | mass [kg] | length [m] | com [m] | inertia [kg·m²] | limits of φ [rad] |").unwrap();
     writeln!(w, "|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
     for s in &m.segments {
-        let parent = s.parent.map_or(format!("base point {}", m.base_name), |p| m.segments[p].name.clone());
+        let parent = s.parent.map_or(format!("base point {}", m.base_name), |p| {
+            m.segments[p].name.clone()
+        });
         let attach = match (s.parent, s.attach) {
             (None, _) => "–".to_string(),
             (Some(p), None) => format!("{} (distal end)", num(m.segments[p].length)),
             (Some(_), Some(a)) => num(a),
         };
-        let joint = s.joint.as_ref().map_or("–".into(), |j| format!("{} ({})", j.name, j.moment));
-        let lim = s.limits.map_or("–".into(), |(a, b)| format!("[{a:.4}, {b:.4}]"));
-        let dir = if s.direction == Direction::Up { "up" } else { "down" };
-        writeln!(w, "| {} | {parent} | {attach} | {dir} | {} | {joint} | {} | {} | {} | {} | {lim} |", s.name, s.angle, num(s.mass), num(s.length), num(s.com), num(s.inertia)).unwrap();
+        let joint = s
+            .joint
+            .as_ref()
+            .map_or("–".into(), |j| format!("{} ({})", j.name, j.moment));
+        let lim = s
+            .limits
+            .map_or("–".into(), |(a, b)| format!("[{a:.4}, {b:.4}]"));
+        let dir = if s.direction == Direction::Up {
+            "up"
+        } else {
+            "down"
+        };
+        writeln!(
+            w,
+            "| {} | {parent} | {attach} | {dir} | {} | {joint} | {} | {} | {} | {} | {lim} |",
+            s.name,
+            s.angle,
+            num(s.mass),
+            num(s.length),
+            num(s.com),
+            num(s.inertia)
+        )
+        .unwrap();
     }
-    writeln!(w, "\nContacts: {}.\n", m.contacts.iter().map(|c| format!("{} at {} m ({})", m.segments[c.segment].name, num(c.at), [&c.force_x, &c.force_y, &c.moment].iter().filter_map(|x| x.as_deref()).collect::<Vec<_>>().join(", "))).collect::<Vec<_>>().join("; ")).unwrap();
+    writeln!(
+        w,
+        "\nContacts: {}.\n",
+        m.contacts
+            .iter()
+            .map(|c| format!(
+                "{} at {} m ({})",
+                m.segments[c.segment].name,
+                num(c.at),
+                [&c.force_x, &c.force_y, &c.moment]
+                    .iter()
+                    .filter_map(|x| x.as_deref())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )
+    .unwrap();
 
     writeln!(w, "## Symbols\n").unwrap();
     writeln!(w, "| symbol | meaning | value | unit |\n|---|---|---|---|").unwrap();
     for p in &sy.params {
-        writeln!(w, "| ${}$ | {} | {} | {} |", latex_name(&p.name), p.meaning, num(p.value), p.dim).unwrap();
+        writeln!(
+            w,
+            "| ${}$ | {} | {} | {} |",
+            latex_name(&p.name),
+            p.meaning,
+            num(p.value),
+            p.dim
+        )
+        .unwrap();
     }
     for c in &sy.coords {
-        writeln!(w, "| ${}$ | {} (coordinate) | – | {} |", latex_name(&c.name), c.meaning, if c.dim.l == 0 { "rad".into() } else { c.dim.unit_name() }).unwrap();
+        writeln!(
+            w,
+            "| ${}$ | {} (coordinate) | – | {} |",
+            latex_name(&c.name),
+            c.meaning,
+            if c.dim.l == 0 {
+                "rad".into()
+            } else {
+                c.dim.unit_name()
+            }
+        )
+        .unwrap();
     }
     for u in &sy.unknowns {
-        writeln!(w, "| ${}$ | {} (unknown) | – | {} |", latex_name(&u.name), u.meaning, u.dim).unwrap();
+        writeln!(
+            w,
+            "| ${}$ | {} (unknown) | – | {} |",
+            latex_name(&u.name),
+            u.meaning,
+            u.dim
+        )
+        .unwrap();
     }
 
     writeln!(w, "\n## Positions\n").unwrap();
@@ -193,13 +264,36 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
         let c = &sy.coords[l.coord];
         let q = latex_name(&c.name);
         let fu = sy.force_dim(l.coord).unit_name();
-        let mom_unit = crate::units::Dim::ENERGY.mul(crate::units::Dim::TIME).div(c.dim).unit_name();
+        let mom_unit = crate::units::Dim::ENERGY
+            .mul(crate::units::Dim::TIME)
+            .div(c.dim)
+            .unit_name();
         writeln!(w, "### Equation of ${q}$ ({})\n", c.meaning).unwrap();
-        block(w, &format!("\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"), &latex(eq, &l.momentum, 4), &unit_tex(&mom_unit));
-        block(w, &format!("\\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"), &latex(eq, &l.momentum_rate, 4), &unit_tex(&fu));
-        block(w, &format!("\\frac{{\\partial L}}{{\\partial {q}}}"), &latex(eq, &l.dl_dq, 4), &unit_tex(&fu));
+        block(
+            w,
+            &format!("\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
+            &latex(eq, &l.momentum, 4),
+            &unit_tex(&mom_unit),
+        );
+        block(
+            w,
+            &format!("\\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
+            &latex(eq, &l.momentum_rate, 4),
+            &unit_tex(&fu),
+        );
+        block(
+            w,
+            &format!("\\frac{{\\partial L}}{{\\partial {q}}}"),
+            &latex(eq, &l.dl_dq, 4),
+            &unit_tex(&fu),
+        );
         block(w, &format!("E_{{{q}}} = \\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}} - \\frac{{\\partial L}}{{\\partial {q}}}"), &latex(eq, &l.lhs, 4), &unit_tex(&fu));
-        block(w, &format!("Q_{{{q}}}"), &latex(eq, &l.force, 4), &unit_tex(&fu));
+        block(
+            w,
+            &format!("Q_{{{q}}}"),
+            &latex(eq, &l.force, 4),
+            &unit_tex(&fu),
+        );
     }
 
     writeln!(w, "## Closed-form unknowns\n").unwrap();
@@ -218,9 +312,19 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
             rhs.push_str(&e);
         }
         for (v, c) in &s.others {
-            write!(rhs, " - \\left({}\\right) {}", latex(eq, c, 100), latex_name(&sy.unknowns[*v].name)).unwrap();
+            write!(
+                rhs,
+                " - \\left({}\\right) {}",
+                latex(eq, c, 100),
+                latex_name(&sy.unknowns[*v].name)
+            )
+            .unwrap();
         }
-        let rhs = if s.pivot.is_one() { rhs } else { format!("\\tfrac{{1}}{{{}}}\\left({rhs}\\right)", s.pivot) };
+        let rhs = if s.pivot.is_one() {
+            rhs
+        } else {
+            format!("\\tfrac{{1}}{{{}}}\\left({rhs}\\right)", s.pivot)
+        };
         writeln!(w, "{} ({}), from the {}:\n", u.name, u.meaning, s.label).unwrap();
         block(w, &latex_name(&u.name), &rhs, &unit_tex(&u.dim.unit_name()));
     }
@@ -235,9 +339,34 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
             .references
             .iter()
             .filter(|r| r.segment == c.segment)
-            .map(|r| format!("{} = {} kg·m (ours/theirs = {:.3}){}", r.name, num(r.value), v.to_f64() / r.value.to_f64(), if r.note.is_empty() { String::new() } else { format!("; {}", r.note) }))
+            .map(|r| {
+                format!(
+                    "{} = {} kg·m (ours/theirs = {:.3}){}",
+                    r.name,
+                    num(r.value),
+                    v.to_f64() / r.value.to_f64(),
+                    if r.note.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; {}", r.note)
+                    }
+                )
+            })
             .collect();
-        writeln!(w, "| {} | ${}$ | {} | {} | {} |", s.name, latex(eq, &c.vertical, 100), num(v), num(eq.value(&c.horizontal)), if refs.is_empty() { "–".into() } else { refs.join("<br>") }).unwrap();
+        writeln!(
+            w,
+            "| {} | ${}$ | {} | {} | {} |",
+            s.name,
+            latex(eq, &c.vertical, 100),
+            num(v),
+            num(eq.value(&c.horizontal)),
+            if refs.is_empty() {
+                "–".into()
+            } else {
+                refs.join("<br>")
+            }
+        )
+        .unwrap();
     }
     let _ = (n, kappa);
 

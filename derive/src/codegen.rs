@@ -147,7 +147,9 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
         let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
         for k in keys {
             let Some(&coef) = terms.get(&k) else { continue };
-            let Some(rest) = strip(&k, c, a) else { continue };
+            let Some(rest) = strip(&k, c, a) else {
+                continue;
+            };
             if rest.iter().any(|f| f.0 == s) {
                 continue;
             }
@@ -156,13 +158,17 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
             if terms.get(&partner).is_some_and(|&p| p == coef.neg()) {
                 terms.remove(&k);
                 terms.remove(&partner);
-                *terms.entry(with(&rest, &[dd_sin(j)])).or_insert(Coef::Exact(Rational::ZERO)) = coef;
+                *terms
+                    .entry(with(&rest, &[dd_sin(j)]))
+                    .or_insert(Coef::Exact(Rational::ZERO)) = coef;
             }
         }
         let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
         for k in keys {
             let Some(&coef) = terms.get(&k) else { continue };
-            let Some(rest) = strip(&k, s, a) else { continue };
+            let Some(rest) = strip(&k, s, a) else {
+                continue;
+            };
             if rest.iter().any(|f| f.0 == c) {
                 continue;
             }
@@ -489,7 +495,8 @@ impl Function {
                 _ => {}
             }
         }
-        let named: HashMap<usize, Ident> = self.outputs.iter().map(|(n, i)| (*i, n.clone())).collect();
+        let named: HashMap<usize, Ident> =
+            self.outputs.iter().map(|(n, i)| (*i, n.clone())).collect();
         for (_, i) in &self.outputs {
             uses[*i] += 2;
         }
@@ -521,7 +528,11 @@ impl Function {
         }
         let (sc, sn, cs) = match ty {
             Float::F64 => (quote!(libm::sincos), quote!(libm::sin), quote!(libm::cos)),
-            Float::F32 => (quote!(libm::sincosf), quote!(libm::sinf), quote!(libm::cosf)),
+            Float::F32 => (
+                quote!(libm::sincosf),
+                quote!(libm::sinf),
+                quote!(libm::cosf),
+            ),
         };
         for (&j, &(s, c)) in &trig {
             let (si, ci) = (format_ident!("s{}", j), format_ident!("c{}", j));
@@ -572,7 +583,11 @@ impl Function {
         }
         let sub = |j: usize| self.expr(j, bound, ty, false);
         let is_sum = |j: usize| {
-            !bound.contains_key(&j) && matches!(self.dag.nodes[j], Node::Add(..) | Node::Sub(..) | Node::Neg(..))
+            !bound.contains_key(&j)
+                && matches!(
+                    self.dag.nodes[j],
+                    Node::Add(..) | Node::Sub(..) | Node::Neg(..)
+                )
         };
         let paren = |j: usize| {
             let e = sub(j);
@@ -664,7 +679,17 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let nql = Literal::usize_unsuffixed(nq);
     let nsl = Literal::usize_unsuffixed(n);
     let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
-    let coord_units: Vec<String> = sy.coords.iter().map(|c| if c.dim.l == 0 { "rad".into() } else { c.dim.unit_name() }).collect();
+    let coord_units: Vec<String> = sy
+        .coords
+        .iter()
+        .map(|c| {
+            if c.dim.l == 0 {
+                "rad".into()
+            } else {
+                c.dim.unit_name()
+            }
+        })
+        .collect();
     let mut unknown_order: Vec<usize> = (0..sy.unknowns.len()).collect();
     unknown_order.sort();
     let unknowns: Vec<&str> = sy.unknowns.iter().map(|u| u.name.as_str()).collect();
@@ -691,9 +716,21 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let mass = f64_array(m.segments.iter().map(|s| s.mass.to_f64()));
     let inertia = f64_array(m.segments.iter().map(|s| s.inertia.to_f64()));
     let direction = f64_array(m.segments.iter().map(|s| s.direction.sign() as f64));
-    let amin = f64_array(m.segments.iter().map(|s| s.limits.map_or(f64::NEG_INFINITY, |l| l.0)));
-    let amax = f64_array(m.segments.iter().map(|s| s.limits.map_or(f64::INFINITY, |l| l.1)));
-    let joints: Vec<&str> = m.segments.iter().map(|s| s.joint.as_ref().map_or("", |j| j.name.as_str())).collect();
+    let amin = f64_array(
+        m.segments
+            .iter()
+            .map(|s| s.limits.map_or(f64::NEG_INFINITY, |l| l.0)),
+    );
+    let amax = f64_array(
+        m.segments
+            .iter()
+            .map(|s| s.limits.map_or(f64::INFINITY, |l| l.1)),
+    );
+    let joints: Vec<&str> = m
+        .segments
+        .iter()
+        .map(|s| s.joint.as_ref().map_or("", |j| j.name.as_str()))
+        .collect();
     let contact = &m.contacts[0];
     let contact_seg = Literal::usize_unsuffixed(contact.segment);
     let contact_at = f64_lit(contact.at.to_f64());
@@ -725,7 +762,11 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         rstats.ops,
         rstats.trig_calls
     );
-    let lines = |s: &str| -> Vec<String> { s.split('\n').map(|l| format!(" {}", l.trim_start())).collect() };
+    let lines = |s: &str| -> Vec<String> {
+        s.split('\n')
+            .map(|l| format!(" {}", l.trim_start()))
+            .collect()
+    };
     let (doc_inv, doc_inv32, doc_res) = (lines(&doc_inv), lines(&doc_inv32), lines(&doc_res));
     let title = format!(" Model `{name}`: {}", m.title);
     let source = format!(" Parameters: {}", m.source);

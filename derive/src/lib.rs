@@ -26,8 +26,13 @@ mod units;
 pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
 pub use codegen::{emit_rust, CodeStats};
-pub use generate::{ensure_file_contents, generate, generate_dir, render, render_dir, Check, GenerateError, Generated};
-pub use mechanics::{derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols};
+pub use generate::{
+    ensure_file_contents, generate, generate_dir, render, render_dir, Check, GenerateError,
+    Generated,
+};
+pub use mechanics::{
+    derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
+};
 pub use rational::Rational;
 pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};
 pub use units::{parse_quantity, Dim, Quantity};

@@ -61,7 +61,12 @@ fn main() -> ExitCode {
         },
         ("generate", [spec]) => match &out {
             Some(out) => generate(Path::new(spec), &root, out, Check::No).map(|g| {
-                println!("wrote {}/{}.rs and .md ({} operations)", out.display(), g.name, g.stats.ops);
+                println!(
+                    "wrote {}/{}.rs and .md ({} operations)",
+                    out.display(),
+                    g.name,
+                    g.stats.ops
+                );
             }),
             None => return fail(format!("generate needs --out DIR\n{USAGE}")),
         },
@@ -69,7 +74,13 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| "generated".into());
             generate_dir(&specs, &root, &out, Check::No).map(|gs| {
                 for g in gs {
-                    println!("{} → {}/{}.rs, .md ({} operations)", g.spec, out.display(), g.name, g.stats.ops);
+                    println!(
+                        "{} → {}/{}.rs, .md ({} operations)",
+                        g.spec,
+                        out.display(),
+                        g.name,
+                        g.stats.ops
+                    );
                 }
             })
         }

@@ -84,8 +84,18 @@ impl Names for Symbols {
             .iter()
             .position(|p| p.name == name)
             .map(Var::param)
-            .or_else(|| self.unknowns.iter().position(|u| u.name == name).map(Var::unknown))
-            .or_else(|| self.coords.iter().position(|c| c.name == name).map(Var::coord))
+            .or_else(|| {
+                self.unknowns
+                    .iter()
+                    .position(|u| u.name == name)
+                    .map(Var::unknown)
+            })
+            .or_else(|| {
+                self.coords
+                    .iter()
+                    .position(|c| c.name == name)
+                    .map(Var::coord)
+            })
     }
 }
 
@@ -213,23 +223,53 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         });
         params.len() - 1
     };
-    add("g".into(), Dim::ACCEL, model.gravity, "gravitational acceleration".into());
+    add(
+        "g".into(),
+        Dim::ACCEL,
+        model.gravity,
+        "gravitational acceleration".into(),
+    );
     for s in &model.segments {
         let n = &s.name;
         add(format!("m_{n}"), Dim::MASS, s.mass, format!("mass of {n}"));
-        add(format!("L_{n}"), Dim::LENGTH, s.length, format!("length of {n}"));
-        add(format!("c_{n}"), Dim::LENGTH, s.com, format!("centre of mass of {n} from its proximal joint"));
-        add(format!("I_{n}"), Dim::INERTIA, s.inertia, format!("moment of inertia of {n} about its centre of mass"));
+        add(
+            format!("L_{n}"),
+            Dim::LENGTH,
+            s.length,
+            format!("length of {n}"),
+        );
+        add(
+            format!("c_{n}"),
+            Dim::LENGTH,
+            s.com,
+            format!("centre of mass of {n} from its proximal joint"),
+        );
+        add(
+            format!("I_{n}"),
+            Dim::INERTIA,
+            s.inertia,
+            format!("moment of inertia of {n} about its centre of mass"),
+        );
         if let (Some(a), Some(p)) = (s.attach, s.parent) {
             if !a.is_zero() && a != model.segments[p].length {
-                add(format!("a_{n}"), Dim::LENGTH, a, format!("attachment of {n} along {}", model.segments[p].name));
+                add(
+                    format!("a_{n}"),
+                    Dim::LENGTH,
+                    a,
+                    format!("attachment of {n} along {}", model.segments[p].name),
+                );
             }
         }
     }
     for c in &model.contacts {
         let s = &model.segments[c.segment];
         if !c.at.is_zero() && c.at != s.length {
-            add(format!("d_{}", s.name), Dim::LENGTH, c.at, format!("contact point along {}", s.name));
+            add(
+                format!("d_{}", s.name),
+                Dim::LENGTH,
+                c.at,
+                format!("contact point along {}", s.name),
+            );
         }
     }
     let mut coords: Vec<Coord> = model
@@ -241,7 +281,11 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
             meaning: format!(
                 "angle of {} from the {} vertical",
                 s.name,
-                if s.direction == Direction::Up { "upward" } else { "downward" }
+                if s.direction == Direction::Up {
+                    "upward"
+                } else {
+                    "downward"
+                }
             ),
         })
         .collect();
@@ -287,7 +331,8 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         }
     }
     for p in &params {
-        let clash = coords.iter().any(|c| c.name == p.name) || unknowns.iter().any(|u| u.name == p.name);
+        let clash =
+            coords.iter().any(|c| c.name == p.name) || unknowns.iter().any(|u| u.name == p.name);
         if clash {
             return Err(DeriveError::NameClash {
                 file: model.path.clone(),
@@ -460,9 +505,11 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         })
         .collect();
     // Self-check of the decomposition: Σ m y = M·Y + Σ M_i cos φ_i exactly.
-    let rebuilt = mass.iter().fold(m_total.mul_var(Var::coord(n + 1)), |a, mc| {
-        a.add(&mc.vertical.mul_var(Var::cos(mc.segment)))
-    });
+    let rebuilt = mass
+        .iter()
+        .fold(m_total.mul_var(Var::coord(n + 1)), |a, mc| {
+            a.add(&mc.vertical.mul_var(Var::cos(mc.segment)))
+        });
     assert_eq!(rebuilt, moment_y, "mass coefficients do not rebuild Σ m y");
 
     let mut eq = Equations {
@@ -521,8 +568,20 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
         });
     }
     let mut rows: Vec<(String, Vec<(usize, i64)>)> = vec![
-        (format!("force balance along x (equation of {})", eq.symbols.coords[n].name), vec![(n, 1)]),
-        (format!("force balance along y (equation of {})", eq.symbols.coords[n + 1].name), vec![(n + 1, 1)]),
+        (
+            format!(
+                "force balance along x (equation of {})",
+                eq.symbols.coords[n].name
+            ),
+            vec![(n, 1)],
+        ),
+        (
+            format!(
+                "force balance along y (equation of {})",
+                eq.symbols.coords[n + 1].name
+            ),
+            vec![(n + 1, 1)],
+        ),
     ];
     for k in 0..n {
         let kk = kappa(model.segments[k].direction);
@@ -532,8 +591,14 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             .map(|i| (i, kk * kappa(model.segments[i].direction)))
             .collect();
         let label = match &model.segments[k].joint {
-            Some(j) => format!("moment balance of the subtree of {} about the {} joint", model.segments[k].name, j.name),
-            None => format!("moment balance of the whole body (subtree of {})", model.segments[k].name),
+            Some(j) => format!(
+                "moment balance of the subtree of {} about the {} joint",
+                model.segments[k].name, j.name
+            ),
+            None => format!(
+                "moment balance of the whole body (subtree of {})",
+                model.segments[k].name
+            ),
         };
         rows.push((label, w));
     }
@@ -559,7 +624,9 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             if used[r] {
                 continue;
             }
-            let open: Vec<usize> = (0..nu).filter(|&u| !solved[u] && !coef[r][u].is_zero()).collect();
+            let open: Vec<usize> = (0..nu)
+                .filter(|&u| !solved[u] && !coef[r][u].is_zero())
+                .collect();
             if let [u] = open[..] {
                 if let Some(pivot) = coef[r][u].as_constant() {
                     // Keep the pivot positive: flip the row if needed.
@@ -592,7 +659,10 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             .map(|r| rows[r].0.as_str())
             .collect();
         let detail = if empty.is_empty() {
-            format!("the unknowns {} cannot be separated by the equations", names(&open))
+            format!(
+                "the unknowns {} cannot be separated by the equations",
+                names(&open)
+            )
         } else {
             format!(
                 "no unknown acts in the {}, so {} cannot be found from it",
@@ -635,17 +705,37 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
     };
     for (i, k) in eq.kinematics.iter().enumerate() {
         let s = &eq.model.segments[i].name;
-        check(format!("x of the centre of mass of {s}"), &k.cm[0], Dim::LENGTH)?;
-        check(format!("y of the centre of mass of {s}"), &k.cm[1], Dim::LENGTH)?;
-        check(format!("velocity of the centre of mass of {s}"), &k.cm_velocity[0].add(&k.cm_velocity[1]), Dim::LENGTH.div(Dim::TIME))?;
+        check(
+            format!("x of the centre of mass of {s}"),
+            &k.cm[0],
+            Dim::LENGTH,
+        )?;
+        check(
+            format!("y of the centre of mass of {s}"),
+            &k.cm[1],
+            Dim::LENGTH,
+        )?;
+        check(
+            format!("velocity of the centre of mass of {s}"),
+            &k.cm_velocity[0].add(&k.cm_velocity[1]),
+            Dim::LENGTH.div(Dim::TIME),
+        )?;
     }
     check("kinetic energy T".into(), &eq.kinetic, Dim::ENERGY)?;
     check("potential energy V".into(), &eq.potential, Dim::ENERGY)?;
     for l in &eq.lagrange {
         let q = &sy.coords[l.coord].name;
         let want = sy.force_dim(l.coord);
-        check(format!("∂L/∂{q}'"), &l.momentum, Dim::ENERGY.mul(Dim::TIME).div(sy.coords[l.coord].dim))?;
-        check(format!("Lagrange equation of {q} (left side)"), &l.lhs, want)?;
+        check(
+            format!("∂L/∂{q}'"),
+            &l.momentum,
+            Dim::ENERGY.mul(Dim::TIME).div(sy.coords[l.coord].dim),
+        )?;
+        check(
+            format!("Lagrange equation of {q} (left side)"),
+            &l.lhs,
+            want,
+        )?;
         check(format!("generalized force Q of {q}"), &l.force, want)?;
     }
     for s in &eq.solution {
@@ -655,18 +745,36 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             return Err(DeriveError::Dimension {
                 file,
                 what: format!("the solution for {}", u.name),
-                detail: format!("the {} is in {row_dim} but {} is in {}", s.label, u.name, u.dim),
+                detail: format!(
+                    "the {} is in {row_dim} but {} is in {}",
+                    s.label, u.name, u.dim
+                ),
             });
         }
         for (v, c) in &s.others {
             let want = row_dim.div(sy.unknowns[*v].dim);
-            check(format!("coefficient of {} in the solution for {}", sy.unknowns[*v].name, u.name), c, want)?;
+            check(
+                format!(
+                    "coefficient of {} in the solution for {}",
+                    sy.unknowns[*v].name, u.name
+                ),
+                c,
+                want,
+            )?;
         }
     }
     for m in &eq.mass {
         let s = &eq.model.segments[m.segment].name;
-        check(format!("mass coefficient M of {s}"), &m.vertical, Dim::MASS_LENGTH)?;
-        check(format!("horizontal mass coefficient of {s}"), &m.horizontal, Dim::MASS_LENGTH)?;
+        check(
+            format!("mass coefficient M of {s}"),
+            &m.vertical,
+            Dim::MASS_LENGTH,
+        )?;
+        check(
+            format!("horizontal mass coefficient of {s}"),
+            &m.horizontal,
+            Dim::MASS_LENGTH,
+        )?;
     }
     eq.dimension_checks = checks;
     Ok(())

@@ -23,7 +23,11 @@ pub struct SpecError {
 
 impl fmt::Display for SpecError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: {}", self.file, self.line, self.col, self.message)
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file, self.line, self.col, self.message
+        )
     }
 }
 
@@ -140,9 +144,7 @@ pub struct Model {
 
 impl Model {
     pub fn total_mass(&self) -> Rational {
-        self.segments
-            .iter()
-            .fold(Rational::ZERO, |a, s| a + s.mass)
+        self.segments.iter().fold(Rational::ZERO, |a, s| a + s.mass)
     }
     /// Indices of the segments in the subtree of `k` (itself included).
     pub fn subtree(&self, k: usize) -> Vec<usize> {
@@ -321,7 +323,10 @@ impl Ctx<'_> {
                 None
             }
             Ok(q) if q.degrees && dim == Dim::NONE && !what.contains("limit") => {
-                self.err(s.span(), format!("{what}: degrees are only allowed for angle limits"));
+                self.err(
+                    s.span(),
+                    format!("{what}: degrees are only allowed for angle limits"),
+                );
                 None
             }
             Ok(q) => Some(q),
@@ -406,10 +411,15 @@ fn finish(mut cx: Ctx) -> SpecErrors {
 fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     let m = raw.model.into_inner();
     let name = cx.ident("model name", &m.name);
-    let gravity = cx.quantity("gravity", &m.gravity, Dim::ACCEL).map(|q| q.value);
+    let gravity = cx
+        .quantity("gravity", &m.gravity, Dim::ACCEL)
+        .map(|q| q.value);
     if let Some(g) = gravity {
         if g.is_negative() {
-            cx.err(m.gravity.span(), "gravity: must be ≥ 0 (it points along −y)");
+            cx.err(
+                m.gravity.span(),
+                "gravity: must be ≥ 0 (it points along −y)",
+            );
         }
     }
     let base_span = raw.base.span();
@@ -420,7 +430,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>| -> Option<String> {
         let id = cx.ident(what, s)?;
         if symbols.insert(id.clone(), s.span()).is_some() {
-            cx.err(s.span(), format!("{what} \"{id}\": the symbol is already used"));
+            cx.err(
+                s.span(),
+                format!("{what} \"{id}\": the symbol is already used"),
+            );
             return None;
         }
         Some(id)
@@ -434,9 +447,15 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let s = s.get_ref();
         if let Some(n) = cx.ident("segment name", &s.name) {
             if n == base_name {
-                cx.err(s.name.span(), format!("segment \"{n}\": the name is taken by the base point"));
+                cx.err(
+                    s.name.span(),
+                    format!("segment \"{n}\": the name is taken by the base point"),
+                );
             } else if index.insert(n.clone(), i).is_some() {
-                cx.err(s.name.span(), format!("segment \"{n}\": duplicate segment name"));
+                cx.err(
+                    s.name.span(),
+                    format!("segment \"{n}\": duplicate segment name"),
+                );
             }
         }
     }
@@ -452,7 +471,13 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             parent[i] = Some(None);
         } else if let Some(&j) = index.get(p) {
             if j == i {
-                cx.err(s.parent.span(), format!("segment \"{}\": a segment cannot be its own parent", s.name.get_ref()));
+                cx.err(
+                    s.parent.span(),
+                    format!(
+                        "segment \"{}\": a segment cannot be its own parent",
+                        s.name.get_ref()
+                    ),
+                );
             } else {
                 parent[i] = Some(Some(j));
             }
@@ -469,7 +494,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     // Exactly one root; no cycles.
     let roots: Vec<usize> = (0..n).filter(|&i| parent[i] == Some(None)).collect();
     if n > 0 && roots.is_empty() && parent.iter().all(|p| p.is_some()) {
-        cx.err(base_span.clone(), format!("no segment has the base point \"{base_name}\" as parent"));
+        cx.err(
+            base_span.clone(),
+            format!("no segment has the base point \"{base_name}\" as parent"),
+        );
     }
     for &r in roots.iter().skip(1) {
         cx.err(
@@ -514,7 +542,9 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let sn = s.get_ref().name.get_ref().clone();
         let what = |f: &str| format!("segment \"{sn}\": {f}");
         let r = s.get_ref();
-        let length = cx.quantity(&what("length"), &r.length, Dim::LENGTH).map(|q| q.value);
+        let length = cx
+            .quantity(&what("length"), &r.length, Dim::LENGTH)
+            .map(|q| q.value);
         if let Some(l) = length {
             if l <= Rational::ZERO {
                 cx.err(r.length.span(), what("length must be > 0 m"));
@@ -525,7 +555,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             "up" => Some(Direction::Up),
             "down" => Some(Direction::Down),
             d => {
-                cx.err(r.direction.span(), what(&format!("direction \"{d}\" must be \"up\" or \"down\"")));
+                cx.err(
+                    r.direction.span(),
+                    what(&format!("direction \"{d}\" must be \"up\" or \"down\"")),
+                );
                 None
             }
         };
@@ -535,7 +568,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             let need = |cx: &mut Ctx, f: &str, v: &Option<S<String>>, dim| match v {
                 Some(v) => cx.quantity(&what(f), v, dim).map(|q| (q.value, v.span())),
                 None => {
-                    cx.err(s.span(), what(&format!("missing field `{f}` (or give [[segment.part]]s)")));
+                    cx.err(
+                        s.span(),
+                        what(&format!("missing field `{f}` (or give [[segment.part]]s)")),
+                    );
                     None
                 }
             };
@@ -547,7 +583,12 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         } else {
             for (f, v) in [("mass", &r.mass), ("com", &r.com), ("inertia", &r.inertia)] {
                 if let Some(v) = v {
-                    cx.err(v.span(), what(&format!("`{f}` is computed from the parts; remove it or the parts")));
+                    cx.err(
+                        v.span(),
+                        what(&format!(
+                            "`{f}` is computed from the parts; remove it or the parts"
+                        )),
+                    );
                 }
             }
             combine_parts(cx, &sn, &r.part)
@@ -561,7 +602,11 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             if c.is_negative() || *c > l {
                 cx.err(
                     sp.clone(),
-                    what(&format!("centre of mass {} m lies outside the segment [0, {} m]", c.to_f64(), l.to_f64())),
+                    what(&format!(
+                        "centre of mass {} m lies outside the segment [0, {} m]",
+                        c.to_f64(),
+                        l.to_f64()
+                    )),
                 );
             }
         }
@@ -576,7 +621,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             let hi = cx.quantity(&what("upper limit"), &lim.max, Dim::NONE);
             let (lo, hi) = (lo?.radians(), hi?.radians());
             if lo > hi {
-                cx.err(l.span(), what(&format!("limits have min {lo:.4} rad > max {hi:.4} rad")));
+                cx.err(
+                    l.span(),
+                    what(&format!("limits have min {lo:.4} rad > max {hi:.4} rad")),
+                );
                 return None;
             }
             Some((lo, hi))
@@ -588,7 +636,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 None
             }
             (None, false) if parent[i].is_some() => {
-                cx.err(s.span(), what("missing field `joint` (every segment but the root has a joint)"));
+                cx.err(
+                    s.span(),
+                    what("missing field `joint` (every segment but the root has a joint)"),
+                );
                 None
             }
             (Some(j), false) => {
@@ -601,10 +652,15 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         };
         let attach = match (&r.attach, is_root) {
             (Some(a), true) => {
-                cx.err(a.span(), what("the segment on the base point cannot have `attach`"));
+                cx.err(
+                    a.span(),
+                    what("the segment on the base point cannot have `attach`"),
+                );
                 None
             }
-            (Some(a), false) => cx.quantity(&what("attach"), a, Dim::LENGTH).map(|q| (q.value, a.span())),
+            (Some(a), false) => cx
+                .quantity(&what("attach"), a, Dim::LENGTH)
+                .map(|q| (q.value, a.span())),
             _ => None,
         };
         segs.push(Some(Segment {
@@ -622,12 +678,18 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         }));
         if let (Some((a, sp)), Some(Some(p))) = (attach, parent[i]) {
             if let Some(pl) = lengths.get(p).copied().flatten().or_else(|| {
-                parse_quantity(raw.segment[p].get_ref().length.get_ref()).ok().map(|q| q.value)
+                parse_quantity(raw.segment[p].get_ref().length.get_ref())
+                    .ok()
+                    .map(|q| q.value)
             }) {
                 if a.is_negative() || a > pl {
                     cx.err(
                         sp,
-                        what(&format!("attach point {} m lies outside the parent [0, {} m]", a.to_f64(), pl.to_f64())),
+                        what(&format!(
+                            "attach point {} m lies outside the parent [0, {} m]",
+                            a.to_f64(),
+                            pl.to_f64()
+                        )),
                     );
                 }
             }
@@ -636,7 +698,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
 
     // Contacts.
     if raw.contact.is_empty() {
-        cx.err(base_span.clone(), "the model has no [[contact]]: the ground reaction needs a contact");
+        cx.err(
+            base_span.clone(),
+            "the model has no [[contact]]: the ground reaction needs a contact",
+        );
     }
     let mut contacts = Vec::new();
     for c in &raw.contact {
@@ -644,23 +709,48 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let seg = match index.get(r.segment.get_ref()) {
             Some(&i) => Some(i),
             None => {
-                cx.err(r.segment.span(), format!("contact: unknown segment \"{}\"", r.segment.get_ref()));
+                cx.err(
+                    r.segment.span(),
+                    format!("contact: unknown segment \"{}\"", r.segment.get_ref()),
+                );
                 None
             }
         };
-        let at = cx.quantity("contact: at", &r.at, Dim::LENGTH).map(|q| q.value);
+        let at = cx
+            .quantity("contact: at", &r.at, Dim::LENGTH)
+            .map(|q| q.value);
         if let (Some(i), Some(a)) = (seg, at) {
             if let Some(l) = lengths[i] {
                 if a.is_negative() || a > l {
-                    cx.err(r.at.span(), format!("contact: point {} m lies outside segment \"{}\" [0, {} m]", a.to_f64(), r.segment.get_ref(), l.to_f64()));
+                    cx.err(
+                        r.at.span(),
+                        format!(
+                            "contact: point {} m lies outside segment \"{}\" [0, {} m]",
+                            a.to_f64(),
+                            r.segment.get_ref(),
+                            l.to_f64()
+                        ),
+                    );
                 }
             }
         }
-        let fx = r.force_x.as_ref().and_then(|s| symbol(cx, "contact force_x", s));
-        let fy = r.force_y.as_ref().and_then(|s| symbol(cx, "contact force_y", s));
-        let mo = r.moment.as_ref().and_then(|s| symbol(cx, "contact moment", s));
+        let fx = r
+            .force_x
+            .as_ref()
+            .and_then(|s| symbol(cx, "contact force_x", s));
+        let fy = r
+            .force_y
+            .as_ref()
+            .and_then(|s| symbol(cx, "contact force_y", s));
+        let mo = r
+            .moment
+            .as_ref()
+            .and_then(|s| symbol(cx, "contact moment", s));
         if r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
-            cx.err(c.span(), "contact: names no unknown reaction (give force_x, force_y and/or moment)");
+            cx.err(
+                c.span(),
+                "contact: names no unknown reaction (give force_x, force_y and/or moment)",
+            );
         }
         if let (Some(segment), Some(at)) = (seg, at) {
             contacts.push(Contact {
@@ -677,7 +767,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let r = rf.get_ref();
         let seg = index.get(r.segment.get_ref()).copied();
         if seg.is_none() {
-            cx.err(r.segment.span(), format!("reference: unknown segment \"{}\"", r.segment.get_ref()));
+            cx.err(
+                r.segment.span(),
+                format!("reference: unknown segment \"{}\"", r.segment.get_ref()),
+            );
         }
         let v = cx.quantity("reference value", &r.value, Dim::MASS_LENGTH);
         if let (Some(segment), Some(v)) = (seg, v) {
@@ -685,7 +778,11 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 name: r.name.get_ref().clone(),
                 segment,
                 value: v.value,
-                note: r.note.as_ref().map(|n| n.get_ref().clone()).unwrap_or_default(),
+                note: r
+                    .note
+                    .as_ref()
+                    .map(|n| n.get_ref().clone())
+                    .unwrap_or_default(),
             });
         }
     }
@@ -765,5 +862,9 @@ fn combine_parts(cx: &mut Ctx, seg: &str, parts: &[S<RawPart>]) -> (Located, Loc
         let off = d.1 - com;
         a + d.2 + d.0 * off * off
     });
-    (Some((mass, span.clone())), Some((com, span.clone())), Some((inertia, span)))
+    (
+        Some((mass, span.clone())),
+        Some((com, span.clone())),
+        Some((inertia, span)),
+    )
 }

@@ -121,7 +121,12 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, String> {
         .find(|c: char| c.is_whitespace())
         .ok_or_else(|| format!("missing unit in \"{text}\" (write e.g. \"{text} m\")"))?;
     let (num, unit) = (text[..split].trim(), text[split..].trim());
-    let value = NumParser { s: num.as_bytes(), i: 0, text: num }.parse()?;
+    let value = NumParser {
+        s: num.as_bytes(),
+        i: 0,
+        text: num,
+    }
+    .parse()?;
     let (dim, degrees) = parse_unit(unit)?;
     Ok(Quantity {
         value,
@@ -142,7 +147,10 @@ impl NumParser<'_> {
     fn parse(mut self) -> Result<Rational, String> {
         let v = self.expr()?;
         if self.i != self.s.len() {
-            return Err(format!("\"{}\" is not a number (unexpected '{}')", self.text, self.s[self.i] as char));
+            return Err(format!(
+                "\"{}\" is not a number (unexpected '{}')",
+                self.text, self.s[self.i] as char
+            ));
         }
         Ok(v)
     }
@@ -189,7 +197,9 @@ impl NumParser<'_> {
             while self.s.get(self.i).is_some_and(|c| c.is_ascii_digit()) {
                 self.i += 1;
             }
-            let e: u32 = self.text[start..self.i].parse().map_err(|_| format!("\"{}\": bad exponent", self.text))?;
+            let e: u32 = self.text[start..self.i]
+                .parse()
+                .map_err(|_| format!("\"{}\": bad exponent", self.text))?;
             return base.checked_pow(e).ok_or_else(|| self.overflow());
         }
         Ok(base)
@@ -209,7 +219,9 @@ impl NumParser<'_> {
             self.i += 1;
         }
         while let Some(&c) = self.s.get(self.i) {
-            let exp_sign = (c == b'-' || c == b'+') && self.i > start && matches!(self.s[self.i - 1], b'e' | b'E');
+            let exp_sign = (c == b'-' || c == b'+')
+                && self.i > start
+                && matches!(self.s[self.i - 1], b'e' | b'E');
             if c.is_ascii_digit() || c == b'.' || c == b'e' || c == b'E' || exp_sign {
                 self.i += 1;
             } else {
@@ -217,7 +229,12 @@ impl NumParser<'_> {
             }
         }
         let t = &self.text[start..self.i];
-        Rational::parse_decimal(t).ok_or_else(|| format!("\"{}\" is not a decimal number", if t.is_empty() { self.text } else { t }))
+        Rational::parse_decimal(t).ok_or_else(|| {
+            format!(
+                "\"{}\" is not a decimal number",
+                if t.is_empty() { self.text } else { t }
+            )
+        })
     }
 }
 
@@ -288,9 +305,16 @@ mod tests {
         let q = parse_quantity("0.6033+0.2429*(1-0.5002) m").unwrap();
         assert_eq!(q.value, Rational::parse_decimal("0.72470142").unwrap());
         let q = parse_quantity("79.5*1.741^2/12 kg*m^2").unwrap();
-        assert_eq!(q.value, Rational::parse_decimal("240.9709395").unwrap() / Rational::int(12));
-        assert!(parse_quantity("1/0 m").unwrap_err().contains("divides by zero"));
-        assert!(parse_quantity("3 furlong").unwrap_err().contains("unknown unit"));
+        assert_eq!(
+            q.value,
+            Rational::parse_decimal("240.9709395").unwrap() / Rational::int(12)
+        );
+        assert!(parse_quantity("1/0 m")
+            .unwrap_err()
+            .contains("divides by zero"));
+        assert!(parse_quantity("3 furlong")
+            .unwrap_err()
+            .contains("unknown unit"));
     }
 
     #[test]

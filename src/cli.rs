@@ -1,0 +1,535 @@
+//! The `touchdown` command line: `paper`, `mat`, `optimize`, `inverse`,
+//! `models`; every command takes `--json`. Bad input exits with code 2
+//! and a message naming the argument and its admissible range.
+
+use crate::landing::Body;
+use crate::mat::{touchdown, Fall, Mat};
+use crate::models::{self, Model};
+use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
+use crate::paper;
+use crate::report::{self, body_from_model, MomentsOut, SolutionOut};
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Mechanics of a gymnast's touchdown (Kalachnikov, Nyashin, Saratchev).
+#[derive(Parser, Debug)]
+#[command(name = "touchdown", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Reproduce the paper: every table beside our values, the discrepancy
+    /// table, and a report folder (Markdown + SVG plots).
+    Paper {
+        /// Report folder.
+        #[arg(long, default_value = "target/touchdown-report")]
+        out: PathBuf,
+        /// Model whose M_i and geometry stand beside the paper's.
+        #[arg(long, default_value = "gymnast")]
+        model: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Touchdown of the straightened gymnast on a mat (eqs 1, 3–5).
+    Mat {
+        /// Falling height h [m], > 0.
+        #[arg(long, value_parser = positive)]
+        height: f64,
+        /// Weight [kN], > 0.
+        #[arg(long, value_parser = positive)]
+        weight_kn: f64,
+        /// Elastic stiffness C [kN/m], > 0 (omit for a plastic surface).
+        #[arg(long, value_parser = positive)]
+        stiffness_kn_per_m: Option<f64>,
+        /// Elastic limit ℓ [m], > 0 (omit for unlimited pliability).
+        #[arg(long, value_parser = positive)]
+        elastic_limit: Option<f64>,
+        /// Plastic deformation Δ [m], > 0.
+        #[arg(long, value_parser = positive)]
+        plastic: Option<f64>,
+        /// g [m/s²], > 0.
+        #[arg(long, value_parser = positive, default_value_t = paper::GRAVITY)]
+        gravity: f64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// The optimal touchdown on a rigid floor in both formulations.
+    Optimize {
+        /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
+        #[arg(long)]
+        model: String,
+        /// Falling height h [m], > 0.
+        #[arg(long, value_parser = positive)]
+        height: f64,
+        /// Deepest squat Ȳ2 [m] (default: what the spec's leg limits allow).
+        #[arg(long, value_parser = positive)]
+        max_squat: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Ground reaction and joint moments from a state (q, q̇, q̈) in JSON.
+    Inverse {
+        #[arg(long)]
+        model: String,
+        /// JSON file {"q": {coordinate: value}, "qd": {…}, "qdd": {…}} in rad, m, s.
+        #[arg(long)]
+        state: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// The models the build generated from model-spec/.
+    Models {
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(x) => Err(format!("{x} is outside the admissible range (0, ∞)")),
+        Err(_) => Err(format!("\"{s}\" is not a number; admissible range (0, ∞)")),
+    }
+}
+
+/// A command that cannot run, with the reason for the user.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("--model {name}: unknown model; known: {known}")]
+    UnknownModel { name: String, known: String },
+    #[error("--model {name}: {reason}")]
+    Model { name: String, reason: String },
+    #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (deeper than the legs allow)")]
+    Squat { value: f64, lo: f64, hi: f64 },
+    #[error("{0}")]
+    Mat(String),
+    #[error("--state {file}: {reason}")]
+    State { file: String, reason: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl CliError {
+    /// 2 for bad input, 1 for a failure to write.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Io { .. } => 1,
+            _ => 2,
+        }
+    }
+}
+
+fn model(name: &str) -> Result<&'static Model, CliError> {
+    models::find(name).ok_or_else(|| CliError::UnknownModel {
+        name: name.into(),
+        known: models::MODELS
+            .iter()
+            .map(|m| m.name)
+            .collect::<Vec<_>>()
+            .join(", "),
+    })
+}
+
+fn print_json<T: Serialize>(v: &T) {
+    println!("{}", serde_json::to_string_pretty(v).expect("serializable"));
+}
+
+/// Runs the command line; the caller maps the error to its exit code.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.cmd {
+        Cmd::Paper {
+            out,
+            model: name,
+            json,
+        } => {
+            let m = model(&name)?;
+            let rep = report::compute(m).map_err(|reason| CliError::Model {
+                name: name.clone(),
+                reason,
+            })?;
+            rep.write(&out).map_err(|source| CliError::Io {
+                path: out.display().to_string(),
+                source,
+            })?;
+            if json {
+                print_json(&rep);
+            } else {
+                print!("{}", rep.text());
+                println!("\nreport written to {}/report.md", out.display());
+            }
+            Ok(())
+        }
+        Cmd::Mat {
+            height,
+            weight_kn,
+            stiffness_kn_per_m,
+            elastic_limit,
+            plastic,
+            gravity,
+            json,
+        } => {
+            let fall = Fall {
+                mass: weight_kn * 1e3 / gravity,
+                height,
+                gravity,
+            };
+            let mat = Mat {
+                stiffness: stiffness_kn_per_m.map(|c| c * 1e3),
+                elastic_limit,
+                plastic,
+            };
+            let r = touchdown(fall, mat).map_err(|e| CliError::Mat(e.to_string()))?;
+            let out = MatOut::from(&r, weight_kn);
+            if json {
+                print_json(&out);
+            } else {
+                println!(
+                    "V1 = {:.4} m/s, mass {:.3} kg",
+                    out.touchdown_speed_m_per_s, out.mass_kg
+                );
+                if let Some(e) = &out.elastic {
+                    println!("elastic phase: deformation {:.4} m, peak {:.3} kN, mean {:.3} kN, {:.4} s, exit speed {:.4} m/s", e.deformation_m, e.peak_reaction_kn, e.mean_reaction_kn, e.duration_s, e.exit_speed_m_per_s);
+                }
+                if let Some(p) = &out.plastic {
+                    println!("plastic phase: deformation {:.4} m, mean reaction {:.3} kN, {:.4} s, entry speed {:.4} m/s", p.deformation_m, p.mean_reaction_kn, p.duration_s, p.entry_speed_m_per_s);
+                }
+                println!(
+                    "ground reaction {:.3} kN, total compression {:.4} m, contact {:.4} s",
+                    out.reaction_kn, out.compression_m, out.duration_s
+                );
+            }
+            Ok(())
+        }
+        Cmd::Optimize {
+            model: name,
+            height,
+            max_squat,
+            json,
+        } => {
+            let (body, m) = if name == "paper" {
+                let g = model("gymnast")?;
+                let lim = body_from_model(g)
+                    .map_err(|reason| CliError::Model {
+                        name: name.clone(),
+                        reason,
+                    })?
+                    .limits;
+                (paper::body(paper::fit_leg_length(lim).leg, lim), None)
+            } else {
+                let m = model(&name)?;
+                (
+                    body_from_model(m).map_err(|reason| CliError::Model {
+                        name: name.clone(),
+                        reason,
+                    })?,
+                    Some(m),
+                )
+            };
+            let hi = body.max_squat();
+            let squat = match max_squat {
+                Some(v) if !(MIN_SQUAT..=hi).contains(&v) => {
+                    return Err(CliError::Squat {
+                        value: v,
+                        lo: MIN_SQUAT,
+                        hi,
+                    })
+                }
+                Some(v) => v,
+                None => hi,
+            };
+            let out = optimize_out(&name, m, body, height, squat);
+            if json {
+                print_json(&out);
+            } else {
+                println!(
+                    "model {}, h = {} m, V1 = {:.4} m/s, Ȳ2 = {:.4} m",
+                    out.model, out.height_m, out.touchdown_speed_m_per_s, out.max_squat_m
+                );
+                for (label, s) in [
+                    ("(i) paper's formulation", &out.paper),
+                    ("(ii) physical formulation", &out.physical),
+                ] {
+                    println!("{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
+                }
+                println!(
+                    "bound Mg(1 + h/d) at d = {:.4} m: {:.4} kN",
+                    out.physical.squat_depth_m, out.lower_bound_kn
+                );
+                if let Some(mo) = &out.moments {
+                    println!(
+                        "at the physical optimum: R_x = {:.4} kN, R_y = {:.4} kN",
+                        mo.rx_kn, mo.ry_kn
+                    );
+                    for j in &mo.joints {
+                        println!(
+                            "  {:<9}{:<4}{:>10.4} kN·m (per side {:.4} kN·m)",
+                            j.joint, j.symbol, j.total_knm, j.per_side_knm
+                        );
+                    }
+                }
+            }
+            Ok(())
+        }
+        Cmd::Inverse {
+            model: name,
+            state,
+            json,
+        } => {
+            let m = model(&name)?;
+            let file = state.display().to_string();
+            let text = std::fs::read_to_string(&state).map_err(|e| CliError::State {
+                file: file.clone(),
+                reason: e.to_string(),
+            })?;
+            let (q, qd, qdd) = parse_state(m, &text).map_err(|reason| CliError::State {
+                file: file.clone(),
+                reason,
+            })?;
+            let mut u = vec![0.0; m.n()];
+            m.inverse_dynamics(&q, &qd, &qdd, &mut u)
+                .expect("lengths checked");
+            let out = InverseOut {
+                model: m.name.into(),
+                unknowns: m
+                    .unknowns
+                    .iter()
+                    .zip(m.unknown_units)
+                    .zip(&u)
+                    .map(|((n, unit), v)| UnknownOut {
+                        name: (*n).into(),
+                        value: *v,
+                        unit: (*unit).into(),
+                    })
+                    .collect(),
+            };
+            if json {
+                print_json(&out);
+            } else {
+                for x in &out.unknowns {
+                    println!("{:<12}{:>16.6} {}", x.name, x.value, x.unit);
+                }
+            }
+            Ok(())
+        }
+        Cmd::Models { json } => {
+            let list: Vec<ModelOut> = models::MODELS
+                .iter()
+                .map(|m| ModelOut {
+                    name: m.name.into(),
+                    spec: m.spec.into(),
+                    coordinates: m.coordinates.iter().map(|s| s.to_string()).collect(),
+                    unknowns: m.unknowns.iter().map(|s| s.to_string()).collect(),
+                    total_mass_kg: m.total_mass,
+                    operations: m.operations,
+                })
+                .collect();
+            if json {
+                print_json(&list);
+            } else {
+                for m in &list {
+                    println!(
+                        "{:<14}{:<32} {} coordinates, {:.2} kg, {} ops",
+                        m.name,
+                        m.spec,
+                        m.coordinates.len(),
+                        m.total_mass_kg,
+                        m.operations
+                    );
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Parses a state file against the model's coordinates.
+pub fn parse_state(m: &Model, text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
+    let v: BTreeMap<String, BTreeMap<String, serde_json::Value>> = serde_json::from_str(text).map_err(|e| format!("not a state object: {e} (expected {{\"q\": {{…}}, \"qd\": {{…}}, \"qdd\": {{…}}}})"))?;
+    for k in v.keys() {
+        if !["q", "qd", "qdd"].contains(&k.as_str()) {
+            return Err(format!("unknown key \"{k}\" (expected q, qd, qdd)"));
+        }
+    }
+    let mut out = Vec::new();
+    for key in ["q", "qd", "qdd"] {
+        let map = v.get(key).ok_or_else(|| format!("missing \"{key}\""))?;
+        for name in map.keys() {
+            if m.coordinate(name).is_none() {
+                return Err(format!(
+                    "{key}: extra coordinate \"{name}\"; model {} has {}",
+                    m.name,
+                    m.coordinates.join(", ")
+                ));
+            }
+        }
+        let mut x = vec![0.0; m.n()];
+        for (i, c) in m.coordinates.iter().enumerate() {
+            let val = map.get(*c).ok_or_else(|| {
+                format!(
+                    "{key}: missing coordinate \"{c}\" [{}]",
+                    m.coordinate_units[i]
+                )
+            })?;
+            x[i] = val
+                .as_f64()
+                .filter(|f| f.is_finite())
+                .ok_or_else(|| format!("{key}.{c}: {val} is not a finite number"))?;
+        }
+        out.push(x);
+    }
+    let qdd = out.pop().unwrap();
+    let qd = out.pop().unwrap();
+    Ok((out.pop().unwrap(), qd, qdd))
+}
+
+#[derive(Serialize)]
+struct UnknownOut {
+    name: String,
+    value: f64,
+    unit: String,
+}
+
+#[derive(Serialize)]
+struct InverseOut {
+    model: String,
+    unknowns: Vec<UnknownOut>,
+}
+
+#[derive(Serialize)]
+struct ModelOut {
+    name: String,
+    spec: String,
+    coordinates: Vec<String>,
+    unknowns: Vec<String>,
+    total_mass_kg: f64,
+    operations: usize,
+}
+
+#[derive(Serialize)]
+struct ElasticOut {
+    deformation_m: f64,
+    peak_reaction_kn: f64,
+    mean_reaction_kn: f64,
+    duration_s: f64,
+    exit_speed_m_per_s: f64,
+    bottomed_out: bool,
+}
+
+#[derive(Serialize)]
+struct PlasticOut {
+    deformation_m: f64,
+    entry_speed_m_per_s: f64,
+    mean_reaction_kn: f64,
+    duration_s: f64,
+}
+
+#[derive(Serialize)]
+struct HistoryPoint {
+    t_s: f64,
+    compression_m: f64,
+    reaction_kn: f64,
+}
+
+#[derive(Serialize)]
+struct MatOut {
+    height_m: f64,
+    weight_kn: f64,
+    mass_kg: f64,
+    touchdown_speed_m_per_s: f64,
+    elastic: Option<ElasticOut>,
+    plastic: Option<PlasticOut>,
+    reaction_kn: f64,
+    compression_m: f64,
+    duration_s: f64,
+    history: Vec<HistoryPoint>,
+}
+
+impl MatOut {
+    fn from(r: &crate::mat::MatResponse, weight_kn: f64) -> MatOut {
+        let n = 50;
+        MatOut {
+            height_m: r.fall.height,
+            weight_kn,
+            mass_kg: r.fall.mass,
+            touchdown_speed_m_per_s: r.v1,
+            elastic: r.elastic.map(|e| ElasticOut {
+                deformation_m: e.deformation,
+                peak_reaction_kn: e.peak_reaction / 1e3,
+                mean_reaction_kn: e.mean_reaction / 1e3,
+                duration_s: e.duration,
+                exit_speed_m_per_s: e.exit_speed,
+                bottomed_out: e.bottomed_out,
+            }),
+            plastic: r.plastic.map(|p| PlasticOut {
+                deformation_m: p.deformation,
+                entry_speed_m_per_s: p.entry_speed,
+                mean_reaction_kn: p.mean_reaction / 1e3,
+                duration_s: p.duration,
+            }),
+            reaction_kn: r.reaction() / 1e3,
+            compression_m: r.compression(),
+            duration_s: r.duration(),
+            history: (0..=n)
+                .map(|i| {
+                    let s = r.at(r.duration() * i as f64 / n as f64);
+                    HistoryPoint {
+                        t_s: s.t,
+                        compression_m: s.y,
+                        reaction_kn: s.reaction / 1e3,
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct OptimizeOut {
+    model: String,
+    height_m: f64,
+    touchdown_speed_m_per_s: f64,
+    max_squat_m: f64,
+    paper: SolutionOut,
+    physical: SolutionOut,
+    lower_bound_kn: f64,
+    moments: Option<MomentsOut>,
+}
+
+fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
+    let p = |f| Problem {
+        body,
+        height,
+        formulation: f,
+        c_bar: paper::C_BAR,
+        max_squat: squat,
+    };
+    let oi = solve(&p(Formulation::Paper));
+    let oii = solve(&p(Formulation::Physical));
+    OptimizeOut {
+        model: name.into(),
+        height_m: height,
+        touchdown_speed_m_per_s: oii.landing.harmonic.v1,
+        max_squat_m: squat,
+        paper: (&oi).into(),
+        physical: (&oii).into(),
+        lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
+        moments: m.map(|m| {
+            report::moments(
+                m,
+                &oii.landing,
+                oii.t_peak,
+                "physical optimum (formulation ii)",
+                height,
+            )
+        }),
+    }
+}
