@@ -38,22 +38,22 @@ enum Cmd {
     /// Touchdown of the straightened gymnast on a mat (eqs 1, 3–5).
     Mat {
         /// Falling height h [m], > 0.
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         height: f64,
         /// Weight [kN], > 0.
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         weight_kn: f64,
         /// Elastic stiffness C [kN/m], > 0 (omit for a plastic surface).
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         stiffness_kn_per_m: Option<f64>,
         /// Elastic limit ℓ [m], > 0 (omit for unlimited pliability).
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         elastic_limit: Option<f64>,
         /// Plastic deformation Δ [m], > 0.
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         plastic: Option<f64>,
         /// g [m/s²], > 0.
-        #[arg(long, value_parser = positive, default_value_t = paper::GRAVITY)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
         gravity: f64,
         #[arg(long)]
         json: bool,
@@ -64,10 +64,10 @@ enum Cmd {
         #[arg(long)]
         model: String,
         /// Falling height h [m], > 0.
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         height: f64,
         /// Deepest squat Ȳ2 [m] (default: what the spec's leg limits allow).
-        #[arg(long, value_parser = positive)]
+        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
         max_squat: Option<f64>,
         #[arg(long)]
         json: bool,

@@ -112,8 +112,8 @@ impl From<&Optimum> for SolutionOut {
 #[derive(Serialize, Clone)]
 pub struct ModelHeightOut {
     pub name: String,
-    pub stationary_squat_m: f64,
-    pub stationary_reaction_kn: f64,
+    pub paper_stationary_squat_m: f64,
+    pub paper_stationary_reaction_kn: f64,
     pub paper_optimum_reaction_kn: f64,
     pub paper_optimum: SolutionOut,
     pub optimum_reaction_kn: f64,
@@ -362,8 +362,8 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
             lower_bound_kn: lower_bound(&pb, h, oii.y2) / 1e3,
             model: ModelHeightOut {
                 name: model.name.into(),
-                stationary_squat_m: mys,
-                stationary_reaction_kn: mstat / 1e3,
+                paper_stationary_squat_m: mys,
+                paper_stationary_reaction_kn: mstat / 1e3,
                 paper_optimum_reaction_kn: mi.peak / 1e3,
                 paper_optimum: (&mi).into(),
                 optimum_reaction_kn: mii.peak / 1e3,

@@ -307,7 +307,15 @@ impl Ctx<'_> {
     fn quantity(&mut self, what: &str, s: &S<String>, dim: Dim) -> Option<Quantity> {
         match parse_quantity(s.get_ref()) {
             Err(e) => {
-                self.err(s.span(), format!("{what}: {e}"));
+                let want = if what.contains("limit") {
+                    "rad or deg".to_string()
+                } else {
+                    dim.unit_name()
+                };
+                self.err(
+                    s.span(),
+                    format!("{what}: {e} (expected a quantity in {want})"),
+                );
                 None
             }
             Ok(q) if q.dim != dim => {
@@ -451,11 +459,13 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                     s.name.span(),
                     format!("segment \"{n}\": the name is taken by the base point"),
                 );
-            } else if index.insert(n.clone(), i).is_some() {
+            } else if index.contains_key(&n) {
                 cx.err(
                     s.name.span(),
                     format!("segment \"{n}\": duplicate segment name"),
                 );
+            } else {
+                index.insert(n.clone(), i);
             }
         }
     }
@@ -545,11 +555,12 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let length = cx
             .quantity(&what("length"), &r.length, Dim::LENGTH)
             .map(|q| q.value);
-        if let Some(l) = length {
+        let length = length.filter(|&l| {
             if l <= Rational::ZERO {
                 cx.err(r.length.span(), what("length must be > 0 m"));
             }
-        }
+            l > Rational::ZERO
+        });
         lengths[i] = length;
         let direction = match r.direction.get_ref().as_str() {
             "up" => Some(Direction::Up),

@@ -119,7 +119,7 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, String> {
     let text = text.trim();
     let split = text
         .find(|c: char| c.is_whitespace())
-        .ok_or_else(|| format!("missing unit in \"{text}\" (write e.g. \"{text} m\")"))?;
+        .ok_or_else(|| format!("missing unit in \"{text}\""))?;
     let (num, unit) = (text[..split].trim(), text[split..].trim());
     let value = NumParser {
         s: num.as_bytes(),

@@ -1,1 +1,9 @@
-//! Integration tests.
+//! Integration tests: one binary, one module per concern.
+
+mod cli;
+mod dynamics;
+mod fresh;
+mod mats;
+mod ne;
+mod optimum;
+mod spec_errors;

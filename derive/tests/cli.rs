@@ -1,0 +1,86 @@
+//! The derive command line: exit codes and outputs.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let out = Command::new(env!("CARGO_BIN_EXE_touchdown-derive"))
+        .args(args)
+        .current_dir(root)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn audit_prints_every_step_with_units() {
+    let (code, out, _) = run(&["audit", "model-spec/gymnast.toml"]);
+    assert_eq!(code, 0);
+    for needle in [
+        "## Lagrange equations (2)",
+        "\\frac{\\partial L}",
+        "## Closed-form unknowns",
+        "## Mass coefficients",
+        "[\\mathrm{N\\cdot m}]",
+        "## Dimension checks",
+        "✓ kinetic energy T [N·m]",
+    ] {
+        assert!(out.contains(needle), "audit lacks {needle}");
+    }
+}
+
+#[test]
+fn a_bad_spec_exits_2_with_file_line_column() {
+    let (code, _, err) = run(&["audit", "tests/data/fail/zero-mass.toml"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("tests/data/fail/zero-mass.toml:17:8: segment \"a\": mass must be > 0 kg"),
+        "{err}"
+    );
+    assert!(err.contains("found 1 error"));
+}
+
+#[test]
+fn generate_writes_both_files_and_check_sees_staleness() {
+    let dir = std::env::temp_dir().join(format!("touchdown-derive-test-{}", std::process::id()));
+    let d = dir.to_string_lossy().to_string();
+    let (code, out, err) = run(&["generate", "model-spec/single-rod.toml", "--out", &d]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("single_rod"));
+    assert!(dir.join("single_rod.rs").exists() && dir.join("single_rod.md").exists());
+    // A hand edit is caught by check.
+    let specs_dir = dir.join("specs");
+    std::fs::create_dir_all(&specs_dir).unwrap();
+    let spec = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model-spec/single-rod.toml"
+    ))
+    .unwrap();
+    std::fs::write(specs_dir.join("single-rod.toml"), spec).unwrap();
+    let s = specs_dir.to_string_lossy().to_string();
+    let (code, _, _) = run(&["generate-all", "--specs", &s, "--out", &d]);
+    assert_eq!(code, 0);
+    let (code, _, _) = run(&["check", "--specs", &s, "--out", &d]);
+    assert_eq!(code, 0);
+    let p = dir.join("single_rod.rs");
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, text.replace("pub const", "pub  const")).unwrap();
+    let (code, _, err) = run(&["check", "--specs", &s, "--out", &d]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("stale") && err.contains("cargo run -p touchdown-derive -- generate-all"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(run(&[]).0, 2);
+    assert_eq!(run(&["generate", "model-spec/gymnast.toml"]).0, 2);
+    assert_eq!(run(&["audit", "no/such/file.toml"]).0, 2);
+}

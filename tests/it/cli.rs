@@ -1,0 +1,281 @@
+//! The `touchdown` binary as a user runs it: outputs, --json keys, and bad
+//! input (exit code 2, the argument and its range named, nothing written).
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))
+}
+
+#[test]
+fn bad_numbers_exit_2_and_name_the_argument() {
+    for (args, needle) in [
+        (
+            vec![
+                "mat",
+                "--height",
+                "-1",
+                "--weight-kn",
+                "0.78",
+                "--stiffness-kn-per-m",
+                "32",
+            ],
+            "--height",
+        ),
+        (
+            vec![
+                "mat",
+                "--height",
+                "0",
+                "--weight-kn",
+                "0.78",
+                "--plastic",
+                "0.1",
+            ],
+            "--height",
+        ),
+        (
+            vec![
+                "mat",
+                "--height",
+                "NaN",
+                "--weight-kn",
+                "0.78",
+                "--plastic",
+                "0.1",
+            ],
+            "--height",
+        ),
+        (
+            vec![
+                "mat",
+                "--height",
+                "5",
+                "--weight-kn",
+                "0",
+                "--plastic",
+                "0.1",
+            ],
+            "--weight-kn",
+        ),
+        (
+            vec![
+                "mat",
+                "--height",
+                "5",
+                "--weight-kn",
+                "0.78",
+                "--stiffness-kn-per-m",
+                "-3",
+            ],
+            "--stiffness-kn-per-m",
+        ),
+        (
+            vec!["optimize", "--model", "gymnast", "--height", "inf"],
+            "--height",
+        ),
+    ] {
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(
+            err.contains(needle) && err.contains("(0, ∞)"),
+            "{args:?}: {err}"
+        );
+        assert!(out.is_empty());
+    }
+}
+
+#[test]
+fn bad_models_and_squats_exit_2() {
+    let (code, _, err) = run(&["optimize", "--model", "nobody", "--height", "2"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("unknown model") && err.contains("gymnast"),
+        "{err}"
+    );
+    let (code, _, err) = run(&[
+        "optimize",
+        "--model",
+        "gymnast",
+        "--height",
+        "2",
+        "--max-squat",
+        "0.9",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--max-squat") && err.contains("admissible range"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["optimize", "--model", "gymnast_rich", "--height", "2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no segment \"torso\""), "{err}");
+}
+
+#[test]
+fn inverse_checks_the_state_file() {
+    let dir = std::env::temp_dir().join(format!("touchdown-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let coords = ["phi", "X_F", "Y_F"];
+    let obj = |names: &[&str], v: f64| {
+        names
+            .iter()
+            .map(|n| format!("\"{n}\": {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let write = |name: &str, q: &[&str]| {
+        let p = dir.join(name);
+        std::fs::write(
+            &p,
+            format!(
+                "{{\"q\": {{{}}}, \"qd\": {{{}}}, \"qdd\": {{{}}}}}",
+                obj(q, 0.0),
+                obj(&coords, 0.0),
+                obj(&coords, 2.0)
+            ),
+        )
+        .unwrap();
+        p.to_string_lossy().to_string()
+    };
+    let good = write("good.json", &coords);
+    let v = json(&[
+        "inverse",
+        "--model",
+        "single_rod",
+        "--state",
+        &good,
+        "--json",
+    ]);
+    let ry = v["unknowns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|u| u["name"] == "R_y")
+        .unwrap();
+    assert_eq!(ry["unit"], "N");
+    let want = 79.5 * (9.81 + 2.0);
+    assert!((ry["value"].as_f64().unwrap() - want).abs() < 1e-9 * want);
+    let missing = write("missing.json", &["phi", "X_F"]);
+    let (code, _, err) = run(&["inverse", "--model", "single_rod", "--state", &missing]);
+    assert_eq!(code, 2);
+    assert!(err.contains("missing coordinate \"Y_F\""), "{err}");
+    let extra = write("extra.json", &["phi", "X_F", "Y_F", "Z"]);
+    let (code, _, err) = run(&["inverse", "--model", "single_rod", "--state", &extra]);
+    assert_eq!(code, 2);
+    assert!(err.contains("extra coordinate \"Z\""), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn mat_and_optimize_and_models_speak_json() {
+    let v = json(&[
+        "mat",
+        "--height",
+        "5",
+        "--weight-kn",
+        "0.78",
+        "--stiffness-kn-per-m",
+        "32",
+        "--elastic-limit",
+        "0.12",
+        "--plastic",
+        "0.1",
+        "--json",
+    ]);
+    assert!((v["reaction_kn"].as_f64().unwrap() - 38.4).abs() < 0.04);
+    assert!(v["history"].as_array().unwrap().len() > 10);
+    let v = json(&["optimize", "--model", "gymnast", "--height", "2", "--json"]);
+    for k in [
+        "paper",
+        "physical",
+        "lower_bound_kn",
+        "moments",
+        "max_squat_m",
+    ] {
+        assert!(!v[k].is_null(), "optimize --json lacks {k}");
+    }
+    let v = json(&["models", "--json"]);
+    assert!(v
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|m| m["name"] == "gymnast_rich"));
+}
+
+#[test]
+fn paper_writes_the_report_and_documented_json_keys() {
+    let out = std::env::temp_dir().join(format!("touchdown-report-{}", std::process::id()));
+    let o = out.to_string_lossy().to_string();
+    let v = json(&["paper", "--out", &o, "--json"]);
+    let rows = v["table1"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        for k in [
+            "row",
+            "elastic_deformation_m",
+            "plastic_deformation_m",
+            "reaction_kn",
+        ] {
+            assert!(!r[k].is_null(), "table1 row lacks {k}");
+        }
+    }
+    let opt = v["optimum"].as_array().unwrap();
+    let hs: Vec<f64> = opt
+        .iter()
+        .map(|o| o["height_m"].as_f64().unwrap())
+        .collect();
+    assert_eq!(hs, [5.0, 2.0, 0.5]);
+    for o in opt {
+        for k in [
+            "paper_stationary_reaction_kn",
+            "paper_optimum_reaction_kn",
+            "optimum_reaction_kn",
+            "squat_depth_m",
+            "c1",
+            "c2",
+        ] {
+            assert!(o[k].is_number(), "optimum lacks {k}");
+            assert!(o["model"][k].is_number(), "optimum.model lacks {k}");
+        }
+    }
+    assert!(v["moments_knm"]["m4"].is_number());
+    for f in [
+        "report.md",
+        "report.json",
+        "mats_reaction.svg",
+        "mats_compression.svg",
+        "landing_reaction.svg",
+        "landing_stick.svg",
+        "peak_vs_height.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    // A failing run writes nothing.
+    let bad = std::env::temp_dir().join(format!("touchdown-bad-{}", std::process::id()));
+    let (code, _, _) = run(&[
+        "paper",
+        "--out",
+        &bad.to_string_lossy(),
+        "--model",
+        "single_rod",
+    ]);
+    assert_eq!(code, 2);
+    assert!(!bad.exists());
+}

@@ -1,0 +1,190 @@
+//! The optimal touchdown: the paper's three values through the corrected
+//! (23), the numeric solutions against the closed forms where these apply,
+//! and the constraints of the physical formulation.
+
+use touchdown::landing::{extremum, Body, Landing};
+use touchdown::optimize::{solve, Formulation, Problem};
+use touchdown::paper::{self, C_BAR, PRINTED_OPTIMUM};
+use touchdown::report::body_from_model;
+
+fn model_body() -> Body {
+    body_from_model(touchdown::models::find("gymnast").unwrap()).unwrap()
+}
+
+fn paper_body() -> Body {
+    let lim = model_body().limits;
+    paper::body(paper::fit_leg_length(lim).leg, lim)
+}
+
+#[test]
+fn corrected_23_with_the_fitted_shank_gives_the_printed_reactions() {
+    let b = paper_body();
+    assert!((b.thigh - 0.37).abs() < 0.01, "fitted L_S = {}", b.thigh);
+    for &(h, printed) in &PRINTED_OPTIMUM {
+        let r = paper::corrected_23(&b, h) / 1e3;
+        assert!(
+            (r / printed - 1.0).abs() < 0.005,
+            "h = {h}: {r} kN vs printed {printed} kN"
+        );
+    }
+}
+
+#[test]
+fn numeric_maximum_over_time_matches_eq_19_where_a0_is_positive() {
+    let b = paper_body();
+    for &(h, _) in &PRINTED_OPTIMUM {
+        let ys = paper::stationary_y2(&b, h);
+        for y2 in [ys, 0.8 * ys + 0.2 * b.max_squat(), b.max_squat()] {
+            let l = Landing::new(b, h, y2, -C_BAR[0], -C_BAR[1]);
+            assert!(l.a0() > 0.0);
+            let (_, numeric) = extremum(|t| l.reaction_y(t), 0.0, l.harmonic.t2, 1.0);
+            let closed = paper::reaction_19(&b, h, y2);
+            assert!(
+                (numeric / closed - 1.0).abs() < 1e-6,
+                "h = {h}, Y2 = {y2}: {numeric} vs (19) {closed}"
+            );
+        }
+    }
+}
+
+#[test]
+fn numeric_stationary_point_matches_the_corrected_closed_form() {
+    // Maximize the numeric max_t R_Y over Y2 (C = −C̄): the stationary point
+    // of (19) is a maximum, at Y2* = 2Sh/(hK − S), with the value (23).
+    let b = paper_body();
+    for &(h, _) in &PRINTED_OPTIMUM {
+        let peak = |y2: f64| {
+            let l = Landing::new(b, h, y2, -C_BAR[0], -C_BAR[1]);
+            extremum(|t| l.reaction_y(t), 0.0, l.harmonic.t2, 1.0).1
+        };
+        let ys = paper::stationary_y2(&b, h);
+        let (y, r) = extremum(peak, 0.5 * ys, 2.0 * ys, 1.0);
+        assert!(
+            (r / paper::corrected_23(&b, h) - 1.0).abs() < 1e-6,
+            "h = {h}: {r} vs (23) {}",
+            paper::corrected_23(&b, h)
+        );
+        assert!((y / ys - 1.0).abs() < 1e-3, "h = {h}: Y2 {y} vs Y2* {ys}");
+    }
+}
+
+#[test]
+fn physical_formulation_matches_its_closed_form_for_the_paper_body() {
+    // With A0 = M·A1 the peak is Mg + M g (2h + Y2)/Y2, smallest at Y2 = Ȳ2.
+    let b = paper_body();
+    let ymax = b.max_squat();
+    for &(h, _) in &PRINTED_OPTIMUM {
+        let o = solve(&Problem {
+            body: b,
+            height: h,
+            formulation: Formulation::Physical,
+            c_bar: C_BAR,
+            max_squat: ymax,
+        });
+        let w = b.mass * b.gravity;
+        let closed = w + w * (2.0 * h + ymax) / ymax;
+        assert!(
+            (o.peak / closed - 1.0).abs() < 1e-6,
+            "h = {h}: {} vs {closed}",
+            o.peak
+        );
+        assert!((o.y2 / ymax - 1.0).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn physical_optimum_satisfies_every_constraint() {
+    for b in [paper_body(), model_body()] {
+        let ymax = b.max_squat();
+        for &(h, _) in &PRINTED_OPTIMUM {
+            let o = solve(&Problem {
+                body: b,
+                height: h,
+                formulation: Formulation::Physical,
+                c_bar: C_BAR,
+                max_squat: ymax,
+            });
+            let w = b.mass * b.gravity;
+            let v1 = (2.0 * b.gravity * h).sqrt();
+            assert!(
+                (o.cm_velocity + v1).abs() < 1e-9 * v1,
+                "CM velocity {} vs −V1 {}",
+                o.cm_velocity,
+                -v1
+            );
+            assert!(
+                o.min_reaction >= -1e-6 * w,
+                "R_Y dips to {} N",
+                o.min_reaction
+            );
+            assert!(o.y2 <= ymax + 1e-12 && o.y2 > 0.0);
+            let l = o.landing;
+            for (i, c) in [o.c1, o.c2].into_iter().enumerate() {
+                assert!(
+                    c.abs() <= l.amplitude_limit(i) * (1.0 + 1e-9),
+                    "|C{}| = {} > {}",
+                    i + 1,
+                    c.abs(),
+                    l.amplitude_limit(i)
+                );
+            }
+            // The motion stays within the spec's angle limits (sampled).
+            for k in 1..=50 {
+                let s = l.state(l.harmonic.t2 * k as f64 / 50.0);
+                for i in 0..4 {
+                    let (lo, hi) = b.limits[i];
+                    assert!(
+                        s.q[i] >= lo - 1e-9 && s.q[i] <= hi + 1e-9,
+                        "φ{} = {} outside [{lo}, {hi}]",
+                        i + 1,
+                        s.q[i]
+                    );
+                }
+            }
+            // And it is no better than the constant-deceleration bound.
+            assert!(o.peak >= touchdown::optimize::lower_bound(&b, h, o.y2));
+        }
+    }
+}
+
+#[test]
+fn paper_formulation_is_degenerate_at_mg() {
+    let b = paper_body();
+    for &(h, _) in &PRINTED_OPTIMUM {
+        let o = solve(&Problem {
+            body: b,
+            height: h,
+            formulation: Formulation::Paper,
+            c_bar: C_BAR,
+            max_squat: b.max_squat(),
+        });
+        let w = b.mass * b.gravity;
+        assert!(
+            (o.peak / w - 1.0).abs() < 1e-6,
+            "h = {h}: {} vs Mg {w}",
+            o.peak
+        );
+        assert!(
+            o.cm_velocity.abs() < 1e-3,
+            "CM at rest at contact: {}",
+            o.cm_velocity
+        );
+    }
+}
+
+#[test]
+fn generated_reaction_along_the_landing_is_the_landing_reaction() {
+    let m = touchdown::models::find("gymnast").unwrap();
+    let b = model_body();
+    let l = Landing::new(b, 5.0, 0.5, 0.3, 0.2);
+    for k in 1..=20 {
+        let t = l.harmonic.t2 * k as f64 / 20.0;
+        let mo = touchdown::report::moments(m, &l, t, "test", 5.0);
+        let r = l.reaction_y(t) / 1e3;
+        assert!(
+            (mo.ry_kn - r).abs() < 1e-9 * r.abs().max(1.0),
+            "t = {t}: {} vs {r}",
+            mo.ry_kn
+        );
+    }
+}
