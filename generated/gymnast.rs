@@ -3,7 +3,7 @@
 //! Model `gymnast`: five-rod gymnast of the paper (foot, shank, thigh, torso+head, arms)
 //!
 //! Parameters: de Leva (1996) Table 4, male, masses scaled to 79.5 kg, reference lengths (stature 1.741 m); both sides combined
-#![allow(non_snake_case, clippy::all, clippy::pedantic)]
+#![allow(non_snake_case)]
 /// Model name (the spec's `model.name`).
 pub const NAME: &str = "gymnast";
 /// The spec this module was generated from.
@@ -105,13 +105,13 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
     0.248219790045,
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
-pub const OPERATIONS: usize = 156;
+pub const OPERATIONS: usize = 153;
 /// The unknowns [R_x, R_y, M_g, m2, m1, m3, m4] of the Lagrange equations (2) of `gymnast` from the state (q, q̇, q̈),
 /// by the closed-form solution printed in `generated/gymnast.md` (section "Closed-form unknowns").
 ///
 /// Units: q in [rad, rad, rad, rad, rad, m, m], q̇ per second, q̈ per second squared; results in [N, N, N·m, N·m, N·m, N·m, N·m].
 ///
-/// Cost after CSE: 156 operations (86 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+/// Cost after CSE: 153 operations (86 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
 #[inline]
 #[must_use]
 pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
@@ -163,13 +163,15 @@ pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N]
         + 7.71893347896 * t15 + t11 * 2.27771347482 + t12 * 0.248219790045;
     let R_y: f64 = 779.895 + qdd[6] * 79.5 - 18.871640744688 * t5 - t2 * 2.343103458024
         + 7.71893347896 * t14 + t8 * 2.27771347482 + t10 * 0.248219790045;
-    let t16: f64 = c3 * 0.434;
-    let t17: f64 = R_x * (c2 * 0.4222 + t16);
-    let t18: f64 = s3 * 0.434;
-    let t19: f64 = R_y * (s2 * 0.4222 + t18);
-    let M_g: f64 = e_phi5 + e_phi4 + e_phi3 - (e_phi1 + m2) - t17 - t19;
-    let m1: f64 = e_phi5 + e_phi3 + e_phi4 - t17 - t19 - M_g;
-    let m3: f64 = e_phi4 + e_phi5 - R_x * t16 - R_y * t18 - M_g;
+    let t16: f64 = e_phi4 + e_phi5;
+    let t17: f64 = e_phi3 + t16;
+    let t18: f64 = c3 * 0.434;
+    let t19: f64 = R_x * (c2 * 0.4222 + t18);
+    let t20: f64 = s3 * 0.434;
+    let t21: f64 = R_y * (s2 * 0.4222 + t20);
+    let M_g: f64 = t17 - m2 - e_phi1 - t19 - t21;
+    let m1: f64 = t17 - t19 - t21 - M_g;
+    let m3: f64 = t16 - R_x * t18 - R_y * t20 - M_g;
     let m4: f64 = e_phi5 - M_g;
     [R_x, R_y, M_g, m2, m1, m3, m4]
 }
@@ -216,13 +218,15 @@ pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32
         + t11 * 2.2777135 + t12 * 0.24821979;
     let R_y: f32 = 779.895 + qdd[6] * 79.5 - 18.871641 * t5 - t2 * 2.3431034
         + 7.7189336 * t14 + t8 * 2.2777135 + t10 * 0.24821979;
-    let t16: f32 = c3 * 0.434;
-    let t17: f32 = R_x * (c2 * 0.4222 + t16);
-    let t18: f32 = s3 * 0.434;
-    let t19: f32 = R_y * (s2 * 0.4222 + t18);
-    let M_g: f32 = e_phi5 + e_phi4 + e_phi3 - (e_phi1 + m2) - t17 - t19;
-    let m1: f32 = e_phi5 + e_phi3 + e_phi4 - t17 - t19 - M_g;
-    let m3: f32 = e_phi4 + e_phi5 - R_x * t16 - R_y * t18 - M_g;
+    let t16: f32 = e_phi4 + e_phi5;
+    let t17: f32 = e_phi3 + t16;
+    let t18: f32 = c3 * 0.434;
+    let t19: f32 = R_x * (c2 * 0.4222 + t18);
+    let t20: f32 = s3 * 0.434;
+    let t21: f32 = R_y * (s2 * 0.4222 + t20);
+    let M_g: f32 = t17 - m2 - e_phi1 - t19 - t21;
+    let m1: f32 = t17 - t19 - t21 - M_g;
+    let m3: f32 = t16 - R_x * t18 - R_y * t20 - M_g;
     let m4: f32 = e_phi5 - M_g;
     [R_x, R_y, M_g, m2, m1, m3, m4]
 }

@@ -3,7 +3,7 @@
 //! Model `gymnast_rich`: eight-segment gymnast (trunk, head, upper arm, forearm, hand, thigh, shank, foot)
 //!
 //! Parameters: de Leva (1996) Table 4, male, masses scaled to 79.5 kg, reference lengths (stature 1.741 m); both sides combined
-#![allow(non_snake_case, clippy::all, clippy::pedantic)]
+#![allow(non_snake_case)]
 /// Model name (the spec's `model.name`).
 pub const NAME: &str = "gymnast_rich";
 /// The spec this module was generated from.
@@ -207,13 +207,13 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
     0.248219790045,
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
-pub const OPERATIONS: usize = 267;
+pub const OPERATIONS: usize = 265;
 /// The unknowns [R_x, R_y, M_g, m_neck, m_shoulder, m_hip, m_elbow, m_knee, m_wrist, m_ankle] of the Lagrange equations (2) of `gymnast_rich` from the state (q, q̇, q̈),
 /// by the closed-form solution printed in `generated/gymnast_rich.md` (section "Closed-form unknowns").
 ///
 /// Units: q in [rad, rad, rad, rad, rad, rad, rad, rad, m, m], q̇ per second, q̈ per second squared; results in [N, N, N·m, N·m, N·m, N·m, N·m, N·m, N·m, N·m].
 ///
-/// Cost after CSE: 267 operations (146 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+/// Cost after CSE: 265 operations (146 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
 #[inline]
 #[must_use]
 pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
@@ -305,12 +305,13 @@ pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N]
     let t26: f64 = R_x * (c3 * 0.4222 + t25);
     let t27: f64 = s5 * 0.434;
     let t28: f64 = R_y * (s3 * 0.4222 + t27);
-    let M_g: f64 = e_phi_foot + e_phi_shank + e_phi_thigh
-        - (e_phi_upper_arm + e_phi_trunk + m_neck) - e_phi_forearm - m_wrist - t26 - t28;
-    let m_shoulder: f64 = m_wrist + e_phi_upper_arm + e_phi_forearm;
-    let m_hip: f64 = e_phi_foot + e_phi_thigh + e_phi_shank - t26 - t28 - M_g;
+    let M_g: f64 = e_phi_thigh + e_phi_shank + e_phi_foot - m_wrist - e_phi_forearm
+        - e_phi_upper_arm - m_neck - e_phi_trunk - t26 - t28;
     let m_elbow: f64 = e_phi_forearm + m_wrist;
-    let m_knee: f64 = e_phi_shank + e_phi_foot - R_x * t25 - R_y * t27 - M_g;
+    let m_shoulder: f64 = e_phi_upper_arm + m_elbow;
+    let t29: f64 = e_phi_shank + e_phi_foot;
+    let m_hip: f64 = e_phi_thigh + t29 - t26 - t28 - M_g;
+    let m_knee: f64 = t29 - R_x * t25 - R_y * t27 - M_g;
     let m_ankle: f64 = e_phi_foot - M_g;
     [R_x, R_y, M_g, m_neck, m_shoulder, m_hip, m_elbow, m_knee, m_wrist, m_ankle]
 }
@@ -396,12 +397,13 @@ pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32
     let t26: f32 = R_x * (c3 * 0.4222 + t25);
     let t27: f32 = s5 * 0.434;
     let t28: f32 = R_y * (s3 * 0.4222 + t27);
-    let M_g: f32 = e_phi_foot + e_phi_shank + e_phi_thigh
-        - (e_phi_upper_arm + e_phi_trunk + m_neck) - e_phi_forearm - m_wrist - t26 - t28;
-    let m_shoulder: f32 = m_wrist + e_phi_upper_arm + e_phi_forearm;
-    let m_hip: f32 = e_phi_foot + e_phi_thigh + e_phi_shank - t26 - t28 - M_g;
+    let M_g: f32 = e_phi_thigh + e_phi_shank + e_phi_foot - m_wrist - e_phi_forearm
+        - e_phi_upper_arm - m_neck - e_phi_trunk - t26 - t28;
     let m_elbow: f32 = e_phi_forearm + m_wrist;
-    let m_knee: f32 = e_phi_shank + e_phi_foot - R_x * t25 - R_y * t27 - M_g;
+    let m_shoulder: f32 = e_phi_upper_arm + m_elbow;
+    let t29: f32 = e_phi_shank + e_phi_foot;
+    let m_hip: f32 = e_phi_thigh + t29 - t26 - t28 - M_g;
+    let m_knee: f32 = t29 - R_x * t25 - R_y * t27 - M_g;
     let m_ankle: f32 = e_phi_foot - M_g;
     [R_x, R_y, M_g, m_neck, m_shoulder, m_hip, m_elbow, m_knee, m_wrist, m_ankle]
 }

@@ -3,7 +3,7 @@
 //! Model `single_rod`: straightened gymnast as one rod (paper, Fig. 1 and Table 1)
 //!
 //! Parameters: mass 79.5 kg (the paper's weight 0.78 kN at g = 9.81 m/s^2); stature 1.741 m (de Leva 1996 male reference); uniform rod: com L/2, inertia m L^2/12
-#![allow(non_snake_case, clippy::all, clippy::pedantic)]
+#![allow(non_snake_case)]
 /// Model name (the spec's `model.name`).
 pub const NAME: &str = "single_rod";
 /// The spec this module was generated from.

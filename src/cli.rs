@@ -351,8 +351,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
+/// q, q̇, q̈ in the model's coordinate order.
+pub type StateVectors = (Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// Parses a state file against the model's coordinates.
-pub fn parse_state(m: &Model, text: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), String> {
+pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, String> {
     let v: BTreeMap<String, BTreeMap<String, serde_json::Value>> = serde_json::from_str(text).map_err(|e| format!("not a state object: {e} (expected {{\"q\": {{…}}, \"qd\": {{…}}, \"qdd\": {{…}}}})"))?;
     for k in v.keys() {
         if !["q", "qd", "qdd"].contains(&k.as_str()) {

@@ -305,20 +305,54 @@ pub fn angle_from_cos(c: CosMotion, sign: f64) -> [f64; 3] {
 }
 
 /// The maximum (or, with `sign = −1`, the minimum) of `f` over [a, b]:
-/// 64 samples, then golden-section refinement around the best one.
+/// 32 samples, then golden-section refinement around the best one.
 /// Returns (argmax, max).
 pub fn extremum(f: impl Fn(f64) -> f64, a: f64, b: f64, sign: f64) -> (f64, f64) {
-    const N: usize = 64;
     let g = |t: f64| sign * f(t);
-    let h = (b - a) / N as f64;
-    let mut best = (a, g(a));
-    for i in 1..=N {
-        let t = if i == N { b } else { a + h * i as f64 };
-        let v = g(t);
-        if v > best.1 {
-            best = (t, v);
+    let mut samples = [(0.0, 0.0); SAMPLES + 1];
+    sample(&g, a, b, &mut samples);
+    let (t, v) = refine(&g, a, b, &samples);
+    (t, sign * v)
+}
+
+/// Both the maximum and the minimum of `f` over [a, b] from one set of
+/// samples: ((argmax, max), (argmin, min)).
+pub fn extrema(f: impl Fn(f64) -> f64, a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    let mut samples = [(0.0, 0.0); SAMPLES + 1];
+    sample(&f, a, b, &mut samples);
+    let max = refine(&f, a, b, &samples);
+    for s in samples.iter_mut() {
+        s.1 = -s.1;
+    }
+    let (t, v) = refine(&|t| -f(t), a, b, &samples);
+    (max, (t, -v))
+}
+
+const SAMPLES: usize = 32;
+
+fn sample(g: &impl Fn(f64) -> f64, a: f64, b: f64, out: &mut [(f64, f64); SAMPLES + 1]) {
+    let h = (b - a) / SAMPLES as f64;
+    for (i, o) in out.iter_mut().enumerate() {
+        let t = if i == SAMPLES { b } else { a + h * i as f64 };
+        *o = (t, g(t));
+    }
+}
+
+/// Golden-section search for the maximum of `g` on the two sample
+/// intervals around the best sample.
+fn refine(
+    g: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    samples: &[(f64, f64); SAMPLES + 1],
+) -> (f64, f64) {
+    let mut best = samples[0];
+    for &s in &samples[1..] {
+        if s.1 > best.1 {
+            best = s;
         }
     }
+    let h = (b - a) / SAMPLES as f64;
     let (mut lo, mut hi) = ((best.0 - h).max(a), (best.0 + h).min(b));
     let r = 0.5 * (sqrt(5.0) - 1.0);
     let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
@@ -337,7 +371,7 @@ pub fn extremum(f: impl Fn(f64) -> f64, a: f64, b: f64, sign: f64) -> (f64, f64)
             x2 = lo + r * (hi - lo);
             f2 = g(x2);
         }
-        if hi - lo <= 1e-12 * (1.0 + hi.abs()) {
+        if hi - lo <= 1e-10 * (b - a) {
             break;
         }
     }
@@ -346,5 +380,5 @@ pub fn extremum(f: impl Fn(f64) -> f64, a: f64, b: f64, sign: f64) -> (f64, f64)
             best = (t, v);
         }
     }
-    (best.0, sign * best.1)
+    best
 }

@@ -6,6 +6,9 @@
 //! registry's [`Model`] gives the runtime name-based access to every
 //! model's constants and evaluators.
 
+/// A slice-based evaluator: (q, q̇, q̈, out) → whether the lengths fit.
+type Evaluator = fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool;
+
 /// A generated model, for the runtime: constants and evaluators.
 #[derive(Clone, Copy)]
 pub struct Model {
@@ -31,8 +34,8 @@ pub struct Model {
     pub gravity: f64,
     pub mass_coefficients: &'static [f64],
     pub operations: usize,
-    inverse: fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool,
-    residuals: fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool,
+    inverse: Evaluator,
+    residuals: Evaluator,
 }
 
 /// A state or output slice whose length is not the model's `N`.

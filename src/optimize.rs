@@ -11,10 +11,10 @@
 //!   their cosine range), with Y2 ≤ Ȳ2 from the leg limits.
 //!
 //! Both are solved numerically: the inner maximum over t by sampling and
-//! golden-section refinement, the outer minimum by a multi-start compass
-//! (pattern) search on the box, with the constraints as exact penalties.
+//! golden-section refinement, the outer minimum by a compass (pattern)
+//! search on the box from the best point of a coarse grid, with the constraints as exact penalties.
 
-use crate::landing::{extremum, Body, Landing};
+use crate::landing::{extrema, extremum, Body, Landing};
 use crate::math::sqrt;
 
 /// Which problem to solve.
@@ -93,12 +93,11 @@ impl Eval<'_> {
         let (y2, c1, c2) = self.point(x);
         let l = Landing::new(self.p.body, self.p.height, y2, c1, c2);
         let t2 = l.harmonic.t2;
-        let (_, peak) = extremum(|t| l.reaction_y(t), 0.0, t2, 1.0);
         if self.p.formulation == Formulation::Paper {
-            return peak;
+            return extremum(|t| l.reaction_y(t), 0.0, t2, 1.0).1;
         }
         let w = self.p.body.mass * self.p.body.gravity;
-        let (_, low) = extremum(|t| l.reaction_y(t), 0.0, t2, -1.0);
+        let ((_, peak), (_, low)) = extrema(|t| l.reaction_y(t), 0.0, t2);
         let over = (c2.abs() - l.amplitude_limit(1)).max(0.0);
         // Exact penalties; a tiny tie-break picks the least torso/arm motion
         // among equal peaks.
@@ -119,33 +118,23 @@ pub fn solve(p: &Problem) -> Optimum {
     };
     // Coarse grid for the starts.
     const G: usize = 4;
-    let mut starts: [([f64; 3], f64); 2] = [([0.0; 3], f64::INFINITY); 2];
+    let mut start: ([f64; 3], f64) = ([0.0; 3], f64::INFINITY);
     for i in 0..G {
         for j in 0..G {
             for k in 0..(if dims == 3 { G } else { 1 }) {
                 let f = |a: usize, d: usize| lo[d] + (hi[d] - lo[d]) * (a as f64 + 0.5) / G as f64;
                 let x = [f(i, 0), f(j, 1), if dims == 3 { f(k, 2) } else { 0.0 }];
                 let v = ev.objective(&x);
-                if v < starts[1].1 {
-                    starts[1] = (x, v);
-                    if starts[1].1 < starts[0].1 {
-                        starts.swap(0, 1);
-                    }
+                if v < start.1 {
+                    start = (x, v);
                 }
             }
         }
     }
-    let mut best = starts[0];
-    for (x0, f0) in starts {
-        let r = compass(&mut ev, x0, f0, &lo, &hi, dims);
-        if r.1 < best.1 {
-            best = r;
-        }
-    }
+    let best = compass(&mut ev, start.0, start.1, &lo, &hi, dims);
     let (y2, c1, c2) = ev.point(&best.0);
     let l = Landing::new(p.body, p.height, y2, c1, c2);
-    let (t_peak, peak) = extremum(|t| l.reaction_y(t), 0.0, l.harmonic.t2, 1.0);
-    let (_, min_reaction) = extremum(|t| l.reaction_y(t), 0.0, l.harmonic.t2, -1.0);
+    let ((t_peak, peak), (_, min_reaction)) = extrema(|t| l.reaction_y(t), 0.0, l.harmonic.t2);
     Optimum {
         landing: l,
         y2,

@@ -8,6 +8,8 @@ use crate::models::Model;
 use crate::optimize::{lower_bound, solve, Formulation, Optimum, Problem};
 use crate::paper::{self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_OPTIMUM, TABLE1};
 use crate::svg::{line_plot, stick_figures, Series};
+#[allow(unused_imports)]
+use core::ops::{Div, Mul};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
@@ -706,7 +708,7 @@ fn plots(
     ));
     // Stick figure of the model's physical optimum at h = 5 m.
     let l = mii5.landing;
-    let frames: Vec<(String, Vec<[(f64, f64); 2]>)> = (0..5)
+    let frames: Vec<crate::svg::Frame> = (0..5)
         .map(|k| {
             let t = l.harmonic.t2 * k as f64 / 4.0;
             let s = l.state(t.max(1e-9));

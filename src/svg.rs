@@ -156,7 +156,12 @@ pub fn line_plot(title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> 
 
 /// Stick figures side by side: each frame is a list of segments (x, y) in
 /// metres, drawn at one scale, with a caption.
-pub fn stick_figures(title: &str, frames: &[(String, Vec<[(f64, f64); 2]>)]) -> String {
+/// A segment from one end to the other, (x, y) in metres.
+pub type Line = [(f64, f64); 2];
+/// A caption and the segments of one stick figure.
+pub type Frame = (String, Vec<Line>);
+
+pub fn stick_figures(title: &str, frames: &[Frame]) -> String {
     let width = 180.0 * frames.len().max(1) as f64;
     let height = 360.0;
     let scale = 160.0; // px per m

@@ -14,6 +14,8 @@
 
 use crate::rational::Rational;
 use crate::units::Dim;
+#[allow(unused_imports)]
+use core::ops::{Div, Mul};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -235,7 +237,7 @@ impl Poly {
                 push_reduced(&mut terms, m, c);
             }
         }
-        terms.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        terms.sort_unstable_by_key(|a| a.0);
         let mut out: Vec<(Mono, Rational)> = Vec::with_capacity(terms.len());
         for (m, c) in terms {
             match out.last_mut() {

@@ -8,6 +8,8 @@ use crate::codegen::CodeStats;
 use crate::mechanics::{kappa, Equations};
 use crate::rational::Rational;
 use crate::spec::Direction;
+#[allow(unused_imports)]
+use core::ops::{Div, Mul};
 use std::fmt::Write;
 
 const GREEK: &[&str] = &[

@@ -410,7 +410,11 @@ fn inverse_function(eq: &Equations) -> Function {
     let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
     for step in &eq.solution {
         let mut acc: Option<Signed> = None;
-        for &(q, w) in &step.weights {
+        // Leaves first (children have larger indices), so that the subtree
+        // sums of nested rows are the same nodes and are computed once.
+        let mut weights = step.weights.clone();
+        weights.sort_by_key(|w| std::cmp::Reverse(w.0));
+        for &(q, w) in &weights {
             let x = Signed(e[q], w < 0);
             acc = Some(match acc {
                 None => x,
@@ -527,7 +531,7 @@ impl Function {
             }
         }
         let (sc, sn, cs) = match ty {
-            Float::F64 => (quote!(libm::sincos), quote!(libm::sin), quote!(libm::cos)),
+            Float::F64 => (quote!(libm::sincos), quote!(), quote!()),
             Float::F32 => (
                 quote!(libm::sincosf),
                 quote!(libm::sinf),
@@ -537,10 +541,12 @@ impl Function {
         for (&j, &(s, c)) in &trig {
             let (si, ci) = (format_ident!("s{}", j), format_ident!("c{}", j));
             let jl = Literal::usize_unsuffixed(j);
-            stmts.push(match (s, c) {
-                (true, true) => quote!(let (#si, #ci) = #sc(q[#jl]);),
-                (true, false) => quote!(let #si = #sn(q[#jl]);),
-                _ => quote!(let #ci = #cs(q[#jl]);),
+            stmts.push(match (s, c, ty) {
+                (true, true, _) => quote!(let (#si, #ci) = #sc(q[#jl]);),
+                (true, false, Float::F32) => quote!(let #si = #sn(q[#jl]);),
+                (false, _, Float::F32) => quote!(let #ci = #cs(q[#jl]);),
+                (true, false, Float::F64) => quote!(let (#si, _) = #sc(q[#jl]);),
+                (false, _, Float::F64) => quote!(let (_, #ci) = #sc(q[#jl]);),
             });
         }
         let mut tmp = 0usize;
@@ -660,6 +666,12 @@ fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
     quote!([#(#v),*])
 }
 
+/// The operation counts of the generated inverse dynamics: the whole
+/// code-generation pipeline up to and including CSE, without emitting text.
+pub fn code_stats(eq: &Equations) -> CodeStats {
+    inverse_function(eq).stats()
+}
+
 /// The generated module for one model, formatted, with its header.
 pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let m = &eq.model;
@@ -774,7 +786,7 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         #![doc = #title]
         #![doc = ""]
         #![doc = #source]
-        #![allow(non_snake_case, clippy::all, clippy::pedantic)]
+        #![allow(non_snake_case)]
 
         /// Model name (the spec's `model.name`).
         pub const NAME: &str = #name;

@@ -25,7 +25,7 @@ mod units;
 
 pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
-pub use codegen::{emit_rust, CodeStats};
+pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use generate::{
     ensure_file_contents, generate, generate_dir, render, render_dir, Check, GenerateError,
     Generated,

@@ -10,6 +10,8 @@ use crate::algebra::{Kind, Names, Poly, Var};
 use crate::rational::Rational;
 use crate::spec::{Direction, Model};
 use crate::units::Dim;
+#[allow(unused_imports)]
+use core::ops::{Div, Mul};
 use std::fmt;
 
 /// A named model parameter with its exact value.

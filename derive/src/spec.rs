@@ -533,14 +533,13 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             order.push(i);
             frontier.extend((0..n).filter(|&c| parent[c] == Some(Some(i))));
         }
-        for i in 0..n {
-            if !placed[i] {
+        if let Some(i) = placed.iter().position(|p| !p) {
+            {
                 let s = raw.segment[i].get_ref();
                 cx.err(
                     s.parent.span(),
                     format!("segment \"{}\": the parent chain is a cycle and never reaches the base point", s.name.get_ref()),
                 );
-                break;
             }
         }
     }

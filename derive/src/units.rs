@@ -7,6 +7,7 @@
 
 use crate::rational::Rational;
 use core::fmt;
+use core::ops::Mul;
 
 /// The dimension kg^`m` · m^`l` · s^`t`.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default, PartialOrd, Ord)]
@@ -27,20 +28,6 @@ impl Dim {
     pub const INERTIA: Dim = Dim { m: 1, l: 2, t: 0 };
     pub const MASS_LENGTH: Dim = Dim { m: 1, l: 1, t: 0 };
 
-    pub fn mul(self, o: Dim) -> Dim {
-        Dim {
-            m: self.m + o.m,
-            l: self.l + o.l,
-            t: self.t + o.t,
-        }
-    }
-    pub fn div(self, o: Dim) -> Dim {
-        Dim {
-            m: self.m - o.m,
-            l: self.l - o.l,
-            t: self.t - o.t,
-        }
-    }
     pub fn pow(self, e: i8) -> Dim {
         Dim {
             m: self.m * e,
@@ -81,6 +68,28 @@ impl Dim {
             n
         } else {
             format!("{n}/{}", den.join("·"))
+        }
+    }
+}
+
+impl core::ops::Mul for Dim {
+    type Output = Dim;
+    fn mul(self, o: Dim) -> Dim {
+        Dim {
+            m: self.m + o.m,
+            l: self.l + o.l,
+            t: self.t + o.t,
+        }
+    }
+}
+
+impl core::ops::Div for Dim {
+    type Output = Dim;
+    fn div(self, o: Dim) -> Dim {
+        Dim {
+            m: self.m - o.m,
+            l: self.l - o.l,
+            t: self.t - o.t,
         }
     }
 }
@@ -242,7 +251,7 @@ fn parse_unit(unit: &str) -> Result<(Dim, bool), String> {
     let mut dim = Dim::NONE;
     let mut degrees = false;
     let mut sign: i8 = 1;
-    let normalized = unit.replace('·', "*").replace(' ', "*");
+    let normalized = unit.replace(['·', ' '], "*");
     let mut rest = normalized.as_str();
     while !rest.is_empty() {
         let end = rest.find(['*', '/']).unwrap_or(rest.len());

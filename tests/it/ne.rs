@@ -23,6 +23,33 @@ pub struct Body {
     pub contact_segment: usize,
     pub contact_at: f64,
     pub g: f64,
+    /// For each segment, whether each segment lies in its subtree.
+    pub in_subtree: Vec<Vec<bool>>,
+}
+
+/// Buffers for one evaluation, allocated once.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    pub prox: Vec<[Vector2<f64>; 3]>,
+    pub cm: Vec<[Vector2<f64>; 3]>,
+    pub units: Vec<[Vector2<f64>; 3]>,
+    pub force: Vec<Vector2<f64>>,
+    pub spin: Vec<f64>,
+    pub contact: Vector2<f64>,
+}
+
+impl Workspace {
+    pub fn new(n: usize) -> Workspace {
+        let z = [Vector2::zeros(); 3];
+        Workspace {
+            prox: vec![z; n],
+            cm: vec![z; n],
+            units: vec![z; n],
+            force: vec![Vector2::zeros(); n],
+            spin: vec![0.0; n],
+            contact: Vector2::zeros(),
+        }
+    }
 }
 
 impl Body {
@@ -59,6 +86,22 @@ impl Body {
             contact_segment: m.contacts[0].segment,
             contact_at: m.contacts[0].at.to_f64(),
             g: m.gravity.to_f64(),
+            in_subtree: (0..n)
+                .map(|k| {
+                    (0..n)
+                        .map(|i| {
+                            let mut j = Some(i);
+                            while let Some(x) = j {
+                                if x == k {
+                                    return true;
+                                }
+                                j = m.segments[x].parent;
+                            }
+                            false
+                        })
+                        .collect()
+                })
+                .collect(),
         }
     }
 
@@ -77,16 +120,13 @@ impl Body {
         ]
     }
 
-    /// Proximal joints and centres of mass: positions, velocities and
-    /// accelerations, and the contact point's position.
-    pub fn kinematics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Kin {
+    /// Proximal joints, centres of mass and unit vectors (position,
+    /// velocity, acceleration) and the contact point, into `w`.
+    pub fn kinematics(&self, w: &mut Workspace, q: &[f64], qd: &[f64], qdd: &[f64]) {
         let n = self.n;
-        let mut prox = vec![[Vector2::zeros(); 3]; n];
-        let mut cm = vec![[Vector2::zeros(); 3]; n];
-        let mut units = vec![[Vector2::zeros(); 3]; n];
         for i in 0..n {
-            units[i] = self.unit(i, q[i], qd[i], qdd[i]);
-            prox[i] = match self.parent[i] {
+            w.units[i] = self.unit(i, q[i], qd[i], qdd[i]);
+            w.prox[i] = match self.parent[i] {
                 None => [
                     Vector2::new(q[n], q[n + 1]),
                     Vector2::new(qd[n], qd[n + 1]),
@@ -94,99 +134,102 @@ impl Body {
                 ],
                 Some(p) => {
                     let a = self.attach[i];
-                    [0, 1, 2].map(|k| prox[p][k] + units[p][k] * a)
+                    [0, 1, 2].map(|k| w.prox[p][k] + w.units[p][k] * a)
                 }
             };
-            cm[i] = [0, 1, 2].map(|k| prox[i][k] + units[i][k] * self.com[i]);
+            w.cm[i] = [0, 1, 2].map(|k| w.prox[i][k] + w.units[i][k] * self.com[i]);
         }
         let s = self.contact_segment;
-        let contact = prox[s][0] + units[s][0] * self.contact_at;
-        Kin { prox, cm, contact }
+        w.contact = w.prox[s][0] + w.units[s][0] * self.contact_at;
     }
 
-    /// T + V from the kinematics [J].
-    pub fn energy(&self, q: &[f64], qd: &[f64]) -> f64 {
-        let zero = vec![0.0; q.len()];
-        let k = self.kinematics(q, qd, &zero);
-        (0..self.n)
+    /// T and V from the kinematics [J].
+    fn energies(&self, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        let mut w = Workspace::new(self.n);
+        self.kinematics(&mut w, q, qd, &vec![0.0; q.len()]);
+        let t = (0..self.n)
             .map(|i| {
-                0.5 * self.mass[i] * k.cm[i][1].norm_squared()
+                0.5 * self.mass[i] * w.cm[i][1].norm_squared()
                     + 0.5 * self.inertia[i] * qd[i] * qd[i]
-                    + self.mass[i] * self.g * k.cm[i][0].y
             })
-            .sum()
+            .sum();
+        let v = (0..self.n)
+            .map(|i| self.mass[i] * self.g * w.cm[i][0].y)
+            .sum();
+        (t, v)
+    }
+
+    /// T + V [J].
+    pub fn energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        let (t, v) = self.energies(q, qd);
+        t + v
     }
 
     /// The Lagrangian L = T − V [J].
     pub fn lagrangian(&self, q: &[f64], qd: &[f64]) -> f64 {
-        let zero = vec![0.0; q.len()];
-        let k = self.kinematics(q, qd, &zero);
-        (0..self.n)
-            .map(|i| {
-                0.5 * self.mass[i] * k.cm[i][1].norm_squared()
-                    + 0.5 * self.inertia[i] * qd[i] * qd[i]
-                    - self.mass[i] * self.g * k.cm[i][0].y
-            })
-            .sum()
-    }
-
-    fn subtree(&self, k: usize) -> Vec<usize> {
-        (0..self.n)
-            .filter(|&i| {
-                let mut j = Some(i);
-                while let Some(x) = j {
-                    if x == k {
-                        return true;
-                    }
-                    j = self.parent[x];
-                }
-                false
-            })
-            .collect()
+        let (t, v) = self.energies(q, qd);
+        t - v
     }
 
     /// Unknowns in the generated order: R_x, R_y, M_g, then the joint
     /// moments in segment order (each: the moment the parent exerts on the
     /// segment, positive in the sense of increasing φ).
     pub fn inverse(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
-        let k = self.kinematics(q, qd, qdd);
+        let mut w = Workspace::new(self.n);
+        let mut out = vec![0.0; self.n + 2];
+        self.inverse_into(&mut w, q, qd, qdd, &mut out);
+        out
+    }
+
+    /// [`Body::inverse`] without allocation: the forces each segment needs
+    /// (m(a + g)), the ground reaction as their sum, the ground moment from
+    /// the whole body's moment balance about the contact point, and each
+    /// joint moment from the moment balance of its subtree about the joint.
+    pub fn inverse_into(
+        &self,
+        w: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) {
+        self.kinematics(w, q, qd, qdd);
         let n = self.n;
-        let kappa = |i: usize| -self.sigma[i];
         let gy = Vector2::new(0.0, self.g);
-        let f: Vec<Vector2<f64>> = (0..n).map(|i| (k.cm[i][2] + gy) * self.mass[i]).collect();
-        let spin: Vec<f64> = (0..n)
-            .map(|i| self.inertia[i] * kappa(i) * qdd[i])
-            .collect();
-        let r: Vector2<f64> = f.iter().sum();
+        let mut r = Vector2::zeros();
+        for i in 0..n {
+            w.force[i] = (w.cm[i][2] + gy) * self.mass[i];
+            w.spin[i] = self.inertia[i] * -self.sigma[i] * qdd[i];
+            r += w.force[i];
+        }
         // Physical (counter-clockwise) ground moment about the contact point.
-        let mg: f64 = (0..n)
-            .map(|i| Self::cross(k.cm[i][0] - k.contact, f[i]) + spin[i])
-            .sum();
+        let mut mg = 0.0;
+        for i in 0..n {
+            mg += Self::cross(w.cm[i][0] - w.contact, w.force[i]) + w.spin[i];
+        }
         let s = self.contact_segment;
-        let mut out = vec![r.x, r.y, kappa(s) * mg];
+        out[0] = r.x;
+        out[1] = r.y;
+        out[2] = -self.sigma[s] * mg;
+        let mut k = 3;
         for j in 0..n {
             if !self.has_joint[j] {
                 continue;
             }
-            let p = k.prox[j][0];
-            let sub = self.subtree(j);
-            let mut tau: f64 = sub
-                .iter()
-                .map(|&i| Self::cross(k.cm[i][0] - p, f[i]) + spin[i])
-                .sum();
-            if sub.contains(&s) {
-                tau -= Self::cross(k.contact - p, r) + mg;
+            let p = w.prox[j][0];
+            let mut tau = 0.0;
+            for i in 0..n {
+                if self.in_subtree[j][i] {
+                    tau += Self::cross(w.cm[i][0] - p, w.force[i]) + w.spin[i];
+                }
             }
-            out.push(kappa(j) * tau);
+            if self.in_subtree[j][s] {
+                tau -= Self::cross(w.contact - p, r) + mg;
+            }
+            out[k] = -self.sigma[j] * tau;
+            k += 1;
         }
-        out
     }
-}
-
-pub struct Kin {
-    pub prox: Vec<[Vector2<f64>; 3]>,
-    pub cm: Vec<[Vector2<f64>; 3]>,
-    pub contact: Vector2<f64>,
 }
 
 /// A small deterministic generator (xorshift64*), so the tests need no crate.
@@ -210,7 +253,7 @@ impl Rng {
         let q = (0..nq)
             .map(|i| {
                 if i < n_seg {
-                    self.range(-3.14159, 3.14159)
+                    self.range(-std::f64::consts::PI, std::f64::consts::PI)
                 } else {
                     self.range(-1.0, 1.0)
                 }
