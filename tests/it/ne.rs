@@ -3,7 +3,7 @@
 //! expressions. Shared by the tests and the benchmark (as the generic
 //! runtime baseline).
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use nalgebra::Vector2;
 use touchdown_derive::{Direction, Model};
