@@ -167,6 +167,10 @@ pub struct MomentsOut {
     pub rx_kn: f64,
     pub ry_kn: f64,
     pub ground_moment_knm: f64,
+    /// Centre of pressure ahead of the contact point, M_g / R_y [m]; the
+    /// foot reaches from 0 to `foot_length_m`.
+    pub centre_of_pressure_m: f64,
+    pub foot_length_m: f64,
     pub printed_rx_kn: f64,
     pub joints: Vec<JointMoment>,
     pub m1: f64,
@@ -302,6 +306,8 @@ pub fn moments(
         rx_kn: at("R_x") / 1e3,
         ry_kn: at("R_y") / 1e3,
         ground_moment_knm: at("M_g") / 1e3,
+        centre_of_pressure_m: at("M_g") / at("R_y"),
+        foot_length_m: model.segment("foot").map_or(f64::NAN, |i| model.length[i]),
         printed_rx_kn: paper::PRINTED_RX_KN,
         joints,
         m1: vals[0],
@@ -837,8 +843,8 @@ impl PaperReport {
             .unwrap();
             writeln!(
                 w,
-                "  R_x = {:.3} kN (printed {:.2} kN), R_y = {:.3} kN, ground moment {:.3} kN·m",
-                mo.rx_kn, mo.printed_rx_kn, mo.ry_kn, mo.ground_moment_knm
+                "  R_x = {:.3} kN (printed {:.2} kN), R_y = {:.3} kN, ground moment {:.3} kN·m, centre of pressure {:.3} m ahead of the ankle (foot {:.3} m)",
+                mo.rx_kn, mo.printed_rx_kn, mo.ry_kn, mo.ground_moment_knm, mo.centre_of_pressure_m, mo.foot_length_m
             )
             .unwrap();
             for j in &mo.joints {
@@ -925,7 +931,7 @@ impl PaperReport {
                 mo.solution, mo.model
             )
             .unwrap();
-            writeln!(w, "t = {:.4} s, Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}. R_x = {:.3} kN (printed {} kN), R_y = {:.3} kN, ground moment {:.3} kN·m.\n", mo.time_s, mo.squat_depth_m, mo.c1, mo.c2, mo.rx_kn, mo.printed_rx_kn, mo.ry_kn, mo.ground_moment_knm).unwrap();
+            writeln!(w, "t = {:.4} s, Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}. R_x = {:.3} kN (printed {} kN), R_y = {:.3} kN, ground moment {:.3} kN·m: the centre of pressure lies {:.3} m ahead of the ankle, the foot is {:.3} m long{}.\n", mo.time_s, mo.squat_depth_m, mo.c1, mo.c2, mo.rx_kn, mo.printed_rx_kn, mo.ry_kn, mo.ground_moment_knm, mo.centre_of_pressure_m, mo.foot_length_m, if mo.centre_of_pressure_m > mo.foot_length_m || mo.centre_of_pressure_m < 0.0 { " (outside the foot: the feet would tip; the kinematics does not constrain the centre of pressure)" } else { "" }).unwrap();
             writeln!(w, "| joint | moment | total [kN·m] | per side [kN·m] | printed [kN·m] |\n|---|---|---|---|---|").unwrap();
             for j in &mo.joints {
                 writeln!(
@@ -941,7 +947,7 @@ impl PaperReport {
             }
             writeln!(w).unwrap();
         }
-        writeln!(w, "Moment convention: the moment the parent segment exerts on the child, positive in the sense of increasing φ of the child (see generated/gymnast.md).\n").unwrap();
+        writeln!(w, "Moment convention: the moment the parent segment exerts on the child, positive in the sense of increasing φ of the child (see generated/gymnast.md). At the paper's optimum the torso and arms (C < 0) pass the vertical at t2 with zero angular acceleration, so the hip and shoulder moments vanish there; all the load is in the knee and ankle.\n").unwrap();
         writeln!(w, "## Discrepancies with the paper\n\n| equation | printed | ours | evidence |\n|---|---|---|---|").unwrap();
         for d in &self.discrepancies {
             writeln!(

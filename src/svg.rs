@@ -162,9 +162,9 @@ pub type Line = [(f64, f64); 2];
 pub type Frame = (String, Vec<Line>);
 
 pub fn stick_figures(title: &str, frames: &[Frame]) -> String {
-    let width = 180.0 * frames.len().max(1) as f64;
+    let width = 200.0 * frames.len().max(1) as f64;
     let height = 360.0;
-    let scale = 160.0; // px per m
+    let scale = 120.0; // px per m
     let mut o = String::new();
     writeln!(o, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">"#).unwrap();
     writeln!(
@@ -180,7 +180,7 @@ pub fn stick_figures(title: &str, frames: &[Frame]) -> String {
     )
     .unwrap();
     for (k, (caption, segs)) in frames.iter().enumerate() {
-        let ox = 180.0 * k as f64 + 70.0;
+        let ox = 200.0 * k as f64 + 70.0;
         let oy = height - 40.0;
         writeln!(
             o,
