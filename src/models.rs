@@ -94,6 +94,22 @@ impl Model {
     }
 }
 
+/// A generated `fn(&[f64; N], …) -> [f64; N]` as an [`Evaluator`].
+macro_rules! slice_fn {
+    ($f:path, $n:expr) => {
+        |q, qd, qdd, out| {
+            let (Ok(q), Ok(qd), Ok(qdd)) = (q.try_into(), qd.try_into(), qdd.try_into()) else {
+                return false;
+            };
+            let Some(out) = out.get_mut(..$n) else {
+                return false;
+            };
+            out.copy_from_slice(&$f(q, qd, qdd));
+            true
+        }
+    };
+}
+
 macro_rules! registry {
     ($($m:ident,)*) => {
         /// Every generated model, sorted by spec file name.
@@ -120,18 +136,8 @@ macro_rules! registry {
             gravity: $m::GRAVITY,
             mass_coefficients: &$m::MASS_COEFFICIENTS,
             operations: $m::OPERATIONS,
-            inverse: |q, qd, qdd, out| {
-                let (Ok(q), Ok(qd), Ok(qdd)) = (q.try_into(), qd.try_into(), qdd.try_into()) else { return false };
-                let Some(out) = out.get_mut(..$m::N) else { return false };
-                out.copy_from_slice(&$m::inverse_dynamics(q, qd, qdd));
-                true
-            },
-            residuals: |q, qd, qdd, out| {
-                let (Ok(q), Ok(qd), Ok(qdd)) = (q.try_into(), qd.try_into(), qdd.try_into()) else { return false };
-                let Some(out) = out.get_mut(..$m::N) else { return false };
-                out.copy_from_slice(&$m::residuals(q, qd, qdd));
-                true
-            },
+            inverse: slice_fn!($m::inverse_dynamics, $m::N),
+            residuals: slice_fn!($m::residuals, $m::N),
         },)*];
     };
 }

@@ -131,6 +131,45 @@ fn num(r: Rational) -> String {
     }
 }
 
+/// A Lagrange left side split as M(q)·q̈ + h(q, q̇) + G(q).
+struct Split {
+    mass: Vec<Poly>,
+    velocity: Poly,
+    gravity: Poly,
+}
+
+fn split_lhs(lhs: &Poly, nq: usize) -> Split {
+    let mass: Vec<Poly> = (0..nq).map(|k| lhs.coefficient(Var::acc(k))).collect();
+    let groups = lhs.collect(|v| matches!(v.kind(), Kind::Vel | Kind::Acc));
+    let mut velocity = Vec::new();
+    let mut gravity = Poly::zero();
+    for (m, c) in groups {
+        if m.factors().is_empty() {
+            gravity = c;
+        } else if m.factors().iter().all(|f| f.0.kind() == Kind::Vel) {
+            velocity.push(c.mul(&Poly::from_terms(vec![(m, Rational::ONE)])));
+        }
+    }
+    let split = Split {
+        mass,
+        velocity: Poly::sum(velocity.iter()),
+        gravity,
+    };
+    // The split is exact: it rebuilds the left side.
+    let rebuilt = split
+        .mass
+        .iter()
+        .enumerate()
+        .fold(split.velocity.add(&split.gravity), |a, (k, m)| {
+            a.add(&m.mul_var(Var::acc(k)))
+        });
+    assert_eq!(
+        &rebuilt, lhs,
+        "M·q̈ + h + G does not rebuild the Lagrange left side"
+    );
+    split
+}
+
 /// The audit document of one derivation.
 pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
     let m = &eq.model;
@@ -294,6 +333,34 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
             w,
             &format!("Q_{{{q}}}"),
             &latex(eq, &l.force, 4),
+            &unit_tex(&fu),
+        );
+        // The same left side as M(q)·q̈ + h(q, q̇) + G(q).
+        let split = split_lhs(&l.lhs, sy.coords.len());
+        writeln!(w, "In the form $\\sum_k M_{{{q},k}}\\,\\ddot q_k + h_{{{q}}}(q, \\dot q) + G_{{{q}}}(q) = Q_{{{q}}}$:\n").unwrap();
+        for (k, m) in split.mass.iter().enumerate() {
+            if m.is_zero() {
+                continue;
+            }
+            let qk = latex_name(&sy.coords[k].name);
+            let unit = sy.force_dim(l.coord).div(sy.dim(Var::acc(k))).unit_name();
+            block(
+                w,
+                &format!("M_{{{q},{qk}}}"),
+                &latex(eq, m, 6),
+                &unit_tex(&unit),
+            );
+        }
+        block(
+            w,
+            &format!("h_{{{q}}}"),
+            &latex(eq, &split.velocity, 4),
+            &unit_tex(&fu),
+        );
+        block(
+            w,
+            &format!("G_{{{q}}}"),
+            &latex(eq, &split.gravity, 4),
             &unit_tex(&fu),
         );
     }
