@@ -324,7 +324,6 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     let pb = paper::body(fit.leg, mb.limits);
     let pmax = pb.max_squat();
     let mmax = mb.max_squat();
-    let w = pb.mass * pb.gravity;
 
     let mut table1 = Vec::new();
     let mut mats = Vec::new();
@@ -430,7 +429,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         discrepancies,
         plots: Vec::new(),
     };
-    rep.plots = plots(model, &pb, &mb, pmax, mmax, &mats, &landings, &mii5, w);
+    rep.plots = plots(model, &pb, &mb, pmax, mmax, &mats, &landings, &mii5);
     Ok(rep)
 }
 
@@ -611,7 +610,6 @@ fn plots(
     mats: &[(&str, MatResponse)],
     landings: &[(f64, Landing, Optimum)],
     mii5: &Optimum,
-    w: f64,
 ) -> Vec<(String, String)> {
     let mut out = Vec::new();
     let sample = |n: usize, t1: f64, f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
@@ -702,7 +700,6 @@ fn plots(
             dashed: true,
         },
     ];
-    let _ = w;
     out.push((
         "peak_vs_height.svg".into(),
         line_plot(

@@ -315,7 +315,7 @@ impl Dag {
         }
         // Most frequent variable; ties go to the first in canonical order.
         let best = count.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
-        let Some((&v, &k)) = best.filter(|b| *b.1 > 1) else {
+        let Some((&v, _)) = best.filter(|b| *b.1 > 1) else {
             let mut acc = self.term(&terms[0]);
             for t in &terms[1..] {
                 let x = self.term(t);
@@ -323,7 +323,6 @@ impl Dag {
             }
             return acc;
         };
-        let _ = k;
         let (mut with, mut without) = (Vec::new(), Vec::new());
         for (f, c) in terms {
             match f.iter().position(|x| x.0 == v) {
@@ -482,7 +481,7 @@ impl Function {
         s
     }
 
-    fn body(&self, eq: &Equations, ty: Float) -> TokenStream {
+    fn body(&self, ty: Float) -> TokenStream {
         let tyt = match ty {
             Float::F64 => quote!(f64),
             Float::F32 => quote!(f32),
@@ -574,7 +573,6 @@ impl Function {
                 quote!(#e)
             })
             .collect();
-        let _ = eq;
         quote! {
             #(#stmts)*
             [#(#res),*]
@@ -682,9 +680,9 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let res = residual_function(eq);
     let stats = inv.stats();
     let rstats = res.stats();
-    let inv_body = inv.body(eq, Float::F64);
-    let inv_body32 = inv.body(eq, Float::F32);
-    let res_body = res.body(eq, Float::F64);
+    let inv_body = inv.body(Float::F64);
+    let inv_body32 = inv.body(Float::F32);
+    let res_body = res.body(Float::F64);
 
     let name = &m.name;
     let spec = &m.path;
@@ -702,8 +700,6 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
             }
         })
         .collect();
-    let mut unknown_order: Vec<usize> = (0..sy.unknowns.len()).collect();
-    unknown_order.sort();
     let unknowns: Vec<&str> = sy.unknowns.iter().map(|u| u.name.as_str()).collect();
     let unknown_units: Vec<String> = sy.unknowns.iter().map(|u| u.dim.unit_name()).collect();
     let segs: Vec<&str> = m.segments.iter().map(|s| s.name.as_str()).collect();

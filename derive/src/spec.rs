@@ -370,6 +370,9 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
 ];
 
+/// The largest model the symbolic core indexes (its variables hold 12-bit indices).
+pub const MAX_SEGMENTS: usize = 1000;
+
 /// Names from the spec become Rust identifiers and LaTeX symbols: ASCII
 /// letters, digits and `_`, starting with a letter, not a Rust keyword.
 pub fn check_ident(t: &str) -> Result<(), String> {
@@ -471,6 +474,16 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     }
     if raw.segment.is_empty() {
         cx.err(base_span.clone(), "the model has no [[segment]]");
+    }
+    if raw.segment.len() > MAX_SEGMENTS {
+        cx.err(
+            raw.segment[MAX_SEGMENTS].span(),
+            format!(
+                "the model has {} segments; at most {MAX_SEGMENTS} are supported",
+                raw.segment.len()
+            ),
+        );
+        return None;
     }
     let n = raw.segment.len();
     let mut parent: Vec<Option<Option<usize>>> = vec![None; n];
