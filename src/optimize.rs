@@ -100,8 +100,8 @@ impl Eval<'_> {
         let ((_, peak), (_, low)) = extrema(|t| l.reaction_y(t), 0.0, t2);
         let over = (c2.abs() - l.amplitude_limit(1)).max(0.0);
         // Exact penalties; a tiny tie-break picks the least torso/arm motion
-        // among equal peaks.
-        peak + 1e3 * w * over + 1e3 * (-low - 1e-6 * w).max(0.0) + 1e-9 * w * (c1 * c1 + c2 * c2)
+        // among equal peaks (its weight, 1e-6·Mg per unit C², is far below the peak).
+        peak + 1e3 * w * over + 1e3 * (-low - 1e-6 * w).max(0.0) + 1e-6 * w * (c1 * c1 + c2 * c2)
     }
 }
 
