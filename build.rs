@@ -7,7 +7,7 @@
 //! freshness test fails if it is stale.
 
 use std::path::Path;
-use touchdown_derive::{generate_dir, Check};
+use touchdown_derive::{render_dir, write_dir, Check};
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -16,19 +16,18 @@ fn main() {
     println!("cargo:rerun-if-changed=model-spec");
     println!("cargo:rerun-if-changed=generated");
     println!("cargo:rerun-if-env-changed=CI");
-    let gens = match generate_dir(&specs, root, &out.join("models"), Check::No) {
-        Ok(g) => g,
-        Err(e) => {
-            // One readable error instead of a panic backtrace.
-            for line in e.to_string().lines() {
-                println!("cargo:warning={line}");
-            }
-            eprintln!("{e}");
-            std::process::exit(2);
+    let fail = |e: touchdown_derive::GenerateError| -> ! {
+        // One readable error instead of a panic backtrace.
+        for line in e.to_string().lines() {
+            println!("cargo:warning={line}");
         }
+        eprintln!("{e}");
+        std::process::exit(2);
     };
+    let gens = render_dir(&specs, root).unwrap_or_else(|e| fail(e));
+    write_dir(&gens, &specs, root, &out.join("models"), Check::No).unwrap_or_else(|e| fail(e));
     if std::env::var_os("CI").is_none() && root.join("generated").is_dir() {
-        if let Err(e) = generate_dir(&specs, root, &root.join("generated"), Check::No) {
+        if let Err(e) = write_dir(&gens, &specs, root, &root.join("generated"), Check::No) {
             println!("cargo:warning=could not mirror into generated/: {e}");
         }
     }

@@ -158,6 +158,20 @@ pub fn generate_dir(
     check: Check,
 ) -> Result<Vec<Generated>, GenerateError> {
     let all = render_dir(specs, root)?;
+    write_dir(&all, specs, root, out, check)?;
+    Ok(all)
+}
+
+/// Writes (or checks) rendered models into `out`, removing (or reporting)
+/// generated files whose spec is gone. `specs` only names the command in
+/// a staleness error.
+pub fn write_dir(
+    all: &[Generated],
+    specs: &Path,
+    root: &Path,
+    out: &Path,
+    check: Check,
+) -> Result<(), GenerateError> {
     let mut stale = Vec::new();
     if check == Check::No {
         std::fs::create_dir_all(out).map_err(|source| GenerateError::Io {
@@ -165,7 +179,7 @@ pub fn generate_dir(
             source,
         })?;
     }
-    for g in &all {
+    for g in all {
         write_pair(g, out, check, &mut stale)?;
     }
     // Generated files without a spec.
@@ -206,7 +220,7 @@ pub fn generate_dir(
             ),
         });
     }
-    Ok(all)
+    Ok(())
 }
 
 /// Writes `text` to `path` unless it already holds it (newlines

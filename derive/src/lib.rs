@@ -27,8 +27,8 @@ pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, render, render_dir, Check, GenerateError,
-    Generated,
+    ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
+    GenerateError, Generated,
 };
 pub use mechanics::{
     derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
