@@ -792,3 +792,74 @@ impl Equations {
         self.model.total_mass()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROD: &str = include_str!("../../model-spec/single-rod.toml");
+
+    #[test]
+    fn a_wrong_dimension_is_caught_and_the_terms_named() {
+        let model = crate::spec::parse("single-rod.toml", ROD).unwrap();
+        let mut eq = derive(&model).unwrap();
+        // Pretend the inertia were a mass: T mixes kg·m²/s² and kg/s².
+        let i = eq
+            .symbols
+            .params
+            .iter()
+            .position(|p| p.name == "I_body")
+            .unwrap();
+        eq.symbols.params[i].dim = Dim::MASS;
+        let err = check_dimensions(&mut eq).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("dimension error in kinetic energy T"),
+            "{text}"
+        );
+        assert!(
+            text.contains("I_body*phi'^2") && text.contains("kg/s^2"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn the_solution_rebuilds_the_lagrange_equations() {
+        // Substituting the closed-form unknowns back into E_q = Q_q leaves
+        // zero for every coordinate (checked exactly, symbolically).
+        for src in [ROD, include_str!("../../model-spec/gymnast.toml")] {
+            let model = crate::spec::parse("m.toml", src).unwrap();
+            let eq = derive(&model).unwrap();
+            let mut value: Vec<Option<Poly>> = vec![None; eq.symbols.unknowns.len()];
+            for s in &eq.solution {
+                let mut rhs = Poly::sum(
+                    eq.lagrange
+                        .iter()
+                        .filter_map(|l| {
+                            s.weights
+                                .iter()
+                                .find(|w| w.0 == l.coord)
+                                .map(|w| l.lhs.scale(Rational::int(w.1)))
+                        })
+                        .collect::<Vec<_>>()
+                        .iter(),
+                );
+                for (v, c) in &s.others {
+                    rhs = rhs.sub(&c.mul(value[*v].as_ref().unwrap()));
+                }
+                value[s.unknown] = Some(rhs.scale(Rational::ONE / s.pivot));
+            }
+            for l in &eq.lagrange {
+                let mut q = l.force.clone();
+                for (u, v) in value.iter().enumerate() {
+                    q = q.subs(Var::unknown(u), v.as_ref().unwrap());
+                }
+                assert!(
+                    l.lhs.sub(&q).is_zero(),
+                    "equation of {} not satisfied",
+                    eq.symbols.coords[l.coord].name
+                );
+            }
+        }
+    }
+}
