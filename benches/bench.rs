@@ -102,13 +102,7 @@ mod optimize {
         } else {
             mb
         };
-        Problem {
-            body,
-            height: 5.0,
-            formulation: f,
-            c_bar: paper::C_BAR,
-            max_squat: body.max_squat(),
-        }
+        Problem::new(body, 5.0, f)
     }
 
     #[divan::bench]

@@ -509,11 +509,8 @@ struct OptimizeOut {
 
 fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
     let p = |f| Problem {
-        body,
-        height,
-        formulation: f,
-        c_bar: paper::C_BAR,
         max_squat: squat,
+        ..Problem::new(body, height, f)
     };
     let oi = solve(&p(Formulation::Paper));
     let oii = solve(&p(Formulation::Physical));

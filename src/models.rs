@@ -59,11 +59,7 @@ impl Model {
         qdd: &[f64],
         out: &mut [f64],
     ) -> Result<(), LengthMismatch> {
-        if (self.inverse)(q, qd, qdd, out) {
-            Ok(())
-        } else {
-            Err(LengthMismatch { expected: self.n() })
-        }
+        self.call(self.inverse, q, qd, qdd, out)
     }
     /// The Lagrange left sides E_q (free motion: all zero) into `out`.
     #[inline]
@@ -74,7 +70,18 @@ impl Model {
         qdd: &[f64],
         out: &mut [f64],
     ) -> Result<(), LengthMismatch> {
-        if (self.residuals)(q, qd, qdd, out) {
+        self.call(self.residuals, q, qd, qdd, out)
+    }
+    #[inline]
+    fn call(
+        &self,
+        f: Evaluator,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), LengthMismatch> {
+        if f(q, qd, qdd, out) {
             Ok(())
         } else {
             Err(LengthMismatch { expected: self.n() })

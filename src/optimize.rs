@@ -37,6 +37,21 @@ pub struct Problem {
     pub max_squat: f64,
 }
 
+impl Problem {
+    /// A problem with the paper's C̄ and the deepest squat the body's leg
+    /// limits allow.
+    #[must_use]
+    pub fn new(body: Body, height: f64, formulation: Formulation) -> Problem {
+        Problem {
+            body,
+            height,
+            formulation,
+            c_bar: crate::paper::C_BAR,
+            max_squat: body.max_squat(),
+        }
+    }
+}
+
 /// The solution of a [`Problem`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Optimum {

@@ -253,16 +253,6 @@ pub fn table1_row(r: &paper::Table1Row) -> Result<(MatResponse, Table1Out), crat
     ))
 }
 
-fn problem(body: Body, h: f64, f: Formulation, max_squat: f64) -> Problem {
-    Problem {
-        body,
-        height: h,
-        formulation: f,
-        c_bar: C_BAR,
-        max_squat,
-    }
-}
-
 /// R_x, R_y, the ground moment and the joint moments of `model` at time `t`
 /// of `landing` (whose body must be the model's geometry).
 pub fn moments(
@@ -323,7 +313,6 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     let fit = paper::fit_leg_length(mb.limits);
     let pb = paper::body(fit.leg, mb.limits);
     let pmax = pb.max_squat();
-    let mmax = mb.max_squat();
 
     let mut table1 = Vec::new();
     let mut mats = Vec::new();
@@ -338,11 +327,11 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     for &(h, printed) in &PRINTED_OPTIMUM {
         let ys = paper::stationary_y2(&pb, h);
         let stat = Landing::new(pb, h, ys, -C_BAR[0], -C_BAR[1]);
-        let oi = solve(&problem(pb, h, Formulation::Paper, pmax));
-        let oii = solve(&problem(pb, h, Formulation::Physical, pmax));
+        let oi = solve(&Problem::new(pb, h, Formulation::Paper));
+        let oii = solve(&Problem::new(pb, h, Formulation::Physical));
         let mys = paper::stationary_y2(&mb, h);
-        let mi = solve(&problem(mb, h, Formulation::Paper, mmax));
-        let mii = solve(&problem(mb, h, Formulation::Physical, mmax));
+        let mi = solve(&Problem::new(mb, h, Formulation::Paper));
+        let mii = solve(&Problem::new(mb, h, Formulation::Physical));
         let mstat = crate::landing::extremum(
             |t| Landing::new(mb, h, mys, -C_BAR[0], -C_BAR[1]).reaction_y(t),
             0.0,
@@ -395,7 +384,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         "paper's optimum (Y2*, C = −C̄), h = 5 m",
         h5,
     );
-    let mii5 = solve(&problem(mb, h5, Formulation::Physical, mmax));
+    let mii5 = solve(&Problem::new(mb, h5, Formulation::Physical));
     let moments_physical_knm = moments(
         model,
         &mii5.landing,
@@ -429,7 +418,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         discrepancies,
         plots: Vec::new(),
     };
-    rep.plots = plots(model, &pb, &mb, pmax, mmax, &mats, &landings, &mii5);
+    rep.plots = plots(model, &pb, &mb, pmax, &mats, &landings, &mii5);
     Ok(rep)
 }
 
@@ -606,7 +595,6 @@ fn plots(
     pb: &Body,
     mb: &Body,
     pmax: f64,
-    mmax: f64,
     mats: &[(&str, MatResponse)],
     landings: &[(f64, Landing, Optimum)],
     mii5: &Optimum,
@@ -681,17 +669,17 @@ fn plots(
         },
         Series {
             name: "formulation (i), numeric (paper's M_i)".into(),
-            points: curve(&|h| solve(&problem(*pb, h, Formulation::Paper, pmax)).peak),
+            points: curve(&|h| solve(&Problem::new(*pb, h, Formulation::Paper)).peak),
             dashed: false,
         },
         Series {
             name: "formulation (ii), paper's M_i".into(),
-            points: curve(&|h| solve(&problem(*pb, h, Formulation::Physical, pmax)).peak),
+            points: curve(&|h| solve(&Problem::new(*pb, h, Formulation::Physical)).peak),
             dashed: false,
         },
         Series {
             name: format!("formulation (ii), {}", model.name),
-            points: curve(&|h| solve(&problem(*mb, h, Formulation::Physical, mmax)).peak),
+            points: curve(&|h| solve(&Problem::new(*mb, h, Formulation::Physical)).peak),
             dashed: false,
         },
         Series {

@@ -74,13 +74,7 @@ fn physical_formulation_matches_its_closed_form_for_the_paper_body() {
     let b = paper_body();
     let ymax = b.max_squat();
     for &(h, _) in &PRINTED_OPTIMUM {
-        let o = solve(&Problem {
-            body: b,
-            height: h,
-            formulation: Formulation::Physical,
-            c_bar: C_BAR,
-            max_squat: ymax,
-        });
+        let o = solve(&Problem::new(b, h, Formulation::Physical));
         let w = b.mass * b.gravity;
         let closed = w + w * (2.0 * h + ymax) / ymax;
         assert!(
@@ -97,13 +91,7 @@ fn physical_optimum_satisfies_every_constraint() {
     for b in [paper_body(), model_body()] {
         let ymax = b.max_squat();
         for &(h, _) in &PRINTED_OPTIMUM {
-            let o = solve(&Problem {
-                body: b,
-                height: h,
-                formulation: Formulation::Physical,
-                c_bar: C_BAR,
-                max_squat: ymax,
-            });
+            let o = solve(&Problem::new(b, h, Formulation::Physical));
             let w = b.mass * b.gravity;
             let v1 = (2.0 * b.gravity * h).sqrt();
             assert!(
@@ -151,13 +139,7 @@ fn physical_optimum_satisfies_every_constraint() {
 fn paper_formulation_is_degenerate_at_mg() {
     let b = paper_body();
     for &(h, _) in &PRINTED_OPTIMUM {
-        let o = solve(&Problem {
-            body: b,
-            height: h,
-            formulation: Formulation::Paper,
-            c_bar: C_BAR,
-            max_squat: b.max_squat(),
-        });
+        let o = solve(&Problem::new(b, h, Formulation::Paper));
         let w = b.mass * b.gravity;
         assert!(
             (o.peak / w - 1.0).abs() < 1e-6,
