@@ -24,77 +24,36 @@ fn json(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn bad_numbers_exit_2_and_name_the_argument() {
-    for (args, needle) in [
+    // One case a line: the command and the argument its error must name.
+    let cases = [
         (
-            vec![
-                "mat",
-                "--height",
-                "-1",
-                "--weight-kn",
-                "0.78",
-                "--stiffness-kn-per-m",
-                "32",
-            ],
+            "mat --height -1 --weight-kn 0.78 --stiffness-kn-per-m 32",
             "--height",
         ),
+        ("mat --height 0 --weight-kn 0.78 --plastic 0.1", "--height"),
         (
-            vec![
-                "mat",
-                "--height",
-                "0",
-                "--weight-kn",
-                "0.78",
-                "--plastic",
-                "0.1",
-            ],
+            "mat --height NaN --weight-kn 0.78 --plastic 0.1",
             "--height",
         ),
+        ("mat --height 5 --weight-kn 0 --plastic 0.1", "--weight-kn"),
         (
-            vec![
-                "mat",
-                "--height",
-                "NaN",
-                "--weight-kn",
-                "0.78",
-                "--plastic",
-                "0.1",
-            ],
-            "--height",
-        ),
-        (
-            vec![
-                "mat",
-                "--height",
-                "5",
-                "--weight-kn",
-                "0",
-                "--plastic",
-                "0.1",
-            ],
-            "--weight-kn",
-        ),
-        (
-            vec![
-                "mat",
-                "--height",
-                "5",
-                "--weight-kn",
-                "0.78",
-                "--stiffness-kn-per-m",
-                "-3",
-            ],
+            "mat --height 5 --weight-kn 0.78 --stiffness-kn-per-m -3",
             "--stiffness-kn-per-m",
         ),
         (
-            vec!["optimize", "--model", "gymnast", "--height", "inf"],
-            "--height",
+            "mat --height 5 --weight-kn 0.78 --stiffness-kn-per-m 0",
+            "--stiffness-kn-per-m",
         ),
-    ] {
+        ("optimize --model gymnast --height inf", "--height"),
+        ("optimize --model gymnast --height -2", "--height"),
+    ];
+    for (line, needle) in cases {
+        let args: Vec<&str> = line.split_whitespace().collect();
         let (code, out, err) = run(&args);
-        assert_eq!(code, 2, "{args:?}");
+        assert_eq!(code, 2, "{line}");
         assert!(
             err.contains(needle) && err.contains("(0, ∞)"),
-            "{args:?}: {err}"
+            "{line}: {err}"
         );
         assert!(out.is_empty());
     }
