@@ -380,12 +380,12 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
             rhs.push_str(&e);
         }
         for (v, c) in &s.others {
-            write!(
-                rhs,
-                " - \\left({}\\right) {}",
-                latex(eq, c, 100),
-                latex_name(&sy.unknowns[*v].name)
-            )
+            let u = latex_name(&sy.unknowns[*v].name);
+            match c.as_constant() {
+                Some(k) if k.is_one() => write!(rhs, " - {u}"),
+                Some(k) if (-k).is_one() => write!(rhs, " + {u}"),
+                _ => write!(rhs, " - \\left({}\\right) {u}", latex(eq, c, 100)),
+            }
             .unwrap();
         }
         let rhs = if s.pivot.is_one() {
