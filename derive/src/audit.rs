@@ -117,8 +117,8 @@ fn unit_tex(u: &str) -> String {
         .replace("^-1", "^{-1}")
 }
 
-fn num(r: Rational) -> String {
-    let x = r.to_f64();
+fn num(r: impl Into<Real>) -> String {
+    let x = r.into().0;
     if x == 0.0 {
         "0".into()
     } else if x.abs() >= 1e-3 && x.abs() < 1e6 {
@@ -168,6 +168,19 @@ fn split_lhs(lhs: &Poly, nq: usize) -> Split {
         "M·q̈ + h + G does not rebuild the Lagrange left side"
     );
     split
+}
+
+/// A number to print, from an exact value or an `f64`.
+struct Real(f64);
+impl From<Rational> for Real {
+    fn from(r: Rational) -> Real {
+        Real(r.to_f64())
+    }
+}
+impl From<f64> for Real {
+    fn from(x: f64) -> Real {
+        Real(x)
+    }
 }
 
 /// The audit document of one derivation.
@@ -412,7 +425,7 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
                     "{} = {} kg·m (ours/theirs = {:.3}){}",
                     r.name,
                     num(r.value),
-                    v.to_f64() / r.value.to_f64(),
+                    v / r.value.to_f64(),
                     if r.note.is_empty() {
                         String::new()
                     } else {

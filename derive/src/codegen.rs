@@ -742,10 +742,10 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let contact = &m.contacts[0];
     let contact_seg = Literal::usize_unsuffixed(contact.segment);
     let contact_at = f64_lit(contact.at.to_f64());
-    let total_mass = f64_lit(eq.total_mass().to_f64());
+    let total_mass = f64_lit(eq.total_mass());
     let gravity = f64_lit(m.gravity.to_f64());
-    let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical).to_f64()));
-    let mcoef_x = f64_array(eq.mass.iter().map(|c| eq.value(&c.horizontal).to_f64()));
+    let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical)));
+    let mcoef_x = f64_array(eq.mass.iter().map(|c| eq.value(&c.horizontal)));
     let ops = Literal::usize_unsuffixed(stats.ops);
 
     let doc_inv = format!(

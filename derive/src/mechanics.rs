@@ -783,12 +783,16 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
 }
 
 impl Equations {
-    /// Exact value of a parameter polynomial.
-    pub fn value(&self, p: &Poly) -> Rational {
-        p.eval_exact(|v| self.symbols.param_value(v))
-            .expect("parameter polynomial with an exact value")
+    /// The value of a parameter polynomial: exact, rounded once, when the
+    /// parameters multiply out in `i128`; otherwise evaluated in `f64`.
+    pub fn value(&self, p: &Poly) -> f64 {
+        match p.eval_exact(|v| self.symbols.param_value(v)) {
+            Some(r) => r.to_f64(),
+            None => p.eval(|v| self.symbols.params[v.index()].value.to_f64()),
+        }
     }
-    pub fn total_mass(&self) -> Rational {
+    /// Total mass M [kg].
+    pub fn total_mass(&self) -> f64 {
         self.model.total_mass()
     }
 }

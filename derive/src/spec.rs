@@ -143,8 +143,16 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn total_mass(&self) -> Rational {
-        self.segments.iter().fold(Rational::ZERO, |a, s| a + s.mass)
+    /// Total mass [kg]: the exact sum rounded once, or the `f64` sum if the
+    /// exact one does not fit.
+    pub fn total_mass(&self) -> f64 {
+        self.segments
+            .iter()
+            .try_fold(Rational::ZERO, |a, s| a.checked_add(s.mass))
+            .map_or_else(
+                || self.segments.iter().map(|s| s.mass.to_f64()).sum(),
+                Rational::to_f64,
+            )
     }
     /// Indices of the segments in the subtree of `k` (itself included).
     pub fn subtree(&self, k: usize) -> Vec<usize> {
@@ -879,12 +887,27 @@ fn combine_parts(cx: &mut Ctx, seg: &str, parts: &[S<RawPart>]) -> (Located, Loc
         return (None, None, None);
     }
     let span = parts[0].span();
-    let mass = data.iter().fold(Rational::ZERO, |a, d| a + d.0);
-    let com = data.iter().fold(Rational::ZERO, |a, d| a + d.0 * d.1) / mass;
-    let inertia = data.iter().fold(Rational::ZERO, |a, d| {
-        let off = d.1 - com;
-        a + d.2 + d.0 * off * off
-    });
+    // Σm, Σm·c / Σm and Σ(I + m(c − com)²), exactly; values too long to
+    // combine in i128 are an error, not a rounding.
+    let combined = (|| {
+        let mass = data
+            .iter()
+            .try_fold(Rational::ZERO, |a, d| a.checked_add(d.0))?;
+        let moment = data
+            .iter()
+            .try_fold(Rational::ZERO, |a, d| a.checked_add(d.0.checked_mul(d.1)?))?;
+        let com = moment.checked_div(mass)?;
+        let inertia = data.iter().try_fold(Rational::ZERO, |a, d| {
+            let off = d.1.checked_add(-com)?;
+            a.checked_add(d.2)?
+                .checked_add(d.0.checked_mul(off.checked_mul(off)?)?)
+        })?;
+        Some((mass, com, inertia))
+    })();
+    let Some((mass, com, inertia)) = combined else {
+        cx.err(span, format!("segment \"{seg}\": the parts' values are too long to combine exactly; shorten their decimals"));
+        return (None, None, None);
+    };
     (
         Some((mass, span.clone())),
         Some((com, span.clone())),

@@ -80,3 +80,34 @@ moment = "Mg"
     assert_eq!(s.com, touchdown_derive::Rational::new(3, 4).unwrap());
     assert_eq!(s.inertia, touchdown_derive::Rational::new(3, 4).unwrap());
 }
+
+#[test]
+fn mutated_specs_never_panic() {
+    // Deterministic random edits of a real spec: every result is a model
+    // or an error, never a panic.
+    let base = include_str!("../../model-spec/gymnast.toml");
+    let mut rng = crate::ne::Rng(0xC0FFEE);
+    let alphabet: Vec<char> = "\"=[]{}.,-+*/^()0123456789 abcmkgsN#\n_".chars().collect();
+    for case in 0..1500 {
+        let mut chars: Vec<char> = base.chars().collect();
+        for _ in 0..1 + (rng.next() * 4.0) as usize {
+            let i = (rng.next() * chars.len() as f64) as usize;
+            match (rng.next() * 3.0) as u32 {
+                0 => {
+                    chars.remove(i.min(chars.len() - 1));
+                }
+                1 => chars.insert(i, alphabet[(rng.next() * alphabet.len() as f64) as usize]),
+                _ => {
+                    let last = chars.len() - 1;
+                    let j = (rng.next() * chars.len() as f64) as usize;
+                    chars.swap(i.min(last), j.min(last));
+                }
+            }
+        }
+        let src: String = chars.into_iter().collect();
+        let r = std::panic::catch_unwind(|| {
+            touchdown_derive::render("m.toml", &src).map(|g| g.stats.ops)
+        });
+        assert!(r.is_ok(), "case {case} panicked on:\n{src}");
+    }
+}
