@@ -37,23 +37,23 @@ enum Cmd {
     },
     /// Touchdown of the straightened gymnast on a mat (eqs 1, 3–5).
     Mat {
-        /// Falling height h [m], > 0.
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Falling height h [m], in (0, 100] (air resistance is neglected, eq. 1).
+        #[arg(long, value_parser = height, allow_negative_numbers = true)]
         height: f64,
-        /// Weight [kN], > 0.
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Weight [kN], in [0.01, 100].
+        #[arg(long, value_parser = weight, allow_negative_numbers = true)]
         weight_kn: f64,
-        /// Elastic stiffness C [kN/m], > 0 (omit for a plastic surface).
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
+        #[arg(long, value_parser = stiffness, allow_negative_numbers = true)]
         stiffness_kn_per_m: Option<f64>,
-        /// Elastic limit ℓ [m], > 0 (omit for unlimited pliability).
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Elastic limit ℓ [m], in [1e-6, 10] (omit for unlimited pliability).
+        #[arg(long, value_parser = length, allow_negative_numbers = true)]
         elastic_limit: Option<f64>,
-        /// Plastic deformation Δ [m], > 0.
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Plastic deformation Δ [m], in [1e-6, 10].
+        #[arg(long, value_parser = length, allow_negative_numbers = true)]
         plastic: Option<f64>,
-        /// g [m/s²], > 0.
-        #[arg(long, value_parser = positive, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
+        /// g [m/s²], in [0.1, 100].
+        #[arg(long, value_parser = gravity, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
         gravity: f64,
         #[arg(long)]
         json: bool,
@@ -63,11 +63,11 @@ enum Cmd {
         /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
         #[arg(long)]
         model: String,
-        /// Falling height h [m], > 0.
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        /// Falling height h [m], in (0, 100] (air resistance is neglected, eq. 1).
+        #[arg(long, value_parser = height, allow_negative_numbers = true)]
         height: f64,
         /// Deepest squat Ȳ2 [m] (default: what the spec's leg limits allow).
-        #[arg(long, value_parser = positive, allow_negative_numbers = true)]
+        #[arg(long, value_parser = length, allow_negative_numbers = true)]
         max_squat: Option<f64>,
         #[arg(long)]
         json: bool,
@@ -89,12 +89,29 @@ enum Cmd {
     },
 }
 
-fn positive(s: &str) -> Result<f64, String> {
+/// A finite number in [lo, hi] (or (lo, hi] when `open`), for clap.
+fn in_range(s: &str, lo: f64, hi: f64, open: bool, unit: &str) -> Result<f64, String> {
+    let range = format!("{}{lo}, {hi}] {unit}", if open { "(" } else { "[" });
     match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Ok(x) => Err(format!("{x} is outside the admissible range (0, ∞)")),
-        Err(_) => Err(format!("\"{s}\" is not a number; admissible range (0, ∞)")),
+        Ok(x) if x.is_finite() && (x > lo || !open && x == lo) && x <= hi => Ok(x),
+        Ok(x) => Err(format!("{x} is outside the admissible range {range}")),
+        Err(_) => Err(format!("\"{s}\" is not a number; admissible range {range}")),
     }
+}
+fn height(s: &str) -> Result<f64, String> {
+    in_range(s, 0.0, 100.0, true, "m")
+}
+fn weight(s: &str) -> Result<f64, String> {
+    in_range(s, 0.01, 100.0, false, "kN")
+}
+fn stiffness(s: &str) -> Result<f64, String> {
+    in_range(s, 0.001, 1e6, false, "kN/m")
+}
+fn length(s: &str) -> Result<f64, String> {
+    in_range(s, 1e-6, 10.0, false, "m")
+}
+fn gravity(s: &str) -> Result<f64, String> {
+    in_range(s, 0.1, 100.0, false, "m/s^2")
 }
 
 /// A command that cannot run, with the reason for the user.
@@ -259,6 +276,9 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     ("(ii) physical formulation", &out.physical),
                 ] {
                     println!("{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
+                    if !s.feasible {
+                        println!("  no feasible landing: the best point violates its constraints by {:.3e}", s.constraint_violation);
+                    }
                 }
                 println!(
                     "bound Mg(1 + h/d) at d = {:.4} m: {:.4} kN",

@@ -69,6 +69,10 @@ pub struct Optimum {
     pub cm_velocity: f64,
     /// Objective evaluations used.
     pub evaluations: usize,
+    /// Constraint violation of the returned point (0 for the paper's box;
+    /// see [`Formulation::Physical`]); the problem has no feasible landing
+    /// when it is not 0.
+    pub violation: f64,
 }
 
 /// The smallest squat depth searched [m] (ω grows as 1/Y2).
@@ -111,13 +115,24 @@ impl Eval<'_> {
         if self.p.formulation == Formulation::Paper {
             return extremum(|t| l.reaction_y(t), 0.0, t2, 1.0).1;
         }
-        let w = self.p.body.mass * self.p.body.gravity;
         let ((_, peak), (_, low)) = extrema(|t| l.reaction_y(t), 0.0, t2);
-        let over = (c2.abs() - l.amplitude_limit(1)).max(0.0);
-        // Exact penalties; a tiny tie-break picks the least torso/arm motion
-        // among equal peaks (its weight, 1e-6·Mg per unit C², is far below the peak).
-        peak + 1e3 * w * over + 1e3 * (-low - 1e-6 * w).max(0.0) + 1e-6 * w * (c1 * c1 + c2 * c2)
+        let w = self.p.body.mass * self.p.body.gravity;
+        // Exact penalties, weighted above any peak this height can give
+        // (Mg(1 + 2h/Y2) at the shallowest squat), so that no violation pays;
+        // a tiny tie-break picks the least torso/arm motion among equal peaks
+        // (its weight, 1e-6·Mg per unit C², is far below the peak).
+        let scale = w * (1.0 + 2.0 * self.p.height / MIN_SQUAT);
+        peak + 1e3 * scale * violation(&l, c2, low, w) + 1e-6 * w * (c1 * c1 + c2 * c2)
     }
+}
+
+/// How far a physical landing is from feasible: the excess of |C2| over its
+/// limit (relative) plus the dip of R_Y below zero (relative to Mg, beyond a
+/// tolerance of 1e-6). Zero when every constraint holds. (|C1| is within its
+/// limit by construction, and so is Y2.)
+fn violation(l: &Landing, c2: f64, low: f64, w: f64) -> f64 {
+    let lim = l.amplitude_limit(1);
+    (c2.abs() - lim).max(0.0) / lim.max(1e-12) + (-low / w - 1e-6).max(0.0)
 }
 
 /// Solves a landing problem.
@@ -160,6 +175,10 @@ pub fn solve(p: &Problem) -> Optimum {
         min_reaction,
         cm_velocity: l.cm_velocity_at_contact(),
         evaluations: ev.count,
+        violation: match p.formulation {
+            Formulation::Paper => 0.0,
+            Formulation::Physical => violation(&l, c2, min_reaction, p.body.mass * p.body.gravity),
+        },
     }
 }
 

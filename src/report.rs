@@ -93,6 +93,9 @@ pub struct SolutionOut {
     pub cm_velocity_at_contact_m_per_s: f64,
     pub a0_kg_m: f64,
     pub evaluations: usize,
+    /// Whether the point satisfies every constraint of its formulation.
+    pub feasible: bool,
+    pub constraint_violation: f64,
 }
 
 impl From<&Optimum> for SolutionOut {
@@ -107,6 +110,8 @@ impl From<&Optimum> for SolutionOut {
             cm_velocity_at_contact_m_per_s: o.cm_velocity,
             a0_kg_m: o.landing.a0(),
             evaluations: o.evaluations,
+            feasible: o.violation == 0.0,
+            constraint_violation: o.violation,
         }
     }
 }

@@ -46,6 +46,11 @@ fn bad_numbers_exit_2_and_name_the_argument() {
         ),
         ("optimize --model gymnast --height inf", "--height"),
         ("optimize --model gymnast --height -2", "--height"),
+        ("optimize --model gymnast --height 1e9", "(0, 100] m"),
+        (
+            "mat --height 5 --weight-kn 1e-300 --plastic 0.1",
+            "[0.01, 100] kN",
+        ),
     ];
     for (line, needle) in cases {
         let args: Vec<&str> = line.split_whitespace().collect();

@@ -92,6 +92,7 @@ fn physical_optimum_satisfies_every_constraint() {
         let ymax = b.max_squat();
         for &(h, _) in &PRINTED_OPTIMUM {
             let o = solve(&Problem::new(b, h, Formulation::Physical));
+            assert_eq!(o.violation, 0.0, "h = {h}: reported infeasible");
             let w = b.mass * b.gravity;
             let v1 = (2.0 * b.gravity * h).sqrt();
             assert!(
