@@ -57,7 +57,7 @@ fn bad_numbers_exit_2_and_name_the_argument() {
         let (code, out, err) = run(&args);
         assert_eq!(code, 2, "{line}");
         assert!(
-            err.contains(needle) && err.contains("(0, ∞)"),
+            err.contains(needle) && err.contains("admissible range"),
             "{line}: {err}"
         );
         assert!(out.is_empty());
