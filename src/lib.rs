@@ -6,6 +6,18 @@
 //! Without the `std` feature the crate is `no_std` and holds the generated
 //! models, the mats, the landing kinematics and the optimizer; the paper
 //! reproduction, the report and the CLI need `std`.
+//!
+//! The generated inverse dynamics of a model is a plain function of
+//! (q, q̇, q̈); standing still, the ground carries the weight:
+//!
+//! ```
+//! use touchdown::models::gymnast;
+//! // φ1..φ5 (upright, foot flat), X_H, Y_H.
+//! let q = [0.0, 0.0, 0.0, 0.0, core::f64::consts::FRAC_PI_2, 0.0, 0.86];
+//! let u = gymnast::inverse_dynamics(&q, &[0.0; 7], &[0.0; 7]);
+//! assert_eq!(gymnast::UNKNOWNS[1], "R_y");
+//! assert!((u[1] - gymnast::TOTAL_MASS * gymnast::GRAVITY).abs() < 1e-9);
+//! ```
 
 mod math;
 
