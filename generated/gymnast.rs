@@ -40,11 +40,11 @@ pub const PARENT: [Option<usize>; SEGMENT_COUNT] = [
     Some(2),
     Some(3),
 ];
-/// Attachment distance along the parent [m].
+/// Attachment distance along the parent (m).
 pub const ATTACH: [f64; SEGMENT_COUNT] = [0.0, 0.6033, 0.0, 0.4222, 0.434];
-/// Segment lengths [m].
+/// Segment lengths (m).
 pub const LENGTH: [f64; SEGMENT_COUNT] = [0.8462, 0.6368, 0.4222, 0.434, 0.2581];
-/// Centres of mass from the proximal joint [m].
+/// Centres of mass from the proximal joint (m).
 pub const COM: [f64; SEGMENT_COUNT] = [
     0.35272438266666667,
     0.2983097112550607,
@@ -52,7 +52,7 @@ pub const COM: [f64; SEGMENT_COUNT] = [
     0.1935206,
     0.11395115,
 ];
-/// Segment masses [kg].
+/// Segment masses (kg).
 pub const MASS: [f64; SEGMENT_COUNT] = [40.068, 7.8546, 22.5144, 6.8847, 2.1783];
 /// Moments of inertia about the centres of mass [kg·m²].
 pub const INERTIA: [f64; SEGMENT_COUNT] = [
@@ -64,7 +64,7 @@ pub const INERTIA: [f64; SEGMENT_COUNT] = [
 ];
 /// σ of u = (sin φ, σ cos φ): +1 for segments that point up at φ = 0, −1 down.
 pub const DIRECTION: [f64; SEGMENT_COUNT] = [1.0, 1.0, -1.0, -1.0, -1.0];
-/// Lower limits of the segment angles [rad] (the paper's f_i ≤ 0).
+/// Lower limits of the segment angles (rad) (the paper's f_i ≤ 0).
 pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = [
     0.0,
     0.0,
@@ -72,7 +72,7 @@ pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = [
     -1.3089969389957472,
     1.0471975511965976,
 ];
-/// Upper limits of the segment angles [rad].
+/// Upper limits of the segment angles (rad).
 pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = [
     1.0471975511965976,
     4.1887902047863905,
@@ -82,9 +82,9 @@ pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = [
 ];
 /// Segment in contact with the ground.
 pub const CONTACT_SEGMENT: usize = 4;
-/// Contact point along that segment [m].
+/// Contact point along that segment (m).
 pub const CONTACT_AT: f64 = 0.0;
-/// Total mass M [kg].
+/// Total mass M (kg).
 pub const TOTAL_MASS: f64 = 79.5;
 /// Gravitational acceleration g [m/s²].
 pub const GRAVITY: f64 = 9.81;

@@ -97,7 +97,7 @@ pub const PARENT: [Option<usize>; SEGMENT_COUNT] = [
     Some(4),
     Some(5),
 ];
-/// Attachment distance along the parent [m].
+/// Attachment distance along the parent (m).
 pub const ATTACH: [f64; SEGMENT_COUNT] = [
     0.0,
     0.6033,
@@ -108,7 +108,7 @@ pub const ATTACH: [f64; SEGMENT_COUNT] = [
     0.2689,
     0.434,
 ];
-/// Segment lengths [m].
+/// Segment lengths (m).
 pub const LENGTH: [f64; SEGMENT_COUNT] = [
     0.6033,
     0.2429,
@@ -119,7 +119,7 @@ pub const LENGTH: [f64; SEGMENT_COUNT] = [
     0.0862,
     0.2581,
 ];
-/// Centres of mass from the proximal joint [m].
+/// Centres of mass from the proximal joint (m).
 pub const COM: [f64; SEGMENT_COUNT] = [
     0.29332446,
     0.12140142,
@@ -130,7 +130,7 @@ pub const COM: [f64; SEGMENT_COUNT] = [
     0.068098,
     0.11395115,
 ];
-/// Segment masses [kg].
+/// Segment masses (kg).
 pub const MASS: [f64; SEGMENT_COUNT] = [
     34.5507,
     5.5173,
@@ -154,7 +154,7 @@ pub const INERTIA: [f64; SEGMENT_COUNT] = [
 ];
 /// σ of u = (sin φ, σ cos φ): +1 for segments that point up at φ = 0, −1 down.
 pub const DIRECTION: [f64; SEGMENT_COUNT] = [1.0, 1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
-/// Lower limits of the segment angles [rad] (the paper's f_i ≤ 0).
+/// Lower limits of the segment angles (rad) (the paper's f_i ≤ 0).
 pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = [
     -0.17453292519943295,
     -0.6981317007977318,
@@ -165,7 +165,7 @@ pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = [
     f64::NEG_INFINITY,
     1.0471975511965976,
 ];
-/// Upper limits of the segment angles [rad].
+/// Upper limits of the segment angles (rad).
 pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = [
     1.3962634015954636,
     1.3962634015954636,
@@ -178,9 +178,9 @@ pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = [
 ];
 /// Segment in contact with the ground.
 pub const CONTACT_SEGMENT: usize = 7;
-/// Contact point along that segment [m].
+/// Contact point along that segment (m).
 pub const CONTACT_AT: f64 = 0.0;
-/// Total mass M [kg].
+/// Total mass M (kg).
 pub const TOTAL_MASS: f64 = 79.5;
 /// Gravitational acceleration g [m/s²].
 pub const GRAVITY: f64 = 9.81;

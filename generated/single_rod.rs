@@ -26,27 +26,27 @@ pub const SEGMENTS: [&str; SEGMENT_COUNT] = ["body"];
 pub const JOINTS: [&str; SEGMENT_COUNT] = [""];
 /// Parent of each segment (`None`: the base point).
 pub const PARENT: [Option<usize>; SEGMENT_COUNT] = [None];
-/// Attachment distance along the parent [m].
+/// Attachment distance along the parent (m).
 pub const ATTACH: [f64; SEGMENT_COUNT] = [0.0];
-/// Segment lengths [m].
+/// Segment lengths (m).
 pub const LENGTH: [f64; SEGMENT_COUNT] = [1.741];
-/// Centres of mass from the proximal joint [m].
+/// Centres of mass from the proximal joint (m).
 pub const COM: [f64; SEGMENT_COUNT] = [0.8705];
-/// Segment masses [kg].
+/// Segment masses (kg).
 pub const MASS: [f64; SEGMENT_COUNT] = [79.5];
 /// Moments of inertia about the centres of mass [kg·m²].
 pub const INERTIA: [f64; SEGMENT_COUNT] = [20.080911625];
 /// σ of u = (sin φ, σ cos φ): +1 for segments that point up at φ = 0, −1 down.
 pub const DIRECTION: [f64; SEGMENT_COUNT] = [1.0];
-/// Lower limits of the segment angles [rad] (the paper's f_i ≤ 0).
+/// Lower limits of the segment angles (rad) (the paper's f_i ≤ 0).
 pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = [-0.17453292519943295];
-/// Upper limits of the segment angles [rad].
+/// Upper limits of the segment angles (rad).
 pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = [0.17453292519943295];
 /// Segment in contact with the ground.
 pub const CONTACT_SEGMENT: usize = 0;
-/// Contact point along that segment [m].
+/// Contact point along that segment (m).
 pub const CONTACT_AT: f64 = 0.0;
-/// Total mass M [kg].
+/// Total mass M (kg).
 pub const TOTAL_MASS: f64 = 79.5;
 /// Gravitational acceleration g [m/s²].
 pub const GRAVITY: f64 = 9.81;

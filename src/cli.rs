@@ -37,19 +37,19 @@ enum Cmd {
     },
     /// Touchdown of the straightened gymnast on a mat (eqs 1, 3–5).
     Mat {
-        /// Falling height h [m], in (0, 100] (air resistance is neglected, eq. 1).
+        /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
         #[arg(long, value_parser = height, allow_negative_numbers = true)]
         height: f64,
-        /// Weight [kN], in [0.01, 100].
+        /// Weight (kN), in [0.01, 100].
         #[arg(long, value_parser = weight, allow_negative_numbers = true)]
         weight_kn: f64,
         /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
         #[arg(long, value_parser = stiffness, allow_negative_numbers = true)]
         stiffness_kn_per_m: Option<f64>,
-        /// Elastic limit ℓ [m], in [1e-6, 10] (omit for unlimited pliability).
+        /// Elastic limit ℓ (m), in [1e-6, 10] (omit for unlimited pliability).
         #[arg(long, value_parser = length, allow_negative_numbers = true)]
         elastic_limit: Option<f64>,
-        /// Plastic deformation Δ [m], in [1e-6, 10].
+        /// Plastic deformation Δ (m), in [1e-6, 10].
         #[arg(long, value_parser = length, allow_negative_numbers = true)]
         plastic: Option<f64>,
         /// g [m/s²], in [0.1, 100].
@@ -63,10 +63,10 @@ enum Cmd {
         /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
         #[arg(long)]
         model: String,
-        /// Falling height h [m], in (0, 100] (air resistance is neglected, eq. 1).
+        /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
         #[arg(long, value_parser = height, allow_negative_numbers = true)]
         height: f64,
-        /// Deepest squat Ȳ2 [m] (default: what the spec's leg limits allow).
+        /// Deepest squat Ȳ2 (m) (default: what the spec's leg limits allow).
         #[arg(long, value_parser = length, allow_negative_numbers = true)]
         max_squat: Option<f64>,
         #[arg(long)]

@@ -75,11 +75,11 @@ pub struct Body {
     pub gravity: f64,
     /// Signed M_i [kg·m]: torso, arms, thigh, shank, foot.
     pub coefficients: [f64; 5],
-    /// Thigh length AB [m].
+    /// Thigh length AB (m).
     pub thigh: f64,
-    /// Shank length BD [m].
+    /// Shank length BD (m).
     pub shank: f64,
-    /// Ranges of φ1..φ5 [rad].
+    /// Ranges of φ1..φ5 (rad).
     pub limits: [(f64, f64); 5],
 }
 
@@ -95,12 +95,12 @@ impl Body {
         let ls = 0.5 * (self.thigh + self.shank);
         self.mass + (self.coefficients[2] + self.coefficients[3]) / (2.0 * ls)
     }
-    /// Hip height above the ankle with straight legs [m].
+    /// Hip height above the ankle with straight legs (m).
     #[must_use]
     pub fn standing_height(&self) -> f64 {
         self.thigh + self.shank
     }
-    /// The deepest squat Ȳ2 the leg limits allow [m]: the hip drop at which
+    /// The deepest squat Ȳ2 the leg limits allow (m): the hip drop at which
     /// the shank reaches its lower limit or the thigh its upper one.
     #[must_use]
     pub fn max_squat(&self) -> f64 {
@@ -226,7 +226,7 @@ impl Landing {
         ([torso, arms, thigh, shank, [0.0; 3]], h)
     }
 
-    /// R_y(t) = M(g + Ÿ_H) + Σ M_i d²(cos φ_i)/dt² [N].
+    /// R_y(t) = M(g + Ÿ_H) + Σ M_i d²(cos φ_i)/dt² (N).
     #[inline]
     #[must_use]
     pub fn reaction_y(&self, t: f64) -> f64 {

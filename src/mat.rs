@@ -13,9 +13,9 @@ use core::fmt;
 /// The gymnast falling onto the mat.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fall {
-    /// Mass M [kg], > 0.
+    /// Mass M (kg), > 0.
     pub mass: f64,
-    /// Falling height h [m], > 0.
+    /// Falling height h (m), > 0.
     pub height: f64,
     /// g [m/s²], > 0.
     pub gravity: f64,
@@ -26,10 +26,10 @@ pub struct Fall {
 pub struct Mat {
     /// Elastic stiffness C = tan α [N/m] (Fig. 2), `None` for no elastic layer.
     pub stiffness: Option<f64>,
-    /// Thickness reduction ℓ at which the elastic layer is exhausted [m];
+    /// Thickness reduction ℓ at which the elastic layer is exhausted (m);
     /// `None`: unlimited pliability (Table 1, row A).
     pub elastic_limit: Option<f64>,
-    /// Plastic deformation Δ of the layer beneath [m] (sand, sawdust).
+    /// Plastic deformation Δ of the layer beneath (m) (sand, sawdust).
     pub plastic: Option<f64>,
 }
 
@@ -74,16 +74,16 @@ pub struct ElasticPhase {
     pub omega: f64,
     /// Stiffness C [N/m].
     pub stiffness: f64,
-    /// Largest compression reached in this phase [m] (ℓ if it bottoms out).
+    /// Largest compression reached in this phase (m) (ℓ if it bottoms out).
     pub deformation: f64,
-    /// Duration τ [s].
+    /// Duration τ (s).
     pub duration: f64,
     /// Ẏ(τ) [m/s]: 0 if the mat stops the gymnast, else the speed entering
     /// the plastic phase.
     pub exit_speed: f64,
-    /// Largest reaction C·Y [N].
+    /// Largest reaction C·Y (N).
     pub peak_reaction: f64,
-    /// Time-averaged reaction over the phase [N].
+    /// Time-averaged reaction over the phase (N).
     pub mean_reaction: f64,
     /// Whether the elastic limit ℓ was reached.
     pub bottomed_out: bool,
@@ -92,13 +92,13 @@ pub struct ElasticPhase {
 /// The plastic phase: constant deceleration over Δ (eq. 5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlasticPhase {
-    /// Δ [m].
+    /// Δ (m).
     pub deformation: f64,
     /// Ẏ(τ) entering the phase [m/s].
     pub entry_speed: f64,
-    /// Time-averaged reaction R_y = Mg + M·Ẏ(τ)²/(2Δ) [N].
+    /// Time-averaged reaction R_y = Mg + M·Ẏ(τ)²/(2Δ) (N).
     pub mean_reaction: f64,
-    /// Duration 2Δ/Ẏ(τ) [s].
+    /// Duration 2Δ/Ẏ(τ) (s).
     pub duration: f64,
 }
 
@@ -215,11 +215,11 @@ pub fn touchdown(fall: Fall, mat: Mat) -> Result<MatResponse, MatError> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MatState {
     pub t: f64,
-    /// Compression Y [m].
+    /// Compression Y (m).
     pub y: f64,
     /// Ẏ [m/s].
     pub speed: f64,
-    /// Ground reaction [N] (elastic C·Y; plastic the mean reaction).
+    /// Ground reaction (N) (elastic C·Y; plastic the mean reaction).
     pub reaction: f64,
 }
 
@@ -232,12 +232,12 @@ impl MatResponse {
         let p = self.plastic.map_or(0.0, |p| p.mean_reaction);
         e.max(p)
     }
-    /// Total contact time until the gymnast stops [s].
+    /// Total contact time until the gymnast stops (s).
     #[must_use]
     pub fn duration(&self) -> f64 {
         self.elastic.map_or(0.0, |e| e.duration) + self.plastic.map_or(0.0, |p| p.duration)
     }
-    /// Total compression [m].
+    /// Total compression (m).
     #[must_use]
     pub fn compression(&self) -> f64 {
         self.elastic.map_or(0.0, |e| e.deformation) + self.plastic.map_or(0.0, |p| p.deformation)

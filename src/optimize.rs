@@ -28,12 +28,12 @@ pub enum Formulation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Problem {
     pub body: Body,
-    /// Falling height h [m].
+    /// Falling height h (m).
     pub height: f64,
     pub formulation: Formulation,
     /// C̄1, C̄2 for the paper's box.
     pub c_bar: [f64; 2],
-    /// Ȳ2 [m].
+    /// Ȳ2 (m).
     pub max_squat: f64,
 }
 
@@ -59,11 +59,11 @@ pub struct Optimum {
     pub y2: f64,
     pub c1: f64,
     pub c2: f64,
-    /// max_t R_Y [N].
+    /// max_t R_Y (N).
     pub peak: f64,
-    /// The instant of the peak [s].
+    /// The instant of the peak (s).
     pub t_peak: f64,
-    /// min_t R_Y [N].
+    /// min_t R_Y (N).
     pub min_reaction: f64,
     /// Vertical velocity of the centre of mass at contact [m/s].
     pub cm_velocity: f64,
@@ -75,7 +75,7 @@ pub struct Optimum {
     pub violation: f64,
 }
 
-/// The smallest squat depth searched [m] (ω grows as 1/Y2).
+/// The smallest squat depth searched (m) (ω grows as 1/Y2).
 pub const MIN_SQUAT: f64 = 0.01;
 
 /// C2 such that the centre of mass moves at −V1 at contact, for given Y2, C1.
@@ -235,7 +235,7 @@ fn compass(
 const MAX_SWEEPS: usize = 400;
 
 /// The bound no landing motion can beat for a centre-of-mass stopping
-/// distance `d`: constant deceleration, Mg(1 + h/d) [N].
+/// distance `d`: constant deceleration, Mg(1 + h/d) (N).
 #[must_use]
 pub fn lower_bound(body: &Body, height: f64, d: f64) -> f64 {
     body.mass * body.gravity * (1.0 + height / d)

@@ -12,15 +12,15 @@ use crate::landing::{extremum, Body};
 
 /// g as the paper uses it (weight 0.78 kN for 79.5 kg).
 pub const GRAVITY: f64 = 9.81;
-/// The gymnast's mass [kg] (weight 0.78 kN at g = 9.81 m/s²).
+/// The gymnast's mass (kg) (weight 0.78 kN at g = 9.81 m/s²).
 pub const MASS: f64 = 79.5;
 /// Printed M1..M4, in technical units (kgf·s², i.e. ×g for kg·m).
 pub const PRINTED_M: [f64; 4] = [1.68, 0.264, 0.939, 0.122];
 /// Printed bounds C̄1, C̄2.
 pub const C_BAR: [f64; 2] = [0.5, 1.5];
-/// Printed optimum reactions: (h [m], R_Y^0 [kN]).
+/// Printed optimum reactions: (h (m), R_Y^0 (kN)).
 pub const PRINTED_OPTIMUM: [(f64, f64); 3] = [(5.0, 9.48), (2.0, 4.28), (0.5, 1.77)];
-/// Printed horizontal reaction at the optimum [kN] (h = 5 m).
+/// Printed horizontal reaction at the optimum (kN) (h = 5 m).
 pub const PRINTED_RX_KN: f64 = 0.86;
 /// Printed moments at the optimum [kN·m]: (joint, symbol, value).
 pub const PRINTED_MOMENTS_KNM: [(&str, &str, f64); 4] = [

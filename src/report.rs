@@ -172,7 +172,7 @@ pub struct MomentsOut {
     pub rx_kn: f64,
     pub ry_kn: f64,
     pub ground_moment_knm: f64,
-    /// Centre of pressure ahead of the contact point, M_g / R_y [m]; the
+    /// Centre of pressure ahead of the contact point, M_g / R_y (m); the
     /// foot reaches from 0 to `foot_length_m`.
     pub centre_of_pressure_m: f64,
     pub foot_length_m: f64,
@@ -725,7 +725,7 @@ fn plots(
     out
 }
 
-/// Segment end points of a model at configuration `q` [m].
+/// Segment end points of a model at configuration `q` (m).
 pub fn segment_lines(m: &Model, q: &[f64]) -> Vec<[(f64, f64); 2]> {
     let n = m.segments.len();
     let mut prox = vec![(0.0, 0.0); n];

@@ -806,27 +806,27 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         pub const JOINTS: [&str; SEGMENT_COUNT] = [#(#joints),*];
         /// Parent of each segment (`None`: the base point).
         pub const PARENT: [Option<usize>; SEGMENT_COUNT] = [#(#parents),*];
-        /// Attachment distance along the parent [m].
+        /// Attachment distance along the parent (m).
         pub const ATTACH: [f64; SEGMENT_COUNT] = #attach;
-        /// Segment lengths [m].
+        /// Segment lengths (m).
         pub const LENGTH: [f64; SEGMENT_COUNT] = #length;
-        /// Centres of mass from the proximal joint [m].
+        /// Centres of mass from the proximal joint (m).
         pub const COM: [f64; SEGMENT_COUNT] = #com;
-        /// Segment masses [kg].
+        /// Segment masses (kg).
         pub const MASS: [f64; SEGMENT_COUNT] = #mass;
         /// Moments of inertia about the centres of mass [kg·m²].
         pub const INERTIA: [f64; SEGMENT_COUNT] = #inertia;
         /// σ of u = (sin φ, σ cos φ): +1 for segments that point up at φ = 0, −1 down.
         pub const DIRECTION: [f64; SEGMENT_COUNT] = #direction;
-        /// Lower limits of the segment angles [rad] (the paper's f_i ≤ 0).
+        /// Lower limits of the segment angles (rad) (the paper's f_i ≤ 0).
         pub const ANGLE_MIN: [f64; SEGMENT_COUNT] = #amin;
-        /// Upper limits of the segment angles [rad].
+        /// Upper limits of the segment angles (rad).
         pub const ANGLE_MAX: [f64; SEGMENT_COUNT] = #amax;
         /// Segment in contact with the ground.
         pub const CONTACT_SEGMENT: usize = #contact_seg;
-        /// Contact point along that segment [m].
+        /// Contact point along that segment (m).
         pub const CONTACT_AT: f64 = #contact_at;
-        /// Total mass M [kg].
+        /// Total mass M (kg).
         pub const TOTAL_MASS: f64 = #total_mass;
         /// Gravitational acceleration g [m/s²].
         pub const GRAVITY: f64 = #gravity;

@@ -3,7 +3,7 @@
 //! the ground reaction and the joint moments, an audit of every equation,
 //! and generated `no_std` Rust that evaluates them.
 //!
-//! The stages are pure: [`parse`] (text → [`Model`]), [`derive`]
+//! The stages are pure: [`parse`] (text → [`Model`]), [`derive()`]
 //! ([`Model`] → [`Equations`]), [`emit_rust`] and [`emit_audit`]
 //! ([`Equations`] → text). Only [`generate`] touches the filesystem.
 //!

@@ -104,9 +104,9 @@ impl Names for Symbols {
 /// Positions of one segment's points and its centre-of-mass velocity.
 #[derive(Clone, Debug)]
 pub struct SegmentKinematics {
-    /// Proximal joint (x, y) [m].
+    /// Proximal joint (x, y) (m).
     pub proximal: [Poly; 2],
-    /// Centre of mass (x, y) [m].
+    /// Centre of mass (x, y) (m).
     pub cm: [Poly; 2],
     /// Centre-of-mass velocity (ẋ, ẏ) [m/s].
     pub cm_velocity: [Poly; 2],
@@ -791,7 +791,7 @@ impl Equations {
             None => p.eval(|v| self.symbols.params[v.index()].value.to_f64()),
         }
     }
-    /// Total mass M [kg].
+    /// Total mass M (kg).
     pub fn total_mass(&self) -> f64 {
         self.model.total_mass()
     }

@@ -143,7 +143,7 @@ pub struct Model {
 }
 
 impl Model {
-    /// Total mass [kg]: the exact sum rounded once, or the `f64` sum if the
+    /// Total mass (kg): the exact sum rounded once, or the `f64` sum if the
     /// exact one does not fit.
     pub fn total_mass(&self) -> f64 {
         self.segments
