@@ -156,13 +156,28 @@ fn model(name: &str) -> Result<&'static Model, CliError> {
     })
 }
 
-fn print_json<T: Serialize>(v: &T) {
-    println!("{}", serde_json::to_string_pretty(v).expect("serializable"));
+fn push_json<T: Serialize>(out: &mut String, v: &T) {
+    out.push_str(&serde_json::to_string_pretty(v).expect("serializable"));
+    out.push('\n');
 }
 
-/// Runs the command line; the caller maps the error to its exit code.
-pub fn run(cli: Cli) -> Result<(), CliError> {
-    match cli.cmd {
+/// `writeln!` into the output buffer (writing to a `String` cannot fail).
+macro_rules! say {
+    ($o:expr) => {{
+        $o.push('\n');
+    }};
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
+/// Runs the command line and returns what it prints; the caller writes
+/// it and maps an error to its exit code.
+pub fn run(cli: Cli) -> Result<String, CliError> {
+    let mut buf = String::new();
+    let o = &mut buf;
+    let result: Result<(), CliError> = match cli.cmd {
         Cmd::Paper {
             out,
             model: name,
@@ -178,10 +193,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 source,
             })?;
             if json {
-                print_json(&rep);
+                push_json(o, &rep);
             } else {
-                print!("{}", rep.text());
-                println!("\nreport written to {}/report.md", out.display());
+                o.push_str(&rep.text());
+                say!(o, "\nreport written to {}/report.md", out.display());
             }
             Ok(())
         }
@@ -207,21 +222,26 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             let r = touchdown(fall, mat).map_err(|e| CliError::Mat(e.to_string()))?;
             let out = MatOut::from(&r, weight_kn);
             if json {
-                print_json(&out);
+                push_json(o, &out);
             } else {
-                println!(
+                say!(
+                    o,
                     "V1 = {:.4} m/s, mass {:.3} kg",
-                    out.touchdown_speed_m_per_s, out.mass_kg
+                    out.touchdown_speed_m_per_s,
+                    out.mass_kg
                 );
                 if let Some(e) = &out.elastic {
-                    println!("elastic phase: deformation {:.4} m, peak {:.3} kN, mean {:.3} kN, {:.4} s, exit speed {:.4} m/s", e.deformation_m, e.peak_reaction_kn, e.mean_reaction_kn, e.duration_s, e.exit_speed_m_per_s);
+                    say!(o, "elastic phase: deformation {:.4} m, peak {:.3} kN, mean {:.3} kN, {:.4} s, exit speed {:.4} m/s", e.deformation_m, e.peak_reaction_kn, e.mean_reaction_kn, e.duration_s, e.exit_speed_m_per_s);
                 }
                 if let Some(p) = &out.plastic {
-                    println!("plastic phase: deformation {:.4} m, mean reaction {:.3} kN, {:.4} s, entry speed {:.4} m/s", p.deformation_m, p.mean_reaction_kn, p.duration_s, p.entry_speed_m_per_s);
+                    say!(o, "plastic phase: deformation {:.4} m, mean reaction {:.3} kN, {:.4} s, entry speed {:.4} m/s", p.deformation_m, p.mean_reaction_kn, p.duration_s, p.entry_speed_m_per_s);
                 }
-                println!(
+                say!(
+                    o,
                     "ground reaction {:.3} kN, total compression {:.4} m, contact {:.4} s",
-                    out.reaction_kn, out.compression_m, out.duration_s
+                    out.reaction_kn,
+                    out.compression_m,
+                    out.duration_s
                 );
             }
             Ok(())
@@ -265,34 +285,46 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             };
             let out = optimize_out(&name, m, body, height, squat);
             if json {
-                print_json(&out);
+                push_json(o, &out);
             } else {
-                println!(
+                say!(
+                    o,
                     "model {}, h = {} m, V1 = {:.4} m/s, Ȳ2 = {:.4} m",
-                    out.model, out.height_m, out.touchdown_speed_m_per_s, out.max_squat_m
+                    out.model,
+                    out.height_m,
+                    out.touchdown_speed_m_per_s,
+                    out.max_squat_m
                 );
                 for (label, s) in [
                     ("(i) paper's formulation", &out.paper),
                     ("(ii) physical formulation", &out.physical),
                 ] {
-                    println!("{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
+                    say!(o, "{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
                     if !s.feasible {
-                        println!("  no feasible landing: the best point violates its constraints by {:.3e}", s.constraint_violation);
+                        say!(o, "  no feasible landing: the best point violates its constraints by {:.3e}", s.constraint_violation);
                     }
                 }
-                println!(
+                say!(
+                    o,
                     "bound Mg(1 + h/d) at d = {:.4} m: {:.4} kN",
-                    out.physical.squat_depth_m, out.lower_bound_kn
+                    out.physical.squat_depth_m,
+                    out.lower_bound_kn
                 );
                 if let Some(mo) = &out.moments {
-                    println!(
+                    say!(
+                        o,
                         "at the physical optimum: R_x = {:.4} kN, R_y = {:.4} kN",
-                        mo.rx_kn, mo.ry_kn
+                        mo.rx_kn,
+                        mo.ry_kn
                     );
                     for j in &mo.joints {
-                        println!(
+                        say!(
+                            o,
                             "  {:<9}{:<4}{:>10.4} kN·m (per side {:.4} kN·m)",
-                            j.joint, j.symbol, j.total_knm, j.per_side_knm
+                            j.joint,
+                            j.symbol,
+                            j.total_knm,
+                            j.per_side_knm
                         );
                     }
                 }
@@ -332,10 +364,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     .collect(),
             };
             if json {
-                print_json(&out);
+                push_json(o, &out);
             } else {
                 for x in &out.unknowns {
-                    println!("{:<12}{:>16.6} {}", x.name, x.value, x.unit);
+                    say!(o, "{:<12}{:>16.6} {}", x.name, x.value, x.unit);
                 }
             }
             Ok(())
@@ -353,10 +385,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                 })
                 .collect();
             if json {
-                print_json(&list);
+                push_json(o, &list);
             } else {
                 for m in &list {
-                    println!(
+                    say!(
+                        o,
                         "{:<14}{:<32} {} coordinates, {:.2} kg, {} ops",
                         m.name,
                         m.spec,
@@ -368,7 +401,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
-    }
+    };
+    result.map(|()| buf)
 }
 
 /// q, q̇, q̈ in the model's coordinate order.
