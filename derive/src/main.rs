@@ -18,6 +18,12 @@ const USAGE: &str = "usage:
   touchdown-derive generate-all [--specs DIR] [--out DIR]
   touchdown-derive check [--specs DIR] [--out DIR]";
 
+/// Writes to stdout; a closed pipe (`… | head`) just ends the output.
+fn emit(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
     eprintln!("{msg}");
     ExitCode::from(2)
@@ -45,7 +51,7 @@ fn main() -> ExitCode {
                 }
             }
             "-h" | "--help" => {
-                println!("{USAGE}");
+                emit(&format!("{USAGE}\n"));
                 return ExitCode::SUCCESS;
             }
             s if s.starts_with('-') => return fail(format!("unknown option {s}\n{USAGE}")),
@@ -56,17 +62,17 @@ fn main() -> ExitCode {
     let specs = specs.unwrap_or_else(|| "model-spec".into());
     let result = match (cmd, positional.as_slice()) {
         ("audit", [spec]) => match std::fs::read_to_string(spec) {
-            Ok(src) => render(spec, &src).map(|g| print!("{}", g.audit)),
+            Ok(src) => render(spec, &src).map(|g| emit(&g.audit)),
             Err(e) => return fail(format!("{spec}: {e}")),
         },
         ("generate", [spec]) => match &out {
             Some(out) => generate(Path::new(spec), &root, out, Check::No).map(|g| {
-                println!(
-                    "wrote {}/{}.rs and .md ({} operations)",
+                emit(&format!(
+                    "wrote {}/{}.rs and .md ({} operations)\n",
                     out.display(),
                     g.name,
                     g.stats.ops
-                );
+                ));
             }),
             None => return fail(format!("generate needs --out DIR\n{USAGE}")),
         },
@@ -74,13 +80,13 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| "generated".into());
             generate_dir(&specs, &root, &out, Check::No).map(|gs| {
                 for g in gs {
-                    println!(
-                        "{} → {}/{}.rs, .md ({} operations)",
+                    emit(&format!(
+                        "{} → {}/{}.rs, .md ({} operations)\n",
                         g.spec,
                         out.display(),
                         g.name,
                         g.stats.ops
-                    );
+                    ));
                 }
             })
         }
@@ -88,7 +94,11 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| "generated".into());
             match generate_dir(&specs, &root, &out, Check::Yes) {
                 Ok(gs) => {
-                    println!("{} model(s) fresh in {}", gs.len(), out.display());
+                    emit(&format!(
+                        "{} model(s) fresh in {}\n",
+                        gs.len(),
+                        out.display()
+                    ));
                     Ok(())
                 }
                 Err(e @ GenerateError::Stale { .. }) => {
