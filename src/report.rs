@@ -337,13 +337,9 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         let mys = paper::stationary_y2(&mb, h);
         let mi = solve(&Problem::new(mb, h, Formulation::Paper));
         let mii = solve(&Problem::new(mb, h, Formulation::Physical));
-        let mstat = crate::landing::extremum(
-            |t| Landing::new(mb, h, mys, -C_BAR[0], -C_BAR[1]).reaction_y(t),
-            0.0,
-            Landing::new(mb, h, mys, 0.0, 0.0).harmonic.t2,
-            1.0,
-        )
-        .1;
+        let mland = Landing::new(mb, h, mys, -C_BAR[0], -C_BAR[1]);
+        let mstat =
+            crate::landing::extremum(|t| mland.reaction_y(t), 0.0, mland.harmonic.t2, 1.0).1;
         landings.push((h, stat, oii));
         optimum.push(HeightOut {
             height_m: h,
