@@ -34,34 +34,32 @@ fn states() -> Vec<([f64; 7], [f64; 7], [f64; 7])> {
 mod inverse {
     use super::*;
 
-    #[divan::bench(sample_count = 2000, sample_size = 500)]
-    fn generated(bencher: divan::Bencher) {
-        let s = states();
+    /// Benches `f` on the 64 states in turn (so that no branch is learnt
+    /// from a single state).
+    pub(super) fn cycle<S, R>(bencher: divan::Bencher, s: &[S], mut f: impl FnMut(&S) -> R) {
         let mut i = 0;
         bencher.bench_local(|| {
             i = (i + 1) & 63;
-            let (q, qd, qdd) = &s[i];
-            gymnast::inverse_dynamics(black_box(q), black_box(qd), black_box(qdd))
+            f(black_box(&s[i]))
+        });
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn generated(bencher: divan::Bencher) {
+        cycle(bencher, &states(), |(q, qd, qdd)| {
+            gymnast::inverse_dynamics(q, qd, qdd)
         });
     }
 
     #[divan::bench(sample_count = 2000, sample_size = 500)]
     fn generated_f32(bencher: divan::Bencher) {
+        let f32s = |a: [f64; 7]| a.map(|x| x as f32);
         let s: Vec<_> = states()
             .into_iter()
-            .map(|(a, b, c)| {
-                (
-                    a.map(|x| x as f32),
-                    b.map(|x| x as f32),
-                    c.map(|x| x as f32),
-                )
-            })
+            .map(|(a, b, c)| (f32s(a), f32s(b), f32s(c)))
             .collect();
-        let mut i = 0;
-        bencher.bench_local(|| {
-            i = (i + 1) & 63;
-            let (q, qd, qdd) = &s[i];
-            gymnast::inverse_dynamics_f32(black_box(q), black_box(qd), black_box(qdd))
+        cycle(bencher, &s, |(q, qd, qdd)| {
+            gymnast::inverse_dynamics_f32(q, qd, qdd)
         });
     }
 
@@ -72,18 +70,8 @@ mod inverse {
             ne::Body::from_spec(&touchdown_derive::parse("model-spec/gymnast.toml", src).unwrap());
         let mut w = ne::Workspace::new(body.n);
         let mut out = [0.0; 7];
-        let s = states();
-        let mut i = 0;
-        bencher.bench_local(|| {
-            i = (i + 1) & 63;
-            let (q, qd, qdd) = &s[i];
-            body.inverse_into(
-                &mut w,
-                black_box(q),
-                black_box(qd),
-                black_box(qdd),
-                &mut out,
-            );
+        cycle(bencher, &states(), |(q, qd, qdd)| {
+            body.inverse_into(&mut w, q, qd, qdd, &mut out);
             out
         });
     }
@@ -98,7 +86,7 @@ mod optimize {
         let mb = touchdown::report::body_from_model(touchdown::models::find("gymnast").unwrap())
             .unwrap();
         let body = if paper_body {
-            paper::body(paper::fit_leg_length(mb.limits).leg, mb.limits)
+            paper::fitted_body(mb.limits).0
         } else {
             mb
         };
@@ -147,21 +135,11 @@ mod trig {
 
     #[divan::bench(sample_count = 2000, sample_size = 500)]
     fn sincos_libm(bencher: divan::Bencher) {
-        let a = angles();
-        let mut i = 0;
-        bencher.bench_local(|| {
-            i = (i + 1) & 63;
-            libm::sincos(black_box(a[i]))
-        });
+        super::inverse::cycle(bencher, &angles(), |&x| libm::sincos(x));
     }
 
     #[divan::bench(sample_count = 2000, sample_size = 500)]
     fn sin_cos_std(bencher: divan::Bencher) {
-        let a = angles();
-        let mut i = 0;
-        bencher.bench_local(|| {
-            i = (i + 1) & 63;
-            black_box(a[i]).sin_cos()
-        });
+        super::inverse::cycle(bencher, &angles(), |&x| x.sin_cos());
     }
 }

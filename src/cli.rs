@@ -260,7 +260,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                         reason,
                     })?
                     .limits;
-                (paper::body(paper::fit_leg_length(lim).leg, lim), None)
+                (paper::fitted_body(lim).0, None)
             } else {
                 let m = model(&name)?;
                 (

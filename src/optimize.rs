@@ -78,12 +78,12 @@ pub struct Optimum {
 /// The smallest squat depth searched (m) (ω grows as 1/Y2).
 pub const MIN_SQUAT: f64 = 0.01;
 
-/// C2 such that the centre of mass moves at −V1 at contact, for given Y2, C1.
+/// C2 such that the centre of mass moves at −V1 at contact, for the squat
+/// of `l0` (a landing with C1 = C2 = 0) and the given C1.
 #[must_use]
-pub fn momentum_c2(body: &Body, height: f64, y2: f64, c1: f64) -> f64 {
-    let l0 = Landing::new(*body, height, y2, 0.0, 0.0);
+pub fn momentum_c2(l0: &Landing, c1: f64) -> f64 {
     let (cs, _) = l0.cosines(0.0);
-    let k = &body.coefficients;
+    let k = &l0.body.coefficients;
     let legs = k[2] * cs[2][1] + k[3] * cs[3][1];
     let p1 = l0.harmonic.phase(0.0)[1]; // ω cos α
     (legs - k[0] * c1 * p1) / (k[1] * p1)
@@ -103,7 +103,7 @@ impl Eval<'_> {
             Formulation::Physical => {
                 let l = Landing::new(self.p.body, self.p.height, y2, 0.0, 0.0);
                 let c1 = x[1] * l.amplitude_limit(0);
-                (y2, c1, momentum_c2(&self.p.body, self.p.height, y2, c1))
+                (y2, c1, momentum_c2(&l, c1))
             }
         }
     }

@@ -175,3 +175,10 @@ pub fn fit_leg_length(limits: [(f64, f64); 5]) -> LegFit {
     });
     LegFit { leg, residuals }
 }
+
+/// The paper's body with the fitted L_S (see [`fit_leg_length`]), and the fit.
+#[must_use]
+pub fn fitted_body(limits: [(f64, f64); 5]) -> (Body, LegFit) {
+    let fit = fit_leg_length(limits);
+    (body(fit.leg, limits), fit)
+}

@@ -315,8 +315,7 @@ pub fn moments(
 /// Computes the whole reproduction. `model` must have the paper's five segments.
 pub fn compute(model: &Model) -> Result<PaperReport, String> {
     let mb = body_from_model(model)?;
-    let fit = paper::fit_leg_length(mb.limits);
-    let pb = paper::body(fit.leg, mb.limits);
+    let (pb, fit) = paper::fitted_body(mb.limits);
     let pmax = pb.max_squat();
 
     let mut table1 = Vec::new();
@@ -328,6 +327,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     }
 
     let mut optimum = Vec::new();
+    let mut model_physical: Vec<(f64, Optimum)> = Vec::new();
     let mut landings = Vec::new();
     for &(h, printed) in &PRINTED_OPTIMUM {
         let ys = paper::stationary_y2(&pb, h);
@@ -337,6 +337,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         let mys = paper::stationary_y2(&mb, h);
         let mi = solve(&Problem::new(mb, h, Formulation::Paper));
         let mii = solve(&Problem::new(mb, h, Formulation::Physical));
+        model_physical.push((h, mii));
         let mland = Landing::new(mb, h, mys, -C_BAR[0], -C_BAR[1]);
         let mstat =
             crate::landing::extremum(|t| mland.reaction_y(t), 0.0, mland.harmonic.t2, 1.0).1;
@@ -385,7 +386,11 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
         "paper's optimum (Y2*, C = −C̄), h = 5 m",
         h5,
     );
-    let mii5 = solve(&Problem::new(mb, h5, Formulation::Physical));
+    let mii5 = model_physical
+        .iter()
+        .find(|o| o.0 == h5)
+        .expect("h = 5 m is a printed height")
+        .1;
     let moments_physical_knm = moments(
         model,
         &mii5.landing,

@@ -396,16 +396,14 @@ fn residual_function(eq: &Equations) -> Function {
     }
 }
 
+/// The residuals, then the closed-form unknowns on the same graph.
 fn inverse_function(eq: &Equations) -> Function {
-    let mut dag = Dag::default();
-    let e = build_residuals(eq, &mut dag);
+    let Function {
+        mut dag,
+        mut outputs,
+        result: e,
+    } = residual_function(eq);
     let n = eq.model.segments.len();
-    let mut outputs: Vec<(Ident, usize)> = eq
-        .lagrange
-        .iter()
-        .zip(&e)
-        .map(|(l, &id)| (ident("e_", &eq.symbols.coords[l.coord].name), id))
-        .collect();
     let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
     for step in &eq.solution {
         let mut acc: Option<Signed> = None;

@@ -568,6 +568,7 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     // Segment data.
     let mut segs: Vec<Option<Segment>> = Vec::new();
     let mut lengths: Vec<Option<Rational>> = vec![None; n];
+    let mut attachments: Vec<(usize, usize, (Rational, Range<usize>))> = Vec::new();
     for (i, s) in raw.segment.iter().enumerate() {
         let sn = s.get_ref().name.get_ref().clone();
         let what = |f: &str| format!("segment \"{sn}\": {f}");
@@ -707,22 +708,23 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             limits,
             joint,
         }));
-        if let (Some((a, sp)), Some(Some(p))) = (attach, parent[i]) {
-            if let Some(pl) = lengths.get(p).copied().flatten().or_else(|| {
-                parse_quantity(raw.segment[p].get_ref().length.get_ref())
-                    .ok()
-                    .map(|q| q.value)
-            }) {
-                if a.is_negative() || a > pl {
-                    cx.err(
-                        sp,
-                        what(&format!(
-                            "attach point {} m lies outside the parent [0, {} m]",
-                            a.to_f64(),
-                            pl.to_f64()
-                        )),
-                    );
-                }
+        if let (Some(a), Some(Some(p))) = (attach, parent[i]) {
+            attachments.push((i, p, a));
+        }
+    }
+    // Attachment points against the parents' lengths, all known by now.
+    for (i, p, (a, sp)) in attachments {
+        if let Some(pl) = lengths[p] {
+            if a.is_negative() || a > pl {
+                let sn = raw.segment[i].get_ref().name.get_ref();
+                cx.err(
+                    sp,
+                    format!(
+                        "segment \"{sn}\": attach point {} m lies outside the parent [0, {} m]",
+                        a.to_f64(),
+                        pl.to_f64()
+                    ),
+                );
             }
         }
     }

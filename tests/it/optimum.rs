@@ -13,7 +13,7 @@ fn model_body() -> Body {
 
 fn paper_body() -> Body {
     let lim = model_body().limits;
-    paper::body(paper::fit_leg_length(lim).leg, lim)
+    paper::fitted_body(lim).0
 }
 
 #[test]
