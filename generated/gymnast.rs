@@ -8,8 +8,10 @@
 pub const NAME: &str = "gymnast";
 /// The spec this module was generated from.
 pub const SPEC: &str = "model-spec/gymnast.toml";
-/// Number of generalized coordinates (= number of unknowns).
+/// Number of generalized coordinates.
 pub const N: usize = 7;
+/// Number of unknowns of the closed form (N when it exists, else 0).
+pub const UNKNOWN_COUNT: usize = 7;
 /// Number of segments; coordinate `i < SEGMENT_COUNT` is the angle of segment `i`.
 pub const SEGMENT_COUNT: usize = 5;
 /// Generalized coordinates: segment angles, then the base point's x and y.
@@ -25,9 +27,25 @@ pub const COORDINATES: [&str; N] = [
 /// Units of the coordinates.
 pub const COORDINATE_UNITS: [&str; N] = ["rad", "rad", "rad", "rad", "rad", "m", "m"];
 /// The unknowns in the order [`inverse_dynamics`] returns them.
-pub const UNKNOWNS: [&str; N] = ["R_x", "R_y", "M_g", "m2", "m1", "m3", "m4"];
+pub const UNKNOWNS: [&str; UNKNOWN_COUNT] = [
+    "R_x",
+    "R_y",
+    "M_g",
+    "m2",
+    "m1",
+    "m3",
+    "m4",
+];
 /// Units of the unknowns.
-pub const UNKNOWN_UNITS: [&str; N] = ["N", "N", "N·m", "N·m", "N·m", "N·m", "N·m"];
+pub const UNKNOWN_UNITS: [&str; UNKNOWN_COUNT] = [
+    "N",
+    "N",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+];
 /// Segment names, parents first.
 pub const SEGMENTS: [&str; SEGMENT_COUNT] = ["torso", "arms", "thigh", "shank", "foot"];
 /// Joint names (empty for the segment on the base point).
@@ -106,6 +124,99 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
 pub const OPERATIONS: usize = 153;
+/// Number of joints (segments with a parent segment).
+pub const JOINT_COUNT: usize = 4;
+/// Number of contact loads (inputs of the equations of motion besides the joint moments).
+pub const LOAD_COUNT: usize = 9;
+/// Number of contact points (reaction and load contacts).
+pub const CONTACT_COUNT: usize = 3;
+/// The joint moments τ, inputs of [`forward_dynamics`], in segment order (N·m).
+pub const JOINT_MOMENTS: [&str; JOINT_COUNT] = ["m2", "m1", "m3", "m4"];
+/// The segment of each joint (the child).
+pub const JOINT_SEGMENTS: [usize; JOINT_COUNT] = [1, 2, 3, 4];
+/// The relative joint angles of [`joint_angles`] (the spec's `joint.angle`, or `JOINT_angle`).
+pub const JOINT_ANGLES: [&str; JOINT_COUNT] = [
+    "shoulder_angle",
+    "hip_angle",
+    "knee_angle",
+    "ankle_angle",
+];
+/// The contact loads: the components of every contact in spec order.
+pub const LOADS: [&str; LOAD_COUNT] = [
+    "R_x",
+    "R_y",
+    "M_g",
+    "heel_fx",
+    "heel_fy",
+    "heel_m",
+    "toe_fx",
+    "toe_fy",
+    "toe_m",
+];
+/// Units of the contact loads.
+pub const LOAD_UNITS: [&str; LOAD_COUNT] = [
+    "N",
+    "N",
+    "N·m",
+    "N",
+    "N",
+    "N·m",
+    "N",
+    "N",
+    "N·m",
+];
+/// Contact names (a reaction contact without a name: its segment's).
+pub const CONTACTS: [&str; CONTACT_COUNT] = ["foot", "heel", "toe"];
+/// The segment of each contact.
+pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [4, 4, 4];
+/// Each contact point's distance along its segment (m).
+pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = [0.0, 0.0, 0.2581];
+/// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
+pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [false, true, true];
+/// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
+pub const INVERSE_OUTPUTS: [&str; N] = [
+    "phi1_moment",
+    "m2",
+    "m1",
+    "m3",
+    "m4",
+    "X_H_force",
+    "Y_H_force",
+];
+/// Units of the outputs of [`inverse_dynamics_with_loads`].
+pub const INVERSE_OUTPUT_UNITS: [&str; N] = [
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N",
+    "N",
+];
+/// Non-zero entries of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_NNZ: usize = 107;
+/// Row (equation) of each entry of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_ROWS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2,
+    2, 2, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 4, 4, 4,
+    4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5,
+    5, 5, 5, 5, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6,
+];
+/// Column of each entry of [`residual_jacobian`]: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after.
+pub const RESIDUAL_JACOBIAN_COLS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 1, 8, 14, 15, 19, 20, 21, 22, 0, 1, 7, 14, 15, 19, 20, 21, 2, 3, 4, 10, 11, 16,
+    17, 18, 19, 20, 22, 23, 25, 26, 28, 29, 31, 32, 2, 3, 4, 9, 11, 16, 17, 18, 19, 20,
+    23, 24, 25, 26, 28, 29, 31, 32, 2, 3, 4, 9, 10, 16, 17, 18, 19, 20, 24, 27, 30, 31,
+    32, 33, 0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 14, 15, 16, 17, 18, 19, 25, 28, 31, 0, 1, 2,
+    3, 4, 7, 8, 9, 10, 11, 14, 15, 16, 17, 18, 20, 26, 29, 32,
+];
+/// Operation counts after CSE: `mass_matrix_and_bias` 106 (74 multiplications), `forward_dynamics` 297 (169), `residual_jacobian` 278 (185); each also evaluates 5 sine/cosine pairs.
+pub const EOM_OPERATIONS: [usize; 3] = [106, 297, 278];
+/// `Some(inverse_dynamics)`: the closed form of the unknowns exists for this spec.
+#[allow(clippy::type_complexity)]
+pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = Some(
+    inverse_dynamics,
+);
 /// The unknowns [R_x, R_y, M_g, m2, m1, m3, m4] of the Lagrange equations (2) of `gymnast` from the state (q, q̇, q̈),
 /// by the closed-form solution printed in `generated/gymnast.md` (section "Closed-form unknowns").
 ///
@@ -287,4 +398,1592 @@ pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
     let e_Y_H: f64 = 779.895 + qdd[6] * 79.5 - 18.871640744688 * t5 - t2 * 2.343103458024
         + 7.71893347896 * t14 + t8 * 2.27771347482 + t10 * 0.248219790045;
     [e_phi1, e_phi2, e_phi3, e_phi4, e_phi5, e_X_H, e_Y_H]
+}
+/// The mass matrix M(q) of the equations of motion M(q)·q̈ + h(q, q̇) = Q, symmetric positive definite, rows and columns in the coordinate order [phi1, phi2, phi3, phi4, phi5, X_H, Y_H] (M_ij = ∂E_i/∂q̈_j; written out in `generated/gymnast.md`).
+///
+/// Cost after CSE: 32 operations (26 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 1.4135943162258793 * c0 * c1 + 1.4135943162258793 * s0 * s1;
+    let t2: f64 = c0 * 18.871640744688;
+    let t3: f64 = -s0 * 18.871640744688;
+    let t4: f64 = c1 * 2.343103458024;
+    let t5: f64 = -s1 * 2.343103458024;
+    let t6: f64 = 0.961650629069004 * c2 * c3 + 0.961650629069004 * s2 * s3;
+    let t7: f64 = c2 * 0.104798395356999 * c4 + s2 * 0.104798395356999 * s4;
+    let t8: f64 = c2 * 7.71893347896;
+    let t9: f64 = s2 * 7.71893347896;
+    let t10: f64 = c4 * c3 * 0.10772738887953 + s4 * s3 * 0.10772738887953;
+    let t11: f64 = c3 * 2.27771347482;
+    let t12: f64 = s3 * 2.27771347482;
+    let t13: f64 = c4 * 0.248219790045;
+    let t14: f64 = s4 * 0.248219790045;
+    [
+        [9.939019081978683, t1, 0.0, 0.0, 0.0, t2, t3],
+        [t1, 0.9467611109076884, 0.0, 0.0, 0.0, t4, t5],
+        [0.0, 0.0, 2.7228881620751095, t6, t7, t8, t9],
+        [0.0, 0.0, t6, 0.7485307415748845, t10, t11, t12],
+        [0.0, 0.0, t7, t10, 0.037869220554124186, t13, t14],
+        [t2, t4, t8, t11, t13, 79.5, 0.0],
+        [t3, t5, t9, t12, t14, 0.0, 79.5],
+    ]
+}
+/// [`mass_matrix`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_f32(q: &[f32; N]) -> [[f32; N]; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 1.4135944 * c0 * c1 + 1.4135944 * s0 * s1;
+    let t2: f32 = c0 * 18.871641;
+    let t3: f32 = -s0 * 18.871641;
+    let t4: f32 = c1 * 2.3431034;
+    let t5: f32 = -s1 * 2.3431034;
+    let t6: f32 = 0.9616506 * c2 * c3 + 0.9616506 * s2 * s3;
+    let t7: f32 = c2 * 0.1047984 * c4 + s2 * 0.1047984 * s4;
+    let t8: f32 = c2 * 7.7189336;
+    let t9: f32 = s2 * 7.7189336;
+    let t10: f32 = c4 * c3 * 0.107727386 + s4 * s3 * 0.107727386;
+    let t11: f32 = c3 * 2.2777135;
+    let t12: f32 = s3 * 2.2777135;
+    let t13: f32 = c4 * 0.24821979;
+    let t14: f32 = s4 * 0.24821979;
+    [
+        [9.939019, t1, 0.0, 0.0, 0.0, t2, t3],
+        [t1, 0.94676113, 0.0, 0.0, 0.0, t4, t5],
+        [0.0, 0.0, 2.7228882, t6, t7, t8, t9],
+        [0.0, 0.0, t6, 0.74853075, t10, t11, t12],
+        [0.0, 0.0, t7, t10, 0.03786922, t13, t14],
+        [t2, t4, t8, t11, t13, 79.5, 0.0],
+        [t3, t5, t9, t12, t14, 0.0, 79.5],
+    ]
+}
+/// The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.
+///
+/// Cost after CSE: 91 operations (65 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias(q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 1.4135943162258793 * c1;
+    let t2: f64 = qd[1] * qd[1];
+    let t3: f64 = 1.4135943162258793 * c0;
+    let t4: f64 = qd[0] * qd[0];
+    let t5: f64 = qd[3] * qd[3];
+    let t6: f64 = qd[4] * qd[4];
+    let t7: f64 = qd[2] * qd[2];
+    [
+        (t1 * t2 - 185.1307957053893) * s0 - t2 * t3 * s1,
+        s1 * (t3 * t4 - 22.98584492321544) - t4 * t1 * s0,
+        (0.961650629069004 * c3 * t5 + 0.104798395356999 * c4 * t6 + 75.7227374285976)
+            * s2 - (t5 * 0.961650629069004 * s3 + t6 * 0.104798395356999 * s4) * c2,
+        s3
+            * (0.961650629069004 * c2 * t7 + t6 * c4 * 0.10772738887953
+                + 22.3443691879842)
+            - c3 * (t7 * 0.961650629069004 * s2 + t6 * s4 * 0.10772738887953),
+        s4
+            * (t7 * 0.104798395356999 * c2 + t5 * c3 * 0.10772738887953
+                + 2.43503614034145)
+            - c4 * (t7 * 0.104798395356999 * s2 + t5 * s3 * 0.10772738887953),
+        -(t4 * s0 * 18.871640744688 + t2 * s1 * 2.343103458024 + t7 * s2 * 7.71893347896
+            + t5 * s3 * 2.27771347482 + t6 * s4 * 0.248219790045),
+        779.895 - t4 * c0 * 18.871640744688 - t2 * c1 * 2.343103458024
+            + t7 * c2 * 7.71893347896 + t5 * c3 * 2.27771347482
+            + t6 * c4 * 0.248219790045,
+    ]
+}
+/// [`bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 1.4135944 * c1;
+    let t2: f32 = qd[1] * qd[1];
+    let t3: f32 = 1.4135944 * c0;
+    let t4: f32 = qd[0] * qd[0];
+    let t5: f32 = qd[3] * qd[3];
+    let t6: f32 = qd[4] * qd[4];
+    let t7: f32 = qd[2] * qd[2];
+    [
+        (t1 * t2 - 185.1308) * s0 - t2 * t3 * s1,
+        s1 * (t3 * t4 - 22.985846) - t4 * t1 * s0,
+        (0.9616506 * c3 * t5 + 0.1047984 * c4 * t6 + 75.72274) * s2
+            - (t5 * 0.9616506 * s3 + t6 * 0.1047984 * s4) * c2,
+        s3 * (0.9616506 * c2 * t7 + t6 * c4 * 0.107727386 + 22.34437)
+            - c3 * (t7 * 0.9616506 * s2 + t6 * s4 * 0.107727386),
+        s4 * (t7 * 0.1047984 * c2 + t5 * c3 * 0.107727386 + 2.4350362)
+            - c4 * (t7 * 0.1047984 * s2 + t5 * s3 * 0.107727386),
+        -(t4 * s0 * 18.871641 + t2 * s1 * 2.3431034 + t7 * s2 * 7.7189336
+            + t5 * s3 * 2.2777135 + t6 * s4 * 0.24821979),
+        779.895 - t4 * c0 * 18.871641 - t2 * c1 * 2.3431034 + t7 * c2 * 7.7189336
+            + t5 * c3 * 2.2777135 + t6 * c4 * 0.24821979,
+    ]
+}
+/// [`mass_matrix`] and [`bias`] in one pass (shared sines, cosines and subexpressions).
+///
+/// Cost after CSE: 106 operations (74 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias(q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 1.4135943162258793 * c0;
+    let t2: f64 = t1 * c1 + 1.4135943162258793 * s0 * s1;
+    let t3: f64 = c0 * 18.871640744688;
+    let t4: f64 = s0 * 18.871640744688;
+    let t5: f64 = -t4;
+    let t6: f64 = c1 * 2.343103458024;
+    let t7: f64 = s1 * 2.343103458024;
+    let t8: f64 = -t7;
+    let t9: f64 = 0.961650629069004 * c2;
+    let t10: f64 = 0.961650629069004 * s2;
+    let t11: f64 = t9 * c3 + t10 * s3;
+    let t12: f64 = c2 * 0.104798395356999;
+    let t13: f64 = s2 * 0.104798395356999;
+    let t14: f64 = t12 * c4 + t13 * s4;
+    let t15: f64 = c2 * 7.71893347896;
+    let t16: f64 = s2 * 7.71893347896;
+    let t17: f64 = c3 * 0.10772738887953;
+    let t18: f64 = s3 * 0.10772738887953;
+    let t19: f64 = c4 * t17 + s4 * t18;
+    let t20: f64 = c3 * 2.27771347482;
+    let t21: f64 = s3 * 2.27771347482;
+    let t22: f64 = c4 * 0.248219790045;
+    let t23: f64 = s4 * 0.248219790045;
+    let t24: f64 = 1.4135943162258793 * c1;
+    let t25: f64 = qd[1] * qd[1];
+    let t26: f64 = qd[0] * qd[0];
+    let t27: f64 = qd[3] * qd[3];
+    let t28: f64 = qd[4] * qd[4];
+    let t29: f64 = qd[2] * qd[2];
+    (
+        [
+            [9.939019081978683, t2, 0.0, 0.0, 0.0, t3, t5],
+            [t2, 0.9467611109076884, 0.0, 0.0, 0.0, t6, t8],
+            [0.0, 0.0, 2.7228881620751095, t11, t14, t15, t16],
+            [0.0, 0.0, t11, 0.7485307415748845, t19, t20, t21],
+            [0.0, 0.0, t14, t19, 0.037869220554124186, t22, t23],
+            [t3, t6, t15, t20, t22, 79.5, 0.0],
+            [t5, t8, t16, t21, t23, 0.0, 79.5],
+        ],
+        [
+            s0 * (t24 * t25 - 185.1307957053893) - t25 * t1 * s1,
+            s1 * (t1 * t26 - 22.98584492321544) - t26 * s0 * t24,
+            s2
+                * (0.961650629069004 * c3 * t27 + 0.104798395356999 * c4 * t28
+                    + 75.7227374285976)
+                - c2 * (t27 * 0.961650629069004 * s3 + t28 * 0.104798395356999 * s4),
+            s3 * (t9 * t29 + t28 * c4 * 0.10772738887953 + 22.3443691879842)
+                - c3 * (t10 * t29 + t28 * s4 * 0.10772738887953),
+            s4 * (t12 * t29 + t17 * t27 + 2.43503614034145)
+                - c4 * (t13 * t29 + t18 * t27),
+            -(t4 * t26 + t7 * t25 + t16 * t29 + t21 * t27 + t23 * t28),
+            779.895 - t3 * t26 - t6 * t25 + t15 * t29 + t20 * t27 + t22 * t28,
+        ],
+    )
+}
+/// [`mass_matrix_and_bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+) -> ([[f32; N]; N], [f32; N]) {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 1.4135944 * c0;
+    let t2: f32 = t1 * c1 + 1.4135944 * s0 * s1;
+    let t3: f32 = c0 * 18.871641;
+    let t4: f32 = s0 * 18.871641;
+    let t5: f32 = -t4;
+    let t6: f32 = c1 * 2.3431034;
+    let t7: f32 = s1 * 2.3431034;
+    let t8: f32 = -t7;
+    let t9: f32 = 0.9616506 * c2;
+    let t10: f32 = 0.9616506 * s2;
+    let t11: f32 = t9 * c3 + t10 * s3;
+    let t12: f32 = c2 * 0.1047984;
+    let t13: f32 = s2 * 0.1047984;
+    let t14: f32 = t12 * c4 + t13 * s4;
+    let t15: f32 = c2 * 7.7189336;
+    let t16: f32 = s2 * 7.7189336;
+    let t17: f32 = c3 * 0.107727386;
+    let t18: f32 = s3 * 0.107727386;
+    let t19: f32 = c4 * t17 + s4 * t18;
+    let t20: f32 = c3 * 2.2777135;
+    let t21: f32 = s3 * 2.2777135;
+    let t22: f32 = c4 * 0.24821979;
+    let t23: f32 = s4 * 0.24821979;
+    let t24: f32 = 1.4135944 * c1;
+    let t25: f32 = qd[1] * qd[1];
+    let t26: f32 = qd[0] * qd[0];
+    let t27: f32 = qd[3] * qd[3];
+    let t28: f32 = qd[4] * qd[4];
+    let t29: f32 = qd[2] * qd[2];
+    (
+        [
+            [9.939019, t2, 0.0, 0.0, 0.0, t3, t5],
+            [t2, 0.94676113, 0.0, 0.0, 0.0, t6, t8],
+            [0.0, 0.0, 2.7228882, t11, t14, t15, t16],
+            [0.0, 0.0, t11, 0.74853075, t19, t20, t21],
+            [0.0, 0.0, t14, t19, 0.03786922, t22, t23],
+            [t3, t6, t15, t20, t22, 79.5, 0.0],
+            [t5, t8, t16, t21, t23, 0.0, 79.5],
+        ],
+        [
+            s0 * (t24 * t25 - 185.1308) - t25 * t1 * s1,
+            s1 * (t1 * t26 - 22.985846) - t26 * s0 * t24,
+            s2 * (0.9616506 * c3 * t27 + 0.1047984 * c4 * t28 + 75.72274)
+                - c2 * (t27 * 0.9616506 * s3 + t28 * 0.1047984 * s4),
+            s3 * (t9 * t29 + t28 * c4 * 0.107727386 + 22.34437)
+                - c3 * (t10 * t29 + t28 * s4 * 0.107727386),
+            s4 * (t12 * t29 + t17 * t27 + 2.4350362) - c4 * (t13 * t29 + t18 * t27),
+            -(t4 * t26 + t7 * t25 + t16 * t29 + t21 * t27 + t23 * t28),
+            779.895 - t3 * t26 - t6 * t25 + t15 * t29 + t20 * t27 + t22 * t28,
+        ],
+    )
+}
+/// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
+///
+/// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [4, 3, 2, 1, 0, 5, 6]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
+///
+/// Cost: 297 operations (169 multiplications) and 5 sine/cosine evaluations, of which the solve takes 147. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics(
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> Option<[f64; N]> {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let a0_0: f64 = 9.939019081978683;
+    let t1: f64 = 1.4135943162258793 * c0;
+    let a0_1: f64 = t1 * c1 + 1.4135943162258793 * s0 * s1;
+    let a0_5: f64 = c0 * 18.871640744688;
+    let t2: f64 = s0 * 18.871640744688;
+    let a0_6: f64 = -t2;
+    let a1_1: f64 = 0.9467611109076884;
+    let a1_5: f64 = c1 * 2.343103458024;
+    let t3: f64 = s1 * 2.343103458024;
+    let a1_6: f64 = -t3;
+    let a2_2: f64 = 2.7228881620751095;
+    let t4: f64 = 0.961650629069004 * c2;
+    let t5: f64 = 0.961650629069004 * s2;
+    let a2_3: f64 = t4 * c3 + t5 * s3;
+    let t6: f64 = c2 * 0.104798395356999;
+    let t7: f64 = s2 * 0.104798395356999;
+    let a2_4: f64 = t6 * c4 + t7 * s4;
+    let a2_5: f64 = c2 * 7.71893347896;
+    let a2_6: f64 = s2 * 7.71893347896;
+    let a3_3: f64 = 0.7485307415748845;
+    let t8: f64 = c3 * 0.10772738887953;
+    let t9: f64 = s3 * 0.10772738887953;
+    let a3_4: f64 = c4 * t8 + s4 * t9;
+    let a3_5: f64 = c3 * 2.27771347482;
+    let a3_6: f64 = s3 * 2.27771347482;
+    let a4_4: f64 = 0.037869220554124186;
+    let a4_5: f64 = c4 * 0.248219790045;
+    let a4_6: f64 = s4 * 0.248219790045;
+    let a5_5: f64 = 79.5;
+    let t10: f64 = 1.4135943162258793 * c1;
+    let t11: f64 = qd[1] * qd[1];
+    let b0: f64 = s0 * (185.1307957053893 - t10 * t11) + tau[1] - tau[0] + t11 * t1 * s1;
+    let t12: f64 = qd[0] * qd[0];
+    let b1: f64 = s1 * (22.98584492321544 - t1 * t12) + tau[0] + t12 * s0 * t10;
+    let t13: f64 = qd[3] * qd[3];
+    let t14: f64 = qd[4] * qd[4];
+    let b2: f64 = s2
+        * (0.4222 * loads[1] - 0.961650629069004 * c3 * t13
+            - 0.104798395356999 * c4 * t14 - 75.7227374285976 + 0.4222 * loads[4]
+            + 0.4222 * loads[7])
+        + c2
+            * (0.4222 * loads[0] + t13 * 0.961650629069004 * s3
+                + t14 * 0.104798395356999 * s4 + 0.4222 * loads[3] + 0.4222 * loads[6])
+        + tau[1] - tau[2];
+    let t15: f64 = qd[2] * qd[2];
+    let b3: f64 = s3
+        * (loads[1] * 0.434 - t4 * t15 - t14 * c4 * 0.10772738887953 - 22.3443691879842
+            + loads[4] * 0.434 + loads[7] * 0.434)
+        + c3
+            * (loads[0] * 0.434 + t5 * t15 + t14 * s4 * 0.10772738887953
+                + loads[3] * 0.434 + loads[6] * 0.434) + tau[2] - tau[3];
+    let b4: f64 = s4 * (loads[7] * 0.2581 - (t6 * t15 + t8 * t13 + 2.43503614034145))
+        + c4 * (t7 * t15 + t9 * t13 + loads[6] * 0.2581) + tau[3] + loads[2] + loads[5]
+        + loads[8];
+    let b5: f64 = loads[6] + loads[3] + loads[0] + t2 * t12 + t3 * t11 + a2_6 * t15
+        + a3_6 * t13 + a4_6 * t14;
+    let b6: f64 = loads[7] + loads[4] + loads[1] - 779.895 + a0_5 * t12 + a1_5 * t11
+        - a2_5 * t15 - a3_5 * t13 - a4_5 * t14;
+    let d0 = a4_4;
+    let r0 = d0.recip();
+    let w1_0 = a3_4;
+    let l1_0 = w1_0 * r0;
+    let w2_0 = a2_4;
+    let l2_0 = w2_0 * r0;
+    let w5_0 = a4_5;
+    let l5_0 = w5_0 * r0;
+    let w6_0 = a4_6;
+    let l6_0 = w6_0 * r0;
+    let d1 = a3_3 - l1_0 * w1_0;
+    let r1 = d1.recip();
+    let w2_1 = a2_3 - l2_0 * w1_0;
+    let l2_1 = w2_1 * r1;
+    let w5_1 = a3_5 - l5_0 * w1_0;
+    let l5_1 = w5_1 * r1;
+    let w6_1 = a3_6 - l6_0 * w1_0;
+    let l6_1 = w6_1 * r1;
+    let d2 = a2_2 - l2_0 * w2_0 - l2_1 * w2_1;
+    let r2 = d2.recip();
+    let w5_2 = a2_5 - l5_0 * w2_0 - l5_1 * w2_1;
+    let l5_2 = w5_2 * r2;
+    let w6_2 = a2_6 - l6_0 * w2_0 - l6_1 * w2_1;
+    let l6_2 = w6_2 * r2;
+    let d3 = a1_1;
+    let r3 = d3.recip();
+    let w4_3 = a0_1;
+    let l4_3 = w4_3 * r3;
+    let w5_3 = a1_5;
+    let l5_3 = w5_3 * r3;
+    let w6_3 = a1_6;
+    let l6_3 = w6_3 * r3;
+    let d4 = a0_0 - l4_3 * w4_3;
+    let r4 = d4.recip();
+    let w5_4 = a0_5 - l5_3 * w4_3;
+    let l5_4 = w5_4 * r4;
+    let w6_4 = a0_6 - l6_3 * w4_3;
+    let l6_4 = w6_4 * r4;
+    let d5 = a5_5 - l5_0 * w5_0 - l5_1 * w5_1 - l5_2 * w5_2 - l5_3 * w5_3 - l5_4 * w5_4;
+    let r5 = d5.recip();
+    let w6_5 = -(l6_0 * w5_0) - l6_1 * w5_1 - l6_2 * w5_2 - l6_3 * w5_3 - l6_4 * w5_4;
+    let l6_5 = w6_5 * r5;
+    let d6 = a5_5 - l6_0 * w6_0 - l6_1 * w6_1 - l6_2 * w6_2 - l6_3 * w6_3 - l6_4 * w6_4
+        - l6_5 * w6_5;
+    let r6 = d6.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d4 > 0.0 && d5 > 0.0
+        && d6 > 0.0)
+    {
+        return None;
+    }
+    let y0 = b4;
+    let y1 = b3 - l1_0 * y0;
+    let y2 = b2 - l2_0 * y0 - l2_1 * y1;
+    let y3 = b1;
+    let y4 = b0 - l4_3 * y3;
+    let y5 = b5 - l5_0 * y0 - l5_1 * y1 - l5_2 * y2 - l5_3 * y3 - l5_4 * y4;
+    let y6 = b6 - l6_0 * y0 - l6_1 * y1 - l6_2 * y2 - l6_3 * y3 - l6_4 * y4 - l6_5 * y5;
+    let x6 = y6 * r6;
+    let x5 = y5 * r5 - l6_5 * x6;
+    let x4 = y4 * r4 - l5_4 * x5 - l6_4 * x6;
+    let x3 = y3 * r3 - l4_3 * x4 - l5_3 * x5 - l6_3 * x6;
+    let x2 = y2 * r2 - l5_2 * x5 - l6_2 * x6;
+    let x1 = y1 * r1 - l2_1 * x2 - l5_1 * x5 - l6_1 * x6;
+    let x0 = y0 * r0 - l1_0 * x1 - l2_0 * x2 - l5_0 * x5 - l6_0 * x6;
+    Some([x4, x3, x2, x1, x0, x5, x6])
+}
+/// [`forward_dynamics`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> Option<[f32; N]> {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let a0_0: f32 = 9.939019;
+    let t1: f32 = 1.4135944 * c0;
+    let a0_1: f32 = t1 * c1 + 1.4135944 * s0 * s1;
+    let a0_5: f32 = c0 * 18.871641;
+    let t2: f32 = s0 * 18.871641;
+    let a0_6: f32 = -t2;
+    let a1_1: f32 = 0.94676113;
+    let a1_5: f32 = c1 * 2.3431034;
+    let t3: f32 = s1 * 2.3431034;
+    let a1_6: f32 = -t3;
+    let a2_2: f32 = 2.7228882;
+    let t4: f32 = 0.9616506 * c2;
+    let t5: f32 = 0.9616506 * s2;
+    let a2_3: f32 = t4 * c3 + t5 * s3;
+    let t6: f32 = c2 * 0.1047984;
+    let t7: f32 = s2 * 0.1047984;
+    let a2_4: f32 = t6 * c4 + t7 * s4;
+    let a2_5: f32 = c2 * 7.7189336;
+    let a2_6: f32 = s2 * 7.7189336;
+    let a3_3: f32 = 0.74853075;
+    let t8: f32 = c3 * 0.107727386;
+    let t9: f32 = s3 * 0.107727386;
+    let a3_4: f32 = c4 * t8 + s4 * t9;
+    let a3_5: f32 = c3 * 2.2777135;
+    let a3_6: f32 = s3 * 2.2777135;
+    let a4_4: f32 = 0.03786922;
+    let a4_5: f32 = c4 * 0.24821979;
+    let a4_6: f32 = s4 * 0.24821979;
+    let a5_5: f32 = 79.5;
+    let t10: f32 = 1.4135944 * c1;
+    let t11: f32 = qd[1] * qd[1];
+    let b0: f32 = s0 * (185.1308 - t10 * t11) + tau[1] - tau[0] + t11 * t1 * s1;
+    let t12: f32 = qd[0] * qd[0];
+    let b1: f32 = s1 * (22.985846 - t1 * t12) + tau[0] + t12 * s0 * t10;
+    let t13: f32 = qd[3] * qd[3];
+    let t14: f32 = qd[4] * qd[4];
+    let b2: f32 = s2
+        * (0.4222 * loads[1] - 0.9616506 * c3 * t13 - 0.1047984 * c4 * t14 - 75.72274
+            + 0.4222 * loads[4] + 0.4222 * loads[7])
+        + c2
+            * (0.4222 * loads[0] + t13 * 0.9616506 * s3 + t14 * 0.1047984 * s4
+                + 0.4222 * loads[3] + 0.4222 * loads[6]) + tau[1] - tau[2];
+    let t15: f32 = qd[2] * qd[2];
+    let b3: f32 = s3
+        * (loads[1] * 0.434 - t4 * t15 - t14 * c4 * 0.107727386 - 22.34437
+            + loads[4] * 0.434 + loads[7] * 0.434)
+        + c3
+            * (loads[0] * 0.434 + t5 * t15 + t14 * s4 * 0.107727386 + loads[3] * 0.434
+                + loads[6] * 0.434) + tau[2] - tau[3];
+    let b4: f32 = s4 * (loads[7] * 0.2581 - (t6 * t15 + t8 * t13 + 2.4350362))
+        + c4 * (t7 * t15 + t9 * t13 + loads[6] * 0.2581) + tau[3] + loads[2] + loads[5]
+        + loads[8];
+    let b5: f32 = loads[6] + loads[3] + loads[0] + t2 * t12 + t3 * t11 + a2_6 * t15
+        + a3_6 * t13 + a4_6 * t14;
+    let b6: f32 = loads[7] + loads[4] + loads[1] - 779.895 + a0_5 * t12 + a1_5 * t11
+        - a2_5 * t15 - a3_5 * t13 - a4_5 * t14;
+    let d0 = a4_4;
+    let r0 = d0.recip();
+    let w1_0 = a3_4;
+    let l1_0 = w1_0 * r0;
+    let w2_0 = a2_4;
+    let l2_0 = w2_0 * r0;
+    let w5_0 = a4_5;
+    let l5_0 = w5_0 * r0;
+    let w6_0 = a4_6;
+    let l6_0 = w6_0 * r0;
+    let d1 = a3_3 - l1_0 * w1_0;
+    let r1 = d1.recip();
+    let w2_1 = a2_3 - l2_0 * w1_0;
+    let l2_1 = w2_1 * r1;
+    let w5_1 = a3_5 - l5_0 * w1_0;
+    let l5_1 = w5_1 * r1;
+    let w6_1 = a3_6 - l6_0 * w1_0;
+    let l6_1 = w6_1 * r1;
+    let d2 = a2_2 - l2_0 * w2_0 - l2_1 * w2_1;
+    let r2 = d2.recip();
+    let w5_2 = a2_5 - l5_0 * w2_0 - l5_1 * w2_1;
+    let l5_2 = w5_2 * r2;
+    let w6_2 = a2_6 - l6_0 * w2_0 - l6_1 * w2_1;
+    let l6_2 = w6_2 * r2;
+    let d3 = a1_1;
+    let r3 = d3.recip();
+    let w4_3 = a0_1;
+    let l4_3 = w4_3 * r3;
+    let w5_3 = a1_5;
+    let l5_3 = w5_3 * r3;
+    let w6_3 = a1_6;
+    let l6_3 = w6_3 * r3;
+    let d4 = a0_0 - l4_3 * w4_3;
+    let r4 = d4.recip();
+    let w5_4 = a0_5 - l5_3 * w4_3;
+    let l5_4 = w5_4 * r4;
+    let w6_4 = a0_6 - l6_3 * w4_3;
+    let l6_4 = w6_4 * r4;
+    let d5 = a5_5 - l5_0 * w5_0 - l5_1 * w5_1 - l5_2 * w5_2 - l5_3 * w5_3 - l5_4 * w5_4;
+    let r5 = d5.recip();
+    let w6_5 = -(l6_0 * w5_0) - l6_1 * w5_1 - l6_2 * w5_2 - l6_3 * w5_3 - l6_4 * w5_4;
+    let l6_5 = w6_5 * r5;
+    let d6 = a5_5 - l6_0 * w6_0 - l6_1 * w6_1 - l6_2 * w6_2 - l6_3 * w6_3 - l6_4 * w6_4
+        - l6_5 * w6_5;
+    let r6 = d6.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d4 > 0.0 && d5 > 0.0
+        && d6 > 0.0)
+    {
+        return None;
+    }
+    let y0 = b4;
+    let y1 = b3 - l1_0 * y0;
+    let y2 = b2 - l2_0 * y0 - l2_1 * y1;
+    let y3 = b1;
+    let y4 = b0 - l4_3 * y3;
+    let y5 = b5 - l5_0 * y0 - l5_1 * y1 - l5_2 * y2 - l5_3 * y3 - l5_4 * y4;
+    let y6 = b6 - l6_0 * y0 - l6_1 * y1 - l6_2 * y2 - l6_3 * y3 - l6_4 * y4 - l6_5 * y5;
+    let x6 = y6 * r6;
+    let x5 = y5 * r5 - l6_5 * x6;
+    let x4 = y4 * r4 - l5_4 * x5 - l6_4 * x6;
+    let x3 = y3 * r3 - l4_3 * x4 - l5_3 * x5 - l6_3 * x6;
+    let x2 = y2 * r2 - l5_2 * x5 - l6_2 * x6;
+    let x1 = y1 * r1 - l2_1 * x2 - l5_1 * x5 - l6_1 * x6;
+    let x0 = y0 * r0 - l1_0 * x1 - l2_0 * x2 - l5_0 * x5 - l6_0 * x6;
+    Some([x4, x3, x2, x1, x0, x5, x6])
+}
+/// Inverse dynamics with known external loads (OpenSim's convention): given q, q̇, q̈ and the contact loads (in [`LOADS`] order), the generalized forces of the joint coordinates, in [`INVERSE_OUTPUTS`] order: for each segment with a joint the joint moment (N·m), for the root segment the residual moment on it (N·m), and for the base point the residual forces along x and y (N). With the true loads the residuals vanish.
+///
+/// Cost after CSE: 171 operations (92 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = qd[1] * qd[1];
+    let t2: f64 = s1 * qdd[1] + c1 * t1;
+    let t3: f64 = qdd[1] * c1 - s1 * t1;
+    let t4: f64 = qd[0] * qd[0];
+    let t5: f64 = s0 * qdd[0] + c0 * t4;
+    let t6: f64 = c0 * qdd[0] - s0 * t4;
+    let t7: f64 = s1
+        * (1.4135943162258793 * t5 - (22.98584492321544 + qdd[6] * 2.343103458024))
+        + c1 * (qdd[5] * 2.343103458024 + 1.4135943162258793 * t6)
+        + qdd[1] * 0.9467611109076884;
+    let t8: f64 = qd[3] * qd[3];
+    let t9: f64 = s3 * qdd[3] + c3 * t8;
+    let t10: f64 = qd[4] * qd[4];
+    let t11: f64 = s4 * qdd[4] + c4 * t10;
+    let t12: f64 = qdd[3] * c3 - s3 * t8;
+    let t13: f64 = qdd[4] * c4 - s4 * t10;
+    let t14: f64 = qd[2] * qd[2];
+    let t15: f64 = s2 * qdd[2] + c2 * t14;
+    let t16: f64 = c2 * qdd[2] - s2 * t14;
+    let t17: f64 = s4
+        * (2.43503614034145 + qdd[6] * 0.248219790045 + 0.104798395356999 * t15
+            + t9 * 0.10772738887953 - loads[7] * 0.2581)
+        + c4
+            * (qdd[5] * 0.248219790045 + 0.104798395356999 * t16 + t12 * 0.10772738887953
+                - loads[6] * 0.2581) + qdd[4] * 0.037869220554124186 - loads[2]
+        - loads[5] - loads[8];
+    let t18: f64 = s3
+        * (22.3443691879842 - loads[1] * 0.434 + qdd[6] * 2.27771347482
+            + 0.961650629069004 * t15 + t11 * 0.10772738887953 - loads[4] * 0.434
+            - loads[7] * 0.434)
+        + c3
+            * (qdd[5] * 2.27771347482 - loads[0] * 0.434 + 0.961650629069004 * t16
+                + t13 * 0.10772738887953 - loads[3] * 0.434 - loads[6] * 0.434)
+        + qdd[3] * 0.7485307415748845 + t17;
+    let t19: f64 = (75.7227374285976 - 0.4222 * loads[1] + qdd[6] * 7.71893347896
+        + 0.961650629069004 * t9 + 0.104798395356999 * t11 - 0.4222 * loads[4]
+        - 0.4222 * loads[7]) * s2
+        + (qdd[5] * 7.71893347896 - 0.4222 * loads[0] + 0.961650629069004 * t12
+            + 0.104798395356999 * t13 - 0.4222 * loads[3] - 0.4222 * loads[6]) * c2
+        + 2.7228881620751095 * qdd[2] + t18;
+    [
+        (1.4135943162258793 * t2 - (185.1307957053893 + 18.871640744688 * qdd[6])) * s0
+            + (18.871640744688 * qdd[5] + 1.4135943162258793 * t3) * c0
+            + 9.939019081978683 * qdd[0] + t7 - t19,
+        t7,
+        t19,
+        t18,
+        t17,
+        qdd[5] * 79.5 - loads[0] + 18.871640744688 * t6 + t3 * 2.343103458024
+            + 7.71893347896 * t16 + t12 * 2.27771347482 + t13 * 0.248219790045 - loads[3]
+            - loads[6],
+        779.895 - loads[1] + qdd[6] * 79.5 - 18.871640744688 * t5 - t2 * 2.343103458024
+            + 7.71893347896 * t15 + t9 * 2.27771347482 + t11 * 0.248219790045 - loads[4]
+            - loads[7],
+    ]
+}
+/// [`inverse_dynamics_with_loads`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = qd[1] * qd[1];
+    let t2: f32 = s1 * qdd[1] + c1 * t1;
+    let t3: f32 = qdd[1] * c1 - s1 * t1;
+    let t4: f32 = qd[0] * qd[0];
+    let t5: f32 = s0 * qdd[0] + c0 * t4;
+    let t6: f32 = c0 * qdd[0] - s0 * t4;
+    let t7: f32 = s1 * (1.4135944 * t5 - (22.985846 + qdd[6] * 2.3431034))
+        + c1 * (qdd[5] * 2.3431034 + 1.4135944 * t6) + qdd[1] * 0.94676113;
+    let t8: f32 = qd[3] * qd[3];
+    let t9: f32 = s3 * qdd[3] + c3 * t8;
+    let t10: f32 = qd[4] * qd[4];
+    let t11: f32 = s4 * qdd[4] + c4 * t10;
+    let t12: f32 = qdd[3] * c3 - s3 * t8;
+    let t13: f32 = qdd[4] * c4 - s4 * t10;
+    let t14: f32 = qd[2] * qd[2];
+    let t15: f32 = s2 * qdd[2] + c2 * t14;
+    let t16: f32 = c2 * qdd[2] - s2 * t14;
+    let t17: f32 = s4
+        * (2.4350362 + qdd[6] * 0.24821979 + 0.1047984 * t15 + t9 * 0.107727386
+            - loads[7] * 0.2581)
+        + c4
+            * (qdd[5] * 0.24821979 + 0.1047984 * t16 + t12 * 0.107727386
+                - loads[6] * 0.2581) + qdd[4] * 0.03786922 - loads[2] - loads[5]
+        - loads[8];
+    let t18: f32 = s3
+        * (22.34437 - loads[1] * 0.434 + qdd[6] * 2.2777135 + 0.9616506 * t15
+            + t11 * 0.107727386 - loads[4] * 0.434 - loads[7] * 0.434)
+        + c3
+            * (qdd[5] * 2.2777135 - loads[0] * 0.434 + 0.9616506 * t16
+                + t13 * 0.107727386 - loads[3] * 0.434 - loads[6] * 0.434)
+        + qdd[3] * 0.74853075 + t17;
+    let t19: f32 = (75.72274 - 0.4222 * loads[1] + qdd[6] * 7.7189336 + 0.9616506 * t9
+        + 0.1047984 * t11 - 0.4222 * loads[4] - 0.4222 * loads[7]) * s2
+        + (qdd[5] * 7.7189336 - 0.4222 * loads[0] + 0.9616506 * t12 + 0.1047984 * t13
+            - 0.4222 * loads[3] - 0.4222 * loads[6]) * c2 + 2.7228882 * qdd[2] + t18;
+    [
+        (1.4135944 * t2 - (185.1308 + 18.871641 * qdd[6])) * s0
+            + (18.871641 * qdd[5] + 1.4135944 * t3) * c0 + 9.939019 * qdd[0] + t7 - t19,
+        t7,
+        t19,
+        t18,
+        t17,
+        qdd[5] * 79.5 - loads[0] + 18.871641 * t6 + t3 * 2.3431034 + 7.7189336 * t16
+            + t12 * 2.2777135 + t13 * 0.24821979 - loads[3] - loads[6],
+        779.895 - loads[1] + qdd[6] * 79.5 - 18.871641 * t5 - t2 * 2.3431034
+            + 7.7189336 * t15 + t9 * 2.2777135 + t11 * 0.24821979 - loads[4] - loads[7],
+    ]
+}
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+///
+/// Cost after CSE: 278 operations (185 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = qd[1] * qd[1];
+    let t2: f64 = s1 * qdd[1] + c1 * t1;
+    let t3: f64 = qdd[1] * c1 - s1 * t1;
+    let t4: f64 = 1.4135943162258793 * c0;
+    let t5: f64 = 1.4135943162258793 * s0;
+    let t6: f64 = s1 * c0 * 2.8271886324517586;
+    let t7: f64 = s0 * c1 * 2.8271886324517586;
+    let t8: f64 = c1 * t4 + s1 * t5;
+    let t9: f64 = 18.871640744688 * c0;
+    let t10: f64 = -18.871640744688 * s0;
+    let t11: f64 = -1.0;
+    let t12: f64 = qd[0] * qd[0];
+    let t13: f64 = s0 * qdd[0] + c0 * t12;
+    let t14: f64 = c0 * qdd[0] - s0 * t12;
+    let t15: f64 = c1 * 2.343103458024;
+    let t16: f64 = -s1 * 2.343103458024;
+    let t17: f64 = qd[3] * qd[3];
+    let t18: f64 = s3 * qdd[3] + c3 * t17;
+    let t19: f64 = qd[4] * qd[4];
+    let t20: f64 = s4 * qdd[4] + c4 * t19;
+    let t21: f64 = qdd[3] * c3 - s3 * t17;
+    let t22: f64 = qdd[4] * c4 - s4 * t19;
+    let t23: f64 = 0.961650629069004 * c2;
+    let t24: f64 = 0.961650629069004 * s2;
+    let t25: f64 = 0.104798395356999 * c2;
+    let t26: f64 = 0.104798395356999 * s2;
+    let t27: f64 = s3 * c2 * 1.923301258138008;
+    let t28: f64 = s2 * c3 * 1.923301258138008;
+    let t29: f64 = s4 * c2 * 0.209596790713998;
+    let t30: f64 = s2 * c4 * 0.209596790713998;
+    let t31: f64 = c3 * t23 + s3 * t24;
+    let t32: f64 = c4 * t25 + s4 * t26;
+    let t33: f64 = 7.71893347896 * c2;
+    let t34: f64 = 7.71893347896 * s2;
+    let t35: f64 = -0.4222 * c2;
+    let t36: f64 = -0.4222 * s2;
+    let t37: f64 = qd[2] * qd[2];
+    let t38: f64 = s2 * qdd[2] + c2 * t37;
+    let t39: f64 = c2 * qdd[2] - s2 * t37;
+    let t40: f64 = c3 * 0.10772738887953;
+    let t41: f64 = s3 * 0.10772738887953;
+    let t42: f64 = s4 * c3 * 0.21545477775906;
+    let t43: f64 = s3 * c4 * 0.21545477775906;
+    let t44: f64 = c4 * t40 + s4 * t41;
+    let t45: f64 = c3 * 2.27771347482;
+    let t46: f64 = s3 * 2.27771347482;
+    let t47: f64 = -c3 * 0.434;
+    let t48: f64 = -s3 * 0.434;
+    let t49: f64 = c4 * 0.248219790045;
+    let t50: f64 = s4 * 0.248219790045;
+    [
+        (1.4135943162258793 * t2 - (185.1307957053893 + 18.871640744688 * qdd[6])) * c0
+            - (18.871640744688 * qdd[5] + 1.4135943162258793 * t3) * s0,
+        t3 * t5 - t2 * t4,
+        qd[1] * (t7 - t6),
+        9.939019081978683,
+        t8,
+        t9,
+        t10,
+        1.0,
+        t11,
+        1.4135943162258793 * s1 * t14 - 1.4135943162258793 * c1 * t13,
+        c1 * (1.4135943162258793 * t13 - (22.98584492321544 + qdd[6] * 2.343103458024))
+            - s1 * (qdd[5] * 2.343103458024 + 1.4135943162258793 * t14),
+        qd[0] * (t6 - t7),
+        t8,
+        0.9467611109076884,
+        t15,
+        t16,
+        t11,
+        (75.7227374285976 - 0.4222 * loads[1] + qdd[6] * 7.71893347896
+            + 0.961650629069004 * t18 + 0.104798395356999 * t20 - 0.4222 * loads[4]
+            - 0.4222 * loads[7]) * c2
+            + (0.4222 * loads[0] - qdd[5] * 7.71893347896 - 0.961650629069004 * t21
+                - 0.104798395356999 * t22 + 0.4222 * loads[3] + 0.4222 * loads[6]) * s2,
+        t21 * t24 - t18 * t23,
+        t22 * t26 - t20 * t25,
+        qd[3] * (t28 - t27),
+        qd[4] * (t30 - t29),
+        2.7228881620751095,
+        t31,
+        t32,
+        t33,
+        t34,
+        t11,
+        1.0,
+        t35,
+        t36,
+        t35,
+        t36,
+        t35,
+        t36,
+        0.961650629069004 * s3 * t39 - 0.961650629069004 * c3 * t38,
+        c3
+            * (22.3443691879842 - loads[1] * 0.434 + qdd[6] * 2.27771347482
+                + 0.961650629069004 * t38 + t20 * 0.10772738887953 - loads[4] * 0.434
+                - loads[7] * 0.434)
+            + s3
+                * (loads[0] * 0.434 - qdd[5] * 2.27771347482 - 0.961650629069004 * t39
+                    - t22 * 0.10772738887953 + loads[3] * 0.434 + loads[6] * 0.434),
+        t22 * t41 - t20 * t40,
+        qd[2] * (t27 - t28),
+        qd[4] * (t43 - t42),
+        t31,
+        0.7485307415748845,
+        t44,
+        t45,
+        t46,
+        t11,
+        1.0,
+        t47,
+        t48,
+        t47,
+        t48,
+        t47,
+        t48,
+        t39 * 0.104798395356999 * s4 - t38 * 0.104798395356999 * c4,
+        t21 * s4 * 0.10772738887953 - t18 * c4 * 0.10772738887953,
+        c4
+            * (2.43503614034145 + qdd[6] * 0.248219790045 + 0.104798395356999 * t38
+                + t18 * 0.10772738887953 - loads[7] * 0.2581)
+            + s4
+                * (loads[6] * 0.2581
+                    - (qdd[5] * 0.248219790045 + 0.104798395356999 * t39
+                        + t21 * 0.10772738887953)),
+        qd[2] * (t29 - t30),
+        qd[3] * (t42 - t43),
+        t32,
+        t44,
+        0.037869220554124186,
+        t49,
+        t50,
+        t11,
+        t11,
+        t11,
+        -c4 * 0.2581,
+        -s4 * 0.2581,
+        t11,
+        -18.871640744688 * t13,
+        -t2 * 2.343103458024,
+        -7.71893347896 * t38,
+        -t18 * 2.27771347482,
+        -t20 * 0.248219790045,
+        -qd[0] * s0 * 37.743281489376,
+        -qd[1] * s1 * 4.686206916048,
+        -qd[2] * s2 * 15.43786695792,
+        -qd[3] * s3 * 4.55542694964,
+        -qd[4] * s4 * 0.49643958009,
+        t9,
+        t15,
+        t33,
+        t45,
+        t49,
+        79.5,
+        t11,
+        t11,
+        t11,
+        -18.871640744688 * t14,
+        -t3 * 2.343103458024,
+        7.71893347896 * t39,
+        t21 * 2.27771347482,
+        t22 * 0.248219790045,
+        -qd[0] * c0 * 37.743281489376,
+        -qd[1] * c1 * 4.686206916048,
+        qd[2] * c2 * 15.43786695792,
+        qd[3] * c3 * 4.55542694964,
+        qd[4] * c4 * 0.49643958009,
+        t10,
+        t16,
+        t34,
+        t46,
+        t50,
+        79.5,
+        t11,
+        t11,
+        t11,
+    ]
+}
+/// [`residual_jacobian`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = qd[1] * qd[1];
+    let t2: f32 = s1 * qdd[1] + c1 * t1;
+    let t3: f32 = qdd[1] * c1 - s1 * t1;
+    let t4: f32 = 1.4135944 * c0;
+    let t5: f32 = 1.4135944 * s0;
+    let t6: f32 = s1 * c0 * 2.8271887;
+    let t7: f32 = s0 * c1 * 2.8271887;
+    let t8: f32 = c1 * t4 + s1 * t5;
+    let t9: f32 = 18.871641 * c0;
+    let t10: f32 = -18.871641 * s0;
+    let t11: f32 = -1.0;
+    let t12: f32 = qd[0] * qd[0];
+    let t13: f32 = s0 * qdd[0] + c0 * t12;
+    let t14: f32 = c0 * qdd[0] - s0 * t12;
+    let t15: f32 = c1 * 2.3431034;
+    let t16: f32 = -s1 * 2.3431034;
+    let t17: f32 = qd[3] * qd[3];
+    let t18: f32 = s3 * qdd[3] + c3 * t17;
+    let t19: f32 = qd[4] * qd[4];
+    let t20: f32 = s4 * qdd[4] + c4 * t19;
+    let t21: f32 = qdd[3] * c3 - s3 * t17;
+    let t22: f32 = qdd[4] * c4 - s4 * t19;
+    let t23: f32 = 0.9616506 * c2;
+    let t24: f32 = 0.9616506 * s2;
+    let t25: f32 = 0.1047984 * c2;
+    let t26: f32 = 0.1047984 * s2;
+    let t27: f32 = s3 * c2 * 1.9233012;
+    let t28: f32 = s2 * c3 * 1.9233012;
+    let t29: f32 = s4 * c2 * 0.2095968;
+    let t30: f32 = s2 * c4 * 0.2095968;
+    let t31: f32 = c3 * t23 + s3 * t24;
+    let t32: f32 = c4 * t25 + s4 * t26;
+    let t33: f32 = 7.7189336 * c2;
+    let t34: f32 = 7.7189336 * s2;
+    let t35: f32 = -0.4222 * c2;
+    let t36: f32 = -0.4222 * s2;
+    let t37: f32 = qd[2] * qd[2];
+    let t38: f32 = s2 * qdd[2] + c2 * t37;
+    let t39: f32 = c2 * qdd[2] - s2 * t37;
+    let t40: f32 = c3 * 0.107727386;
+    let t41: f32 = s3 * 0.107727386;
+    let t42: f32 = s4 * c3 * 0.21545477;
+    let t43: f32 = s3 * c4 * 0.21545477;
+    let t44: f32 = c4 * t40 + s4 * t41;
+    let t45: f32 = c3 * 2.2777135;
+    let t46: f32 = s3 * 2.2777135;
+    let t47: f32 = -c3 * 0.434;
+    let t48: f32 = -s3 * 0.434;
+    let t49: f32 = c4 * 0.24821979;
+    let t50: f32 = s4 * 0.24821979;
+    [
+        (1.4135944 * t2 - (185.1308 + 18.871641 * qdd[6])) * c0
+            - (18.871641 * qdd[5] + 1.4135944 * t3) * s0,
+        t3 * t5 - t2 * t4,
+        qd[1] * (t7 - t6),
+        9.939019,
+        t8,
+        t9,
+        t10,
+        1.0,
+        t11,
+        1.4135944 * s1 * t14 - 1.4135944 * c1 * t13,
+        c1 * (1.4135944 * t13 - (22.985846 + qdd[6] * 2.3431034))
+            - s1 * (qdd[5] * 2.3431034 + 1.4135944 * t14),
+        qd[0] * (t6 - t7),
+        t8,
+        0.94676113,
+        t15,
+        t16,
+        t11,
+        (75.72274 - 0.4222 * loads[1] + qdd[6] * 7.7189336 + 0.9616506 * t18
+            + 0.1047984 * t20 - 0.4222 * loads[4] - 0.4222 * loads[7]) * c2
+            + (0.4222 * loads[0] - qdd[5] * 7.7189336 - 0.9616506 * t21 - 0.1047984 * t22
+                + 0.4222 * loads[3] + 0.4222 * loads[6]) * s2,
+        t21 * t24 - t18 * t23,
+        t22 * t26 - t20 * t25,
+        qd[3] * (t28 - t27),
+        qd[4] * (t30 - t29),
+        2.7228882,
+        t31,
+        t32,
+        t33,
+        t34,
+        t11,
+        1.0,
+        t35,
+        t36,
+        t35,
+        t36,
+        t35,
+        t36,
+        0.9616506 * s3 * t39 - 0.9616506 * c3 * t38,
+        c3
+            * (22.34437 - loads[1] * 0.434 + qdd[6] * 2.2777135 + 0.9616506 * t38
+                + t20 * 0.107727386 - loads[4] * 0.434 - loads[7] * 0.434)
+            + s3
+                * (loads[0] * 0.434 - qdd[5] * 2.2777135 - 0.9616506 * t39
+                    - t22 * 0.107727386 + loads[3] * 0.434 + loads[6] * 0.434),
+        t22 * t41 - t20 * t40,
+        qd[2] * (t27 - t28),
+        qd[4] * (t43 - t42),
+        t31,
+        0.74853075,
+        t44,
+        t45,
+        t46,
+        t11,
+        1.0,
+        t47,
+        t48,
+        t47,
+        t48,
+        t47,
+        t48,
+        t39 * 0.1047984 * s4 - t38 * 0.1047984 * c4,
+        t21 * s4 * 0.107727386 - t18 * c4 * 0.107727386,
+        c4
+            * (2.4350362 + qdd[6] * 0.24821979 + 0.1047984 * t38 + t18 * 0.107727386
+                - loads[7] * 0.2581)
+            + s4
+                * (loads[6] * 0.2581
+                    - (qdd[5] * 0.24821979 + 0.1047984 * t39 + t21 * 0.107727386)),
+        qd[2] * (t29 - t30),
+        qd[3] * (t42 - t43),
+        t32,
+        t44,
+        0.03786922,
+        t49,
+        t50,
+        t11,
+        t11,
+        t11,
+        -c4 * 0.2581,
+        -s4 * 0.2581,
+        t11,
+        -18.871641 * t13,
+        -t2 * 2.3431034,
+        -7.7189336 * t38,
+        -t18 * 2.2777135,
+        -t20 * 0.24821979,
+        -qd[0] * s0 * 37.743282,
+        -qd[1] * s1 * 4.686207,
+        -qd[2] * s2 * 15.437867,
+        -qd[3] * s3 * 4.555427,
+        -qd[4] * s4 * 0.49643958,
+        t9,
+        t15,
+        t33,
+        t45,
+        t49,
+        79.5,
+        t11,
+        t11,
+        t11,
+        -18.871641 * t14,
+        -t3 * 2.3431034,
+        7.7189336 * t39,
+        t21 * 2.2777135,
+        t22 * 0.24821979,
+        -qd[0] * c0 * 37.743282,
+        -qd[1] * c1 * 4.686207,
+        qd[2] * c2 * 15.437867,
+        qd[3] * c3 * 4.555427,
+        qd[4] * c4 * 0.49643958,
+        t10,
+        t16,
+        t34,
+        t46,
+        t50,
+        79.5,
+        t11,
+        t11,
+        t11,
+    ]
+}
+/// The position (x, y) (m) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 12 operations (6 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions(q: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = q[5] + 0.4222 * s2 + 0.434 * s3;
+    let t2: f64 = q[6] - 0.4222 * c2 - 0.434 * c3;
+    [[t1, t2], [t1, t2], [t1 + 0.2581 * s4, t2 - 0.2581 * c4]]
+}
+/// [`contact_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions_f32(q: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = q[5] + 0.4222 * s2 + 0.434 * s3;
+    let t2: f32 = q[6] - 0.4222 * c2 - 0.434 * c3;
+    [[t1, t2], [t1, t2], [t1 + 0.2581 * s4, t2 - 0.2581 * c4]]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 20 operations (12 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 0.4222 * c2 * qd[2] + 0.434 * c3 * qd[3];
+    let t2: f64 = t1 + qd[5];
+    let t3: f64 = qd[2] * 0.4222 * s2 + qd[3] * 0.434 * s3;
+    let t4: f64 = t3 + qd[6];
+    [
+        [t2, t4],
+        [t2, t4],
+        [qd[5] + t1 + 0.2581 * c4 * qd[4], qd[6] + t3 + qd[4] * 0.2581 * s4],
+    ]
+}
+/// [`contact_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 0.4222 * c2 * qd[2] + 0.434 * c3 * qd[3];
+    let t2: f32 = t1 + qd[5];
+    let t3: f32 = qd[2] * 0.4222 * s2 + qd[3] * 0.434 * s3;
+    let t4: f32 = t3 + qd[6];
+    [
+        [t2, t4],
+        [t2, t4],
+        [qd[5] + t1 + 0.2581 * c4 * qd[4], qd[6] + t3 + qd[4] * 0.2581 * s4],
+    ]
+}
+/// The Jacobian ∂(x, y)/∂q of every contact point, in [`CONTACTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 6 operations (6 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 0.4222 * c2;
+    let t2: f64 = 0.434 * c3;
+    let t3: f64 = 0.4222 * s2;
+    let t4: f64 = 0.434 * s3;
+    [
+        [[0.0, 0.0, t1, t2, 0.0, 1.0, 0.0], [0.0, 0.0, t3, t4, 0.0, 0.0, 1.0]],
+        [[0.0, 0.0, t1, t2, 0.0, 1.0, 0.0], [0.0, 0.0, t3, t4, 0.0, 0.0, 1.0]],
+        [
+            [0.0, 0.0, t1, t2, 0.2581 * c4, 1.0, 0.0],
+            [0.0, 0.0, t3, t4, 0.2581 * s4, 0.0, 1.0],
+        ],
+    ]
+}
+/// [`contact_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; CONTACT_COUNT] {
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 0.4222 * c2;
+    let t2: f32 = 0.434 * c3;
+    let t3: f32 = 0.4222 * s2;
+    let t4: f32 = 0.434 * s3;
+    [
+        [[0.0, 0.0, t1, t2, 0.0, 1.0, 0.0], [0.0, 0.0, t3, t4, 0.0, 0.0, 1.0]],
+        [[0.0, 0.0, t1, t2, 0.0, 1.0, 0.0], [0.0, 0.0, t3, t4, 0.0, 0.0, 1.0]],
+        [
+            [0.0, 0.0, t1, t2, 0.2581 * c4, 1.0, 0.0],
+            [0.0, 0.0, t3, t4, 0.2581 * s4, 0.0, 1.0],
+        ],
+    ]
+}
+/// The position (x, y) (m) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 32 operations (16 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions(q: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = q[5] + s2 * 0.4222;
+    let t2: f64 = q[6] - c2 * 0.4222;
+    [
+        [q[5] + 0.35272438266666667 * s0, q[6] + 0.35272438266666667 * c0],
+        [
+            q[5] + s0 * 0.6033 + 0.2983097112550607 * s1,
+            q[6] + c0 * 0.6033 + 0.2983097112550607 * c1,
+        ],
+        [q[5] + 0.1728909 * s2, q[6] - 0.1728909 * c2],
+        [t1 + 0.1935206 * s3, t2 - 0.1935206 * c3],
+        [t1 + s3 * 0.434 + 0.11395115 * s4, t2 - c3 * 0.434 - 0.11395115 * c4],
+    ]
+}
+/// [`com_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions_f32(q: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = q[5] + s2 * 0.4222;
+    let t2: f32 = q[6] - c2 * 0.4222;
+    [
+        [q[5] + 0.35272437 * s0, q[6] + 0.35272437 * c0],
+        [q[5] + s0 * 0.6033 + 0.2983097 * s1, q[6] + c0 * 0.6033 + 0.2983097 * c1],
+        [q[5] + 0.1728909 * s2, q[6] - 0.1728909 * c2],
+        [t1 + 0.1935206 * s3, t2 - 0.1935206 * c3],
+        [t1 + s3 * 0.434 + 0.11395115 * s4, t2 - c3 * 0.434 - 0.11395115 * c4],
+    ]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 50 operations (32 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = qd[2] * c2 * 0.4222;
+    let t2: f64 = qd[2] * s2 * 0.4222;
+    [
+        [
+            0.35272438266666667 * c0 * qd[0] + qd[5],
+            qd[6] - qd[0] * 0.35272438266666667 * s0,
+        ],
+        [
+            qd[5] + qd[0] * c0 * 0.6033 + 0.2983097112550607 * c1 * qd[1],
+            qd[6] - (qd[0] * s0 * 0.6033 + qd[1] * 0.2983097112550607 * s1),
+        ],
+        [qd[5] + 0.1728909 * c2 * qd[2], qd[6] + qd[2] * 0.1728909 * s2],
+        [qd[5] + t1 + 0.1935206 * c3 * qd[3], qd[6] + t2 + qd[3] * 0.1935206 * s3],
+        [
+            qd[5] + t1 + qd[3] * c3 * 0.434 + 0.11395115 * c4 * qd[4],
+            qd[6] + t2 + qd[3] * s3 * 0.434 + qd[4] * 0.11395115 * s4,
+        ],
+    ]
+}
+/// [`com_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = qd[2] * c2 * 0.4222;
+    let t2: f32 = qd[2] * s2 * 0.4222;
+    [
+        [0.35272437 * c0 * qd[0] + qd[5], qd[6] - qd[0] * 0.35272437 * s0],
+        [
+            qd[5] + qd[0] * c0 * 0.6033 + 0.2983097 * c1 * qd[1],
+            qd[6] - (qd[0] * s0 * 0.6033 + qd[1] * 0.2983097 * s1),
+        ],
+        [qd[5] + 0.1728909 * c2 * qd[2], qd[6] + qd[2] * 0.1728909 * s2],
+        [qd[5] + t1 + 0.1935206 * c3 * qd[3], qd[6] + t2 + qd[3] * 0.1935206 * s3],
+        [
+            qd[5] + t1 + qd[3] * c3 * 0.434 + 0.11395115 * c4 * qd[4],
+            qd[6] + t2 + qd[3] * s3 * 0.434 + qd[4] * 0.11395115 * s4,
+        ],
+    ]
+}
+/// The Jacobian ∂(x, y)/∂q of every segment's centre of mass, in [`SEGMENTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 19 operations (16 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = c2 * 0.4222;
+    let t2: f64 = s2 * 0.4222;
+    [
+        [
+            [0.35272438266666667 * c0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-0.35272438266666667 * s0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [c0 * 0.6033, 0.2983097112550607 * c1, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-s0 * 0.6033, -0.2983097112550607 * s1, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.1728909 * c2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.1728909 * s2, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, t1, 0.1935206 * c3, 0.0, 1.0, 0.0],
+            [0.0, 0.0, t2, 0.1935206 * s3, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, t1, c3 * 0.434, 0.11395115 * c4, 1.0, 0.0],
+            [0.0, 0.0, t2, s3 * 0.434, 0.11395115 * s4, 0.0, 1.0],
+        ],
+    ]
+}
+/// [`com_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = c2 * 0.4222;
+    let t2: f32 = s2 * 0.4222;
+    [
+        [
+            [0.35272437 * c0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-0.35272437 * s0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [c0 * 0.6033, 0.2983097 * c1, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-s0 * 0.6033, -0.2983097 * s1, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.1728909 * c2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.1728909 * s2, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, t1, 0.1935206 * c3, 0.0, 1.0, 0.0],
+            [0.0, 0.0, t2, 0.1935206 * s3, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, t1, c3 * 0.434, 0.11395115 * c4, 1.0, 0.0],
+            [0.0, 0.0, t2, s3 * 0.434, 0.11395115 * s4, 0.0, 1.0],
+        ],
+    ]
+}
+/// The whole-body centre of mass (x, y) (m).
+///
+/// Cost after CSE: 20 operations (10 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass(q: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    [
+        q[5] + 0.237379128864 * s0 + 0.029472999472 * s1 + 0.09709350288 * s2
+            + 0.02865048396 * s3 + 0.00312226151 * s4,
+        q[6] + 0.237379128864 * c0 + 0.029472999472 * c1 - 0.09709350288 * c2
+            - 0.02865048396 * c3 - 0.00312226151 * c4,
+    ]
+}
+/// [`centre_of_mass`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass_f32(q: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    [
+        q[5] + 0.23737913 * s0 + 0.029473 * s1 + 0.0970935 * s2 + 0.028650483 * s3
+            + 0.0031222615 * s4,
+        q[6] + 0.23737913 * c0 + 0.029473 * c1 - 0.0970935 * c2 - 0.028650483 * c3
+            - 0.0031222615 * c4,
+    ]
+}
+/// The linear momentum (p_x, p_y) (kg·m/s) and the angular momentum about the origin, counter-clockwise (kg·m²/s).
+///
+/// Cost after CSE: 119 operations (67 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum(q: &[f64; N], qd: &[f64; N]) -> [f64; 3] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 18.871640744688 * c0;
+    let t2: f64 = 2.343103458024 * c1;
+    let t3: f64 = 7.71893347896 * c2;
+    let t4: f64 = 2.27771347482 * c3;
+    let t5: f64 = 0.248219790045 * c4;
+    let t6: f64 = 18.871640744688 * s0;
+    let t7: f64 = 2.343103458024 * s1;
+    let t8: f64 = 7.71893347896 * s2;
+    let t9: f64 = 2.27771347482 * s3;
+    let t10: f64 = 0.248219790045 * s4;
+    [
+        t1 * qd[0] + t2 * qd[1] + t3 * qd[2] + t4 * qd[3] + t5 * qd[4] + 79.5 * qd[5],
+        qd[2] * t8 - (qd[0] * t6 + qd[1] * t7) + qd[3] * t9 + qd[4] * t10 + 79.5 * qd[6],
+        qd[2]
+            * (c2
+                * (c3 * 0.961650629069004 - 7.71893347896 * q[6]
+                    + c4 * 0.104798395356999)
+                + s2
+                    * (7.71893347896 * q[5] + s3 * 0.961650629069004
+                        + s4 * 0.104798395356999) + 2.7228881620751095)
+            + qd[3]
+                * (c3
+                    * (c2 * 0.961650629069004 - 2.27771347482 * q[6]
+                        + c4 * 0.10772738887953)
+                    + s3
+                        * (2.27771347482 * q[5] + s2 * 0.961650629069004
+                            + s4 * 0.10772738887953) + 0.7485307415748845)
+            + qd[4]
+                * (c4
+                    * (c2 * 0.104798395356999 - 0.248219790045 * q[6]
+                        + c3 * 0.10772738887953)
+                    + s4
+                        * (0.248219790045 * q[5] + s2 * 0.104798395356999
+                            + s3 * 0.10772738887953) + 0.037869220554124186)
+            + qd[5] * (t5 + t4 + t3 - (t2 + t1 + 79.5 * q[6]))
+            + qd[6] * (t10 + t9 + t8 + t7 + t6 + 79.5 * q[5])
+            - (qd[0]
+                * (c0 * (18.871640744688 * q[6] + c1 * 1.4135943162258793)
+                    + s0 * (18.871640744688 * q[5] + s1 * 1.4135943162258793)
+                    + 9.939019081978683)
+                + qd[1]
+                    * (c1 * (2.343103458024 * q[6] + c0 * 1.4135943162258793)
+                        + s1 * (2.343103458024 * q[5] + s0 * 1.4135943162258793)
+                        + 0.9467611109076884)),
+    ]
+}
+/// [`momentum`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 3] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 18.871641 * c0;
+    let t2: f32 = 2.3431034 * c1;
+    let t3: f32 = 7.7189336 * c2;
+    let t4: f32 = 2.2777135 * c3;
+    let t5: f32 = 0.24821979 * c4;
+    let t6: f32 = 18.871641 * s0;
+    let t7: f32 = 2.3431034 * s1;
+    let t8: f32 = 7.7189336 * s2;
+    let t9: f32 = 2.2777135 * s3;
+    let t10: f32 = 0.24821979 * s4;
+    [
+        t1 * qd[0] + t2 * qd[1] + t3 * qd[2] + t4 * qd[3] + t5 * qd[4] + 79.5 * qd[5],
+        qd[2] * t8 - (qd[0] * t6 + qd[1] * t7) + qd[3] * t9 + qd[4] * t10 + 79.5 * qd[6],
+        qd[2]
+            * (c2 * (c3 * 0.9616506 - 7.7189336 * q[6] + c4 * 0.1047984)
+                + s2 * (7.7189336 * q[5] + s3 * 0.9616506 + s4 * 0.1047984) + 2.7228882)
+            + qd[3]
+                * (c3 * (c2 * 0.9616506 - 2.2777135 * q[6] + c4 * 0.107727386)
+                    + s3 * (2.2777135 * q[5] + s2 * 0.9616506 + s4 * 0.107727386)
+                    + 0.74853075)
+            + qd[4]
+                * (c4 * (c2 * 0.1047984 - 0.24821979 * q[6] + c3 * 0.107727386)
+                    + s4 * (0.24821979 * q[5] + s2 * 0.1047984 + s3 * 0.107727386)
+                    + 0.03786922) + qd[5] * (t5 + t4 + t3 - (t2 + t1 + 79.5 * q[6]))
+            + qd[6] * (t10 + t9 + t8 + t7 + t6 + 79.5 * q[5])
+            - (qd[0]
+                * (c0 * (18.871641 * q[6] + c1 * 1.4135944)
+                    + s0 * (18.871641 * q[5] + s1 * 1.4135944) + 9.939019)
+                + qd[1]
+                    * (c1 * (2.3431034 * q[6] + c0 * 1.4135944)
+                        + s1 * (2.3431034 * q[5] + s0 * 1.4135944) + 0.94676113)),
+    ]
+}
+/// The kinetic energy T and the potential energy V (J), as printed in the audit.
+///
+/// Cost after CSE: 90 operations (61 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy(q: &[f64; N], qd: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    [
+        ((0.961650629069004 * c3 * qd[3] + 0.104798395356999 * c4 * qd[4]
+            + 7.71893347896 * qd[5]) * c2
+            + (qd[3] * 0.961650629069004 * s3 + qd[4] * 0.104798395356999 * s4
+                + 7.71893347896 * qd[6]) * s2) * qd[2]
+            + ((1.4135943162258793 * c1 * qd[1] + qd[5] * 18.871640744688) * c0
+                + (qd[1] * 1.4135943162258793 * s1 - qd[6] * 18.871640744688) * s0)
+                * qd[0]
+            + qd[3]
+                * (c3 * (qd[4] * c4 * 0.10772738887953 + qd[5] * 2.27771347482)
+                    + s3 * (qd[4] * s4 * 0.10772738887953 + qd[6] * 2.27771347482))
+            + qd[1] * (qd[5] * c1 * 2.343103458024 - qd[6] * s1 * 2.343103458024)
+            + qd[4] * (qd[5] * c4 * 0.248219790045 + qd[6] * s4 * 0.248219790045)
+            + 4.969509540989342 * qd[0] * qd[0] + 0.4733805554538442 * qd[1] * qd[1]
+            + 1.3614440810375548 * qd[2] * qd[2] + 0.37426537078744226 * qd[3] * qd[3]
+            + 0.018934610277062093 * qd[4] * qd[4] + 39.75 * qd[5] * qd[5]
+            + 39.75 * qd[6] * qd[6],
+        779.895 * q[6] + c0 * 185.1307957053893 + c1 * 22.98584492321544
+            - c2 * 75.7227374285976 - c3 * 22.3443691879842 - c4 * 2.43503614034145,
+    ]
+}
+/// [`energy`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    [
+        ((0.9616506 * c3 * qd[3] + 0.1047984 * c4 * qd[4] + 7.7189336 * qd[5]) * c2
+            + (qd[3] * 0.9616506 * s3 + qd[4] * 0.1047984 * s4 + 7.7189336 * qd[6]) * s2)
+            * qd[2]
+            + ((1.4135944 * c1 * qd[1] + qd[5] * 18.871641) * c0
+                + (qd[1] * 1.4135944 * s1 - qd[6] * 18.871641) * s0) * qd[0]
+            + qd[3]
+                * (c3 * (qd[4] * c4 * 0.107727386 + qd[5] * 2.2777135)
+                    + s3 * (qd[4] * s4 * 0.107727386 + qd[6] * 2.2777135))
+            + qd[1] * (qd[5] * c1 * 2.3431034 - qd[6] * s1 * 2.3431034)
+            + qd[4] * (qd[5] * c4 * 0.24821979 + qd[6] * s4 * 0.24821979)
+            + 4.9695096 * qd[0] * qd[0] + 0.47338057 * qd[1] * qd[1]
+            + 1.3614441 * qd[2] * qd[2] + 0.37426537 * qd[3] * qd[3]
+            + 0.01893461 * qd[4] * qd[4] + 39.75 * qd[5] * qd[5] + 39.75 * qd[6] * qd[6],
+        779.895 * q[6] + c0 * 185.1308 + c1 * 22.985846 - c2 * 75.72274 - c3 * 22.34437
+            - c4 * 2.4350362,
+    ]
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum(q: &[f64; N], qd: &[f64; N], about: &[f64; 2]) -> f64 {
+    let [px, py, h] = momentum(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum_f32(q: &[f32; N], qd: &[f32; N], about: &[f32; 2]) -> f32 {
+    let [px, py, h] = momentum_f32(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
+    [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
+    [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
 }

@@ -8,8 +8,10 @@
 pub const NAME: &str = "gymnast_rich";
 /// The spec this module was generated from.
 pub const SPEC: &str = "model-spec/gymnast-rich.toml";
-/// Number of generalized coordinates (= number of unknowns).
+/// Number of generalized coordinates.
 pub const N: usize = 10;
+/// Number of unknowns of the closed form (N when it exists, else 0).
+pub const UNKNOWN_COUNT: usize = 10;
 /// Number of segments; coordinate `i < SEGMENT_COUNT` is the angle of segment `i`.
 pub const SEGMENT_COUNT: usize = 8;
 /// Generalized coordinates: segment angles, then the base point's x and y.
@@ -39,7 +41,7 @@ pub const COORDINATE_UNITS: [&str; N] = [
     "m",
 ];
 /// The unknowns in the order [`inverse_dynamics`] returns them.
-pub const UNKNOWNS: [&str; N] = [
+pub const UNKNOWNS: [&str; UNKNOWN_COUNT] = [
     "R_x",
     "R_y",
     "M_g",
@@ -52,7 +54,7 @@ pub const UNKNOWNS: [&str; N] = [
     "m_ankle",
 ];
 /// Units of the unknowns.
-pub const UNKNOWN_UNITS: [&str; N] = [
+pub const UNKNOWN_UNITS: [&str; UNKNOWN_COUNT] = [
     "N",
     "N",
     "N·m",
@@ -208,6 +210,122 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
 pub const OPERATIONS: usize = 265;
+/// Number of joints (segments with a parent segment).
+pub const JOINT_COUNT: usize = 7;
+/// Number of contact loads (inputs of the equations of motion besides the joint moments).
+pub const LOAD_COUNT: usize = 9;
+/// Number of contact points (reaction and load contacts).
+pub const CONTACT_COUNT: usize = 3;
+/// The joint moments τ, inputs of [`forward_dynamics`], in segment order (N·m).
+pub const JOINT_MOMENTS: [&str; JOINT_COUNT] = [
+    "m_neck",
+    "m_shoulder",
+    "m_hip",
+    "m_elbow",
+    "m_knee",
+    "m_wrist",
+    "m_ankle",
+];
+/// The segment of each joint (the child).
+pub const JOINT_SEGMENTS: [usize; JOINT_COUNT] = [1, 2, 3, 4, 5, 6, 7];
+/// The relative joint angles of [`joint_angles`] (the spec's `joint.angle`, or `JOINT_angle`).
+pub const JOINT_ANGLES: [&str; JOINT_COUNT] = [
+    "neck_angle",
+    "shoulder_angle",
+    "hip_angle",
+    "elbow_angle",
+    "knee_angle",
+    "wrist_angle",
+    "ankle_angle",
+];
+/// The contact loads: the components of every contact in spec order.
+pub const LOADS: [&str; LOAD_COUNT] = [
+    "R_x",
+    "R_y",
+    "M_g",
+    "heel_fx",
+    "heel_fy",
+    "heel_m",
+    "toe_fx",
+    "toe_fy",
+    "toe_m",
+];
+/// Units of the contact loads.
+pub const LOAD_UNITS: [&str; LOAD_COUNT] = [
+    "N",
+    "N",
+    "N·m",
+    "N",
+    "N",
+    "N·m",
+    "N",
+    "N",
+    "N·m",
+];
+/// Contact names (a reaction contact without a name: its segment's).
+pub const CONTACTS: [&str; CONTACT_COUNT] = ["foot", "heel", "toe"];
+/// The segment of each contact.
+pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [7, 7, 7];
+/// Each contact point's distance along its segment (m).
+pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = [0.0, 0.0, 0.2581];
+/// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
+pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [false, true, true];
+/// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
+pub const INVERSE_OUTPUTS: [&str; N] = [
+    "phi_trunk_moment",
+    "m_neck",
+    "m_shoulder",
+    "m_hip",
+    "m_elbow",
+    "m_knee",
+    "m_wrist",
+    "m_ankle",
+    "X_H_force",
+    "Y_H_force",
+];
+/// Units of the outputs of [`inverse_dynamics_with_loads`].
+pub const INVERSE_OUTPUT_UNITS: [&str; N] = [
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N·m",
+    "N",
+    "N",
+];
+/// Non-zero entries of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_NNZ: usize = 179;
+/// Row (equation) of each entry of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_ROWS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 2,
+    2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3,
+    3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5,
+    5, 5, 5, 5, 5, 5, 5, 5, 5, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 7, 7, 7, 7, 7,
+    7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8,
+    8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+];
+/// Column of each entry of [`residual_jacobian`]: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after.
+pub const RESIDUAL_JACOBIAN_COLS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 1, 2, 4, 6, 11, 12, 14, 16, 20, 21, 22, 24, 26, 28, 29, 30, 31, 32, 0, 1, 10, 20,
+    21, 28, 29, 30, 0, 2, 4, 6, 10, 14, 16, 20, 22, 24, 26, 28, 29, 31, 33, 3, 5, 7, 15,
+    17, 23, 25, 27, 28, 29, 32, 34, 37, 38, 40, 41, 43, 44, 0, 2, 4, 6, 10, 12, 16, 20,
+    22, 24, 26, 28, 29, 33, 35, 3, 5, 7, 13, 17, 23, 25, 27, 28, 29, 34, 36, 37, 38, 40,
+    41, 43, 44, 0, 2, 4, 6, 10, 12, 14, 20, 22, 24, 26, 28, 29, 35, 3, 5, 7, 13, 15, 23,
+    25, 27, 28, 29, 36, 39, 42, 43, 44, 45, 0, 1, 2, 3, 4, 5, 6, 7, 10, 11, 12, 13, 14,
+    15, 16, 17, 20, 21, 22, 23, 24, 25, 26, 27, 28, 37, 40, 43, 0, 1, 2, 3, 4, 5, 6, 7,
+    10, 11, 12, 13, 14, 15, 16, 17, 20, 21, 22, 23, 24, 25, 26, 27, 29, 38, 41, 44,
+];
+/// Operation counts after CSE: `mass_matrix_and_bias` 227 (156 multiplications), `forward_dynamics` 552 (321), `residual_jacobian` 530 (356); each also evaluates 8 sine/cosine pairs.
+pub const EOM_OPERATIONS: [usize; 3] = [227, 552, 530];
+/// `Some(inverse_dynamics)`: the closed form of the unknowns exists for this spec.
+#[allow(clippy::type_complexity)]
+pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = Some(
+    inverse_dynamics,
+);
 /// The unknowns [R_x, R_y, M_g, m_neck, m_shoulder, m_hip, m_elbow, m_knee, m_wrist, m_ankle] of the Lagrange equations (2) of `gymnast_rich` from the state (q, q̇, q̈),
 /// by the closed-form solution printed in `generated/gymnast_rich.md` (section "Closed-form unknowns").
 ///
@@ -511,5 +629,2552 @@ pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
         e_phi_foot,
         e_X_H,
         e_Y_H,
+    ]
+}
+/// The mass matrix M(q) of the equations of motion M(q)·q̈ + h(q, q̇) = Q, symmetric positive definite, rows and columns in the coordinate order [phi_trunk, phi_head, phi_upper_arm, phi_thigh, phi_forearm, phi_shank, phi_hand, phi_foot, X_H, Y_H] (M_ij = ∂E_i/∂q̈_j; written out in `generated/gymnast_rich.md`).
+///
+/// Cost after CSE: 71 operations (56 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 0.4040951993196678 * c0 * c1 + 0.4040951993196678 * s0 * s1;
+    let t2: f64 = c0 * 1.025271510955139 * c2 + s0 * 1.025271510955139 * s2;
+    let t3: f64 = c0 * 0.3484758959250804 * c4 + s0 * 0.3484758959250804 * s4;
+    let t4: f64 = c0 * 0.03984690934566 * c6 + s0 * 0.03984690934566 * s6;
+    let t5: f64 = c0 * 18.201832690122;
+    let t6: f64 = -s0 * 18.201832690122;
+    let t7: f64 = c1 * 0.669808054566;
+    let t8: f64 = -s1 * 0.669808054566;
+    let t9: f64 = c4 * c2 * 0.1627145033682996 + s4 * s2 * 0.1627145033682996;
+    let t10: f64 = c6 * c2 * 0.01860579208134 + s6 * s2 * 0.01860579208134;
+    let t11: f64 = c2 * 1.699438937436;
+    let t12: f64 = -s2 * 1.699438937436;
+    let t13: f64 = 0.961650629069004 * c3 * c5 + 0.961650629069004 * s3 * s5;
+    let t14: f64 = c3 * 0.104798395356999 * c7 + s3 * 0.104798395356999 * s7;
+    let t15: f64 = c3 * 7.71893347896;
+    let t16: f64 = s3 * 7.71893347896;
+    let t17: f64 = c6 * c4 * 0.01776037447878 + s6 * s4 * 0.01776037447878;
+    let t18: f64 = c4 * 0.577616270388;
+    let t19: f64 = -s4 * 0.577616270388;
+    let t20: f64 = c7 * c5 * 0.10772738887953 + s7 * s5 * 0.10772738887953;
+    let t21: f64 = c5 * 2.27771347482;
+    let t22: f64 = s5 * 2.27771347482;
+    let t23: f64 = c6 * 0.0660482502;
+    let t24: f64 = -s6 * 0.0660482502;
+    let t25: f64 = c7 * 0.248219790045;
+    let t26: f64 = s7 * 0.248219790045;
+    [
+        [9.01721301847392, t1, t2, 0.0, t3, 0.0, t4, 0.0, t5, t6],
+        [t1, 0.1136156648654278, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t7, t8],
+        [t2, 0.0, 0.4200293011205958, 0.0, t9, 0.0, t10, 0.0, t11, t12],
+        [0.0, 0.0, 0.0, 2.7228881620751095, 0.0, t13, 0.0, t14, t15, t16],
+        [t3, 0.0, t9, 0.0, 0.12217611411385115, 0.0, t17, 0.0, t18, t19],
+        [0.0, 0.0, 0.0, t13, 0.0, 0.7485307415748845, 0.0, t20, t21, t22],
+        [t4, 0.0, t10, 0.0, t17, 0.0, 0.006394355816402364, 0.0, t23, t24],
+        [0.0, 0.0, 0.0, t14, 0.0, t20, 0.0, 0.037869220554124186, t25, t26],
+        [t5, t7, t11, t15, t18, t21, t23, t25, 79.5, 0.0],
+        [t6, t8, t12, t16, t19, t22, t24, t26, 0.0, 79.5],
+    ]
+}
+/// [`mass_matrix`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_f32(q: &[f32; N]) -> [[f32; N]; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 0.4040952 * c0 * c1 + 0.4040952 * s0 * s1;
+    let t2: f32 = c0 * 1.0252715 * c2 + s0 * 1.0252715 * s2;
+    let t3: f32 = c0 * 0.3484759 * c4 + s0 * 0.3484759 * s4;
+    let t4: f32 = c0 * 0.03984691 * c6 + s0 * 0.03984691 * s6;
+    let t5: f32 = c0 * 18.201832;
+    let t6: f32 = -s0 * 18.201832;
+    let t7: f32 = c1 * 0.66980803;
+    let t8: f32 = -s1 * 0.66980803;
+    let t9: f32 = c4 * c2 * 0.1627145 + s4 * s2 * 0.1627145;
+    let t10: f32 = c6 * c2 * 0.018605793 + s6 * s2 * 0.018605793;
+    let t11: f32 = c2 * 1.6994389;
+    let t12: f32 = -s2 * 1.6994389;
+    let t13: f32 = 0.9616506 * c3 * c5 + 0.9616506 * s3 * s5;
+    let t14: f32 = c3 * 0.1047984 * c7 + s3 * 0.1047984 * s7;
+    let t15: f32 = c3 * 7.7189336;
+    let t16: f32 = s3 * 7.7189336;
+    let t17: f32 = c6 * c4 * 0.017760374 + s6 * s4 * 0.017760374;
+    let t18: f32 = c4 * 0.5776163;
+    let t19: f32 = -s4 * 0.5776163;
+    let t20: f32 = c7 * c5 * 0.107727386 + s7 * s5 * 0.107727386;
+    let t21: f32 = c5 * 2.2777135;
+    let t22: f32 = s5 * 2.2777135;
+    let t23: f32 = c6 * 0.06604825;
+    let t24: f32 = -s6 * 0.06604825;
+    let t25: f32 = c7 * 0.24821979;
+    let t26: f32 = s7 * 0.24821979;
+    [
+        [9.017213, t1, t2, 0.0, t3, 0.0, t4, 0.0, t5, t6],
+        [t1, 0.11361566, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t7, t8],
+        [t2, 0.0, 0.4200293, 0.0, t9, 0.0, t10, 0.0, t11, t12],
+        [0.0, 0.0, 0.0, 2.7228882, 0.0, t13, 0.0, t14, t15, t16],
+        [t3, 0.0, t9, 0.0, 0.12217611, 0.0, t17, 0.0, t18, t19],
+        [0.0, 0.0, 0.0, t13, 0.0, 0.74853075, 0.0, t20, t21, t22],
+        [t4, 0.0, t10, 0.0, t17, 0.0, 0.006394356, 0.0, t23, t24],
+        [0.0, 0.0, 0.0, t14, 0.0, t20, 0.0, 0.03786922, t25, t26],
+        [t5, t7, t11, t15, t18, t21, t23, t25, 79.5, 0.0],
+        [t6, t8, t12, t16, t19, t22, t24, t26, 0.0, 79.5],
+    ]
+}
+/// The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.
+///
+/// Cost after CSE: 191 operations (135 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias(q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 0.4040951993196678 * c1;
+    let t2: f64 = qd[1] * qd[1];
+    let t3: f64 = qd[2] * qd[2];
+    let t4: f64 = qd[4] * qd[4];
+    let t5: f64 = qd[6] * qd[6];
+    let t6: f64 = qd[0] * qd[0];
+    let t7: f64 = qd[5] * qd[5];
+    let t8: f64 = qd[7] * qd[7];
+    let t9: f64 = qd[3] * qd[3];
+    [
+        (t1 * t2 + 1.025271510955139 * c2 * t3 + 0.3484758959250804 * c4 * t4
+            + 0.03984690934566 * c6 * t5 - 178.5599786900968) * s0
+            - (t2 * 0.4040951993196678 * s1 + t3 * 1.025271510955139 * s2
+                + t4 * 0.3484758959250804 * s4 + t5 * 0.03984690934566 * s6) * c0,
+        s1 * (0.4040951993196678 * c0 * t6 - 6.57081701529246) - t6 * t1 * s0,
+        s2
+            * (t6 * 1.025271510955139 * c0 + t4 * c4 * 0.1627145033682996
+                + t5 * c6 * 0.01860579208134 - 16.67149597624716)
+            - c2
+                * (t6 * 1.025271510955139 * s0 + t4 * s4 * 0.1627145033682996
+                    + t5 * s6 * 0.01860579208134),
+        (0.961650629069004 * c5 * t7 + 0.104798395356999 * c7 * t8 + 75.7227374285976)
+            * s3 - (t7 * 0.961650629069004 * s5 + t8 * 0.104798395356999 * s7) * c3,
+        s4
+            * (t6 * 0.3484758959250804 * c0 + t3 * c2 * 0.1627145033682996
+                + t5 * c6 * 0.01776037447878 - 5.66641561250628)
+            - c4
+                * (t6 * 0.3484758959250804 * s0 + t3 * s2 * 0.1627145033682996
+                    + t5 * s6 * 0.01776037447878),
+        s5
+            * (0.961650629069004 * c3 * t9 + t8 * c7 * 0.10772738887953
+                + 22.3443691879842)
+            - c5 * (t9 * 0.961650629069004 * s3 + t8 * s7 * 0.10772738887953),
+        s6
+            * (t6 * 0.03984690934566 * c0 + t3 * c2 * 0.01860579208134
+                + t4 * c4 * 0.01776037447878 - 0.647933334462)
+            - c6
+                * (t6 * 0.03984690934566 * s0 + t3 * s2 * 0.01860579208134
+                    + t4 * s4 * 0.01776037447878),
+        s7
+            * (t9 * 0.104798395356999 * c3 + t7 * c5 * 0.10772738887953
+                + 2.43503614034145)
+            - c7 * (t9 * 0.104798395356999 * s3 + t7 * s5 * 0.10772738887953),
+        -(t6 * s0 * 18.201832690122 + t2 * s1 * 0.669808054566 + t3 * s2 * 1.699438937436
+            + t9 * s3 * 7.71893347896 + t4 * s4 * 0.577616270388
+            + t7 * s5 * 2.27771347482 + t5 * s6 * 0.0660482502
+            + t8 * s7 * 0.248219790045),
+        779.895 - t6 * c0 * 18.201832690122 - t2 * c1 * 0.669808054566
+            - t3 * c2 * 1.699438937436 + t9 * c3 * 7.71893347896
+            - t4 * c4 * 0.577616270388 + t7 * c5 * 2.27771347482 - t5 * c6 * 0.0660482502
+            + t8 * c7 * 0.248219790045,
+    ]
+}
+/// [`bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 0.4040952 * c1;
+    let t2: f32 = qd[1] * qd[1];
+    let t3: f32 = qd[2] * qd[2];
+    let t4: f32 = qd[4] * qd[4];
+    let t5: f32 = qd[6] * qd[6];
+    let t6: f32 = qd[0] * qd[0];
+    let t7: f32 = qd[5] * qd[5];
+    let t8: f32 = qd[7] * qd[7];
+    let t9: f32 = qd[3] * qd[3];
+    [
+        (t1 * t2 + 1.0252715 * c2 * t3 + 0.3484759 * c4 * t4 + 0.03984691 * c6 * t5
+            - 178.55998) * s0
+            - (t2 * 0.4040952 * s1 + t3 * 1.0252715 * s2 + t4 * 0.3484759 * s4
+                + t5 * 0.03984691 * s6) * c0,
+        s1 * (0.4040952 * c0 * t6 - 6.570817) - t6 * t1 * s0,
+        s2
+            * (t6 * 1.0252715 * c0 + t4 * c4 * 0.1627145 + t5 * c6 * 0.018605793
+                - 16.671495)
+            - c2 * (t6 * 1.0252715 * s0 + t4 * s4 * 0.1627145 + t5 * s6 * 0.018605793),
+        (0.9616506 * c5 * t7 + 0.1047984 * c7 * t8 + 75.72274) * s3
+            - (t7 * 0.9616506 * s5 + t8 * 0.1047984 * s7) * c3,
+        s4
+            * (t6 * 0.3484759 * c0 + t3 * c2 * 0.1627145 + t5 * c6 * 0.017760374
+                - 5.6664157)
+            - c4 * (t6 * 0.3484759 * s0 + t3 * s2 * 0.1627145 + t5 * s6 * 0.017760374),
+        s5 * (0.9616506 * c3 * t9 + t8 * c7 * 0.107727386 + 22.34437)
+            - c5 * (t9 * 0.9616506 * s3 + t8 * s7 * 0.107727386),
+        s6
+            * (t6 * 0.03984691 * c0 + t3 * c2 * 0.018605793 + t4 * c4 * 0.017760374
+                - 0.64793336)
+            - c6
+                * (t6 * 0.03984691 * s0 + t3 * s2 * 0.018605793 + t4 * s4 * 0.017760374),
+        s7 * (t9 * 0.1047984 * c3 + t7 * c5 * 0.107727386 + 2.4350362)
+            - c7 * (t9 * 0.1047984 * s3 + t7 * s5 * 0.107727386),
+        -(t6 * s0 * 18.201832 + t2 * s1 * 0.66980803 + t3 * s2 * 1.6994389
+            + t9 * s3 * 7.7189336 + t4 * s4 * 0.5776163 + t7 * s5 * 2.2777135
+            + t5 * s6 * 0.06604825 + t8 * s7 * 0.24821979),
+        779.895 - t6 * c0 * 18.201832 - t2 * c1 * 0.66980803 - t3 * c2 * 1.6994389
+            + t9 * c3 * 7.7189336 - t4 * c4 * 0.5776163 + t7 * c5 * 2.2777135
+            - t5 * c6 * 0.06604825 + t8 * c7 * 0.24821979,
+    ]
+}
+/// [`mass_matrix`] and [`bias`] in one pass (shared sines, cosines and subexpressions).
+///
+/// Cost after CSE: 227 operations (156 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias(q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 0.4040951993196678 * c0;
+    let t2: f64 = t1 * c1 + 0.4040951993196678 * s0 * s1;
+    let t3: f64 = c0 * 1.025271510955139;
+    let t4: f64 = s0 * 1.025271510955139;
+    let t5: f64 = t3 * c2 + t4 * s2;
+    let t6: f64 = c0 * 0.3484758959250804;
+    let t7: f64 = s0 * 0.3484758959250804;
+    let t8: f64 = t6 * c4 + t7 * s4;
+    let t9: f64 = c0 * 0.03984690934566;
+    let t10: f64 = s0 * 0.03984690934566;
+    let t11: f64 = t9 * c6 + t10 * s6;
+    let t12: f64 = c0 * 18.201832690122;
+    let t13: f64 = s0 * 18.201832690122;
+    let t14: f64 = -t13;
+    let t15: f64 = c1 * 0.669808054566;
+    let t16: f64 = s1 * 0.669808054566;
+    let t17: f64 = -t16;
+    let t18: f64 = c2 * 0.1627145033682996;
+    let t19: f64 = s2 * 0.1627145033682996;
+    let t20: f64 = c4 * t18 + s4 * t19;
+    let t21: f64 = c2 * 0.01860579208134;
+    let t22: f64 = s2 * 0.01860579208134;
+    let t23: f64 = c6 * t21 + s6 * t22;
+    let t24: f64 = c2 * 1.699438937436;
+    let t25: f64 = s2 * 1.699438937436;
+    let t26: f64 = -t25;
+    let t27: f64 = 0.961650629069004 * c3;
+    let t28: f64 = 0.961650629069004 * s3;
+    let t29: f64 = t27 * c5 + t28 * s5;
+    let t30: f64 = c3 * 0.104798395356999;
+    let t31: f64 = s3 * 0.104798395356999;
+    let t32: f64 = t30 * c7 + t31 * s7;
+    let t33: f64 = c3 * 7.71893347896;
+    let t34: f64 = s3 * 7.71893347896;
+    let t35: f64 = c4 * 0.01776037447878;
+    let t36: f64 = s4 * 0.01776037447878;
+    let t37: f64 = c6 * t35 + s6 * t36;
+    let t38: f64 = c4 * 0.577616270388;
+    let t39: f64 = s4 * 0.577616270388;
+    let t40: f64 = -t39;
+    let t41: f64 = c5 * 0.10772738887953;
+    let t42: f64 = s5 * 0.10772738887953;
+    let t43: f64 = c7 * t41 + s7 * t42;
+    let t44: f64 = c5 * 2.27771347482;
+    let t45: f64 = s5 * 2.27771347482;
+    let t46: f64 = c6 * 0.0660482502;
+    let t47: f64 = s6 * 0.0660482502;
+    let t48: f64 = -t47;
+    let t49: f64 = c7 * 0.248219790045;
+    let t50: f64 = s7 * 0.248219790045;
+    let t51: f64 = 0.4040951993196678 * c1;
+    let t52: f64 = qd[1] * qd[1];
+    let t53: f64 = qd[2] * qd[2];
+    let t54: f64 = qd[4] * qd[4];
+    let t55: f64 = qd[6] * qd[6];
+    let t56: f64 = qd[0] * qd[0];
+    let t57: f64 = qd[5] * qd[5];
+    let t58: f64 = qd[7] * qd[7];
+    let t59: f64 = qd[3] * qd[3];
+    (
+        [
+            [9.01721301847392, t2, t5, 0.0, t8, 0.0, t11, 0.0, t12, t14],
+            [t2, 0.1136156648654278, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t17],
+            [t5, 0.0, 0.4200293011205958, 0.0, t20, 0.0, t23, 0.0, t24, t26],
+            [0.0, 0.0, 0.0, 2.7228881620751095, 0.0, t29, 0.0, t32, t33, t34],
+            [t8, 0.0, t20, 0.0, 0.12217611411385115, 0.0, t37, 0.0, t38, t40],
+            [0.0, 0.0, 0.0, t29, 0.0, 0.7485307415748845, 0.0, t43, t44, t45],
+            [t11, 0.0, t23, 0.0, t37, 0.0, 0.006394355816402364, 0.0, t46, t48],
+            [0.0, 0.0, 0.0, t32, 0.0, t43, 0.0, 0.037869220554124186, t49, t50],
+            [t12, t15, t24, t33, t38, t44, t46, t49, 79.5, 0.0],
+            [t14, t17, t26, t34, t40, t45, t48, t50, 0.0, 79.5],
+        ],
+        [
+            s0
+                * (t51 * t52 + 1.025271510955139 * c2 * t53
+                    + 0.3484758959250804 * c4 * t54 + 0.03984690934566 * c6 * t55
+                    - 178.5599786900968)
+                - c0
+                    * (t52 * 0.4040951993196678 * s1 + t53 * 1.025271510955139 * s2
+                        + t54 * 0.3484758959250804 * s4 + t55 * 0.03984690934566 * s6),
+            s1 * (t1 * t56 - 6.57081701529246) - t56 * s0 * t51,
+            s2
+                * (t3 * t56 + t54 * c4 * 0.1627145033682996 + t55 * c6 * 0.01860579208134
+                    - 16.67149597624716)
+                - c2
+                    * (t4 * t56 + t54 * s4 * 0.1627145033682996
+                        + t55 * s6 * 0.01860579208134),
+            s3
+                * (0.961650629069004 * c5 * t57 + 0.104798395356999 * c7 * t58
+                    + 75.7227374285976)
+                - c3 * (t57 * 0.961650629069004 * s5 + t58 * 0.104798395356999 * s7),
+            s4 * (t6 * t56 + t18 * t53 + t55 * c6 * 0.01776037447878 - 5.66641561250628)
+                - c4 * (t7 * t56 + t19 * t53 + t55 * s6 * 0.01776037447878),
+            s5 * (t27 * t59 + t58 * c7 * 0.10772738887953 + 22.3443691879842)
+                - c5 * (t28 * t59 + t58 * s7 * 0.10772738887953),
+            s6 * (t9 * t56 + t21 * t53 + t35 * t54 - 0.647933334462)
+                - c6 * (t10 * t56 + t22 * t53 + t36 * t54),
+            s7 * (t30 * t59 + t41 * t57 + 2.43503614034145)
+                - c7 * (t31 * t59 + t42 * t57),
+            -(t13 * t56 + t16 * t52 + t25 * t53 + t34 * t59 + t39 * t54 + t45 * t57
+                + t47 * t55 + t50 * t58),
+            779.895 - t12 * t56 - t15 * t52 - t24 * t53 + t33 * t59 - t38 * t54
+                + t44 * t57 - t46 * t55 + t49 * t58,
+        ],
+    )
+}
+/// [`mass_matrix_and_bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+) -> ([[f32; N]; N], [f32; N]) {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 0.4040952 * c0;
+    let t2: f32 = t1 * c1 + 0.4040952 * s0 * s1;
+    let t3: f32 = c0 * 1.0252715;
+    let t4: f32 = s0 * 1.0252715;
+    let t5: f32 = t3 * c2 + t4 * s2;
+    let t6: f32 = c0 * 0.3484759;
+    let t7: f32 = s0 * 0.3484759;
+    let t8: f32 = t6 * c4 + t7 * s4;
+    let t9: f32 = c0 * 0.03984691;
+    let t10: f32 = s0 * 0.03984691;
+    let t11: f32 = t9 * c6 + t10 * s6;
+    let t12: f32 = c0 * 18.201832;
+    let t13: f32 = s0 * 18.201832;
+    let t14: f32 = -t13;
+    let t15: f32 = c1 * 0.66980803;
+    let t16: f32 = s1 * 0.66980803;
+    let t17: f32 = -t16;
+    let t18: f32 = c2 * 0.1627145;
+    let t19: f32 = s2 * 0.1627145;
+    let t20: f32 = c4 * t18 + s4 * t19;
+    let t21: f32 = c2 * 0.018605793;
+    let t22: f32 = s2 * 0.018605793;
+    let t23: f32 = c6 * t21 + s6 * t22;
+    let t24: f32 = c2 * 1.6994389;
+    let t25: f32 = s2 * 1.6994389;
+    let t26: f32 = -t25;
+    let t27: f32 = 0.9616506 * c3;
+    let t28: f32 = 0.9616506 * s3;
+    let t29: f32 = t27 * c5 + t28 * s5;
+    let t30: f32 = c3 * 0.1047984;
+    let t31: f32 = s3 * 0.1047984;
+    let t32: f32 = t30 * c7 + t31 * s7;
+    let t33: f32 = c3 * 7.7189336;
+    let t34: f32 = s3 * 7.7189336;
+    let t35: f32 = c4 * 0.017760374;
+    let t36: f32 = s4 * 0.017760374;
+    let t37: f32 = c6 * t35 + s6 * t36;
+    let t38: f32 = c4 * 0.5776163;
+    let t39: f32 = s4 * 0.5776163;
+    let t40: f32 = -t39;
+    let t41: f32 = c5 * 0.107727386;
+    let t42: f32 = s5 * 0.107727386;
+    let t43: f32 = c7 * t41 + s7 * t42;
+    let t44: f32 = c5 * 2.2777135;
+    let t45: f32 = s5 * 2.2777135;
+    let t46: f32 = c6 * 0.06604825;
+    let t47: f32 = s6 * 0.06604825;
+    let t48: f32 = -t47;
+    let t49: f32 = c7 * 0.24821979;
+    let t50: f32 = s7 * 0.24821979;
+    let t51: f32 = 0.4040952 * c1;
+    let t52: f32 = qd[1] * qd[1];
+    let t53: f32 = qd[2] * qd[2];
+    let t54: f32 = qd[4] * qd[4];
+    let t55: f32 = qd[6] * qd[6];
+    let t56: f32 = qd[0] * qd[0];
+    let t57: f32 = qd[5] * qd[5];
+    let t58: f32 = qd[7] * qd[7];
+    let t59: f32 = qd[3] * qd[3];
+    (
+        [
+            [9.017213, t2, t5, 0.0, t8, 0.0, t11, 0.0, t12, t14],
+            [t2, 0.11361566, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t17],
+            [t5, 0.0, 0.4200293, 0.0, t20, 0.0, t23, 0.0, t24, t26],
+            [0.0, 0.0, 0.0, 2.7228882, 0.0, t29, 0.0, t32, t33, t34],
+            [t8, 0.0, t20, 0.0, 0.12217611, 0.0, t37, 0.0, t38, t40],
+            [0.0, 0.0, 0.0, t29, 0.0, 0.74853075, 0.0, t43, t44, t45],
+            [t11, 0.0, t23, 0.0, t37, 0.0, 0.006394356, 0.0, t46, t48],
+            [0.0, 0.0, 0.0, t32, 0.0, t43, 0.0, 0.03786922, t49, t50],
+            [t12, t15, t24, t33, t38, t44, t46, t49, 79.5, 0.0],
+            [t14, t17, t26, t34, t40, t45, t48, t50, 0.0, 79.5],
+        ],
+        [
+            s0
+                * (t51 * t52 + 1.0252715 * c2 * t53 + 0.3484759 * c4 * t54
+                    + 0.03984691 * c6 * t55 - 178.55998)
+                - c0
+                    * (t52 * 0.4040952 * s1 + t53 * 1.0252715 * s2 + t54 * 0.3484759 * s4
+                        + t55 * 0.03984691 * s6),
+            s1 * (t1 * t56 - 6.570817) - t56 * s0 * t51,
+            s2 * (t3 * t56 + t54 * c4 * 0.1627145 + t55 * c6 * 0.018605793 - 16.671495)
+                - c2 * (t4 * t56 + t54 * s4 * 0.1627145 + t55 * s6 * 0.018605793),
+            s3 * (0.9616506 * c5 * t57 + 0.1047984 * c7 * t58 + 75.72274)
+                - c3 * (t57 * 0.9616506 * s5 + t58 * 0.1047984 * s7),
+            s4 * (t6 * t56 + t18 * t53 + t55 * c6 * 0.017760374 - 5.6664157)
+                - c4 * (t7 * t56 + t19 * t53 + t55 * s6 * 0.017760374),
+            s5 * (t27 * t59 + t58 * c7 * 0.107727386 + 22.34437)
+                - c5 * (t28 * t59 + t58 * s7 * 0.107727386),
+            s6 * (t9 * t56 + t21 * t53 + t35 * t54 - 0.64793336)
+                - c6 * (t10 * t56 + t22 * t53 + t36 * t54),
+            s7 * (t30 * t59 + t41 * t57 + 2.4350362) - c7 * (t31 * t59 + t42 * t57),
+            -(t13 * t56 + t16 * t52 + t25 * t53 + t34 * t59 + t39 * t54 + t45 * t57
+                + t47 * t55 + t50 * t58),
+            779.895 - t12 * t56 - t15 * t52 - t24 * t53 + t33 * t59 - t38 * t54
+                + t44 * t57 - t46 * t55 + t49 * t58,
+        ],
+    )
+}
+/// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
+///
+/// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [7, 6, 5, 4, 3, 2, 1, 0, 8, 9]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
+///
+/// Cost: 552 operations (321 multiplications) and 8 sine/cosine evaluations, of which the solve takes 275. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics(
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> Option<[f64; N]> {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let a0_0: f64 = 9.01721301847392;
+    let t1: f64 = 0.4040951993196678 * c0;
+    let a0_1: f64 = t1 * c1 + 0.4040951993196678 * s0 * s1;
+    let t2: f64 = c0 * 1.025271510955139;
+    let t3: f64 = s0 * 1.025271510955139;
+    let a0_2: f64 = t2 * c2 + t3 * s2;
+    let t4: f64 = c0 * 0.3484758959250804;
+    let t5: f64 = s0 * 0.3484758959250804;
+    let a0_4: f64 = t4 * c4 + t5 * s4;
+    let t6: f64 = c0 * 0.03984690934566;
+    let t7: f64 = s0 * 0.03984690934566;
+    let a0_6: f64 = t6 * c6 + t7 * s6;
+    let a0_8: f64 = c0 * 18.201832690122;
+    let t8: f64 = s0 * 18.201832690122;
+    let a0_9: f64 = -t8;
+    let a1_1: f64 = 0.1136156648654278;
+    let a1_8: f64 = c1 * 0.669808054566;
+    let t9: f64 = s1 * 0.669808054566;
+    let a1_9: f64 = -t9;
+    let a2_2: f64 = 0.4200293011205958;
+    let t10: f64 = c2 * 0.1627145033682996;
+    let t11: f64 = s2 * 0.1627145033682996;
+    let a2_4: f64 = c4 * t10 + s4 * t11;
+    let t12: f64 = c2 * 0.01860579208134;
+    let t13: f64 = s2 * 0.01860579208134;
+    let a2_6: f64 = c6 * t12 + s6 * t13;
+    let a2_8: f64 = c2 * 1.699438937436;
+    let t14: f64 = s2 * 1.699438937436;
+    let a2_9: f64 = -t14;
+    let a3_3: f64 = 2.7228881620751095;
+    let t15: f64 = 0.961650629069004 * c3;
+    let t16: f64 = 0.961650629069004 * s3;
+    let a3_5: f64 = t15 * c5 + t16 * s5;
+    let t17: f64 = c3 * 0.104798395356999;
+    let t18: f64 = s3 * 0.104798395356999;
+    let a3_7: f64 = t17 * c7 + t18 * s7;
+    let a3_8: f64 = c3 * 7.71893347896;
+    let a3_9: f64 = s3 * 7.71893347896;
+    let a4_4: f64 = 0.12217611411385115;
+    let t19: f64 = c4 * 0.01776037447878;
+    let t20: f64 = s4 * 0.01776037447878;
+    let a4_6: f64 = c6 * t19 + s6 * t20;
+    let a4_8: f64 = c4 * 0.577616270388;
+    let t21: f64 = s4 * 0.577616270388;
+    let a4_9: f64 = -t21;
+    let a5_5: f64 = 0.7485307415748845;
+    let t22: f64 = c5 * 0.10772738887953;
+    let t23: f64 = s5 * 0.10772738887953;
+    let a5_7: f64 = c7 * t22 + s7 * t23;
+    let a5_8: f64 = c5 * 2.27771347482;
+    let a5_9: f64 = s5 * 2.27771347482;
+    let a6_6: f64 = 0.006394355816402364;
+    let a6_8: f64 = c6 * 0.0660482502;
+    let t24: f64 = s6 * 0.0660482502;
+    let a6_9: f64 = -t24;
+    let a7_7: f64 = 0.037869220554124186;
+    let a7_8: f64 = c7 * 0.248219790045;
+    let a7_9: f64 = s7 * 0.248219790045;
+    let a8_8: f64 = 79.5;
+    let t25: f64 = 0.4040951993196678 * c1;
+    let t26: f64 = qd[1] * qd[1];
+    let t27: f64 = qd[2] * qd[2];
+    let t28: f64 = qd[4] * qd[4];
+    let t29: f64 = qd[6] * qd[6];
+    let b0: f64 = s0
+        * (178.5599786900968
+            - (t25 * t26 + 1.025271510955139 * c2 * t27 + 0.3484758959250804 * c4 * t28
+                + 0.03984690934566 * c6 * t29))
+        + c0
+            * (t26 * 0.4040951993196678 * s1 + t27 * 1.025271510955139 * s2
+                + t28 * 0.3484758959250804 * s4 + t29 * 0.03984690934566 * s6) + tau[2]
+        - (tau[0] + tau[1]);
+    let t30: f64 = qd[0] * qd[0];
+    let b1: f64 = s1 * (6.57081701529246 - t1 * t30) + tau[0] + t30 * s0 * t25;
+    let b2: f64 = s2
+        * (16.67149597624716
+            - (t2 * t30 + t28 * c4 * 0.1627145033682996 + t29 * c6 * 0.01860579208134))
+        + c2 * (t3 * t30 + t28 * s4 * 0.1627145033682996 + t29 * s6 * 0.01860579208134)
+        + tau[1] - tau[3];
+    let t31: f64 = qd[5] * qd[5];
+    let t32: f64 = qd[7] * qd[7];
+    let b3: f64 = s3
+        * (0.4222 * loads[1] - 0.961650629069004 * c5 * t31
+            - 0.104798395356999 * c7 * t32 - 75.7227374285976 + 0.4222 * loads[4]
+            + 0.4222 * loads[7])
+        + c3
+            * (0.4222 * loads[0] + t31 * 0.961650629069004 * s5
+                + t32 * 0.104798395356999 * s7 + 0.4222 * loads[3] + 0.4222 * loads[6])
+        + tau[2] - tau[4];
+    let b4: f64 = s4
+        * (5.66641561250628 - (t4 * t30 + t10 * t27 + t29 * c6 * 0.01776037447878))
+        + c4 * (t5 * t30 + t11 * t27 + t29 * s6 * 0.01776037447878) + tau[3] - tau[5];
+    let t33: f64 = qd[3] * qd[3];
+    let b5: f64 = s5
+        * (loads[1] * 0.434 - t15 * t33 - t32 * c7 * 0.10772738887953 - 22.3443691879842
+            + loads[4] * 0.434 + loads[7] * 0.434)
+        + c5
+            * (loads[0] * 0.434 + t16 * t33 + t32 * s7 * 0.10772738887953
+                + loads[3] * 0.434 + loads[6] * 0.434) + tau[4] - tau[6];
+    let b6: f64 = s6 * (0.647933334462 - (t6 * t30 + t12 * t27 + t19 * t28)) + tau[5]
+        + c6 * (t7 * t30 + t13 * t27 + t20 * t28);
+    let b7: f64 = s7 * (loads[7] * 0.2581 - (t17 * t33 + t22 * t31 + 2.43503614034145))
+        + c7 * (t18 * t33 + t23 * t31 + loads[6] * 0.2581) + tau[6] + loads[2] + loads[5]
+        + loads[8];
+    let b8: f64 = loads[6] + loads[3] + loads[0] + t8 * t30 + t9 * t26 + t14 * t27
+        + a3_9 * t33 + t21 * t28 + a5_9 * t31 + t24 * t29 + a7_9 * t32;
+    let b9: f64 = loads[7] + loads[4] + loads[1] - 779.895 + a0_8 * t30 + a1_8 * t26
+        + a2_8 * t27 - a3_8 * t33 + a4_8 * t28 - a5_8 * t31 + a6_8 * t29 - a7_8 * t32;
+    let d0 = a7_7;
+    let r0 = d0.recip();
+    let w2_0 = a5_7;
+    let l2_0 = w2_0 * r0;
+    let w4_0 = a3_7;
+    let l4_0 = w4_0 * r0;
+    let w8_0 = a7_8;
+    let l8_0 = w8_0 * r0;
+    let w9_0 = a7_9;
+    let l9_0 = w9_0 * r0;
+    let d1 = a6_6;
+    let r1 = d1.recip();
+    let w3_1 = a4_6;
+    let l3_1 = w3_1 * r1;
+    let w5_1 = a2_6;
+    let l5_1 = w5_1 * r1;
+    let w7_1 = a0_6;
+    let l7_1 = w7_1 * r1;
+    let w8_1 = a6_8;
+    let l8_1 = w8_1 * r1;
+    let w9_1 = a6_9;
+    let l9_1 = w9_1 * r1;
+    let d2 = a5_5 - l2_0 * w2_0;
+    let r2 = d2.recip();
+    let w4_2 = a3_5 - l4_0 * w2_0;
+    let l4_2 = w4_2 * r2;
+    let w8_2 = a5_8 - l8_0 * w2_0;
+    let l8_2 = w8_2 * r2;
+    let w9_2 = a5_9 - l9_0 * w2_0;
+    let l9_2 = w9_2 * r2;
+    let d3 = a4_4 - l3_1 * w3_1;
+    let r3 = d3.recip();
+    let w5_3 = a2_4 - l5_1 * w3_1;
+    let l5_3 = w5_3 * r3;
+    let w7_3 = a0_4 - l7_1 * w3_1;
+    let l7_3 = w7_3 * r3;
+    let w8_3 = a4_8 - l8_1 * w3_1;
+    let l8_3 = w8_3 * r3;
+    let w9_3 = a4_9 - l9_1 * w3_1;
+    let l9_3 = w9_3 * r3;
+    let d4 = a3_3 - l4_0 * w4_0 - l4_2 * w4_2;
+    let r4 = d4.recip();
+    let w8_4 = a3_8 - l8_0 * w4_0 - l8_2 * w4_2;
+    let l8_4 = w8_4 * r4;
+    let w9_4 = a3_9 - l9_0 * w4_0 - l9_2 * w4_2;
+    let l9_4 = w9_4 * r4;
+    let d5 = a2_2 - l5_1 * w5_1 - l5_3 * w5_3;
+    let r5 = d5.recip();
+    let w7_5 = a0_2 - l7_1 * w5_1 - l7_3 * w5_3;
+    let l7_5 = w7_5 * r5;
+    let w8_5 = a2_8 - l8_1 * w5_1 - l8_3 * w5_3;
+    let l8_5 = w8_5 * r5;
+    let w9_5 = a2_9 - l9_1 * w5_1 - l9_3 * w5_3;
+    let l9_5 = w9_5 * r5;
+    let d6 = a1_1;
+    let r6 = d6.recip();
+    let w7_6 = a0_1;
+    let l7_6 = w7_6 * r6;
+    let w8_6 = a1_8;
+    let l8_6 = w8_6 * r6;
+    let w9_6 = a1_9;
+    let l9_6 = w9_6 * r6;
+    let d7 = a0_0 - l7_1 * w7_1 - l7_3 * w7_3 - l7_5 * w7_5 - l7_6 * w7_6;
+    let r7 = d7.recip();
+    let w8_7 = a0_8 - l8_1 * w7_1 - l8_3 * w7_3 - l8_5 * w7_5 - l8_6 * w7_6;
+    let l8_7 = w8_7 * r7;
+    let w9_7 = a0_9 - l9_1 * w7_1 - l9_3 * w7_3 - l9_5 * w7_5 - l9_6 * w7_6;
+    let l9_7 = w9_7 * r7;
+    let d8 = a8_8 - l8_0 * w8_0 - l8_1 * w8_1 - l8_2 * w8_2 - l8_3 * w8_3 - l8_4 * w8_4
+        - l8_5 * w8_5 - l8_6 * w8_6 - l8_7 * w8_7;
+    let r8 = d8.recip();
+    let w9_8 = -(l9_0 * w8_0) - l9_1 * w8_1 - l9_2 * w8_2 - l9_3 * w8_3 - l9_4 * w8_4
+        - l9_5 * w8_5 - l9_6 * w8_6 - l9_7 * w8_7;
+    let l9_8 = w9_8 * r8;
+    let d9 = a8_8 - l9_0 * w9_0 - l9_1 * w9_1 - l9_2 * w9_2 - l9_3 * w9_3 - l9_4 * w9_4
+        - l9_5 * w9_5 - l9_6 * w9_6 - l9_7 * w9_7 - l9_8 * w9_8;
+    let r9 = d9.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d4 > 0.0 && d5 > 0.0 && d6 > 0.0
+        && d7 > 0.0 && d8 > 0.0 && d9 > 0.0)
+    {
+        return None;
+    }
+    let y0 = b7;
+    let y1 = b6;
+    let y2 = b5 - l2_0 * y0;
+    let y3 = b4 - l3_1 * y1;
+    let y4 = b3 - l4_0 * y0 - l4_2 * y2;
+    let y5 = b2 - l5_1 * y1 - l5_3 * y3;
+    let y6 = b1;
+    let y7 = b0 - l7_1 * y1 - l7_3 * y3 - l7_5 * y5 - l7_6 * y6;
+    let y8 = b8 - l8_0 * y0 - l8_1 * y1 - l8_2 * y2 - l8_3 * y3 - l8_4 * y4 - l8_5 * y5
+        - l8_6 * y6 - l8_7 * y7;
+    let y9 = b9 - l9_0 * y0 - l9_1 * y1 - l9_2 * y2 - l9_3 * y3 - l9_4 * y4 - l9_5 * y5
+        - l9_6 * y6 - l9_7 * y7 - l9_8 * y8;
+    let x9 = y9 * r9;
+    let x8 = y8 * r8 - l9_8 * x9;
+    let x7 = y7 * r7 - l8_7 * x8 - l9_7 * x9;
+    let x6 = y6 * r6 - l7_6 * x7 - l8_6 * x8 - l9_6 * x9;
+    let x5 = y5 * r5 - l7_5 * x7 - l8_5 * x8 - l9_5 * x9;
+    let x4 = y4 * r4 - l8_4 * x8 - l9_4 * x9;
+    let x3 = y3 * r3 - l5_3 * x5 - l7_3 * x7 - l8_3 * x8 - l9_3 * x9;
+    let x2 = y2 * r2 - l4_2 * x4 - l8_2 * x8 - l9_2 * x9;
+    let x1 = y1 * r1 - l3_1 * x3 - l5_1 * x5 - l7_1 * x7 - l8_1 * x8 - l9_1 * x9;
+    let x0 = y0 * r0 - l2_0 * x2 - l4_0 * x4 - l8_0 * x8 - l9_0 * x9;
+    Some([x7, x6, x5, x4, x3, x2, x1, x0, x8, x9])
+}
+/// [`forward_dynamics`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> Option<[f32; N]> {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let a0_0: f32 = 9.017213;
+    let t1: f32 = 0.4040952 * c0;
+    let a0_1: f32 = t1 * c1 + 0.4040952 * s0 * s1;
+    let t2: f32 = c0 * 1.0252715;
+    let t3: f32 = s0 * 1.0252715;
+    let a0_2: f32 = t2 * c2 + t3 * s2;
+    let t4: f32 = c0 * 0.3484759;
+    let t5: f32 = s0 * 0.3484759;
+    let a0_4: f32 = t4 * c4 + t5 * s4;
+    let t6: f32 = c0 * 0.03984691;
+    let t7: f32 = s0 * 0.03984691;
+    let a0_6: f32 = t6 * c6 + t7 * s6;
+    let a0_8: f32 = c0 * 18.201832;
+    let t8: f32 = s0 * 18.201832;
+    let a0_9: f32 = -t8;
+    let a1_1: f32 = 0.11361566;
+    let a1_8: f32 = c1 * 0.66980803;
+    let t9: f32 = s1 * 0.66980803;
+    let a1_9: f32 = -t9;
+    let a2_2: f32 = 0.4200293;
+    let t10: f32 = c2 * 0.1627145;
+    let t11: f32 = s2 * 0.1627145;
+    let a2_4: f32 = c4 * t10 + s4 * t11;
+    let t12: f32 = c2 * 0.018605793;
+    let t13: f32 = s2 * 0.018605793;
+    let a2_6: f32 = c6 * t12 + s6 * t13;
+    let a2_8: f32 = c2 * 1.6994389;
+    let t14: f32 = s2 * 1.6994389;
+    let a2_9: f32 = -t14;
+    let a3_3: f32 = 2.7228882;
+    let t15: f32 = 0.9616506 * c3;
+    let t16: f32 = 0.9616506 * s3;
+    let a3_5: f32 = t15 * c5 + t16 * s5;
+    let t17: f32 = c3 * 0.1047984;
+    let t18: f32 = s3 * 0.1047984;
+    let a3_7: f32 = t17 * c7 + t18 * s7;
+    let a3_8: f32 = c3 * 7.7189336;
+    let a3_9: f32 = s3 * 7.7189336;
+    let a4_4: f32 = 0.12217611;
+    let t19: f32 = c4 * 0.017760374;
+    let t20: f32 = s4 * 0.017760374;
+    let a4_6: f32 = c6 * t19 + s6 * t20;
+    let a4_8: f32 = c4 * 0.5776163;
+    let t21: f32 = s4 * 0.5776163;
+    let a4_9: f32 = -t21;
+    let a5_5: f32 = 0.74853075;
+    let t22: f32 = c5 * 0.107727386;
+    let t23: f32 = s5 * 0.107727386;
+    let a5_7: f32 = c7 * t22 + s7 * t23;
+    let a5_8: f32 = c5 * 2.2777135;
+    let a5_9: f32 = s5 * 2.2777135;
+    let a6_6: f32 = 0.006394356;
+    let a6_8: f32 = c6 * 0.06604825;
+    let t24: f32 = s6 * 0.06604825;
+    let a6_9: f32 = -t24;
+    let a7_7: f32 = 0.03786922;
+    let a7_8: f32 = c7 * 0.24821979;
+    let a7_9: f32 = s7 * 0.24821979;
+    let a8_8: f32 = 79.5;
+    let t25: f32 = 0.4040952 * c1;
+    let t26: f32 = qd[1] * qd[1];
+    let t27: f32 = qd[2] * qd[2];
+    let t28: f32 = qd[4] * qd[4];
+    let t29: f32 = qd[6] * qd[6];
+    let b0: f32 = s0
+        * (178.55998
+            - (t25 * t26 + 1.0252715 * c2 * t27 + 0.3484759 * c4 * t28
+                + 0.03984691 * c6 * t29))
+        + c0
+            * (t26 * 0.4040952 * s1 + t27 * 1.0252715 * s2 + t28 * 0.3484759 * s4
+                + t29 * 0.03984691 * s6) + tau[2] - (tau[0] + tau[1]);
+    let t30: f32 = qd[0] * qd[0];
+    let b1: f32 = s1 * (6.570817 - t1 * t30) + tau[0] + t30 * s0 * t25;
+    let b2: f32 = s2
+        * (16.671495 - (t2 * t30 + t28 * c4 * 0.1627145 + t29 * c6 * 0.018605793))
+        + c2 * (t3 * t30 + t28 * s4 * 0.1627145 + t29 * s6 * 0.018605793) + tau[1]
+        - tau[3];
+    let t31: f32 = qd[5] * qd[5];
+    let t32: f32 = qd[7] * qd[7];
+    let b3: f32 = s3
+        * (0.4222 * loads[1] - 0.9616506 * c5 * t31 - 0.1047984 * c7 * t32 - 75.72274
+            + 0.4222 * loads[4] + 0.4222 * loads[7])
+        + c3
+            * (0.4222 * loads[0] + t31 * 0.9616506 * s5 + t32 * 0.1047984 * s7
+                + 0.4222 * loads[3] + 0.4222 * loads[6]) + tau[2] - tau[4];
+    let b4: f32 = s4 * (5.6664157 - (t4 * t30 + t10 * t27 + t29 * c6 * 0.017760374))
+        + c4 * (t5 * t30 + t11 * t27 + t29 * s6 * 0.017760374) + tau[3] - tau[5];
+    let t33: f32 = qd[3] * qd[3];
+    let b5: f32 = s5
+        * (loads[1] * 0.434 - t15 * t33 - t32 * c7 * 0.107727386 - 22.34437
+            + loads[4] * 0.434 + loads[7] * 0.434)
+        + c5
+            * (loads[0] * 0.434 + t16 * t33 + t32 * s7 * 0.107727386 + loads[3] * 0.434
+                + loads[6] * 0.434) + tau[4] - tau[6];
+    let b6: f32 = s6 * (0.64793336 - (t6 * t30 + t12 * t27 + t19 * t28)) + tau[5]
+        + c6 * (t7 * t30 + t13 * t27 + t20 * t28);
+    let b7: f32 = s7 * (loads[7] * 0.2581 - (t17 * t33 + t22 * t31 + 2.4350362))
+        + c7 * (t18 * t33 + t23 * t31 + loads[6] * 0.2581) + tau[6] + loads[2] + loads[5]
+        + loads[8];
+    let b8: f32 = loads[6] + loads[3] + loads[0] + t8 * t30 + t9 * t26 + t14 * t27
+        + a3_9 * t33 + t21 * t28 + a5_9 * t31 + t24 * t29 + a7_9 * t32;
+    let b9: f32 = loads[7] + loads[4] + loads[1] - 779.895 + a0_8 * t30 + a1_8 * t26
+        + a2_8 * t27 - a3_8 * t33 + a4_8 * t28 - a5_8 * t31 + a6_8 * t29 - a7_8 * t32;
+    let d0 = a7_7;
+    let r0 = d0.recip();
+    let w2_0 = a5_7;
+    let l2_0 = w2_0 * r0;
+    let w4_0 = a3_7;
+    let l4_0 = w4_0 * r0;
+    let w8_0 = a7_8;
+    let l8_0 = w8_0 * r0;
+    let w9_0 = a7_9;
+    let l9_0 = w9_0 * r0;
+    let d1 = a6_6;
+    let r1 = d1.recip();
+    let w3_1 = a4_6;
+    let l3_1 = w3_1 * r1;
+    let w5_1 = a2_6;
+    let l5_1 = w5_1 * r1;
+    let w7_1 = a0_6;
+    let l7_1 = w7_1 * r1;
+    let w8_1 = a6_8;
+    let l8_1 = w8_1 * r1;
+    let w9_1 = a6_9;
+    let l9_1 = w9_1 * r1;
+    let d2 = a5_5 - l2_0 * w2_0;
+    let r2 = d2.recip();
+    let w4_2 = a3_5 - l4_0 * w2_0;
+    let l4_2 = w4_2 * r2;
+    let w8_2 = a5_8 - l8_0 * w2_0;
+    let l8_2 = w8_2 * r2;
+    let w9_2 = a5_9 - l9_0 * w2_0;
+    let l9_2 = w9_2 * r2;
+    let d3 = a4_4 - l3_1 * w3_1;
+    let r3 = d3.recip();
+    let w5_3 = a2_4 - l5_1 * w3_1;
+    let l5_3 = w5_3 * r3;
+    let w7_3 = a0_4 - l7_1 * w3_1;
+    let l7_3 = w7_3 * r3;
+    let w8_3 = a4_8 - l8_1 * w3_1;
+    let l8_3 = w8_3 * r3;
+    let w9_3 = a4_9 - l9_1 * w3_1;
+    let l9_3 = w9_3 * r3;
+    let d4 = a3_3 - l4_0 * w4_0 - l4_2 * w4_2;
+    let r4 = d4.recip();
+    let w8_4 = a3_8 - l8_0 * w4_0 - l8_2 * w4_2;
+    let l8_4 = w8_4 * r4;
+    let w9_4 = a3_9 - l9_0 * w4_0 - l9_2 * w4_2;
+    let l9_4 = w9_4 * r4;
+    let d5 = a2_2 - l5_1 * w5_1 - l5_3 * w5_3;
+    let r5 = d5.recip();
+    let w7_5 = a0_2 - l7_1 * w5_1 - l7_3 * w5_3;
+    let l7_5 = w7_5 * r5;
+    let w8_5 = a2_8 - l8_1 * w5_1 - l8_3 * w5_3;
+    let l8_5 = w8_5 * r5;
+    let w9_5 = a2_9 - l9_1 * w5_1 - l9_3 * w5_3;
+    let l9_5 = w9_5 * r5;
+    let d6 = a1_1;
+    let r6 = d6.recip();
+    let w7_6 = a0_1;
+    let l7_6 = w7_6 * r6;
+    let w8_6 = a1_8;
+    let l8_6 = w8_6 * r6;
+    let w9_6 = a1_9;
+    let l9_6 = w9_6 * r6;
+    let d7 = a0_0 - l7_1 * w7_1 - l7_3 * w7_3 - l7_5 * w7_5 - l7_6 * w7_6;
+    let r7 = d7.recip();
+    let w8_7 = a0_8 - l8_1 * w7_1 - l8_3 * w7_3 - l8_5 * w7_5 - l8_6 * w7_6;
+    let l8_7 = w8_7 * r7;
+    let w9_7 = a0_9 - l9_1 * w7_1 - l9_3 * w7_3 - l9_5 * w7_5 - l9_6 * w7_6;
+    let l9_7 = w9_7 * r7;
+    let d8 = a8_8 - l8_0 * w8_0 - l8_1 * w8_1 - l8_2 * w8_2 - l8_3 * w8_3 - l8_4 * w8_4
+        - l8_5 * w8_5 - l8_6 * w8_6 - l8_7 * w8_7;
+    let r8 = d8.recip();
+    let w9_8 = -(l9_0 * w8_0) - l9_1 * w8_1 - l9_2 * w8_2 - l9_3 * w8_3 - l9_4 * w8_4
+        - l9_5 * w8_5 - l9_6 * w8_6 - l9_7 * w8_7;
+    let l9_8 = w9_8 * r8;
+    let d9 = a8_8 - l9_0 * w9_0 - l9_1 * w9_1 - l9_2 * w9_2 - l9_3 * w9_3 - l9_4 * w9_4
+        - l9_5 * w9_5 - l9_6 * w9_6 - l9_7 * w9_7 - l9_8 * w9_8;
+    let r9 = d9.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d4 > 0.0 && d5 > 0.0 && d6 > 0.0
+        && d7 > 0.0 && d8 > 0.0 && d9 > 0.0)
+    {
+        return None;
+    }
+    let y0 = b7;
+    let y1 = b6;
+    let y2 = b5 - l2_0 * y0;
+    let y3 = b4 - l3_1 * y1;
+    let y4 = b3 - l4_0 * y0 - l4_2 * y2;
+    let y5 = b2 - l5_1 * y1 - l5_3 * y3;
+    let y6 = b1;
+    let y7 = b0 - l7_1 * y1 - l7_3 * y3 - l7_5 * y5 - l7_6 * y6;
+    let y8 = b8 - l8_0 * y0 - l8_1 * y1 - l8_2 * y2 - l8_3 * y3 - l8_4 * y4 - l8_5 * y5
+        - l8_6 * y6 - l8_7 * y7;
+    let y9 = b9 - l9_0 * y0 - l9_1 * y1 - l9_2 * y2 - l9_3 * y3 - l9_4 * y4 - l9_5 * y5
+        - l9_6 * y6 - l9_7 * y7 - l9_8 * y8;
+    let x9 = y9 * r9;
+    let x8 = y8 * r8 - l9_8 * x9;
+    let x7 = y7 * r7 - l8_7 * x8 - l9_7 * x9;
+    let x6 = y6 * r6 - l7_6 * x7 - l8_6 * x8 - l9_6 * x9;
+    let x5 = y5 * r5 - l7_5 * x7 - l8_5 * x8 - l9_5 * x9;
+    let x4 = y4 * r4 - l8_4 * x8 - l9_4 * x9;
+    let x3 = y3 * r3 - l5_3 * x5 - l7_3 * x7 - l8_3 * x8 - l9_3 * x9;
+    let x2 = y2 * r2 - l4_2 * x4 - l8_2 * x8 - l9_2 * x9;
+    let x1 = y1 * r1 - l3_1 * x3 - l5_1 * x5 - l7_1 * x7 - l8_1 * x8 - l9_1 * x9;
+    let x0 = y0 * r0 - l2_0 * x2 - l4_0 * x4 - l8_0 * x8 - l9_0 * x9;
+    Some([x7, x6, x5, x4, x3, x2, x1, x0, x8, x9])
+}
+/// Inverse dynamics with known external loads (OpenSim's convention): given q, q̇, q̈ and the contact loads (in [`LOADS`] order), the generalized forces of the joint coordinates, in [`INVERSE_OUTPUTS`] order: for each segment with a joint the joint moment (N·m), for the root segment the residual moment on it (N·m), and for the base point the residual forces along x and y (N). With the true loads the residuals vanish.
+///
+/// Cost after CSE: 283 operations (152 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = qd[1] * qd[1];
+    let t2: f64 = s1 * qdd[1] + c1 * t1;
+    let t3: f64 = qd[2] * qd[2];
+    let t4: f64 = s2 * qdd[2] + c2 * t3;
+    let t5: f64 = qd[4] * qd[4];
+    let t6: f64 = s4 * qdd[4] + c4 * t5;
+    let t7: f64 = qd[6] * qd[6];
+    let t8: f64 = s6 * qdd[6] + c6 * t7;
+    let t9: f64 = qdd[1] * c1 - s1 * t1;
+    let t10: f64 = qdd[2] * c2 - s2 * t3;
+    let t11: f64 = qdd[4] * c4 - s4 * t5;
+    let t12: f64 = qdd[6] * c6 - s6 * t7;
+    let t13: f64 = qd[0] * qd[0];
+    let t14: f64 = s0 * qdd[0] + c0 * t13;
+    let t15: f64 = c0 * qdd[0] - s0 * t13;
+    let t16: f64 = s1
+        * (0.4040951993196678 * t14 - (6.57081701529246 + qdd[9] * 0.669808054566))
+        + c1 * (qdd[8] * 0.669808054566 + 0.4040951993196678 * t15)
+        + qdd[1] * 0.1136156648654278;
+    let t17: f64 = s2
+        * (1.025271510955139 * t14 - (16.67149597624716 + qdd[9] * 1.699438937436)
+            + t6 * 0.1627145033682996 + t8 * 0.01860579208134)
+        + c2
+            * (qdd[8] * 1.699438937436 + 1.025271510955139 * t15
+                + t11 * 0.1627145033682996 + t12 * 0.01860579208134)
+        + qdd[2] * 0.4200293011205958;
+    let t18: f64 = qd[5] * qd[5];
+    let t19: f64 = s5 * qdd[5] + c5 * t18;
+    let t20: f64 = qd[7] * qd[7];
+    let t21: f64 = s7 * qdd[7] + c7 * t20;
+    let t22: f64 = qdd[5] * c5 - s5 * t18;
+    let t23: f64 = qdd[7] * c7 - s7 * t20;
+    let t24: f64 = (75.7227374285976 - 0.4222 * loads[1] + qdd[9] * 7.71893347896
+        + 0.961650629069004 * t19 + 0.104798395356999 * t21 - 0.4222 * loads[4]
+        - 0.4222 * loads[7]) * s3
+        + (qdd[8] * 7.71893347896 - 0.4222 * loads[0] + 0.961650629069004 * t22
+            + 0.104798395356999 * t23 - 0.4222 * loads[3] - 0.4222 * loads[6]) * c3
+        + 2.7228881620751095 * qdd[3];
+    let t25: f64 = s4
+        * (0.3484758959250804 * t14 - (5.66641561250628 + qdd[9] * 0.577616270388)
+            + t4 * 0.1627145033682996 + t8 * 0.01776037447878)
+        + c4
+            * (qdd[8] * 0.577616270388 + 0.3484758959250804 * t15
+                + t10 * 0.1627145033682996 + t12 * 0.01776037447878)
+        + qdd[4] * 0.12217611411385115;
+    let t26: f64 = qd[3] * qd[3];
+    let t27: f64 = s3 * qdd[3] + c3 * t26;
+    let t28: f64 = c3 * qdd[3] - s3 * t26;
+    let t29: f64 = s5
+        * (22.3443691879842 - loads[1] * 0.434 + qdd[9] * 2.27771347482
+            + 0.961650629069004 * t27 + t21 * 0.10772738887953 - loads[4] * 0.434
+            - loads[7] * 0.434)
+        + c5
+            * (qdd[8] * 2.27771347482 - loads[0] * 0.434 + 0.961650629069004 * t28
+                + t23 * 0.10772738887953 - loads[3] * 0.434 - loads[6] * 0.434)
+        + qdd[5] * 0.7485307415748845;
+    let t30: f64 = s6
+        * (0.03984690934566 * t14 - (0.647933334462 + qdd[9] * 0.0660482502)
+            + t4 * 0.01860579208134 + t6 * 0.01776037447878)
+        + c6
+            * (qdd[8] * 0.0660482502 + 0.03984690934566 * t15 + t10 * 0.01860579208134
+                + t11 * 0.01776037447878) + qdd[6] * 0.006394355816402364;
+    let t31: f64 = s7
+        * (2.43503614034145 + qdd[9] * 0.248219790045 + 0.104798395356999 * t27
+            + t19 * 0.10772738887953 - loads[7] * 0.2581)
+        + c7
+            * (qdd[8] * 0.248219790045 + 0.104798395356999 * t28 + t22 * 0.10772738887953
+                - loads[6] * 0.2581) + qdd[7] * 0.037869220554124186 - loads[2]
+        - loads[5] - loads[8];
+    let t32: f64 = t25 + t30;
+    let t33: f64 = t29 + t31;
+    [
+        (0.4040951993196678 * t2 - (178.5599786900968 + 18.201832690122 * qdd[9])
+            + 1.025271510955139 * t4 + 0.3484758959250804 * t6 + 0.03984690934566 * t8)
+            * s0
+            + (18.201832690122 * qdd[8] + 0.4040951993196678 * t9
+                + 1.025271510955139 * t10 + 0.3484758959250804 * t11
+                + 0.03984690934566 * t12) * c0 + 9.01721301847392 * qdd[0] + t16 + t17
+            + t25 + t30 - t31 - t29 - t24,
+        t16,
+        t17 + t32,
+        t24 + t33,
+        t32,
+        t33,
+        t30,
+        t31,
+        qdd[8] * 79.5 - loads[0] + 18.201832690122 * t15 + t9 * 0.669808054566
+            + t10 * 1.699438937436 + 7.71893347896 * t28 + t11 * 0.577616270388
+            + t22 * 2.27771347482 + t12 * 0.0660482502 + t23 * 0.248219790045 - loads[3]
+            - loads[6],
+        779.895 - loads[1] + qdd[9] * 79.5 - 18.201832690122 * t14 - t2 * 0.669808054566
+            - t4 * 1.699438937436 + 7.71893347896 * t27 - t6 * 0.577616270388
+            + t19 * 2.27771347482 - t8 * 0.0660482502 + t21 * 0.248219790045 - loads[4]
+            - loads[7],
+    ]
+}
+/// [`inverse_dynamics_with_loads`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = qd[1] * qd[1];
+    let t2: f32 = s1 * qdd[1] + c1 * t1;
+    let t3: f32 = qd[2] * qd[2];
+    let t4: f32 = s2 * qdd[2] + c2 * t3;
+    let t5: f32 = qd[4] * qd[4];
+    let t6: f32 = s4 * qdd[4] + c4 * t5;
+    let t7: f32 = qd[6] * qd[6];
+    let t8: f32 = s6 * qdd[6] + c6 * t7;
+    let t9: f32 = qdd[1] * c1 - s1 * t1;
+    let t10: f32 = qdd[2] * c2 - s2 * t3;
+    let t11: f32 = qdd[4] * c4 - s4 * t5;
+    let t12: f32 = qdd[6] * c6 - s6 * t7;
+    let t13: f32 = qd[0] * qd[0];
+    let t14: f32 = s0 * qdd[0] + c0 * t13;
+    let t15: f32 = c0 * qdd[0] - s0 * t13;
+    let t16: f32 = s1 * (0.4040952 * t14 - (6.570817 + qdd[9] * 0.66980803))
+        + c1 * (qdd[8] * 0.66980803 + 0.4040952 * t15) + qdd[1] * 0.11361566;
+    let t17: f32 = s2
+        * (1.0252715 * t14 - (16.671495 + qdd[9] * 1.6994389) + t6 * 0.1627145
+            + t8 * 0.018605793)
+        + c2
+            * (qdd[8] * 1.6994389 + 1.0252715 * t15 + t11 * 0.1627145
+                + t12 * 0.018605793) + qdd[2] * 0.4200293;
+    let t18: f32 = qd[5] * qd[5];
+    let t19: f32 = s5 * qdd[5] + c5 * t18;
+    let t20: f32 = qd[7] * qd[7];
+    let t21: f32 = s7 * qdd[7] + c7 * t20;
+    let t22: f32 = qdd[5] * c5 - s5 * t18;
+    let t23: f32 = qdd[7] * c7 - s7 * t20;
+    let t24: f32 = (75.72274 - 0.4222 * loads[1] + qdd[9] * 7.7189336 + 0.9616506 * t19
+        + 0.1047984 * t21 - 0.4222 * loads[4] - 0.4222 * loads[7]) * s3
+        + (qdd[8] * 7.7189336 - 0.4222 * loads[0] + 0.9616506 * t22 + 0.1047984 * t23
+            - 0.4222 * loads[3] - 0.4222 * loads[6]) * c3 + 2.7228882 * qdd[3];
+    let t25: f32 = s4
+        * (0.3484759 * t14 - (5.6664157 + qdd[9] * 0.5776163) + t4 * 0.1627145
+            + t8 * 0.017760374)
+        + c4
+            * (qdd[8] * 0.5776163 + 0.3484759 * t15 + t10 * 0.1627145
+                + t12 * 0.017760374) + qdd[4] * 0.12217611;
+    let t26: f32 = qd[3] * qd[3];
+    let t27: f32 = s3 * qdd[3] + c3 * t26;
+    let t28: f32 = c3 * qdd[3] - s3 * t26;
+    let t29: f32 = s5
+        * (22.34437 - loads[1] * 0.434 + qdd[9] * 2.2777135 + 0.9616506 * t27
+            + t21 * 0.107727386 - loads[4] * 0.434 - loads[7] * 0.434)
+        + c5
+            * (qdd[8] * 2.2777135 - loads[0] * 0.434 + 0.9616506 * t28
+                + t23 * 0.107727386 - loads[3] * 0.434 - loads[6] * 0.434)
+        + qdd[5] * 0.74853075;
+    let t30: f32 = s6
+        * (0.03984691 * t14 - (0.64793336 + qdd[9] * 0.06604825) + t4 * 0.018605793
+            + t6 * 0.017760374)
+        + c6
+            * (qdd[8] * 0.06604825 + 0.03984691 * t15 + t10 * 0.018605793
+                + t11 * 0.017760374) + qdd[6] * 0.006394356;
+    let t31: f32 = s7
+        * (2.4350362 + qdd[9] * 0.24821979 + 0.1047984 * t27 + t19 * 0.107727386
+            - loads[7] * 0.2581)
+        + c7
+            * (qdd[8] * 0.24821979 + 0.1047984 * t28 + t22 * 0.107727386
+                - loads[6] * 0.2581) + qdd[7] * 0.03786922 - loads[2] - loads[5]
+        - loads[8];
+    let t32: f32 = t25 + t30;
+    let t33: f32 = t29 + t31;
+    [
+        (0.4040952 * t2 - (178.55998 + 18.201832 * qdd[9]) + 1.0252715 * t4
+            + 0.3484759 * t6 + 0.03984691 * t8) * s0
+            + (18.201832 * qdd[8] + 0.4040952 * t9 + 1.0252715 * t10 + 0.3484759 * t11
+                + 0.03984691 * t12) * c0 + 9.017213 * qdd[0] + t16 + t17 + t25 + t30
+            - t31 - t29 - t24,
+        t16,
+        t17 + t32,
+        t24 + t33,
+        t32,
+        t33,
+        t30,
+        t31,
+        qdd[8] * 79.5 - loads[0] + 18.201832 * t15 + t9 * 0.66980803 + t10 * 1.6994389
+            + 7.7189336 * t28 + t11 * 0.5776163 + t22 * 2.2777135 + t12 * 0.06604825
+            + t23 * 0.24821979 - loads[3] - loads[6],
+        779.895 - loads[1] + qdd[9] * 79.5 - 18.201832 * t14 - t2 * 0.66980803
+            - t4 * 1.6994389 + 7.7189336 * t27 - t6 * 0.5776163 + t19 * 2.2777135
+            - t8 * 0.06604825 + t21 * 0.24821979 - loads[4] - loads[7],
+    ]
+}
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+///
+/// Cost after CSE: 530 operations (356 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = qd[1] * qd[1];
+    let t2: f64 = s1 * qdd[1] + c1 * t1;
+    let t3: f64 = qd[2] * qd[2];
+    let t4: f64 = s2 * qdd[2] + c2 * t3;
+    let t5: f64 = qd[4] * qd[4];
+    let t6: f64 = s4 * qdd[4] + c4 * t5;
+    let t7: f64 = qd[6] * qd[6];
+    let t8: f64 = s6 * qdd[6] + c6 * t7;
+    let t9: f64 = qdd[1] * c1 - s1 * t1;
+    let t10: f64 = qdd[2] * c2 - s2 * t3;
+    let t11: f64 = qdd[4] * c4 - s4 * t5;
+    let t12: f64 = qdd[6] * c6 - s6 * t7;
+    let t13: f64 = 0.4040951993196678 * c0;
+    let t14: f64 = 0.4040951993196678 * s0;
+    let t15: f64 = 1.025271510955139 * c0;
+    let t16: f64 = 1.025271510955139 * s0;
+    let t17: f64 = 0.3484758959250804 * c0;
+    let t18: f64 = 0.3484758959250804 * s0;
+    let t19: f64 = 0.03984690934566 * c0;
+    let t20: f64 = 0.03984690934566 * s0;
+    let t21: f64 = s1 * c0 * 0.8081903986393356;
+    let t22: f64 = s0 * c1 * 0.8081903986393356;
+    let t23: f64 = s2 * c0 * 2.050543021910278;
+    let t24: f64 = s0 * c2 * 2.050543021910278;
+    let t25: f64 = s4 * c0 * 0.6969517918501608;
+    let t26: f64 = s0 * c4 * 0.6969517918501608;
+    let t27: f64 = s6 * c0 * 0.07969381869132;
+    let t28: f64 = s0 * c6 * 0.07969381869132;
+    let t29: f64 = c1 * t13 + s1 * t14;
+    let t30: f64 = c2 * t15 + s2 * t16;
+    let t31: f64 = c4 * t17 + s4 * t18;
+    let t32: f64 = c6 * t19 + s6 * t20;
+    let t33: f64 = 18.201832690122 * c0;
+    let t34: f64 = -18.201832690122 * s0;
+    let t35: f64 = -1.0;
+    let t36: f64 = qd[0] * qd[0];
+    let t37: f64 = s0 * qdd[0] + c0 * t36;
+    let t38: f64 = c0 * qdd[0] - s0 * t36;
+    let t39: f64 = c1 * 0.669808054566;
+    let t40: f64 = -s1 * 0.669808054566;
+    let t41: f64 = c2 * 0.1627145033682996;
+    let t42: f64 = s2 * 0.1627145033682996;
+    let t43: f64 = c2 * 0.01860579208134;
+    let t44: f64 = s2 * 0.01860579208134;
+    let t45: f64 = s4 * c2 * 0.3254290067365992;
+    let t46: f64 = s2 * c4 * 0.3254290067365992;
+    let t47: f64 = s6 * c2 * 0.03721158416268;
+    let t48: f64 = s2 * c6 * 0.03721158416268;
+    let t49: f64 = c4 * t41 + s4 * t42;
+    let t50: f64 = c6 * t43 + s6 * t44;
+    let t51: f64 = c2 * 1.699438937436;
+    let t52: f64 = -s2 * 1.699438937436;
+    let t53: f64 = qd[5] * qd[5];
+    let t54: f64 = s5 * qdd[5] + c5 * t53;
+    let t55: f64 = qd[7] * qd[7];
+    let t56: f64 = s7 * qdd[7] + c7 * t55;
+    let t57: f64 = qdd[5] * c5 - s5 * t53;
+    let t58: f64 = qdd[7] * c7 - s7 * t55;
+    let t59: f64 = 0.961650629069004 * c3;
+    let t60: f64 = 0.961650629069004 * s3;
+    let t61: f64 = 0.104798395356999 * c3;
+    let t62: f64 = 0.104798395356999 * s3;
+    let t63: f64 = s5 * c3 * 1.923301258138008;
+    let t64: f64 = s3 * c5 * 1.923301258138008;
+    let t65: f64 = s7 * c3 * 0.209596790713998;
+    let t66: f64 = s3 * c7 * 0.209596790713998;
+    let t67: f64 = c5 * t59 + s5 * t60;
+    let t68: f64 = c7 * t61 + s7 * t62;
+    let t69: f64 = 7.71893347896 * c3;
+    let t70: f64 = 7.71893347896 * s3;
+    let t71: f64 = -0.4222 * c3;
+    let t72: f64 = -0.4222 * s3;
+    let t73: f64 = c4 * 0.01776037447878;
+    let t74: f64 = s4 * 0.01776037447878;
+    let t75: f64 = s6 * c4 * 0.03552074895756;
+    let t76: f64 = s4 * c6 * 0.03552074895756;
+    let t77: f64 = c6 * t73 + s6 * t74;
+    let t78: f64 = c4 * 0.577616270388;
+    let t79: f64 = -s4 * 0.577616270388;
+    let t80: f64 = qd[3] * qd[3];
+    let t81: f64 = s3 * qdd[3] + c3 * t80;
+    let t82: f64 = c3 * qdd[3] - s3 * t80;
+    let t83: f64 = c5 * 0.10772738887953;
+    let t84: f64 = s5 * 0.10772738887953;
+    let t85: f64 = s7 * c5 * 0.21545477775906;
+    let t86: f64 = s5 * c7 * 0.21545477775906;
+    let t87: f64 = c7 * t83 + s7 * t84;
+    let t88: f64 = c5 * 2.27771347482;
+    let t89: f64 = s5 * 2.27771347482;
+    let t90: f64 = -c5 * 0.434;
+    let t91: f64 = -s5 * 0.434;
+    let t92: f64 = c6 * 0.0660482502;
+    let t93: f64 = -s6 * 0.0660482502;
+    let t94: f64 = c7 * 0.248219790045;
+    let t95: f64 = s7 * 0.248219790045;
+    [
+        (0.4040951993196678 * t2 - (178.5599786900968 + 18.201832690122 * qdd[9])
+            + 1.025271510955139 * t4 + 0.3484758959250804 * t6 + 0.03984690934566 * t8)
+            * c0
+            - (18.201832690122 * qdd[8] + 0.4040951993196678 * t9
+                + 1.025271510955139 * t10 + 0.3484758959250804 * t11
+                + 0.03984690934566 * t12) * s0,
+        t9 * t14 - t2 * t13,
+        t10 * t16 - t4 * t15,
+        t11 * t18 - t6 * t17,
+        t12 * t20 - t8 * t19,
+        qd[1] * (t22 - t21),
+        qd[2] * (t24 - t23),
+        qd[4] * (t26 - t25),
+        qd[6] * (t28 - t27),
+        9.01721301847392,
+        t29,
+        t30,
+        t31,
+        t32,
+        t33,
+        t34,
+        1.0,
+        1.0,
+        t35,
+        0.4040951993196678 * s1 * t38 - 0.4040951993196678 * c1 * t37,
+        c1 * (0.4040951993196678 * t37 - (6.57081701529246 + qdd[9] * 0.669808054566))
+            - s1 * (qdd[8] * 0.669808054566 + 0.4040951993196678 * t38),
+        qd[0] * (t21 - t22),
+        t29,
+        0.1136156648654278,
+        t39,
+        t40,
+        t35,
+        t38 * 1.025271510955139 * s2 - t37 * 1.025271510955139 * c2,
+        c2
+            * (1.025271510955139 * t37 - (16.67149597624716 + qdd[9] * 1.699438937436)
+                + t6 * 0.1627145033682996 + t8 * 0.01860579208134)
+            - s2
+                * (qdd[8] * 1.699438937436 + 1.025271510955139 * t38
+                    + t11 * 0.1627145033682996 + t12 * 0.01860579208134),
+        t11 * t42 - t6 * t41,
+        t12 * t44 - t8 * t43,
+        qd[0] * (t23 - t24),
+        qd[4] * (t46 - t45),
+        qd[6] * (t48 - t47),
+        t30,
+        0.4200293011205958,
+        t49,
+        t50,
+        t51,
+        t52,
+        t35,
+        1.0,
+        (75.7227374285976 - 0.4222 * loads[1] + qdd[9] * 7.71893347896
+            + 0.961650629069004 * t54 + 0.104798395356999 * t56 - 0.4222 * loads[4]
+            - 0.4222 * loads[7]) * c3
+            + (0.4222 * loads[0] - qdd[8] * 7.71893347896 - 0.961650629069004 * t57
+                - 0.104798395356999 * t58 + 0.4222 * loads[3] + 0.4222 * loads[6]) * s3,
+        t57 * t60 - t54 * t59,
+        t58 * t62 - t56 * t61,
+        qd[5] * (t64 - t63),
+        qd[7] * (t66 - t65),
+        2.7228881620751095,
+        t67,
+        t68,
+        t69,
+        t70,
+        t35,
+        1.0,
+        t71,
+        t72,
+        t71,
+        t72,
+        t71,
+        t72,
+        t38 * 0.3484758959250804 * s4 - t37 * 0.3484758959250804 * c4,
+        t10 * s4 * 0.1627145033682996 - t4 * c4 * 0.1627145033682996,
+        c4
+            * (0.3484758959250804 * t37 - (5.66641561250628 + qdd[9] * 0.577616270388)
+                + t4 * 0.1627145033682996 + t8 * 0.01776037447878)
+            - s4
+                * (qdd[8] * 0.577616270388 + 0.3484758959250804 * t38
+                    + t10 * 0.1627145033682996 + t12 * 0.01776037447878),
+        t12 * t74 - t8 * t73,
+        qd[0] * (t25 - t26),
+        qd[2] * (t45 - t46),
+        qd[6] * (t76 - t75),
+        t31,
+        t49,
+        0.12217611411385115,
+        t77,
+        t78,
+        t79,
+        t35,
+        1.0,
+        0.961650629069004 * s5 * t82 - 0.961650629069004 * c5 * t81,
+        c5
+            * (22.3443691879842 - loads[1] * 0.434 + qdd[9] * 2.27771347482
+                + 0.961650629069004 * t81 + t56 * 0.10772738887953 - loads[4] * 0.434
+                - loads[7] * 0.434)
+            + s5
+                * (loads[0] * 0.434 - qdd[8] * 2.27771347482 - 0.961650629069004 * t82
+                    - t58 * 0.10772738887953 + loads[3] * 0.434 + loads[6] * 0.434),
+        t58 * t84 - t56 * t83,
+        qd[3] * (t63 - t64),
+        qd[7] * (t86 - t85),
+        t67,
+        0.7485307415748845,
+        t87,
+        t88,
+        t89,
+        t35,
+        1.0,
+        t90,
+        t91,
+        t90,
+        t91,
+        t90,
+        t91,
+        t38 * 0.03984690934566 * s6 - t37 * 0.03984690934566 * c6,
+        t10 * s6 * 0.01860579208134 - t4 * c6 * 0.01860579208134,
+        t11 * s6 * 0.01776037447878 - t6 * c6 * 0.01776037447878,
+        c6
+            * (0.03984690934566 * t37 - (0.647933334462 + qdd[9] * 0.0660482502)
+                + t4 * 0.01860579208134 + t6 * 0.01776037447878)
+            - s6
+                * (qdd[8] * 0.0660482502 + 0.03984690934566 * t38
+                    + t10 * 0.01860579208134 + t11 * 0.01776037447878),
+        qd[0] * (t27 - t28),
+        qd[2] * (t47 - t48),
+        qd[4] * (t75 - t76),
+        t32,
+        t50,
+        t77,
+        0.006394355816402364,
+        t92,
+        t93,
+        t35,
+        t82 * 0.104798395356999 * s7 - t81 * 0.104798395356999 * c7,
+        t57 * s7 * 0.10772738887953 - t54 * c7 * 0.10772738887953,
+        c7
+            * (2.43503614034145 + qdd[9] * 0.248219790045 + 0.104798395356999 * t81
+                + t54 * 0.10772738887953 - loads[7] * 0.2581)
+            + s7
+                * (loads[6] * 0.2581
+                    - (qdd[8] * 0.248219790045 + 0.104798395356999 * t82
+                        + t57 * 0.10772738887953)),
+        qd[3] * (t65 - t66),
+        qd[5] * (t85 - t86),
+        t68,
+        t87,
+        0.037869220554124186,
+        t94,
+        t95,
+        t35,
+        t35,
+        t35,
+        -c7 * 0.2581,
+        -s7 * 0.2581,
+        t35,
+        -18.201832690122 * t37,
+        -t2 * 0.669808054566,
+        -t4 * 1.699438937436,
+        -7.71893347896 * t81,
+        -t6 * 0.577616270388,
+        -t54 * 2.27771347482,
+        -t8 * 0.0660482502,
+        -t56 * 0.248219790045,
+        -qd[0] * s0 * 36.403665380244,
+        -qd[1] * s1 * 1.339616109132,
+        -qd[2] * s2 * 3.398877874872,
+        -qd[3] * s3 * 15.43786695792,
+        -qd[4] * s4 * 1.155232540776,
+        -qd[5] * s5 * 4.55542694964,
+        -qd[6] * s6 * 0.1320965004,
+        -qd[7] * s7 * 0.49643958009,
+        t33,
+        t39,
+        t51,
+        t69,
+        t78,
+        t88,
+        t92,
+        t94,
+        79.5,
+        t35,
+        t35,
+        t35,
+        -18.201832690122 * t38,
+        -t9 * 0.669808054566,
+        -t10 * 1.699438937436,
+        7.71893347896 * t82,
+        -t11 * 0.577616270388,
+        t57 * 2.27771347482,
+        -t12 * 0.0660482502,
+        t58 * 0.248219790045,
+        -qd[0] * c0 * 36.403665380244,
+        -qd[1] * c1 * 1.339616109132,
+        -qd[2] * c2 * 3.398877874872,
+        qd[3] * c3 * 15.43786695792,
+        -qd[4] * c4 * 1.155232540776,
+        qd[5] * c5 * 4.55542694964,
+        -qd[6] * c6 * 0.1320965004,
+        qd[7] * c7 * 0.49643958009,
+        t34,
+        t40,
+        t52,
+        t70,
+        t79,
+        t89,
+        t93,
+        t95,
+        79.5,
+        t35,
+        t35,
+        t35,
+    ]
+}
+/// [`residual_jacobian`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = qd[1] * qd[1];
+    let t2: f32 = s1 * qdd[1] + c1 * t1;
+    let t3: f32 = qd[2] * qd[2];
+    let t4: f32 = s2 * qdd[2] + c2 * t3;
+    let t5: f32 = qd[4] * qd[4];
+    let t6: f32 = s4 * qdd[4] + c4 * t5;
+    let t7: f32 = qd[6] * qd[6];
+    let t8: f32 = s6 * qdd[6] + c6 * t7;
+    let t9: f32 = qdd[1] * c1 - s1 * t1;
+    let t10: f32 = qdd[2] * c2 - s2 * t3;
+    let t11: f32 = qdd[4] * c4 - s4 * t5;
+    let t12: f32 = qdd[6] * c6 - s6 * t7;
+    let t13: f32 = 0.4040952 * c0;
+    let t14: f32 = 0.4040952 * s0;
+    let t15: f32 = 1.0252715 * c0;
+    let t16: f32 = 1.0252715 * s0;
+    let t17: f32 = 0.3484759 * c0;
+    let t18: f32 = 0.3484759 * s0;
+    let t19: f32 = 0.03984691 * c0;
+    let t20: f32 = 0.03984691 * s0;
+    let t21: f32 = s1 * c0 * 0.8081904;
+    let t22: f32 = s0 * c1 * 0.8081904;
+    let t23: f32 = s2 * c0 * 2.050543;
+    let t24: f32 = s0 * c2 * 2.050543;
+    let t25: f32 = s4 * c0 * 0.6969518;
+    let t26: f32 = s0 * c4 * 0.6969518;
+    let t27: f32 = s6 * c0 * 0.07969382;
+    let t28: f32 = s0 * c6 * 0.07969382;
+    let t29: f32 = c1 * t13 + s1 * t14;
+    let t30: f32 = c2 * t15 + s2 * t16;
+    let t31: f32 = c4 * t17 + s4 * t18;
+    let t32: f32 = c6 * t19 + s6 * t20;
+    let t33: f32 = 18.201832 * c0;
+    let t34: f32 = -18.201832 * s0;
+    let t35: f32 = -1.0;
+    let t36: f32 = qd[0] * qd[0];
+    let t37: f32 = s0 * qdd[0] + c0 * t36;
+    let t38: f32 = c0 * qdd[0] - s0 * t36;
+    let t39: f32 = c1 * 0.66980803;
+    let t40: f32 = -s1 * 0.66980803;
+    let t41: f32 = c2 * 0.1627145;
+    let t42: f32 = s2 * 0.1627145;
+    let t43: f32 = c2 * 0.018605793;
+    let t44: f32 = s2 * 0.018605793;
+    let t45: f32 = s4 * c2 * 0.325429;
+    let t46: f32 = s2 * c4 * 0.325429;
+    let t47: f32 = s6 * c2 * 0.037211586;
+    let t48: f32 = s2 * c6 * 0.037211586;
+    let t49: f32 = c4 * t41 + s4 * t42;
+    let t50: f32 = c6 * t43 + s6 * t44;
+    let t51: f32 = c2 * 1.6994389;
+    let t52: f32 = -s2 * 1.6994389;
+    let t53: f32 = qd[5] * qd[5];
+    let t54: f32 = s5 * qdd[5] + c5 * t53;
+    let t55: f32 = qd[7] * qd[7];
+    let t56: f32 = s7 * qdd[7] + c7 * t55;
+    let t57: f32 = qdd[5] * c5 - s5 * t53;
+    let t58: f32 = qdd[7] * c7 - s7 * t55;
+    let t59: f32 = 0.9616506 * c3;
+    let t60: f32 = 0.9616506 * s3;
+    let t61: f32 = 0.1047984 * c3;
+    let t62: f32 = 0.1047984 * s3;
+    let t63: f32 = s5 * c3 * 1.9233012;
+    let t64: f32 = s3 * c5 * 1.9233012;
+    let t65: f32 = s7 * c3 * 0.2095968;
+    let t66: f32 = s3 * c7 * 0.2095968;
+    let t67: f32 = c5 * t59 + s5 * t60;
+    let t68: f32 = c7 * t61 + s7 * t62;
+    let t69: f32 = 7.7189336 * c3;
+    let t70: f32 = 7.7189336 * s3;
+    let t71: f32 = -0.4222 * c3;
+    let t72: f32 = -0.4222 * s3;
+    let t73: f32 = c4 * 0.017760374;
+    let t74: f32 = s4 * 0.017760374;
+    let t75: f32 = s6 * c4 * 0.035520747;
+    let t76: f32 = s4 * c6 * 0.035520747;
+    let t77: f32 = c6 * t73 + s6 * t74;
+    let t78: f32 = c4 * 0.5776163;
+    let t79: f32 = -s4 * 0.5776163;
+    let t80: f32 = qd[3] * qd[3];
+    let t81: f32 = s3 * qdd[3] + c3 * t80;
+    let t82: f32 = c3 * qdd[3] - s3 * t80;
+    let t83: f32 = c5 * 0.107727386;
+    let t84: f32 = s5 * 0.107727386;
+    let t85: f32 = s7 * c5 * 0.21545477;
+    let t86: f32 = s5 * c7 * 0.21545477;
+    let t87: f32 = c7 * t83 + s7 * t84;
+    let t88: f32 = c5 * 2.2777135;
+    let t89: f32 = s5 * 2.2777135;
+    let t90: f32 = -c5 * 0.434;
+    let t91: f32 = -s5 * 0.434;
+    let t92: f32 = c6 * 0.06604825;
+    let t93: f32 = -s6 * 0.06604825;
+    let t94: f32 = c7 * 0.24821979;
+    let t95: f32 = s7 * 0.24821979;
+    [
+        (0.4040952 * t2 - (178.55998 + 18.201832 * qdd[9]) + 1.0252715 * t4
+            + 0.3484759 * t6 + 0.03984691 * t8) * c0
+            - (18.201832 * qdd[8] + 0.4040952 * t9 + 1.0252715 * t10 + 0.3484759 * t11
+                + 0.03984691 * t12) * s0,
+        t9 * t14 - t2 * t13,
+        t10 * t16 - t4 * t15,
+        t11 * t18 - t6 * t17,
+        t12 * t20 - t8 * t19,
+        qd[1] * (t22 - t21),
+        qd[2] * (t24 - t23),
+        qd[4] * (t26 - t25),
+        qd[6] * (t28 - t27),
+        9.017213,
+        t29,
+        t30,
+        t31,
+        t32,
+        t33,
+        t34,
+        1.0,
+        1.0,
+        t35,
+        0.4040952 * s1 * t38 - 0.4040952 * c1 * t37,
+        c1 * (0.4040952 * t37 - (6.570817 + qdd[9] * 0.66980803))
+            - s1 * (qdd[8] * 0.66980803 + 0.4040952 * t38),
+        qd[0] * (t21 - t22),
+        t29,
+        0.11361566,
+        t39,
+        t40,
+        t35,
+        t38 * 1.0252715 * s2 - t37 * 1.0252715 * c2,
+        c2
+            * (1.0252715 * t37 - (16.671495 + qdd[9] * 1.6994389) + t6 * 0.1627145
+                + t8 * 0.018605793)
+            - s2
+                * (qdd[8] * 1.6994389 + 1.0252715 * t38 + t11 * 0.1627145
+                    + t12 * 0.018605793),
+        t11 * t42 - t6 * t41,
+        t12 * t44 - t8 * t43,
+        qd[0] * (t23 - t24),
+        qd[4] * (t46 - t45),
+        qd[6] * (t48 - t47),
+        t30,
+        0.4200293,
+        t49,
+        t50,
+        t51,
+        t52,
+        t35,
+        1.0,
+        (75.72274 - 0.4222 * loads[1] + qdd[9] * 7.7189336 + 0.9616506 * t54
+            + 0.1047984 * t56 - 0.4222 * loads[4] - 0.4222 * loads[7]) * c3
+            + (0.4222 * loads[0] - qdd[8] * 7.7189336 - 0.9616506 * t57 - 0.1047984 * t58
+                + 0.4222 * loads[3] + 0.4222 * loads[6]) * s3,
+        t57 * t60 - t54 * t59,
+        t58 * t62 - t56 * t61,
+        qd[5] * (t64 - t63),
+        qd[7] * (t66 - t65),
+        2.7228882,
+        t67,
+        t68,
+        t69,
+        t70,
+        t35,
+        1.0,
+        t71,
+        t72,
+        t71,
+        t72,
+        t71,
+        t72,
+        t38 * 0.3484759 * s4 - t37 * 0.3484759 * c4,
+        t10 * s4 * 0.1627145 - t4 * c4 * 0.1627145,
+        c4
+            * (0.3484759 * t37 - (5.6664157 + qdd[9] * 0.5776163) + t4 * 0.1627145
+                + t8 * 0.017760374)
+            - s4
+                * (qdd[8] * 0.5776163 + 0.3484759 * t38 + t10 * 0.1627145
+                    + t12 * 0.017760374),
+        t12 * t74 - t8 * t73,
+        qd[0] * (t25 - t26),
+        qd[2] * (t45 - t46),
+        qd[6] * (t76 - t75),
+        t31,
+        t49,
+        0.12217611,
+        t77,
+        t78,
+        t79,
+        t35,
+        1.0,
+        0.9616506 * s5 * t82 - 0.9616506 * c5 * t81,
+        c5
+            * (22.34437 - loads[1] * 0.434 + qdd[9] * 2.2777135 + 0.9616506 * t81
+                + t56 * 0.107727386 - loads[4] * 0.434 - loads[7] * 0.434)
+            + s5
+                * (loads[0] * 0.434 - qdd[8] * 2.2777135 - 0.9616506 * t82
+                    - t58 * 0.107727386 + loads[3] * 0.434 + loads[6] * 0.434),
+        t58 * t84 - t56 * t83,
+        qd[3] * (t63 - t64),
+        qd[7] * (t86 - t85),
+        t67,
+        0.74853075,
+        t87,
+        t88,
+        t89,
+        t35,
+        1.0,
+        t90,
+        t91,
+        t90,
+        t91,
+        t90,
+        t91,
+        t38 * 0.03984691 * s6 - t37 * 0.03984691 * c6,
+        t10 * s6 * 0.018605793 - t4 * c6 * 0.018605793,
+        t11 * s6 * 0.017760374 - t6 * c6 * 0.017760374,
+        c6
+            * (0.03984691 * t37 - (0.64793336 + qdd[9] * 0.06604825) + t4 * 0.018605793
+                + t6 * 0.017760374)
+            - s6
+                * (qdd[8] * 0.06604825 + 0.03984691 * t38 + t10 * 0.018605793
+                    + t11 * 0.017760374),
+        qd[0] * (t27 - t28),
+        qd[2] * (t47 - t48),
+        qd[4] * (t75 - t76),
+        t32,
+        t50,
+        t77,
+        0.006394356,
+        t92,
+        t93,
+        t35,
+        t82 * 0.1047984 * s7 - t81 * 0.1047984 * c7,
+        t57 * s7 * 0.107727386 - t54 * c7 * 0.107727386,
+        c7
+            * (2.4350362 + qdd[9] * 0.24821979 + 0.1047984 * t81 + t54 * 0.107727386
+                - loads[7] * 0.2581)
+            + s7
+                * (loads[6] * 0.2581
+                    - (qdd[8] * 0.24821979 + 0.1047984 * t82 + t57 * 0.107727386)),
+        qd[3] * (t65 - t66),
+        qd[5] * (t85 - t86),
+        t68,
+        t87,
+        0.03786922,
+        t94,
+        t95,
+        t35,
+        t35,
+        t35,
+        -c7 * 0.2581,
+        -s7 * 0.2581,
+        t35,
+        -18.201832 * t37,
+        -t2 * 0.66980803,
+        -t4 * 1.6994389,
+        -7.7189336 * t81,
+        -t6 * 0.5776163,
+        -t54 * 2.2777135,
+        -t8 * 0.06604825,
+        -t56 * 0.24821979,
+        -qd[0] * s0 * 36.403664,
+        -qd[1] * s1 * 1.3396161,
+        -qd[2] * s2 * 3.3988779,
+        -qd[3] * s3 * 15.437867,
+        -qd[4] * s4 * 1.1552325,
+        -qd[5] * s5 * 4.555427,
+        -qd[6] * s6 * 0.1320965,
+        -qd[7] * s7 * 0.49643958,
+        t33,
+        t39,
+        t51,
+        t69,
+        t78,
+        t88,
+        t92,
+        t94,
+        79.5,
+        t35,
+        t35,
+        t35,
+        -18.201832 * t38,
+        -t9 * 0.66980803,
+        -t10 * 1.6994389,
+        7.7189336 * t82,
+        -t11 * 0.5776163,
+        t57 * 2.2777135,
+        -t12 * 0.06604825,
+        t58 * 0.24821979,
+        -qd[0] * c0 * 36.403664,
+        -qd[1] * c1 * 1.3396161,
+        -qd[2] * c2 * 3.3988779,
+        qd[3] * c3 * 15.437867,
+        -qd[4] * c4 * 1.1552325,
+        qd[5] * c5 * 4.555427,
+        -qd[6] * c6 * 0.1320965,
+        qd[7] * c7 * 0.49643958,
+        t34,
+        t40,
+        t52,
+        t70,
+        t79,
+        t89,
+        t93,
+        t95,
+        79.5,
+        t35,
+        t35,
+        t35,
+    ]
+}
+/// The position (x, y) (m) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 12 operations (6 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions(q: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = q[8] + 0.4222 * s3 + 0.434 * s5;
+    let t2: f64 = q[9] - 0.4222 * c3 - 0.434 * c5;
+    [[t1, t2], [t1, t2], [t1 + 0.2581 * s7, t2 - 0.2581 * c7]]
+}
+/// [`contact_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions_f32(q: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = q[8] + 0.4222 * s3 + 0.434 * s5;
+    let t2: f32 = q[9] - 0.4222 * c3 - 0.434 * c5;
+    [[t1, t2], [t1, t2], [t1 + 0.2581 * s7, t2 - 0.2581 * c7]]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 20 operations (12 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 0.4222 * c3 * qd[3] + 0.434 * c5 * qd[5];
+    let t2: f64 = t1 + qd[8];
+    let t3: f64 = qd[3] * 0.4222 * s3 + qd[5] * 0.434 * s5;
+    let t4: f64 = t3 + qd[9];
+    [
+        [t2, t4],
+        [t2, t4],
+        [qd[8] + t1 + 0.2581 * c7 * qd[7], qd[9] + t3 + qd[7] * 0.2581 * s7],
+    ]
+}
+/// [`contact_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 0.4222 * c3 * qd[3] + 0.434 * c5 * qd[5];
+    let t2: f32 = t1 + qd[8];
+    let t3: f32 = qd[3] * 0.4222 * s3 + qd[5] * 0.434 * s5;
+    let t4: f32 = t3 + qd[9];
+    [
+        [t2, t4],
+        [t2, t4],
+        [qd[8] + t1 + 0.2581 * c7 * qd[7], qd[9] + t3 + qd[7] * 0.2581 * s7],
+    ]
+}
+/// The Jacobian ∂(x, y)/∂q of every contact point, in [`CONTACTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 6 operations (6 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 0.4222 * c3;
+    let t2: f64 = 0.434 * c5;
+    let t3: f64 = 0.4222 * s3;
+    let t4: f64 = 0.434 * s5;
+    [
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.2581 * c7, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.2581 * s7, 0.0, 1.0],
+        ],
+    ]
+}
+/// [`contact_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; CONTACT_COUNT] {
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 0.4222 * c3;
+    let t2: f32 = 0.434 * c5;
+    let t3: f32 = 0.4222 * s3;
+    let t4: f32 = 0.434 * s5;
+    [
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t1, 0.0, t2, 0.0, 0.2581 * c7, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t3, 0.0, t4, 0.0, 0.2581 * s7, 0.0, 1.0],
+        ],
+    ]
+}
+/// The position (x, y) (m) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 52 operations (26 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions(q: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = q[8] + s0 * 0.6033;
+    let t2: f64 = q[9] + c0 * 0.6033;
+    let t3: f64 = t1 + s2 * 0.2817;
+    let t4: f64 = t2 + c2 * 0.2817;
+    let t5: f64 = q[8] + s3 * 0.4222;
+    let t6: f64 = q[9] - c3 * 0.4222;
+    [
+        [q[8] + 0.29332446 * s0, q[9] + 0.29332446 * c0],
+        [t1 + 0.12140142 * s1, t2 + 0.12140142 * c1],
+        [t1 + 0.16259724 * s2, t2 + 0.16259724 * c2],
+        [q[8] + 0.1728909 * s3, q[9] - 0.1728909 * c3],
+        [t3 + 0.12299486 * s4, t4 + 0.12299486 * c4],
+        [t5 + 0.1935206 * s5, t6 - 0.1935206 * c5],
+        [t3 + s4 * 0.2689 + 0.068098 * s6, t4 + c4 * 0.2689 + 0.068098 * c6],
+        [t5 + s5 * 0.434 + 0.11395115 * s7, t6 - c5 * 0.434 - 0.11395115 * c7],
+    ]
+}
+/// [`com_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions_f32(q: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = q[8] + s0 * 0.6033;
+    let t2: f32 = q[9] + c0 * 0.6033;
+    let t3: f32 = t1 + s2 * 0.2817;
+    let t4: f32 = t2 + c2 * 0.2817;
+    let t5: f32 = q[8] + s3 * 0.4222;
+    let t6: f32 = q[9] - c3 * 0.4222;
+    [
+        [q[8] + 0.29332447 * s0, q[9] + 0.29332447 * c0],
+        [t1 + 0.12140142 * s1, t2 + 0.12140142 * c1],
+        [t1 + 0.16259724 * s2, t2 + 0.16259724 * c2],
+        [q[8] + 0.1728909 * s3, q[9] - 0.1728909 * c3],
+        [t3 + 0.12299486 * s4, t4 + 0.12299486 * c4],
+        [t5 + 0.1935206 * s5, t6 - 0.1935206 * c5],
+        [t3 + s4 * 0.2689 + 0.068098 * s6, t4 + c4 * 0.2689 + 0.068098 * c6],
+        [t5 + s5 * 0.434 + 0.11395115 * s7, t6 - c5 * 0.434 - 0.11395115 * c7],
+    ]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 86 operations (52 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = qd[0] * c0 * 0.6033;
+    let t2: f64 = qd[0] * s0 * 0.6033;
+    let t3: f64 = t1 + qd[2] * c2 * 0.2817;
+    let t4: f64 = t2 + qd[2] * s2 * 0.2817;
+    let t5: f64 = qd[3] * c3 * 0.4222;
+    let t6: f64 = qd[3] * s3 * 0.4222;
+    [
+        [0.29332446 * c0 * qd[0] + qd[8], qd[9] - qd[0] * 0.29332446 * s0],
+        [qd[8] + t1 + 0.12140142 * c1 * qd[1], qd[9] - (t2 + qd[1] * 0.12140142 * s1)],
+        [qd[8] + t1 + 0.16259724 * c2 * qd[2], qd[9] - (t2 + qd[2] * 0.16259724 * s2)],
+        [qd[8] + 0.1728909 * c3 * qd[3], qd[9] + qd[3] * 0.1728909 * s3],
+        [qd[8] + t3 + 0.12299486 * c4 * qd[4], qd[9] - (t4 + qd[4] * 0.12299486 * s4)],
+        [qd[8] + t5 + 0.1935206 * c5 * qd[5], qd[9] + t6 + qd[5] * 0.1935206 * s5],
+        [
+            qd[8] + t3 + qd[4] * c4 * 0.2689 + 0.068098 * c6 * qd[6],
+            qd[9] - (t4 + qd[4] * s4 * 0.2689 + qd[6] * 0.068098 * s6),
+        ],
+        [
+            qd[8] + t5 + qd[5] * c5 * 0.434 + 0.11395115 * c7 * qd[7],
+            qd[9] + t6 + qd[5] * s5 * 0.434 + qd[7] * 0.11395115 * s7,
+        ],
+    ]
+}
+/// [`com_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = qd[0] * c0 * 0.6033;
+    let t2: f32 = qd[0] * s0 * 0.6033;
+    let t3: f32 = t1 + qd[2] * c2 * 0.2817;
+    let t4: f32 = t2 + qd[2] * s2 * 0.2817;
+    let t5: f32 = qd[3] * c3 * 0.4222;
+    let t6: f32 = qd[3] * s3 * 0.4222;
+    [
+        [0.29332447 * c0 * qd[0] + qd[8], qd[9] - qd[0] * 0.29332447 * s0],
+        [qd[8] + t1 + 0.12140142 * c1 * qd[1], qd[9] - (t2 + qd[1] * 0.12140142 * s1)],
+        [qd[8] + t1 + 0.16259724 * c2 * qd[2], qd[9] - (t2 + qd[2] * 0.16259724 * s2)],
+        [qd[8] + 0.1728909 * c3 * qd[3], qd[9] + qd[3] * 0.1728909 * s3],
+        [qd[8] + t3 + 0.12299486 * c4 * qd[4], qd[9] - (t4 + qd[4] * 0.12299486 * s4)],
+        [qd[8] + t5 + 0.1935206 * c5 * qd[5], qd[9] + t6 + qd[5] * 0.1935206 * s5],
+        [
+            qd[8] + t3 + qd[4] * c4 * 0.2689 + 0.068098 * c6 * qd[6],
+            qd[9] - (t4 + qd[4] * s4 * 0.2689 + qd[6] * 0.068098 * s6),
+        ],
+        [
+            qd[8] + t5 + qd[5] * c5 * 0.434 + 0.11395115 * c7 * qd[7],
+            qd[9] + t6 + qd[5] * s5 * 0.434 + qd[7] * 0.11395115 * s7,
+        ],
+    ]
+}
+/// The Jacobian ∂(x, y)/∂q of every segment's centre of mass, in [`SEGMENTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 34 operations (26 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = c0 * 0.6033;
+    let t2: f64 = -s0 * 0.6033;
+    let t3: f64 = c2 * 0.2817;
+    let t4: f64 = -s2 * 0.2817;
+    let t5: f64 = c3 * 0.4222;
+    let t6: f64 = s3 * 0.4222;
+    [
+        [
+            [0.29332446 * c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-0.29332446 * s0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.12140142 * c1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, -0.12140142 * s1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, 0.16259724 * c2, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, 0.0, -0.16259724 * s2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, 0.1728909 * c3, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 0.1728909 * s3, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, t3, 0.0, 0.12299486 * c4, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, 0.0, t4, 0.0, -0.12299486 * s4, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t5, 0.0, 0.1935206 * c5, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t6, 0.0, 0.1935206 * s5, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, t3, 0.0, c4 * 0.2689, 0.0, 0.068098 * c6, 0.0, 1.0, 0.0],
+            [t2, 0.0, t4, 0.0, -s4 * 0.2689, 0.0, -0.068098 * s6, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t5, 0.0, c5 * 0.434, 0.0, 0.11395115 * c7, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t6, 0.0, s5 * 0.434, 0.0, 0.11395115 * s7, 0.0, 1.0],
+        ],
+    ]
+}
+/// [`com_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = c0 * 0.6033;
+    let t2: f32 = -s0 * 0.6033;
+    let t3: f32 = c2 * 0.2817;
+    let t4: f32 = -s2 * 0.2817;
+    let t5: f32 = c3 * 0.4222;
+    let t6: f32 = s3 * 0.4222;
+    [
+        [
+            [0.29332447 * c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [-0.29332447 * s0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.12140142 * c1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, -0.12140142 * s1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, 0.16259724 * c2, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, 0.0, -0.16259724 * s2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, 0.1728909 * c3, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 0.1728909 * s3, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, t3, 0.0, 0.12299486 * c4, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [t2, 0.0, t4, 0.0, -0.12299486 * s4, 0.0, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t5, 0.0, 0.1935206 * c5, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t6, 0.0, 0.1935206 * s5, 0.0, 0.0, 0.0, 1.0],
+        ],
+        [
+            [t1, 0.0, t3, 0.0, c4 * 0.2689, 0.0, 0.068098 * c6, 0.0, 1.0, 0.0],
+            [t2, 0.0, t4, 0.0, -s4 * 0.2689, 0.0, -0.068098 * s6, 0.0, 0.0, 1.0],
+        ],
+        [
+            [0.0, 0.0, 0.0, t5, 0.0, c5 * 0.434, 0.0, 0.11395115 * c7, 1.0, 0.0],
+            [0.0, 0.0, 0.0, t6, 0.0, s5 * 0.434, 0.0, 0.11395115 * s7, 0.0, 1.0],
+        ],
+    ]
+}
+/// The whole-body centre of mass (x, y) (m).
+///
+/// Cost after CSE: 32 operations (16 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass(q: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    [
+        q[8] + 0.228953870316 * s0 + 0.008425258548 * s1 + 0.021376590408 * s2
+            + 0.09709350288 * s3 + 0.007265613464 * s4 + 0.02865048396 * s5
+            + 0.0008307956 * s6 + 0.00312226151 * s7,
+        q[9] + 0.228953870316 * c0 + 0.008425258548 * c1 + 0.021376590408 * c2
+            - 0.09709350288 * c3 + 0.007265613464 * c4 - 0.02865048396 * c5
+            + 0.0008307956 * c6 - 0.00312226151 * c7,
+    ]
+}
+/// [`centre_of_mass`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass_f32(q: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    [
+        q[8] + 0.22895387 * s0 + 0.008425258 * s1 + 0.021376591 * s2 + 0.0970935 * s3
+            + 0.0072656134 * s4 + 0.028650483 * s5 + 0.0008307956 * s6
+            + 0.0031222615 * s7,
+        q[9] + 0.22895387 * c0 + 0.008425258 * c1 + 0.021376591 * c2 - 0.0970935 * c3
+            + 0.0072656134 * c4 - 0.028650483 * c5 + 0.0008307956 * c6
+            - 0.0031222615 * c7,
+    ]
+}
+/// The linear momentum (p_x, p_y) (kg·m/s) and the angular momentum about the origin, counter-clockwise (kg·m²/s).
+///
+/// Cost after CSE: 215 operations (118 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum(q: &[f64; N], qd: &[f64; N]) -> [f64; 3] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    let t1: f64 = 18.201832690122 * c0;
+    let t2: f64 = 0.669808054566 * c1;
+    let t3: f64 = 1.699438937436 * c2;
+    let t4: f64 = 7.71893347896 * c3;
+    let t5: f64 = 0.577616270388 * c4;
+    let t6: f64 = 2.27771347482 * c5;
+    let t7: f64 = 0.0660482502 * c6;
+    let t8: f64 = 0.248219790045 * c7;
+    let t9: f64 = 18.201832690122 * s0;
+    let t10: f64 = 0.669808054566 * s1;
+    let t11: f64 = 1.699438937436 * s2;
+    let t12: f64 = 7.71893347896 * s3;
+    let t13: f64 = 0.577616270388 * s4;
+    let t14: f64 = 2.27771347482 * s5;
+    let t15: f64 = 0.0660482502 * s6;
+    let t16: f64 = 0.248219790045 * s7;
+    [
+        t1 * qd[0] + t2 * qd[1] + t3 * qd[2] + t4 * qd[3] + t5 * qd[4] + t6 * qd[5]
+            + t7 * qd[6] + t8 * qd[7] + 79.5 * qd[8],
+        qd[3] * t12 - (qd[0] * t9 + qd[1] * t10 + qd[2] * t11) - qd[4] * t13
+            + qd[5] * t14 - qd[6] * t15 + qd[7] * t16 + 79.5 * qd[9],
+        qd[8] * (t8 + t6 + t4 - (t3 + t2 + t1 + 79.5 * q[9]) - t5 - t7)
+            + qd[9] * (t16 + t15 + t14 + t13 + t12 + t11 + t10 + t9 + 79.5 * q[8])
+            + qd[3]
+                * (c3
+                    * (c5 * 0.961650629069004 - 7.71893347896 * q[9]
+                        + c7 * 0.104798395356999)
+                    + s3
+                        * (7.71893347896 * q[8] + s5 * 0.961650629069004
+                            + s7 * 0.104798395356999) + 2.7228881620751095)
+            + qd[5]
+                * (c5
+                    * (c3 * 0.961650629069004 - 2.27771347482 * q[9]
+                        + c7 * 0.10772738887953)
+                    + s5
+                        * (2.27771347482 * q[8] + s3 * 0.961650629069004
+                            + s7 * 0.10772738887953) + 0.7485307415748845)
+            + qd[7]
+                * (c7
+                    * (c3 * 0.104798395356999 - 0.248219790045 * q[9]
+                        + c5 * 0.10772738887953)
+                    + s7
+                        * (0.248219790045 * q[8] + s3 * 0.104798395356999
+                            + s5 * 0.10772738887953) + 0.037869220554124186)
+            - qd[1]
+                * (c1 * (0.669808054566 * q[9] + c0 * 0.4040951993196678)
+                    + s1 * (0.669808054566 * q[8] + s0 * 0.4040951993196678)
+                    + 0.1136156648654278)
+            - qd[6]
+                * (c6
+                    * (0.0660482502 * q[9] + c0 * 0.03984690934566
+                        + c2 * 0.01860579208134 + c4 * 0.01776037447878)
+                    + s6
+                        * (0.0660482502 * q[8] + s0 * 0.03984690934566
+                            + s2 * 0.01860579208134 + s4 * 0.01776037447878)
+                    + 0.006394355816402364)
+            - qd[4]
+                * (c4
+                    * (0.577616270388 * q[9] + c0 * 0.3484758959250804
+                        + c2 * 0.1627145033682996 + c6 * 0.01776037447878)
+                    + s4
+                        * (0.577616270388 * q[8] + s0 * 0.3484758959250804
+                            + s2 * 0.1627145033682996 + s6 * 0.01776037447878)
+                    + 0.12217611411385115)
+            - qd[2]
+                * (c2
+                    * (1.699438937436 * q[9] + c0 * 1.025271510955139
+                        + c4 * 0.1627145033682996 + c6 * 0.01860579208134)
+                    + s2
+                        * (1.699438937436 * q[8] + s0 * 1.025271510955139
+                            + s4 * 0.1627145033682996 + s6 * 0.01860579208134)
+                    + 0.4200293011205958)
+            - qd[0]
+                * (c0
+                    * (18.201832690122 * q[9] + c1 * 0.4040951993196678
+                        + c2 * 1.025271510955139 + c4 * 0.3484758959250804
+                        + c6 * 0.03984690934566)
+                    + s0
+                        * (18.201832690122 * q[8] + s1 * 0.4040951993196678
+                            + s2 * 1.025271510955139 + s4 * 0.3484758959250804
+                            + s6 * 0.03984690934566) + 9.01721301847392),
+    ]
+}
+/// [`momentum`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 3] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    let t1: f32 = 18.201832 * c0;
+    let t2: f32 = 0.66980803 * c1;
+    let t3: f32 = 1.6994389 * c2;
+    let t4: f32 = 7.7189336 * c3;
+    let t5: f32 = 0.5776163 * c4;
+    let t6: f32 = 2.2777135 * c5;
+    let t7: f32 = 0.06604825 * c6;
+    let t8: f32 = 0.24821979 * c7;
+    let t9: f32 = 18.201832 * s0;
+    let t10: f32 = 0.66980803 * s1;
+    let t11: f32 = 1.6994389 * s2;
+    let t12: f32 = 7.7189336 * s3;
+    let t13: f32 = 0.5776163 * s4;
+    let t14: f32 = 2.2777135 * s5;
+    let t15: f32 = 0.06604825 * s6;
+    let t16: f32 = 0.24821979 * s7;
+    [
+        t1 * qd[0] + t2 * qd[1] + t3 * qd[2] + t4 * qd[3] + t5 * qd[4] + t6 * qd[5]
+            + t7 * qd[6] + t8 * qd[7] + 79.5 * qd[8],
+        qd[3] * t12 - (qd[0] * t9 + qd[1] * t10 + qd[2] * t11) - qd[4] * t13
+            + qd[5] * t14 - qd[6] * t15 + qd[7] * t16 + 79.5 * qd[9],
+        qd[8] * (t8 + t6 + t4 - (t3 + t2 + t1 + 79.5 * q[9]) - t5 - t7)
+            + qd[9] * (t16 + t15 + t14 + t13 + t12 + t11 + t10 + t9 + 79.5 * q[8])
+            + qd[3]
+                * (c3 * (c5 * 0.9616506 - 7.7189336 * q[9] + c7 * 0.1047984)
+                    + s3 * (7.7189336 * q[8] + s5 * 0.9616506 + s7 * 0.1047984)
+                    + 2.7228882)
+            + qd[5]
+                * (c5 * (c3 * 0.9616506 - 2.2777135 * q[9] + c7 * 0.107727386)
+                    + s5 * (2.2777135 * q[8] + s3 * 0.9616506 + s7 * 0.107727386)
+                    + 0.74853075)
+            + qd[7]
+                * (c7 * (c3 * 0.1047984 - 0.24821979 * q[9] + c5 * 0.107727386)
+                    + s7 * (0.24821979 * q[8] + s3 * 0.1047984 + s5 * 0.107727386)
+                    + 0.03786922)
+            - qd[1]
+                * (c1 * (0.66980803 * q[9] + c0 * 0.4040952)
+                    + s1 * (0.66980803 * q[8] + s0 * 0.4040952) + 0.11361566)
+            - qd[6]
+                * (c6
+                    * (0.06604825 * q[9] + c0 * 0.03984691 + c2 * 0.018605793
+                        + c4 * 0.017760374)
+                    + s6
+                        * (0.06604825 * q[8] + s0 * 0.03984691 + s2 * 0.018605793
+                            + s4 * 0.017760374) + 0.006394356)
+            - qd[4]
+                * (c4
+                    * (0.5776163 * q[9] + c0 * 0.3484759 + c2 * 0.1627145
+                        + c6 * 0.017760374)
+                    + s4
+                        * (0.5776163 * q[8] + s0 * 0.3484759 + s2 * 0.1627145
+                            + s6 * 0.017760374) + 0.12217611)
+            - qd[2]
+                * (c2
+                    * (1.6994389 * q[9] + c0 * 1.0252715 + c4 * 0.1627145
+                        + c6 * 0.018605793)
+                    + s2
+                        * (1.6994389 * q[8] + s0 * 1.0252715 + s4 * 0.1627145
+                            + s6 * 0.018605793) + 0.4200293)
+            - qd[0]
+                * (c0
+                    * (18.201832 * q[9] + c1 * 0.4040952 + c2 * 1.0252715
+                        + c4 * 0.3484759 + c6 * 0.03984691)
+                    + s0
+                        * (18.201832 * q[8] + s1 * 0.4040952 + s2 * 1.0252715
+                            + s4 * 0.3484759 + s6 * 0.03984691) + 9.017213),
+    ]
+}
+/// The kinetic energy T and the potential energy V (J), as printed in the audit.
+///
+/// Cost after CSE: 167 operations (114 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy(q: &[f64; N], qd: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (s7, c7) = libm::sincos(q[7]);
+    [
+        ((0.4040951993196678 * c1 * qd[1] + 1.025271510955139 * c2 * qd[2]
+            + 0.3484758959250804 * c4 * qd[4] + 0.03984690934566 * c6 * qd[6]
+            + 18.201832690122 * qd[8]) * c0
+            + (qd[1] * 0.4040951993196678 * s1 + qd[2] * 1.025271510955139 * s2
+                + qd[4] * 0.3484758959250804 * s4 + qd[6] * 0.03984690934566 * s6
+                - 18.201832690122 * qd[9]) * s0) * qd[0]
+            + qd[8]
+                * (qd[1] * c1 * 0.669808054566 + qd[2] * c2 * 1.699438937436
+                    + 7.71893347896 * c3 * qd[3] + qd[4] * c4 * 0.577616270388
+                    + 2.27771347482 * c5 * qd[5] + qd[6] * c6 * 0.0660482502
+                    + 0.248219790045 * c7 * qd[7])
+            + qd[9]
+                * (qd[3] * 7.71893347896 * s3
+                    - (qd[1] * s1 * 0.669808054566 + qd[2] * s2 * 1.699438937436)
+                    - qd[4] * s4 * 0.577616270388 + qd[5] * 2.27771347482 * s5
+                    - qd[6] * s6 * 0.0660482502 + qd[7] * 0.248219790045 * s7)
+            + qd[2]
+                * (c2 * (qd[4] * c4 * 0.1627145033682996 + qd[6] * c6 * 0.01860579208134)
+                    + s2
+                        * (qd[4] * s4 * 0.1627145033682996
+                            + qd[6] * s6 * 0.01860579208134))
+            + qd[3]
+                * (c3 * (qd[5] * c5 * 0.961650629069004 + qd[7] * c7 * 0.104798395356999)
+                    + s3
+                        * (qd[5] * s5 * 0.961650629069004
+                            + qd[7] * s7 * 0.104798395356999))
+            + qd[4] * qd[6] * (c6 * c4 * 0.01776037447878 + s6 * s4 * 0.01776037447878)
+            + qd[5] * qd[7] * (c7 * c5 * 0.10772738887953 + s7 * s5 * 0.10772738887953)
+            + 4.50860650923696 * qd[0] * qd[0] + 0.0568078324327139 * qd[1] * qd[1]
+            + 0.2100146505602979 * qd[2] * qd[2] + 1.3614440810375548 * qd[3] * qd[3]
+            + 0.061088057056925577 * qd[4] * qd[4] + 0.37426537078744226 * qd[5] * qd[5]
+            + 0.003197177908201182 * qd[6] * qd[6] + 0.018934610277062093 * qd[7] * qd[7]
+            + 39.75 * qd[8] * qd[8] + 39.75 * qd[9] * qd[9],
+        779.895 * q[9] + c0 * 178.5599786900968 + c1 * 6.57081701529246
+            + c2 * 16.67149597624716 - c3 * 75.7227374285976 + c4 * 5.66641561250628
+            - c5 * 22.3443691879842 + c6 * 0.647933334462 - c7 * 2.43503614034145,
+    ]
+}
+/// [`energy`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s6, c6) = libm::sincosf(q[6]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    [
+        ((0.4040952 * c1 * qd[1] + 1.0252715 * c2 * qd[2] + 0.3484759 * c4 * qd[4]
+            + 0.03984691 * c6 * qd[6] + 18.201832 * qd[8]) * c0
+            + (qd[1] * 0.4040952 * s1 + qd[2] * 1.0252715 * s2 + qd[4] * 0.3484759 * s4
+                + qd[6] * 0.03984691 * s6 - 18.201832 * qd[9]) * s0) * qd[0]
+            + qd[8]
+                * (qd[1] * c1 * 0.66980803 + qd[2] * c2 * 1.6994389
+                    + 7.7189336 * c3 * qd[3] + qd[4] * c4 * 0.5776163
+                    + 2.2777135 * c5 * qd[5] + qd[6] * c6 * 0.06604825
+                    + 0.24821979 * c7 * qd[7])
+            + qd[9]
+                * (qd[3] * 7.7189336 * s3
+                    - (qd[1] * s1 * 0.66980803 + qd[2] * s2 * 1.6994389)
+                    - qd[4] * s4 * 0.5776163 + qd[5] * 2.2777135 * s5
+                    - qd[6] * s6 * 0.06604825 + qd[7] * 0.24821979 * s7)
+            + qd[2]
+                * (c2 * (qd[4] * c4 * 0.1627145 + qd[6] * c6 * 0.018605793)
+                    + s2 * (qd[4] * s4 * 0.1627145 + qd[6] * s6 * 0.018605793))
+            + qd[3]
+                * (c3 * (qd[5] * c5 * 0.9616506 + qd[7] * c7 * 0.1047984)
+                    + s3 * (qd[5] * s5 * 0.9616506 + qd[7] * s7 * 0.1047984))
+            + qd[4] * qd[6] * (c6 * c4 * 0.017760374 + s6 * s4 * 0.017760374)
+            + qd[5] * qd[7] * (c7 * c5 * 0.107727386 + s7 * s5 * 0.107727386)
+            + 4.5086064 * qd[0] * qd[0] + 0.05680783 * qd[1] * qd[1]
+            + 0.21001466 * qd[2] * qd[2] + 1.3614441 * qd[3] * qd[3]
+            + 0.061088055 * qd[4] * qd[4] + 0.37426537 * qd[5] * qd[5]
+            + 0.003197178 * qd[6] * qd[6] + 0.01893461 * qd[7] * qd[7]
+            + 39.75 * qd[8] * qd[8] + 39.75 * qd[9] * qd[9],
+        779.895 * q[9] + c0 * 178.55998 + c1 * 6.570817 + c2 * 16.671495 - c3 * 75.72274
+            + c4 * 5.6664157 - c5 * 22.34437 + c6 * 0.64793336 - c7 * 2.4350362,
+    ]
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum(q: &[f64; N], qd: &[f64; N], about: &[f64; 2]) -> f64 {
+    let [px, py, h] = momentum(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum_f32(q: &[f32; N], qd: &[f32; N], about: &[f32; 2]) -> f32 {
+    let [px, py, h] = momentum_f32(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
+    [
+        q[1] - q[0],
+        q[2] - q[0],
+        q[3] + q[0],
+        q[4] - q[2],
+        q[5] - q[3],
+        q[6] - q[4],
+        q[7] - q[5],
+    ]
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
+    [
+        q[1] - q[0],
+        q[2] - q[0],
+        q[3] + q[0],
+        q[4] - q[2],
+        q[5] - q[3],
+        q[6] - q[4],
+        q[7] - q[5],
     ]
 }

@@ -8,8 +8,10 @@
 pub const NAME: &str = "single_rod";
 /// The spec this module was generated from.
 pub const SPEC: &str = "model-spec/single-rod.toml";
-/// Number of generalized coordinates (= number of unknowns).
+/// Number of generalized coordinates.
 pub const N: usize = 3;
+/// Number of unknowns of the closed form (N when it exists, else 0).
+pub const UNKNOWN_COUNT: usize = 3;
 /// Number of segments; coordinate `i < SEGMENT_COUNT` is the angle of segment `i`.
 pub const SEGMENT_COUNT: usize = 1;
 /// Generalized coordinates: segment angles, then the base point's x and y.
@@ -17,9 +19,9 @@ pub const COORDINATES: [&str; N] = ["phi", "X_F", "Y_F"];
 /// Units of the coordinates.
 pub const COORDINATE_UNITS: [&str; N] = ["rad", "m", "m"];
 /// The unknowns in the order [`inverse_dynamics`] returns them.
-pub const UNKNOWNS: [&str; N] = ["R_x", "R_y", "M_g"];
+pub const UNKNOWNS: [&str; UNKNOWN_COUNT] = ["R_x", "R_y", "M_g"];
 /// Units of the unknowns.
-pub const UNKNOWN_UNITS: [&str; N] = ["N", "N", "N·m"];
+pub const UNKNOWN_UNITS: [&str; UNKNOWN_COUNT] = ["N", "N", "N·m"];
 /// Segment names, parents first.
 pub const SEGMENTS: [&str; SEGMENT_COUNT] = ["body"];
 /// Joint names (empty for the segment on the base point).
@@ -56,6 +58,51 @@ pub const MASS_COEFFICIENTS: [f64; SEGMENT_COUNT] = [69.20475];
 pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [69.20475];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
 pub const OPERATIONS: usize = 22;
+/// Number of joints (segments with a parent segment).
+pub const JOINT_COUNT: usize = 0;
+/// Number of contact loads (inputs of the equations of motion besides the joint moments).
+pub const LOAD_COUNT: usize = 3;
+/// Number of contact points (reaction and load contacts).
+pub const CONTACT_COUNT: usize = 1;
+/// The joint moments τ, inputs of [`forward_dynamics`], in segment order (N·m).
+pub const JOINT_MOMENTS: [&str; JOINT_COUNT] = [];
+/// The segment of each joint (the child).
+pub const JOINT_SEGMENTS: [usize; JOINT_COUNT] = [];
+/// The relative joint angles of [`joint_angles`] (the spec's `joint.angle`, or `JOINT_angle`).
+pub const JOINT_ANGLES: [&str; JOINT_COUNT] = [];
+/// The contact loads: the components of every contact in spec order.
+pub const LOADS: [&str; LOAD_COUNT] = ["R_x", "R_y", "M_g"];
+/// Units of the contact loads.
+pub const LOAD_UNITS: [&str; LOAD_COUNT] = ["N", "N", "N·m"];
+/// Contact names (a reaction contact without a name: its segment's).
+pub const CONTACTS: [&str; CONTACT_COUNT] = ["body"];
+/// The segment of each contact.
+pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [0];
+/// Each contact point's distance along its segment (m).
+pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = [0.0];
+/// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
+pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [false];
+/// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
+pub const INVERSE_OUTPUTS: [&str; N] = ["phi_moment", "X_F_force", "Y_F_force"];
+/// Units of the outputs of [`inverse_dynamics_with_loads`].
+pub const INVERSE_OUTPUT_UNITS: [&str; N] = ["N·m", "N", "N"];
+/// Non-zero entries of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_NNZ: usize = 15;
+/// Row (equation) of each entry of [`residual_jacobian`].
+pub const RESIDUAL_JACOBIAN_ROWS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2,
+];
+/// Column of each entry of [`residual_jacobian`]: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after.
+pub const RESIDUAL_JACOBIAN_COLS: [usize; RESIDUAL_JACOBIAN_NNZ] = [
+    0, 6, 7, 8, 11, 0, 3, 6, 7, 9, 0, 3, 6, 8, 10,
+];
+/// Operation counts after CSE: `mass_matrix_and_bias` 10 (6 multiplications), `forward_dynamics` 40 (22), `residual_jacobian` 27 (16); each also evaluates 1 sine/cosine pairs.
+pub const EOM_OPERATIONS: [usize; 3] = [10, 40, 27];
+/// `Some(inverse_dynamics)`: the closed form of the unknowns exists for this spec.
+#[allow(clippy::type_complexity)]
+pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = Some(
+    inverse_dynamics,
+);
 /// The unknowns [R_x, R_y, M_g] of the Lagrange equations (2) of `single_rod` from the state (q, q̇, q̈),
 /// by the closed-form solution printed in `generated/single_rod.md` (section "Closed-form unknowns").
 ///
@@ -100,4 +147,494 @@ pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
     let e_X_F: f64 = qdd[1] * 79.5 + 69.20475 * (c0 * qdd[0] - s0 * t1);
     let e_Y_F: f64 = 779.895 + qdd[2] * 79.5 - 69.20475 * (s0 * qdd[0] + c0 * t1);
     [e_phi, e_X_F, e_Y_F]
+}
+/// The mass matrix M(q) of the equations of motion M(q)·q̈ + h(q, q̇) = Q, symmetric positive definite, rows and columns in the coordinate order [phi, X_F, Y_F] (M_ij = ∂E_i/∂q̈_j; written out in `generated/single_rod.md`).
+///
+/// Cost after CSE: 3 operations (2 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = 69.20475 * c0;
+    let t2: f64 = -69.20475 * s0;
+    [[80.3236465, t1, t2], [t1, 79.5, 0.0], [t2, 0.0, 79.5]]
+}
+/// [`mass_matrix`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_f32(q: &[f32; N]) -> [[f32; N]; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = 69.20475 * c0;
+    let t2: f32 = -69.20475 * s0;
+    [[80.32365, t1, t2], [t1, 79.5, 0.0], [t2, 0.0, 79.5]]
+}
+/// The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.
+///
+/// Cost after CSE: 9 operations (6 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias(q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = qd[0] * qd[0];
+    [-678.8985975 * s0, -s0 * 69.20475 * t1, 779.895 - t1 * 69.20475 * c0]
+}
+/// [`bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn bias_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = qd[0] * qd[0];
+    [-678.8986 * s0, -s0 * 69.20475 * t1, 779.895 - t1 * 69.20475 * c0]
+}
+/// [`mass_matrix`] and [`bias`] in one pass (shared sines, cosines and subexpressions).
+///
+/// Cost after CSE: 10 operations (6 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias(q: &[f64; N], qd: &[f64; N]) -> ([[f64; N]; N], [f64; N]) {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = 69.20475 * c0;
+    let t2: f64 = 69.20475 * s0;
+    let t3: f64 = -t2;
+    let t4: f64 = qd[0] * qd[0];
+    (
+        [[80.3236465, t1, t3], [t1, 79.5, 0.0], [t3, 0.0, 79.5]],
+        [-s0 * 678.8985975, -t2 * t4, 779.895 - t1 * t4],
+    )
+}
+/// [`mass_matrix_and_bias`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn mass_matrix_and_bias_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+) -> ([[f32; N]; N], [f32; N]) {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = 69.20475 * c0;
+    let t2: f32 = 69.20475 * s0;
+    let t3: f32 = -t2;
+    let t4: f32 = qd[0] * qd[0];
+    (
+        [[80.32365, t1, t3], [t1, 79.5, 0.0], [t3, 0.0, 79.5]],
+        [-s0 * 678.8986, -t2 * t4, 779.895 - t1 * t4],
+    )
+}
+/// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
+///
+/// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [0, 1, 2]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
+///
+/// Cost: 40 operations (22 multiplications) and 1 sine/cosine evaluations, of which the solve takes 29. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics(
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> Option<[f64; N]> {
+    let (s0, c0) = libm::sincos(q[0]);
+    let a0_0: f64 = 80.3236465;
+    let a0_1: f64 = 69.20475 * c0;
+    let t1: f64 = 69.20475 * s0;
+    let a0_2: f64 = -t1;
+    let a1_1: f64 = 79.5;
+    let b0: f64 = loads[2] + s0 * 678.8985975;
+    let t2: f64 = qd[0] * qd[0];
+    let b1: f64 = loads[0] + t1 * t2;
+    let b2: f64 = loads[1] - 779.895 + a0_1 * t2;
+    let d0 = a0_0;
+    let r0 = d0.recip();
+    let w1_0 = a0_1;
+    let l1_0 = w1_0 * r0;
+    let w2_0 = a0_2;
+    let l2_0 = w2_0 * r0;
+    let d1 = a1_1 - l1_0 * w1_0;
+    let r1 = d1.recip();
+    let w2_1 = -(l2_0 * w1_0);
+    let l2_1 = w2_1 * r1;
+    let d2 = a1_1 - l2_0 * w2_0 - l2_1 * w2_1;
+    let r2 = d2.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0) {
+        return None;
+    }
+    let y0 = b0;
+    let y1 = b1 - l1_0 * y0;
+    let y2 = b2 - l2_0 * y0 - l2_1 * y1;
+    let x2 = y2 * r2;
+    let x1 = y1 * r1 - l2_1 * x2;
+    let x0 = y0 * r0 - l1_0 * x1 - l2_0 * x2;
+    Some([x0, x1, x2])
+}
+/// [`forward_dynamics`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables, clippy::neg_multiply)]
+pub fn forward_dynamics_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> Option<[f32; N]> {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let a0_0: f32 = 80.32365;
+    let a0_1: f32 = 69.20475 * c0;
+    let t1: f32 = 69.20475 * s0;
+    let a0_2: f32 = -t1;
+    let a1_1: f32 = 79.5;
+    let b0: f32 = loads[2] + s0 * 678.8986;
+    let t2: f32 = qd[0] * qd[0];
+    let b1: f32 = loads[0] + t1 * t2;
+    let b2: f32 = loads[1] - 779.895 + a0_1 * t2;
+    let d0 = a0_0;
+    let r0 = d0.recip();
+    let w1_0 = a0_1;
+    let l1_0 = w1_0 * r0;
+    let w2_0 = a0_2;
+    let l2_0 = w2_0 * r0;
+    let d1 = a1_1 - l1_0 * w1_0;
+    let r1 = d1.recip();
+    let w2_1 = -(l2_0 * w1_0);
+    let l2_1 = w2_1 * r1;
+    let d2 = a1_1 - l2_0 * w2_0 - l2_1 * w2_1;
+    let r2 = d2.recip();
+    if !(d0 > 0.0 && d1 > 0.0 && d2 > 0.0) {
+        return None;
+    }
+    let y0 = b0;
+    let y1 = b1 - l1_0 * y0;
+    let y2 = b2 - l2_0 * y0 - l2_1 * y1;
+    let x2 = y2 * r2;
+    let x1 = y1 * r1 - l2_1 * x2;
+    let x0 = y0 * r0 - l1_0 * x1 - l2_0 * x2;
+    Some([x0, x1, x2])
+}
+/// Inverse dynamics with known external loads (OpenSim's convention): given q, q̇, q̈ and the contact loads (in [`LOADS`] order), the generalized forces of the joint coordinates, in [`INVERSE_OUTPUTS`] order: for each segment with a joint the joint moment (N·m), for the root segment the residual moment on it (N·m), and for the base point the residual forces along x and y (N). With the true loads the residuals vanish.
+///
+/// Cost after CSE: 25 operations (14 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = qd[0] * qd[0];
+    [
+        69.20475 * c0 * qdd[1] - loads[2] + 80.3236465 * qdd[0]
+            - (678.8985975 + 69.20475 * qdd[2]) * s0,
+        qdd[1] * 79.5 - loads[0] + 69.20475 * (c0 * qdd[0] - s0 * t1),
+        779.895 - loads[1] + qdd[2] * 79.5 - 69.20475 * (s0 * qdd[0] + c0 * t1),
+    ]
+}
+/// [`inverse_dynamics_with_loads`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn inverse_dynamics_with_loads_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = qd[0] * qd[0];
+    [
+        69.20475 * c0 * qdd[1] - loads[2] + 80.32365 * qdd[0]
+            - (678.8986 + 69.20475 * qdd[2]) * s0,
+        qdd[1] * 79.5 - loads[0] + 69.20475 * (c0 * qdd[0] - s0 * t1),
+        779.895 - loads[1] + qdd[2] * 79.5 - 69.20475 * (s0 * qdd[0] + c0 * t1),
+    ]
+}
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+///
+/// Cost after CSE: 27 operations (16 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = 69.20475 * s0;
+    let t2: f64 = 69.20475 * c0;
+    let t3: f64 = -t1;
+    let t4: f64 = -1.0;
+    let t5: f64 = qd[0] * qd[0];
+    [
+        -((678.8985975 + 69.20475 * qdd[2]) * c0 + t1 * qdd[1]),
+        80.3236465,
+        t2,
+        t3,
+        t4,
+        -69.20475 * (s0 * qdd[0] + c0 * t5),
+        -qd[0] * s0 * 138.4095,
+        t2,
+        79.5,
+        t4,
+        -69.20475 * (c0 * qdd[0] - s0 * t5),
+        -qd[0] * c0 * 138.4095,
+        t3,
+        79.5,
+        t4,
+    ]
+}
+/// [`residual_jacobian`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn residual_jacobian_f32(
+    q: &[f32; N],
+    qd: &[f32; N],
+    qdd: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; RESIDUAL_JACOBIAN_NNZ] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = 69.20475 * s0;
+    let t2: f32 = 69.20475 * c0;
+    let t3: f32 = -t1;
+    let t4: f32 = -1.0;
+    let t5: f32 = qd[0] * qd[0];
+    [
+        -((678.8986 + 69.20475 * qdd[2]) * c0 + t1 * qdd[1]),
+        80.32365,
+        t2,
+        t3,
+        t4,
+        -69.20475 * (s0 * qdd[0] + c0 * t5),
+        -qd[0] * s0 * 138.4095,
+        t2,
+        79.5,
+        t4,
+        -69.20475 * (c0 * qdd[0] - s0 * t5),
+        -qd[0] * c0 * 138.4095,
+        t3,
+        79.5,
+        t4,
+    ]
+}
+/// The position (x, y) (m) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 0 operations (0 multiplications) and 0 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions(q: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    [[q[1], q[2]]]
+}
+/// [`contact_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_positions_f32(q: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    [[q[1], q[2]]]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+///
+/// Cost after CSE: 0 operations (0 multiplications) and 0 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; CONTACT_COUNT] {
+    [[qd[1], qd[2]]]
+}
+/// [`contact_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; CONTACT_COUNT] {
+    [[qd[1], qd[2]]]
+}
+/// The Jacobian ∂(x, y)/∂q of every contact point, in [`CONTACTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 0 operations (0 multiplications) and 0 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; CONTACT_COUNT] {
+    [[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]]
+}
+/// [`contact_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn contact_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; CONTACT_COUNT] {
+    [[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]]
+}
+/// The position (x, y) (m) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 4 operations (2 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions(q: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    [[q[1] + 0.8705 * s0, q[2] + 0.8705 * c0]]
+}
+/// [`com_positions`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_positions_f32(q: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    [[q[1] + 0.8705 * s0, q[2] + 0.8705 * c0]]
+}
+/// The velocity (ẋ, ẏ) (m/s) of every segment's centre of mass, in [`SEGMENTS`] order.
+///
+/// Cost after CSE: 6 operations (4 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities(q: &[f64; N], qd: &[f64; N]) -> [[f64; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    [[0.8705 * c0 * qd[0] + qd[1], qd[2] - qd[0] * 0.8705 * s0]]
+}
+/// [`com_velocities`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_velocities_f32(q: &[f32; N], qd: &[f32; N]) -> [[f32; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    [[0.8705 * c0 * qd[0] + qd[1], qd[2] - qd[0] * 0.8705 * s0]]
+}
+/// The Jacobian ∂(x, y)/∂q of every segment's centre of mass, in [`SEGMENTS`] order: `[point][axis][coordinate]` (m per unit of the coordinate).
+///
+/// Cost after CSE: 3 operations (2 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians(q: &[f64; N]) -> [[[f64; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    [[[0.8705 * c0, 1.0, 0.0], [-0.8705 * s0, 0.0, 1.0]]]
+}
+/// [`com_jacobians`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn com_jacobians_f32(q: &[f32; N]) -> [[[f32; N]; 2]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    [[[0.8705 * c0, 1.0, 0.0], [-0.8705 * s0, 0.0, 1.0]]]
+}
+/// The whole-body centre of mass (x, y) (m).
+///
+/// Cost after CSE: 4 operations (2 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass(q: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    [q[1] + 0.8705 * s0, q[2] + 0.8705 * c0]
+}
+/// [`centre_of_mass`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn centre_of_mass_f32(q: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    [q[1] + 0.8705 * s0, q[2] + 0.8705 * c0]
+}
+/// The linear momentum (p_x, p_y) (kg·m/s) and the angular momentum about the origin, counter-clockwise (kg·m²/s).
+///
+/// Cost after CSE: 23 operations (15 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum(q: &[f64; N], qd: &[f64; N]) -> [f64; 3] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = 69.20475 * c0;
+    let t2: f64 = 69.20475 * s0;
+    [
+        t1 * qd[0] + 79.5 * qd[1],
+        79.5 * qd[2] - qd[0] * t2,
+        qd[2] * (t2 + 79.5 * q[1]) - qd[1] * (t1 + 79.5 * q[2])
+            - qd[0] * (s0 * 69.20475 * q[1] + c0 * 69.20475 * q[2] + 80.3236465),
+    ]
+}
+/// [`momentum`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn momentum_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 3] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = 69.20475 * c0;
+    let t2: f32 = 69.20475 * s0;
+    [
+        t1 * qd[0] + 79.5 * qd[1],
+        79.5 * qd[2] - qd[0] * t2,
+        qd[2] * (t2 + 79.5 * q[1]) - qd[1] * (t1 + 79.5 * q[2])
+            - qd[0] * (s0 * 69.20475 * q[1] + c0 * 69.20475 * q[2] + 80.32365),
+    ]
+}
+/// The kinetic energy T and the potential energy V (J), as printed in the audit.
+///
+/// Cost after CSE: 18 operations (13 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy(q: &[f64; N], qd: &[f64; N]) -> [f64; 2] {
+    let (s0, c0) = libm::sincos(q[0]);
+    [
+        (69.20475 * c0 * qd[1] - 69.20475 * s0 * qd[2]) * qd[0]
+            + 40.16182325 * qd[0] * qd[0] + 39.75 * qd[1] * qd[1]
+            + 39.75 * qd[2] * qd[2],
+        779.895 * q[2] + c0 * 678.8985975,
+    ]
+}
+/// [`energy`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn energy_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 2] {
+    let (s0, c0) = libm::sincosf(q[0]);
+    [
+        (69.20475 * c0 * qd[1] - 69.20475 * s0 * qd[2]) * qd[0]
+            + 40.161823 * qd[0] * qd[0] + 39.75 * qd[1] * qd[1] + 39.75 * qd[2] * qd[2],
+        779.895 * q[2] + c0 * 678.8986,
+    ]
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum(q: &[f64; N], qd: &[f64; N], about: &[f64; 2]) -> f64 {
+    let [px, py, h] = momentum(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+/// H_A = H_O − a × p.
+#[inline]
+#[must_use]
+pub fn angular_momentum_f32(q: &[f32; N], qd: &[f32; N], about: &[f32; 2]) -> f32 {
+    let [px, py, h] = momentum_f32(q, qd);
+    h - (about[0] * py - about[1] * px)
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
+    []
+}
+/// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+/// the coordinates the joint moments do work on.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
+    []
 }

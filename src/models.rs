@@ -9,6 +9,11 @@
 /// A slice-based evaluator: (q, q̇, q̈, out) → whether the lengths fit.
 type Evaluator = fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool;
 
+/// A slice-based evaluator of the equations of motion: (inputs, out) →
+/// `None` when a length does not fit, `Some(false)` when the generated
+/// function declined (a singular configuration), `Some(true)` on success.
+type EomEvaluator = fn(&[&[f64]], &mut [f64]) -> Option<bool>;
+
 /// A generated model, for the runtime: constants and evaluators.
 #[derive(Clone, Copy)]
 pub struct Model {
@@ -34,8 +39,44 @@ pub struct Model {
     pub gravity: f64,
     pub mass_coefficients: &'static [f64],
     pub operations: usize,
-    inverse: Evaluator,
+    /// Joint moments τ, in the order [`Model::forward_dynamics`] takes them.
+    pub joint_moments: &'static [&'static str],
+    /// Relative joint angles (the spec's `joint.angle` names).
+    pub joint_angles: &'static [&'static str],
+    /// The contact loads, in the order the equations of motion take them.
+    pub loads: &'static [&'static str],
+    pub load_units: &'static [&'static str],
+    /// Contact point names.
+    pub contacts: &'static [&'static str],
+    /// Outputs of [`Model::inverse_dynamics_with_loads`].
+    pub inverse_outputs: &'static [&'static str],
+    pub inverse_output_units: &'static [&'static str],
+    /// The sparsity of [`Model::residual_jacobian`].
+    pub residual_jacobian_rows: &'static [usize],
+    pub residual_jacobian_cols: &'static [usize],
+    inverse: Option<Evaluator>,
     residuals: Evaluator,
+    eom: [EomEvaluator; EOM_FUNCTIONS],
+}
+
+/// The equations-of-motion evaluators of the registry, by index.
+const EOM_FUNCTIONS: usize = 7;
+const MASS_MATRIX: usize = 0;
+const BIAS: usize = 1;
+const FORWARD: usize = 2;
+const INVERSE_WITH_LOADS: usize = 3;
+const RESIDUAL_JACOBIAN: usize = 4;
+const ENERGY: usize = 5;
+const MOMENTUM: usize = 6;
+
+/// Why an evaluation of the equations of motion failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalError {
+    /// An input or output slice has the wrong length.
+    Length,
+    /// The mass matrix is not positive definite at this state (a singular
+    /// configuration, or a non-finite input).
+    Singular,
 }
 
 /// A state or output slice whose length is not the model's `N`.
@@ -45,10 +86,74 @@ pub struct LengthMismatch {
 }
 
 impl Model {
-    /// Number of coordinates (= number of unknowns).
+    /// Number of coordinates.
     #[inline]
     pub fn n(&self) -> usize {
         self.coordinates.len()
+    }
+    /// Whether the closed-form inverse dynamics exists for this spec.
+    pub fn has_closed_form(&self) -> bool {
+        self.inverse.is_some()
+    }
+    #[inline]
+    fn eom(&self, k: usize, inputs: &[&[f64]], out: &mut [f64]) -> Result<(), EvalError> {
+        match (self.eom[k])(inputs, out) {
+            None => Err(EvalError::Length),
+            Some(false) => Err(EvalError::Singular),
+            Some(true) => Ok(()),
+        }
+    }
+    /// M(q), row-major N×N, into `out`.
+    #[inline]
+    pub fn mass_matrix(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(MASS_MATRIX, &[q], out)
+    }
+    /// h(q, q̇) into `out`.
+    #[inline]
+    pub fn bias(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(BIAS, &[q, qd], out)
+    }
+    /// q̈ from q, q̇, the joint moments and the contact loads.
+    #[inline]
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        loads: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.eom(FORWARD, &[q, qd, tau, loads], qdd)
+    }
+    /// Joint moments and base residuals ([`Model::inverse_outputs`]) from
+    /// q, q̇, q̈ and the contact loads.
+    #[inline]
+    pub fn inverse_dynamics_with_loads(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        loads: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.eom(INVERSE_WITH_LOADS, &[q, qd, qdd, loads], out)
+    }
+    /// The non-zero entries of ∂r/∂(q, q̇, q̈, τ, loads), see
+    /// [`Model::residual_jacobian_rows`] and [`Model::residual_jacobian_cols`].
+    #[inline]
+    pub fn residual_jacobian(&self, state: [&[f64]; 5], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(RESIDUAL_JACOBIAN, &state, out)
+    }
+    /// [T, V] (J).
+    #[inline]
+    pub fn energy(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(ENERGY, &[q, qd], out)
+    }
+    /// [p_x, p_y, H_O]: linear momentum (kg·m/s) and angular momentum about
+    /// the origin (kg·m²/s, counter-clockwise).
+    #[inline]
+    pub fn momentum(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(MOMENTUM, &[q, qd], out)
     }
     /// The unknowns (see [`Model::unknowns`]) from q, q̇, q̈ into `out`.
     #[inline]
@@ -59,7 +164,10 @@ impl Model {
         qdd: &[f64],
         out: &mut [f64],
     ) -> Result<(), LengthMismatch> {
-        self.call(self.inverse, q, qd, qdd, out)
+        match self.inverse {
+            Some(f) => self.call(f, q, qd, qdd, out),
+            None => Err(LengthMismatch { expected: 0 }),
+        }
     }
     /// The Lagrange left sides E_q (free motion: all zero) into `out`.
     #[inline]
@@ -117,6 +225,49 @@ macro_rules! slice_fn {
     };
 }
 
+/// A generated function of fixed-size array arguments as an [`EomEvaluator`].
+macro_rules! eom_fn {
+    ($f:path; $($arg:ident),*; option) => {
+        |inputs, out| {
+            let [$($arg),*] = inputs else { return None };
+            $(let $arg = (*$arg).try_into().ok()?;)*
+            match $f($($arg),*) {
+                Some(v) => {
+                    let v: &[f64] = Flat::flat(&v);
+                    out.get_mut(..v.len())?.copy_from_slice(v);
+                    Some(true)
+                }
+                None => Some(false),
+            }
+        }
+    };
+    ($f:path; $($arg:ident),*) => {
+        |inputs, out| {
+            let [$($arg),*] = inputs else { return None };
+            $(let $arg = (*$arg).try_into().ok()?;)*
+            let v = $f($($arg),*);
+            let v: &[f64] = Flat::flat(&v);
+            out.get_mut(..v.len())?.copy_from_slice(v);
+            Some(true)
+        }
+    };
+}
+
+/// Views a generated result (an array or an array of arrays) as a slice.
+trait Flat {
+    fn flat(&self) -> &[f64];
+}
+impl<const A: usize> Flat for [f64; A] {
+    fn flat(&self) -> &[f64] {
+        self
+    }
+}
+impl<const A: usize, const B: usize> Flat for [[f64; A]; B] {
+    fn flat(&self) -> &[f64] {
+        self.as_flattened()
+    }
+}
+
 macro_rules! registry {
     ($($m:ident,)*) => {
         /// Every generated model, sorted by spec file name.
@@ -143,8 +294,41 @@ macro_rules! registry {
             gravity: $m::GRAVITY,
             mass_coefficients: &$m::MASS_COEFFICIENTS,
             operations: $m::OPERATIONS,
-            inverse: slice_fn!($m::inverse_dynamics, $m::N),
+            joint_moments: &$m::JOINT_MOMENTS,
+            joint_angles: &$m::JOINT_ANGLES,
+            loads: &$m::LOADS,
+            load_units: &$m::LOAD_UNITS,
+            contacts: &$m::CONTACTS,
+            inverse_outputs: &$m::INVERSE_OUTPUTS,
+            inverse_output_units: &$m::INVERSE_OUTPUT_UNITS,
+            residual_jacobian_rows: &$m::RESIDUAL_JACOBIAN_ROWS,
+            residual_jacobian_cols: &$m::RESIDUAL_JACOBIAN_COLS,
+            inverse: match $m::CLOSED_FORM {
+                Some(_) => Some((|q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]| {
+                    let (Some(f), Ok(q), Ok(qd), Ok(qdd), Some(out)) = (
+                        $m::CLOSED_FORM,
+                        q.try_into(),
+                        qd.try_into(),
+                        qdd.try_into(),
+                        out.get_mut(..$m::N),
+                    ) else {
+                        return false;
+                    };
+                    out.copy_from_slice(&f(q, qd, qdd));
+                    true
+                }) as Evaluator),
+                None => None,
+            },
             residuals: slice_fn!($m::residuals, $m::N),
+            eom: [
+                eom_fn!($m::mass_matrix; q),
+                eom_fn!($m::bias; q, qd),
+                eom_fn!($m::forward_dynamics; q, qd, tau, loads; option),
+                eom_fn!($m::inverse_dynamics_with_loads; q, qd, qdd, loads),
+                eom_fn!($m::residual_jacobian; q, qd, qdd, tau, loads),
+                eom_fn!($m::energy; q, qd),
+                eom_fn!($m::momentum; q, qd),
+            ],
         },)*];
     };
 }

@@ -40,6 +40,9 @@ pub enum Kind {
     Acc = 6,
     /// A helper introduced by code generation (never in derived equations).
     Aux = 7,
+    /// A known load: a force or moment of a load contact (an input of the
+    /// equations of motion, never solved for).
+    Load = 8,
 }
 
 /// A variable: a kind and an index (the coordinate index for `Coord`,
@@ -61,6 +64,7 @@ impl Var {
             4 => Kind::Sin,
             5 => Kind::Vel,
             6 => Kind::Acc,
+            8 => Kind::Load,
             _ => Kind::Aux,
         }
     }
@@ -90,6 +94,9 @@ impl Var {
     }
     pub fn aux(i: usize) -> Var {
         Var::new(Kind::Aux, i)
+    }
+    pub fn load(i: usize) -> Var {
+        Var::new(Kind::Load, i)
     }
 }
 
@@ -366,7 +373,7 @@ impl Poly {
                 let c = *c * Rational::int(e as i64);
                 let j = v.index();
                 match v.kind() {
-                    Kind::Param | Kind::Unknown => {}
+                    Kind::Param | Kind::Unknown | Kind::Load => {}
                     Kind::Coord => raw.push((rest.with(Var::vel(j), 1), c)),
                     Kind::Vel => raw.push((rest.with(Var::acc(j), 1), c)),
                     Kind::Cos => raw.push((rest.with(Var::sin(j), 1).with(Var::vel(j), 1), -c)),
@@ -417,6 +424,13 @@ impl Poly {
             .map(|(m, c)| (m.without(v, 1), *c))
             .collect();
         Poly::from_terms(raw)
+    }
+
+    /// The terms whose monomials satisfy `keep` (a sub-sum, still canonical).
+    pub fn select(&self, keep: impl Fn(&Mono) -> bool) -> Poly {
+        Poly {
+            terms: self.terms.iter().filter(|t| keep(&t.0)).copied().collect(),
+        }
     }
 
     /// The variables that occur, sorted.

@@ -53,6 +53,7 @@ fn latex_var(eq: &Equations, v: Var) -> String {
     match v.kind() {
         Kind::Param => latex_name(&sy.params[j].name),
         Kind::Unknown => latex_name(&sy.unknowns[j].name),
+        Kind::Load => latex_name(&sy.loads[j].name),
         Kind::Coord => latex_name(&sy.coords[j].name),
         Kind::Cos => format!("\\cos {}", latex_name(&sy.coords[j].name)),
         Kind::Sin => format!("\\sin {}", latex_name(&sy.coords[j].name)),

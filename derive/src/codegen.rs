@@ -17,6 +17,8 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 
+mod eom;
+
 /// Operation counts of the generated inverse dynamics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CodeStats {
@@ -362,6 +364,9 @@ struct Function {
     outputs: Vec<(Ident, usize)>,
     /// Outputs returned, in order.
     result: Vec<usize>,
+    /// Where the inputs of the equations of motion (unknowns and loads)
+    /// are read from, e.g. `tau[0]`.
+    slots: HashMap<Var, TokenStream>,
 }
 
 fn build_residuals(eq: &Equations, dag: &mut Dag) -> Vec<usize> {
@@ -393,6 +398,7 @@ fn residual_function(eq: &Equations) -> Function {
         dag,
         outputs,
         result: e,
+        slots: HashMap::new(),
     }
 }
 
@@ -402,6 +408,7 @@ fn inverse_function(eq: &Equations) -> Function {
         mut dag,
         mut outputs,
         result: e,
+        ..
     } = residual_function(eq);
     let n = eq.model.segments.len();
     let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
@@ -440,6 +447,7 @@ fn inverse_function(eq: &Equations) -> Function {
         dag,
         outputs,
         result: unknown_node,
+        slots: HashMap::new(),
     }
 }
 
@@ -480,6 +488,16 @@ impl Function {
     }
 
     fn body(&self, ty: Float) -> TokenStream {
+        let (stmts, res) = self.parts(ty);
+        quote! {
+            #(#stmts)*
+            [#(#res),*]
+        }
+    }
+
+    /// The statements that bind the shared subexpressions and the named
+    /// outputs, and the expressions of the results.
+    fn parts(&self, ty: Float) -> (Vec<TokenStream>, Vec<TokenStream>) {
         let tyt = match ty {
             Float::F64 => quote!(f64),
             Float::F32 => quote!(f32),
@@ -501,9 +519,13 @@ impl Function {
         for (_, i) in &self.outputs {
             uses[*i] += 2;
         }
+        for &i in &self.result {
+            uses[i] += 1;
+        }
         // Live nodes only.
         let mut live = vec![false; dag.nodes.len()];
         let mut stack: Vec<usize> = self.outputs.iter().map(|o| o.1).collect();
+        stack.extend(&self.result);
         while let Some(i) = stack.pop() {
             if std::mem::replace(&mut live[i], true) {
                 continue;
@@ -552,7 +574,7 @@ impl Function {
                 continue;
             }
             let leaf = matches!(dag.nodes[i], Node::Const(_) | Node::Input(_));
-            if leaf || (uses[i] < 2 && !named.contains_key(&i)) {
+            if !named.contains_key(&i) && (leaf || uses[i] < 2) {
                 continue;
             }
             let e = self.expr(i, &bound, ty, true);
@@ -571,10 +593,7 @@ impl Function {
                 quote!(#e)
             })
             .collect();
-        quote! {
-            #(#stmts)*
-            [#(#res),*]
-        }
+        (stmts, res)
     }
 
     fn expr(&self, i: usize, bound: &HashMap<usize, Ident>, ty: Float, top: bool) -> TokenStream {
@@ -622,6 +641,10 @@ impl Function {
                     Kind::Vel => quote!(qd[#j]),
                     Kind::Acc => quote!(qdd[#j]),
                     Kind::Coord => quote!(q[#j]),
+                    Kind::Unknown | Kind::Load => match self.slots.get(&v) {
+                        Some(t) => t.clone(),
+                        None => unreachable!("an input without a slot"),
+                    },
                     _ => unreachable!("helpers are nodes"),
                 }
             }
@@ -674,8 +697,12 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let n = m.segments.len();
     let nq = n + 2;
     let sy = &eq.symbols;
+    let closed = eq.closed_form_note.is_none();
     let inv = inverse_function(eq);
     let res = residual_function(eq);
+    let dy = &eq.dynamics;
+    let eom_code = eom::emit(eq, dy);
+    let eom_tokens = &eom_code.tokens;
     let stats = inv.stats();
     let rstats = res.stats();
     let inv_body = inv.body(Float::F64);
@@ -737,9 +764,91 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         .iter()
         .map(|s| s.joint.as_ref().map_or("", |j| j.name.as_str()))
         .collect();
-    let contact = &m.contacts[0];
+    // The first reaction contact (the closed form's), else the first contact.
+    let contact = m
+        .contacts
+        .iter()
+        .find(|c| !c.load)
+        .unwrap_or(&m.contacts[0]);
     let contact_seg = Literal::usize_unsuffixed(contact.segment);
     let contact_at = f64_lit(contact.at.to_f64());
+    let nu = if closed { sy.unknowns.len() } else { 0 };
+    let nul = Literal::usize_unsuffixed(nu);
+    let unknowns = &unknowns[..nu];
+    let unknown_units = &unknown_units[..nu];
+    let nj = dy.joint_count;
+    let njl = Literal::usize_unsuffixed(nj);
+    let nll = Literal::usize_unsuffixed(dy.inputs.len() - nj);
+    let ncl = Literal::usize_unsuffixed(dy.contacts.len());
+    let joint_moments: Vec<&str> = dy.inputs[..nj].iter().map(|i| i.name.as_str()).collect();
+    let loads: Vec<&str> = dy.inputs[nj..].iter().map(|i| i.name.as_str()).collect();
+    let load_units: Vec<String> = dy.inputs[nj..].iter().map(|i| i.dim.unit_name()).collect();
+    let contact_names: Vec<&str> = dy.contacts.iter().map(|p| p.name.as_str()).collect();
+    let contact_segments: Vec<Literal> = m
+        .contacts
+        .iter()
+        .map(|c| Literal::usize_unsuffixed(c.segment))
+        .collect();
+    let contact_ats = f64_array(m.contacts.iter().map(|c| c.at.to_f64()));
+    let contact_is_load: Vec<bool> = m.contacts.iter().map(|c| c.load).collect();
+    let joint_segments: Vec<Literal> = m
+        .segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.joint.is_some())
+        .map(|(i, _)| Literal::usize_unsuffixed(i))
+        .collect();
+    let joint_angle_names: Vec<String> = m
+        .segments
+        .iter()
+        .filter_map(|s| s.joint.as_ref())
+        .map(|j| {
+            j.angle
+                .clone()
+                .unwrap_or_else(|| format!("{}_angle", j.name))
+        })
+        .collect();
+    let inverse_outputs: Vec<String> = m
+        .segments
+        .iter()
+        .map(|s| match &s.joint {
+            Some(j) => j.moment.clone(),
+            None => format!("{}_moment", s.angle),
+        })
+        .chain([format!("{}_force", m.base_x), format!("{}_force", m.base_y)])
+        .collect();
+    let inverse_output_units: Vec<String> = sy
+        .coords
+        .iter()
+        .enumerate()
+        .map(|(j, _)| sy.force_dim(j).unit_name())
+        .collect();
+    let nnz = Literal::usize_unsuffixed(eom_code.jacobian_nnz);
+    let jac_rows: Vec<Literal> = dy
+        .residual_jacobian
+        .iter()
+        .map(|t| Literal::usize_unsuffixed(t.0))
+        .collect();
+    let jac_cols: Vec<Literal> = dy
+        .residual_jacobian
+        .iter()
+        .map(|t| Literal::usize_unsuffixed(t.1))
+        .collect();
+    let (mb, fw, jb) = (eom_code.mass_bias, eom_code.forward, eom_code.jacobian);
+    let ops_doc = format!(
+        " Operation counts after CSE: `mass_matrix_and_bias` {} ({} multiplications), `forward_dynamics` {} ({}), `residual_jacobian` {} ({}); each also evaluates {} sine/cosine pairs.",
+        mb.ops, mb.muls, fw.ops, fw.muls, jb.ops, jb.muls, mb.trig_calls
+    );
+    let (eom_ops_a, eom_ops_b, eom_ops_c) = (
+        Literal::usize_unsuffixed(mb.ops),
+        Literal::usize_unsuffixed(fw.ops),
+        Literal::usize_unsuffixed(jb.ops),
+    );
+    let closed_form_doc = match &eq.closed_form_note {
+        None => " `Some(inverse_dynamics)`: the closed form of the unknowns exists for this spec."
+            .to_string(),
+        Some(note) => format!(" `None`: {note}"),
+    };
     let total_mass = f64_lit(eq.total_mass());
     let gravity = f64_lit(m.gravity.to_f64());
     let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical)));
@@ -774,6 +883,30 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
             .collect()
     };
     let (doc_inv, doc_inv32, doc_res) = (lines(&doc_inv), lines(&doc_inv32), lines(&doc_res));
+    let inverse_fns = if closed {
+        quote! {
+            #(#[doc = #doc_inv])*
+            #[inline]
+            #[must_use]
+            pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+                #inv_body
+            }
+
+            #(#[doc = #doc_inv32])*
+            #[inline]
+            #[must_use]
+            pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
+                #inv_body32
+            }
+        }
+    } else {
+        quote!()
+    };
+    let closed_form_value = if closed {
+        quote!(Some(inverse_dynamics))
+    } else {
+        quote!(None)
+    };
     let title = format!(" Model `{name}`: {}", m.title);
     let source = format!(" Parameters: {}", m.source);
     let tokens = quote! {
@@ -786,8 +919,10 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         pub const NAME: &str = #name;
         /// The spec this module was generated from.
         pub const SPEC: &str = #spec;
-        /// Number of generalized coordinates (= number of unknowns).
+        /// Number of generalized coordinates.
         pub const N: usize = #nql;
+        /// Number of unknowns of the closed form (N when it exists, else 0).
+        pub const UNKNOWN_COUNT: usize = #nul;
         /// Number of segments; coordinate `i < SEGMENT_COUNT` is the angle of segment `i`.
         pub const SEGMENT_COUNT: usize = #nsl;
         /// Generalized coordinates: segment angles, then the base point's x and y.
@@ -795,9 +930,9 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         /// Units of the coordinates.
         pub const COORDINATE_UNITS: [&str; N] = [#(#coord_units),*];
         /// The unknowns in the order [`inverse_dynamics`] returns them.
-        pub const UNKNOWNS: [&str; N] = [#(#unknowns),*];
+        pub const UNKNOWNS: [&str; UNKNOWN_COUNT] = [#(#unknowns),*];
         /// Units of the unknowns.
-        pub const UNKNOWN_UNITS: [&str; N] = [#(#unknown_units),*];
+        pub const UNKNOWN_UNITS: [&str; UNKNOWN_COUNT] = [#(#unknown_units),*];
         /// Segment names, parents first.
         pub const SEGMENTS: [&str; SEGMENT_COUNT] = [#(#segs),*];
         /// Joint names (empty for the segment on the base point).
@@ -834,20 +969,47 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = #mcoef_x;
         /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
         pub const OPERATIONS: usize = #ops;
+        /// Number of joints (segments with a parent segment).
+        pub const JOINT_COUNT: usize = #njl;
+        /// Number of contact loads (inputs of the equations of motion besides the joint moments).
+        pub const LOAD_COUNT: usize = #nll;
+        /// Number of contact points (reaction and load contacts).
+        pub const CONTACT_COUNT: usize = #ncl;
+        /// The joint moments τ, inputs of [`forward_dynamics`], in segment order (N·m).
+        pub const JOINT_MOMENTS: [&str; JOINT_COUNT] = [#(#joint_moments),*];
+        /// The segment of each joint (the child).
+        pub const JOINT_SEGMENTS: [usize; JOINT_COUNT] = [#(#joint_segments),*];
+        /// The relative joint angles of [`joint_angles`] (the spec's `joint.angle`, or `JOINT_angle`).
+        pub const JOINT_ANGLES: [&str; JOINT_COUNT] = [#(#joint_angle_names),*];
+        /// The contact loads: the components of every contact in spec order.
+        pub const LOADS: [&str; LOAD_COUNT] = [#(#loads),*];
+        /// Units of the contact loads.
+        pub const LOAD_UNITS: [&str; LOAD_COUNT] = [#(#load_units),*];
+        /// Contact names (a reaction contact without a name: its segment's).
+        pub const CONTACTS: [&str; CONTACT_COUNT] = [#(#contact_names),*];
+        /// The segment of each contact.
+        pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [#(#contact_segments),*];
+        /// Each contact point's distance along its segment (m).
+        pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = #contact_ats;
+        /// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
+        pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [#(#contact_is_load),*];
+        /// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
+        pub const INVERSE_OUTPUTS: [&str; N] = [#(#inverse_outputs),*];
+        /// Units of the outputs of [`inverse_dynamics_with_loads`].
+        pub const INVERSE_OUTPUT_UNITS: [&str; N] = [#(#inverse_output_units),*];
+        /// Non-zero entries of [`residual_jacobian`].
+        pub const RESIDUAL_JACOBIAN_NNZ: usize = #nnz;
+        /// Row (equation) of each entry of [`residual_jacobian`].
+        pub const RESIDUAL_JACOBIAN_ROWS: [usize; RESIDUAL_JACOBIAN_NNZ] = [#(#jac_rows),*];
+        /// Column of each entry of [`residual_jacobian`]: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after.
+        pub const RESIDUAL_JACOBIAN_COLS: [usize; RESIDUAL_JACOBIAN_NNZ] = [#(#jac_cols),*];
+        #[doc = #ops_doc]
+        pub const EOM_OPERATIONS: [usize; 3] = [#eom_ops_a, #eom_ops_b, #eom_ops_c];
+        #[doc = #closed_form_doc]
+        #[allow(clippy::type_complexity)]
+        pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = #closed_form_value;
 
-        #(#[doc = #doc_inv])*
-        #[inline]
-        #[must_use]
-        pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-            #inv_body
-        }
-
-        #(#[doc = #doc_inv32])*
-        #[inline]
-        #[must_use]
-        pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
-            #inv_body32
-        }
+        #inverse_fns
 
         #(#[doc = #doc_res])*
         #[inline]
@@ -855,6 +1017,8 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
             #res_body
         }
+
+        #eom_tokens
     };
     let file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
     let body = prettyplease::unparse(&file);

@@ -17,6 +17,7 @@
 mod algebra;
 mod audit;
 mod codegen;
+mod eom;
 mod generate;
 mod mechanics;
 mod rational;
@@ -26,6 +27,7 @@ mod units;
 pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
 pub use codegen::{code_stats, emit_rust, CodeStats};
+pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
     ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
     GenerateError, Generated,

@@ -47,6 +47,9 @@ pub struct Symbols {
     pub params: Vec<Param>,
     pub coords: Vec<Coord>,
     pub unknowns: Vec<Unknown>,
+    /// The known loads of the load contacts (inputs of the equations of
+    /// motion): three per load contact, force x, force y, moment.
+    pub loads: Vec<Unknown>,
 }
 
 impl Symbols {
@@ -55,6 +58,7 @@ impl Symbols {
         match v.kind() {
             Kind::Param => self.params[j].dim,
             Kind::Unknown => self.unknowns[j].dim,
+            Kind::Load => self.loads[j].dim,
             Kind::Coord => self.coords[j].dim,
             Kind::Cos | Kind::Sin => Dim::NONE,
             Kind::Vel => self.coords[j].dim.div(Dim::TIME),
@@ -77,6 +81,7 @@ impl Names for Symbols {
         match v.kind() {
             Kind::Param => self.params[j].name.clone(),
             Kind::Unknown => self.unknowns[j].name.clone(),
+            Kind::Load => self.loads[j].name.clone(),
             Kind::Coord => self.coords[j].name.clone(),
             _ => format!("aux{j}"),
         }
@@ -97,6 +102,12 @@ impl Names for Symbols {
                     .iter()
                     .position(|c| c.name == name)
                     .map(Var::coord)
+            })
+            .or_else(|| {
+                self.loads
+                    .iter()
+                    .position(|u| u.name == name)
+                    .map(Var::load)
             })
     }
 }
@@ -127,6 +138,10 @@ pub struct LagrangeEquation {
     pub lhs: Poly,
     /// The right side Q_q, linear in the unknowns.
     pub force: Poly,
+    /// The generalized force of the known loads (load contacts), linear in
+    /// the loads; zero when the spec has no load contact. The full equation
+    /// of motion is E_q = Q_q + Q^load_q.
+    pub load_force: Poly,
 }
 
 /// One step of the closed-form solution:
@@ -161,10 +176,18 @@ pub struct Equations {
     pub kinetic: Poly,
     pub potential: Poly,
     pub lagrange: Vec<LagrangeEquation>,
+    /// The closed-form solution for the unknowns, row by row; empty when it
+    /// is not offered (see [`Equations::closed_form_note`]).
     pub solution: Vec<SolutionStep>,
+    /// Why the closed form is not offered (a spec with load contacts only),
+    /// or `None` when [`Equations::solution`] solves every unknown.
+    pub closed_form_note: Option<String>,
     pub mass: Vec<MassCoefficient>,
     /// The dimension checks that passed: (what, dimension).
     pub dimension_checks: Vec<(String, Dim)>,
+    /// The equations of motion M(q)·q̈ + h(q, q̇) = B(q)·u and the
+    /// kinematics of points and momenta.
+    pub dynamics: crate::eom::Dynamics,
 }
 
 /// A model whose equations cannot be derived or solved.
@@ -267,10 +290,18 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         let s = &model.segments[c.segment];
         if !c.at.is_zero() && c.at != s.length {
             add(
-                format!("d_{}", s.name),
+                contact_param(model, c),
                 Dim::LENGTH,
                 c.at,
-                format!("contact point along {}", s.name),
+                format!(
+                    "{} along {}",
+                    c.name
+                        .as_ref()
+                        .map_or("contact point".to_string(), |n| format!(
+                            "contact point {n}"
+                        )),
+                    s.name
+                ),
             );
         }
     }
@@ -302,8 +333,26 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         meaning: format!("y of the base point {}", model.base_name),
     });
     let mut unknowns = Vec::new();
+    let mut loads = Vec::new();
     for c in &model.contacts {
         let s = &model.segments[c.segment].name;
+        if c.load {
+            let n = c.name.as_deref().unwrap_or(s);
+            for (sym, dim, what) in [
+                (&c.force_x, Dim::FORCE, "horizontal force"),
+                (&c.force_y, Dim::FORCE, "vertical force"),
+                (&c.moment, Dim::ENERGY, "moment"),
+            ] {
+                if let Some(name) = sym {
+                    loads.push(Unknown {
+                        name: name.clone(),
+                        dim,
+                        meaning: format!("{what} of the load at {n} on {s}"),
+                    });
+                }
+            }
+            continue;
+        }
         for (sym, dim, what) in [
             (&c.force_x, Dim::FORCE, "horizontal ground reaction on"),
             (&c.force_y, Dim::FORCE, "vertical ground reaction on"),
@@ -333,8 +382,8 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         }
     }
     for p in &params {
-        let clash =
-            coords.iter().any(|c| c.name == p.name) || unknowns.iter().any(|u| u.name == p.name);
+        let clash = coords.iter().any(|c| c.name == p.name)
+            || unknowns.iter().chain(&loads).any(|u| u.name == p.name);
         if clash {
             return Err(DeriveError::NameClash {
                 file: model.path.clone(),
@@ -346,7 +395,17 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         params,
         coords,
         unknowns,
+        loads,
     })
+}
+
+/// The parameter name of a contact point's distance along its segment:
+/// `d_CONTACT` for a named contact, `d_SEGMENT` for an unnamed one.
+fn contact_param(model: &Model, c: &crate::spec::Contact) -> String {
+    format!(
+        "d_{}",
+        c.name.as_deref().unwrap_or(&model.segments[c.segment].name)
+    )
 }
 
 /// Derives the equations of a checked model.
@@ -404,7 +463,7 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
             } else if c.at == s.length {
                 p(&format!("L_{}", s.name))
             } else {
-                p(&format!("d_{}", s.name))
+                p(&contact_param(model, c))
             };
             plus(&kin[c.segment].proximal, &along(c.segment, &d))
         })
@@ -428,20 +487,35 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
 
     // Generalized forces of the unknowns by virtual work.
     let nq = n + 2;
+    // A contact's force (F_x, F_y) at point p does the virtual work
+    // F·∂p/∂q δq; its moment acts on the contact segment.
     let mut force = vec![Poly::zero(); nq];
-    let mut u = 0;
+    let mut load_force = vec![Poly::zero(); nq];
+    let (mut u, mut l) = (0, 0);
     for (c, cp) in model.contacts.iter().zip(&contact_points) {
+        let (target, counter) = if c.load {
+            (&mut load_force, &mut l)
+        } else {
+            (&mut force, &mut u)
+        };
+        let var = |i: usize| {
+            if c.load {
+                Var::load(i)
+            } else {
+                Var::unknown(i)
+            }
+        };
         for (k, sym) in [&c.force_x, &c.force_y].into_iter().enumerate() {
             if sym.is_some() {
-                for (q, f) in force.iter_mut().enumerate() {
-                    *f = f.add(&cp[k].diff_coord(q).mul_var(Var::unknown(u)));
+                for (q, f) in target.iter_mut().enumerate() {
+                    *f = f.add(&cp[k].diff_coord(q).mul_var(var(*counter)));
                 }
-                u += 1;
+                *counter += 1;
             }
         }
         if c.moment.is_some() {
-            force[c.segment] = force[c.segment].add(&Poly::var(Var::unknown(u)));
-            u += 1;
+            target[c.segment] = target[c.segment].add(&Poly::var(var(*counter)));
+            *counter += 1;
         }
     }
     for (k, s) in model.segments.iter().enumerate() {
@@ -457,7 +531,7 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
 
     // Lagrange equations.
     let mut lagrange = Vec::with_capacity(nq);
-    for (q, force) in force.into_iter().enumerate() {
+    for (q, (force, load_force)) in force.into_iter().zip(load_force).enumerate() {
         let momentum = kinetic.diff(Var::vel(q));
         let momentum_rate = momentum.dt();
         let dl_dq = kinetic.diff_coord(q).sub(&potential.diff_coord(q));
@@ -469,6 +543,7 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
             dl_dq,
             lhs,
             force,
+            load_force,
         });
     }
 
@@ -523,11 +598,28 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         potential,
         lagrange,
         solution: Vec::new(),
+        closed_form_note: None,
         mass,
         dimension_checks: Vec::new(),
+        dynamics: Default::default(),
     };
-    eq.solution = solve(&eq)?;
+    if model.contacts.iter().any(|c| !c.load) {
+        eq.solution = solve(&eq)?;
+    } else {
+        eq.closed_form_note = Some(format!(
+            "the spec has no reaction contact (only load contacts: {}), so there are no unknown reactions to solve for; \
+             the closed-form inverse dynamics is not offered. The equations of motion, the inverse dynamics with known \
+             loads and forward dynamics are.",
+            model
+                .contacts
+                .iter()
+                .filter_map(|c| c.name.as_deref())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     check_dimensions(&mut eq)?;
+    eq.dynamics = crate::eom::dynamics(&eq)?;
     Ok(eq)
 }
 
@@ -739,6 +831,11 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             want,
         )?;
         check(format!("generalized force Q of {q}"), &l.force, want)?;
+        check(
+            format!("generalized force of the loads on {q}"),
+            &l.load_force,
+            want,
+        )?;
     }
     for s in &eq.solution {
         let row_dim = sy.force_dim(s.weights[0].0);

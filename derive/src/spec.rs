@@ -74,6 +74,11 @@ pub struct Joint {
     /// The symbol of the joint moment: the moment the parent exerts on the
     /// segment, positive in the sense of increasing φ of the segment.
     pub moment: String,
+    /// Optional name of the joint's relative angle, for interchange with
+    /// tools that use joint angles: φ_child − κ_child·κ_parent·φ_parent (rad),
+    /// the coordinate the joint moment does work on (zero when both
+    /// segments are at φ = 0; it grows with φ of the child).
+    pub angle: Option<String>,
 }
 
 /// One rigid segment. Invariants (checked by [`parse`]): `mass > 0`,
@@ -103,9 +108,19 @@ pub struct Segment {
     pub joint: Option<Joint>,
 }
 
-/// A contact of a segment with the ground, and which reactions are unknown.
+/// A point of a segment where the ground (or any known load) acts.
+///
+/// A *reaction* contact (`load == false`) names unknown reactions, solved
+/// in closed form with the joint moments. A *load* contact (`load ==
+/// true`, a force element: heel, toe, hand) has a known or modelled force
+/// and moment, inputs of the equations of motion; its three inputs are
+/// always named (`force_x`, `force_y`, `moment` are `Some`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Contact {
+    /// The contact's name (`None`: an unnamed reaction contact).
+    pub name: Option<String>,
+    /// Whether this is a force element with known loads.
+    pub load: bool,
     pub segment: usize,
     /// Point of application, from the segment's proximal joint along it.
     pub at: Rational,
@@ -264,11 +279,17 @@ struct RawLimits {
 struct RawJoint {
     name: S<String>,
     moment: S<String>,
+    #[serde(default)]
+    angle: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawContact {
+    #[serde(default)]
+    name: Option<S<String>>,
+    #[serde(default)]
+    load: Option<S<bool>>,
     segment: S<String>,
     at: S<String>,
     #[serde(default)]
@@ -678,7 +699,15 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 let j = j.get_ref();
                 let jn = cx.ident(&what("joint name"), &j.name);
                 let mo = symbol(cx, &what("joint moment"), &j.moment);
-                jn.zip(mo).map(|(name, moment)| Joint { name, moment })
+                let angle = j
+                    .angle
+                    .as_ref()
+                    .and_then(|a| symbol(cx, &what("joint angle"), a));
+                jn.zip(mo).map(|(name, moment)| Joint {
+                    name,
+                    moment,
+                    angle,
+                })
             }
             _ => None,
         };
@@ -737,8 +766,27 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         );
     }
     let mut contacts = Vec::new();
+    let mut contact_names: BTreeMap<String, ()> = BTreeMap::new();
     for c in &raw.contact {
         let r = c.get_ref();
+        let load = r.load.as_ref().is_some_and(|l| *l.get_ref());
+        let name = r.name.as_ref().and_then(|n| {
+            let id = cx.ident("contact name", n)?;
+            if contact_names.insert(id.clone(), ()).is_some() {
+                cx.err(
+                    n.span(),
+                    format!("contact \"{id}\": duplicate contact name"),
+                );
+                return None;
+            }
+            Some(id)
+        });
+        if load && r.name.is_none() {
+            cx.err(
+                c.span(),
+                "contact: a load contact (`load = true`) needs a `name`",
+            );
+        }
         let seg = match index.get(r.segment.get_ref()) {
             Some(&i) => Some(i),
             None => {
@@ -767,32 +815,38 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 }
             }
         }
-        let fx = r
-            .force_x
-            .as_ref()
-            .and_then(|s| symbol(cx, "contact force_x", s));
-        let fy = r
-            .force_y
-            .as_ref()
-            .and_then(|s| symbol(cx, "contact force_y", s));
-        let mo = r
-            .moment
-            .as_ref()
-            .and_then(|s| symbol(cx, "contact moment", s));
-        if r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
+        // The names of the reactions (unknowns) or of the loads (inputs);
+        // a load contact's default names are NAME_fx, NAME_fy, NAME_m.
+        let mut component = |field: &Option<S<String>>, what: &str, suffix: &str| match field {
+            Some(s) => symbol(cx, &format!("contact {what}"), s),
+            None if load => {
+                let id = format!("{}_{suffix}", name.as_deref()?);
+                let sp = r.name.as_ref().map_or(c.span(), |n| n.span());
+                symbol(cx, &format!("contact {what}"), &S::new(sp, id))
+            }
+            None => None,
+        };
+        let fx = component(&r.force_x, "force_x", "fx");
+        let fy = component(&r.force_y, "force_y", "fy");
+        let mo = component(&r.moment, "moment", "m");
+        if !load && r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
             cx.err(
                 c.span(),
-                "contact: names no unknown reaction (give force_x, force_y and/or moment)",
+                "contact: names no unknown reaction (give force_x, force_y and/or moment, or make it a load contact with `load = true`)",
             );
         }
         if let (Some(segment), Some(at)) = (seg, at) {
-            contacts.push(Contact {
-                segment,
-                at,
-                force_x: fx,
-                force_y: fy,
-                moment: mo,
-            });
+            if !load || (fx.is_some() && fy.is_some() && mo.is_some()) {
+                contacts.push(Contact {
+                    name,
+                    load,
+                    segment,
+                    at,
+                    force_x: fx,
+                    force_y: fy,
+                    moment: mo,
+                });
+            }
         }
     }
     let mut references = Vec::new();

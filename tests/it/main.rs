@@ -2,6 +2,7 @@
 
 mod cli;
 mod dynamics;
+mod eom;
 mod fresh;
 mod mats;
 mod ne;

@@ -1,0 +1,634 @@
+//! Code generation for the equations of motion ([`Dynamics`]): the mass
+//! matrix and bias, forward dynamics through an LDLᵀ factorisation
+//! unrolled for the spec's sparsity, inverse dynamics with known loads,
+//! the exact residual Jacobian, and the kinematics of points and momenta.
+//!
+//! Every function is emitted twice, for `f64` and `f32`, from one
+//! expression graph per function (folded constants, Horner, CSE as for
+//! the inverse dynamics).
+
+use super::{fold, ident, rewrite, CodeStats, Dag, Float, Function, Signed};
+use crate::algebra::{Poly, Var};
+use crate::eom::Dynamics;
+use crate::mechanics::Equations;
+use crate::rational::Rational;
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+fn lit(i: usize) -> Literal {
+    Literal::usize_unsuffixed(i)
+}
+
+/// Where each input is read from: `tau[k]` for a joint moment, `loads[k]`
+/// for a contact load.
+fn slots(d: &Dynamics) -> HashMap<Var, TokenStream> {
+    d.inputs
+        .iter()
+        .enumerate()
+        .map(|(k, i)| {
+            let t = if k < d.joint_count {
+                let k = lit(k);
+                quote!(tau[#k])
+            } else {
+                let k = lit(k - d.joint_count);
+                quote!(loads[#k])
+            };
+            (i.var, t)
+        })
+        .collect()
+}
+
+/// Adds each polynomial to the graph; the node ids in order.
+fn nodes(eq: &Equations, dag: &mut Dag, polys: &[Poly]) -> Vec<usize> {
+    let n = eq.model.segments.len();
+    polys
+        .iter()
+        .map(|p| {
+            let s = dag.horner(&rewrite(fold(eq, p), n));
+            dag.resolve(s)
+        })
+        .collect()
+}
+
+/// A function that returns the values of `polys`.
+fn values(eq: &Equations, d: &Dynamics, polys: &[Poly]) -> Function {
+    let mut dag = Dag::default();
+    let result = nodes(eq, &mut dag, polys);
+    Function {
+        dag,
+        outputs: Vec::new(),
+        result,
+        slots: slots(d),
+    }
+}
+
+/// Scales every coefficient by an exact rational.
+fn scaled(p: &Poly, c: Rational) -> Poly {
+    p.scale(c)
+}
+
+/// The generated functions of the equations of motion, with their
+/// operation counts, as tokens for both float types.
+pub(super) struct EomCode {
+    pub tokens: TokenStream,
+    pub mass_bias: CodeStats,
+    pub forward: CodeStats,
+    pub jacobian: CodeStats,
+    pub jacobian_nnz: usize,
+}
+
+struct Emitter<'a> {
+    eq: &'a Equations,
+    d: &'a Dynamics,
+    out: Vec<TokenStream>,
+}
+
+fn ty_tokens(ty: Float) -> TokenStream {
+    match ty {
+        Float::F64 => quote!(f64),
+        Float::F32 => quote!(f32),
+    }
+}
+
+fn fname(base: &str, ty: Float) -> Ident {
+    match ty {
+        Float::F64 => format_ident!("{}", base),
+        Float::F32 => format_ident!("{}_f32", base),
+    }
+}
+
+fn doc_lines(doc: &str) -> Vec<String> {
+    doc.split('\n')
+        .map(|l| format!(" {}", l.trim_start()))
+        .collect()
+}
+
+impl Emitter<'_> {
+    /// Emits `fn base(args) -> ret { body }` for f64 and f32.
+    fn both(
+        &mut self,
+        base: &str,
+        doc: &str,
+        f: &Function,
+        args: impl Fn(&TokenStream) -> TokenStream,
+        ret: impl Fn(&TokenStream) -> TokenStream,
+        shape: impl Fn(Vec<TokenStream>) -> TokenStream,
+    ) -> CodeStats {
+        let stats = f.stats();
+        let doc = format!(
+            "{doc}\n\n Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
+            stats.ops, stats.muls, stats.trig_calls
+        );
+        for ty in [Float::F64, Float::F32] {
+            let t = ty_tokens(ty);
+            let name = fname(base, ty);
+            let (stmts, res) = f.parts(ty);
+            let body = shape(res);
+            let (a, r) = (args(&t), ret(&t));
+            let lines = match ty {
+                Float::F64 => doc_lines(&doc),
+                Float::F32 => doc_lines(&format!(" [`{base}`] in `f32`, for embedded targets.")),
+            };
+            self.out.push(quote! {
+                #(#[doc = #lines])*
+                #[inline]
+                #[must_use]
+                #[allow(unused_variables)]
+                pub fn #name(#a) -> #r {
+                    #(#stmts)*
+                    #body
+                }
+            });
+        }
+        stats
+    }
+}
+
+fn flat(res: Vec<TokenStream>) -> TokenStream {
+    quote!([#(#res),*])
+}
+
+/// Groups a flat list into nested arrays of `inner` elements.
+fn chunks(res: Vec<TokenStream>, inner: usize) -> Vec<TokenStream> {
+    res.chunks(inner)
+        .map(|c| {
+            let c = c.to_vec();
+            quote!([#(#c),*])
+        })
+        .collect()
+}
+
+pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
+    let n = d.n();
+    let nj = d.joint_count;
+    let mut e = Emitter {
+        eq,
+        d,
+        out: Vec::new(),
+    };
+    let sy = &eq.symbols;
+    let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
+
+    // Mass matrix and bias.
+    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+    let mass_polys: Vec<Poly> = upper
+        .iter()
+        .map(|&(i, j)| d.mass_matrix[i][j].clone())
+        .collect();
+    let full = |ids: &[usize]| -> Vec<usize> {
+        let mut v = vec![0; n * n];
+        for (k, &(i, j)) in upper.iter().enumerate() {
+            v[i * n + j] = ids[k];
+            v[j * n + i] = ids[k];
+        }
+        v
+    };
+    let mut f = values(eq, d, &mass_polys);
+    f.result = full(&f.result);
+    e.both(
+        "mass_matrix",
+        &format!(
+            " The mass matrix M(q) of the equations of motion M(q)·q̈ + h(q, q̇) = Q, symmetric positive definite, \
+             rows and columns in the coordinate order [{}] (M_ij = ∂E_i/∂q̈_j; written out in `generated/{}.md`).",
+            coords.join(", "),
+            eq.model.name
+        ),
+        &f,
+        |t| quote!(q: &[#t; N]),
+        |t| quote!([[#t; N]; N]),
+        |r| flat(chunks(r, n)),
+    );
+    let f = values(eq, d, &d.bias);
+    e.both(
+        "bias",
+        " The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N]),
+        |t| quote!([#t; N]),
+        flat,
+    );
+    let mut polys = mass_polys.clone();
+    polys.extend(d.bias.iter().cloned());
+    let mut f = values(eq, d, &polys);
+    let m_ids = full(&f.result[..upper.len()]);
+    let h_ids = f.result[upper.len()..].to_vec();
+    f.result = m_ids.into_iter().chain(h_ids).collect();
+    let mass_bias = e.both(
+        "mass_matrix_and_bias",
+        " [`mass_matrix`] and [`bias`] in one pass (shared sines, cosines and subexpressions).",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N]),
+        |t| quote!(([[#t; N]; N], [#t; N])),
+        |r| {
+            let (m, h) = r.split_at(n * n);
+            let m = chunks(m.to_vec(), n);
+            let h = h.to_vec();
+            quote!(([#(#m),*], [#(#h),*]))
+        },
+    );
+
+    // Forward dynamics: M entries and Q − h on one graph, then LDLᵀ.
+    let forward = forward_dynamics(&mut e, &upper);
+
+    // Inverse dynamics with known loads.
+    inverse_with_loads(&mut e);
+
+    // Residual Jacobian.
+    let jac: Vec<Poly> = d.residual_jacobian.iter().map(|t| t.2.clone()).collect();
+    let f = values(eq, d, &jac);
+    let jacobian = e.both(
+        "residual_jacobian",
+        " The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to \
+         z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and \
+         [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N], qdd: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]),
+        |t| quote!([#t; RESIDUAL_JACOBIAN_NNZ]),
+        flat,
+    );
+
+    // Points.
+    for (base, pts, count, what) in [
+        (
+            "contact",
+            &d.contacts,
+            quote!(CONTACT_COUNT),
+            "contact point, in [`CONTACTS`] order",
+        ),
+        (
+            "com",
+            &d.centres,
+            quote!(SEGMENT_COUNT),
+            "segment's centre of mass, in [`SEGMENTS`] order",
+        ),
+    ] {
+        let pos: Vec<Poly> = pts.iter().flat_map(|p| p.position.clone()).collect();
+        let f = values(eq, d, &pos);
+        e.both(
+            &format!("{base}_positions"),
+            &format!(" The position (x, y) (m) of every {what}."),
+            &f,
+            |t| quote!(q: &[#t; N]),
+            |t| quote!([[#t; 2]; #count]),
+            |r| flat(chunks(r, 2)),
+        );
+        let vel: Vec<Poly> = pts.iter().flat_map(|p| p.velocity.clone()).collect();
+        let f = values(eq, d, &vel);
+        e.both(
+            &format!("{base}_velocities"),
+            &format!(" The velocity (ẋ, ẏ) (m/s) of every {what}."),
+            &f,
+            |t| quote!(q: &[#t; N], qd: &[#t; N]),
+            |t| quote!([[#t; 2]; #count]),
+            |r| flat(chunks(r, 2)),
+        );
+        let jac: Vec<Poly> = pts
+            .iter()
+            .flat_map(|p| p.jacobian.iter().flat_map(|r| r.iter().cloned()))
+            .collect();
+        let f = values(eq, d, &jac);
+        e.both(
+            &format!("{base}_jacobians"),
+            &format!(
+                " The Jacobian ∂(x, y)/∂q of every {what}: `[point][axis][coordinate]` (m per unit of the coordinate)."
+            ),
+            &f,
+            |t| quote!(q: &[#t; N]),
+            |t| quote!([[[#t; N]; 2]; #count]),
+            |r| flat(chunks(chunks(r, n), 2)),
+        );
+    }
+
+    // Centre of mass, momenta, energy.
+    let inv_m = total_mass_inverse(eq);
+    let com: Vec<Poly> = d.mass_moment.iter().map(|p| scaled(p, inv_m)).collect();
+    let f = values(eq, d, &com);
+    e.both(
+        "centre_of_mass",
+        " The whole-body centre of mass (x, y) (m).",
+        &f,
+        |t| quote!(q: &[#t; N]),
+        |t| quote!([#t; 2]),
+        flat,
+    );
+    let mut mom: Vec<Poly> = d.linear_momentum.to_vec();
+    mom.push(d.angular_momentum.clone());
+    let f = values(eq, d, &mom);
+    e.both(
+        "momentum",
+        " The linear momentum (p_x, p_y) (kg·m/s) and the angular momentum about the origin, counter-clockwise (kg·m²/s).",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N]),
+        |t| quote!([#t; 3]),
+        flat,
+    );
+    let f = values(eq, d, &[eq.kinetic.clone(), eq.potential.clone()]);
+    e.both(
+        "energy",
+        " The kinetic energy T and the potential energy V (J), as printed in the audit.",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N]),
+        |t| quote!([#t; 2]),
+        flat,
+    );
+    for ty in [Float::F64, Float::F32] {
+        let t = ty_tokens(ty);
+        let name = fname("angular_momentum", ty);
+        let mom = fname("momentum", ty);
+        e.out.push(quote! {
+            /// The angular momentum (kg·m²/s), counter-clockwise, about the point `about` (m):
+            /// H_A = H_O − a × p.
+            #[inline]
+            #[must_use]
+            pub fn #name(q: &[#t; N], qd: &[#t; N], about: &[#t; 2]) -> #t {
+                let [px, py, h] = #mom(q, qd);
+                h - (about[0] * py - about[1] * px)
+            }
+        });
+    }
+
+    // Joint angles.
+    let model = &eq.model;
+    let mut angles = Vec::new();
+    for (k, s) in model.segments.iter().enumerate() {
+        if let (Some(_), Some(p)) = (&s.joint, s.parent) {
+            let kk = super::super::mechanics::kappa(s.direction)
+                * super::super::mechanics::kappa(model.segments[p].direction);
+            let (kl, pl) = (lit(k), lit(p));
+            angles.push(if kk == 1 {
+                quote!(q[#kl] - q[#pl])
+            } else {
+                quote!(q[#kl] + q[#pl])
+            });
+        }
+    }
+    for ty in [Float::F64, Float::F32] {
+        let t = ty_tokens(ty);
+        let name = fname("joint_angles", ty);
+        let angles = &angles;
+        e.out.push(quote! {
+            /// The relative joint angles ψ = φ_child − κ_child·κ_parent·φ_parent (rad), in [`JOINT_ANGLES`] order:
+            /// the coordinates the joint moments do work on.
+            #[inline]
+            #[must_use]
+            #[allow(unused_variables)]
+            pub fn #name(q: &[#t; N]) -> [#t; JOINT_COUNT] {
+                [#(#angles),*]
+            }
+        });
+    }
+    let _ = nj;
+    let tokens = e.out.into_iter().collect();
+    EomCode {
+        tokens,
+        mass_bias,
+        forward,
+        jacobian,
+        jacobian_nnz: d.residual_jacobian.len(),
+    }
+}
+
+/// 1/M, exactly when the masses sum in `i128`.
+fn total_mass_inverse(eq: &Equations) -> Rational {
+    eq.model
+        .segments
+        .iter()
+        .try_fold(Rational::ZERO, |a, s| a.checked_add(s.mass))
+        .and_then(|m| Rational::ONE.checked_div(m))
+        .unwrap_or(Rational::ZERO)
+}
+
+fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
+    let (eq, d) = (e.eq, e.d);
+    let n = d.n();
+    let mut dag = Dag::default();
+    let mut outputs: Vec<(Ident, usize)> = Vec::new();
+    let mut a_name: HashMap<(usize, usize), Ident> = HashMap::new();
+    for &(i, j) in upper {
+        let p = &d.mass_matrix[i][j];
+        if p.is_zero() {
+            continue;
+        }
+        let id = nodes(eq, &mut dag, std::slice::from_ref(p))[0];
+        // Equal entries (M_XX = M_YY = M) are one node with one name.
+        let name = match outputs.iter().find(|o| o.1 == id) {
+            Some(o) => o.0.clone(),
+            None => {
+                let name = format_ident!("a{}_{}", i, j);
+                outputs.push((name.clone(), id));
+                name
+            }
+        };
+        a_name.insert((i, j), name);
+    }
+    // Q − h = B·u − h.
+    let mut b_alias = Vec::new();
+    for i in 0..n {
+        let mut p = d.bias[i].scale(-Rational::ONE);
+        for (k, b) in d.input_map[i].iter().enumerate() {
+            p = p.add(&b.mul_var(d.inputs[k].var));
+        }
+        let id = nodes(eq, &mut dag, &[p])[0];
+        let name = format_ident!("b{}", i);
+        match outputs.iter().find(|o| o.1 == id) {
+            Some(o) => {
+                let other = o.0.clone();
+                b_alias.push(quote!(let #name = #other;));
+            }
+            None => outputs.push((name, id)),
+        }
+    }
+    let result = outputs.iter().map(|o| o.1).collect();
+    let f = Function {
+        dag,
+        outputs,
+        result,
+        slots: slots(d),
+    };
+    let mut stats = f.stats();
+    let ord = &d.ldl_order;
+    let pat = &d.factor_pattern;
+    // Permuted entry A[a][b] = M[ord[a]][ord[b]].
+    let entry = |a: usize, b: usize| -> Option<TokenStream> {
+        let (i, j) = (ord[a].min(ord[b]), ord[a].max(ord[b]));
+        a_name.get(&(i, j)).map(|x| quote!(#x))
+    };
+    let mut ldl = b_alias;
+    let mut ops = 0usize;
+    let mut muls = 0usize;
+    let l_name = |i: usize, k: usize| format_ident!("l{}_{}", i, k);
+    let w_name = |i: usize, k: usize| format_ident!("w{}_{}", i, k);
+    for a in 0..n {
+        // w_{i,a} = A[i][a] − Σ_k l_{i,k} w_{a,k}; l_{i,a} = w_{i,a} / d_a.
+        let (da, ra) = (format_ident!("d{}", a), format_ident!("r{}", a));
+        let mut dexpr = entry(a, a).unwrap_or(quote!(0.0));
+        for k in 0..a {
+            if pat[a][k] {
+                let (l, w) = (l_name(a, k), w_name(a, k));
+                dexpr = quote!(#dexpr - #l * #w);
+                ops += 2;
+                muls += 1;
+            }
+        }
+        ldl.push(quote!(let #da = #dexpr;));
+        ldl.push(quote!(let #ra = #da.recip();));
+        ops += 1;
+        for i in a + 1..n {
+            if !pat[i][a] {
+                continue;
+            }
+            let mut wexpr = entry(i, a);
+            for k in 0..a {
+                if pat[i][k] && pat[a][k] {
+                    let (l, w) = (l_name(i, k), w_name(a, k));
+                    wexpr = Some(match wexpr {
+                        Some(x) => quote!(#x - #l * #w),
+                        None => quote!(-(#l * #w)),
+                    });
+                    ops += 2;
+                    muls += 1;
+                }
+            }
+            let wexpr = wexpr.unwrap_or(quote!(0.0));
+            let (w, l) = (w_name(i, a), l_name(i, a));
+            ldl.push(quote!(let #w = #wexpr;));
+            ldl.push(quote!(let #l = #w * #ra;));
+            ops += 1;
+            muls += 1;
+        }
+    }
+    let ds: Vec<Ident> = (0..n).map(|a| format_ident!("d{}", a)).collect();
+    let positive = ds
+        .iter()
+        .map(|d| quote!(#d > 0.0))
+        .reduce(|a, b| quote!(#a && #b))
+        .unwrap_or(quote!(true));
+    ldl.push(quote!(if !(#positive) { return None; }));
+    // L y = P b; z = D⁻¹ y; Lᵀ x = z.
+    for a in 0..n {
+        let y = format_ident!("y{}", a);
+        let b = format_ident!("b{}", ord[a]);
+        let mut ex = quote!(#b);
+        for k in 0..a {
+            if pat[a][k] {
+                let (l, yk) = (l_name(a, k), format_ident!("y{}", k));
+                ex = quote!(#ex - #l * #yk);
+                ops += 2;
+                muls += 1;
+            }
+        }
+        ldl.push(quote!(let #y = #ex;));
+    }
+    for a in (0..n).rev() {
+        let (x, y, r) = (
+            format_ident!("x{}", a),
+            format_ident!("y{}", a),
+            format_ident!("r{}", a),
+        );
+        let mut ex = quote!(#y * #r);
+        ops += 1;
+        muls += 1;
+        for i in a + 1..n {
+            if pat[i][a] {
+                let (l, xi) = (l_name(i, a), format_ident!("x{}", i));
+                ex = quote!(#ex - #l * #xi);
+                ops += 2;
+                muls += 1;
+            }
+        }
+        ldl.push(quote!(let #x = #ex;));
+    }
+    let mut at = vec![0; n];
+    for (a, &i) in ord.iter().enumerate() {
+        at[i] = a;
+    }
+    let xs: Vec<Ident> = (0..n).map(|i| format_ident!("x{}", at[i])).collect();
+    stats.ops += ops;
+    stats.muls += muls;
+    let doc = format!(
+        " Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order \
+         and the contact loads in [`LOADS`] order (a contact without load: zeros).\n\n \
+         The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order {:?}: children before \
+         parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive \
+         (a singular configuration, or a non-finite input).\n\n \
+         Cost: {} operations ({} multiplications) and {} sine/cosine evaluations, of which the solve takes {ops}. \
+         No allocation, no panics.",
+        ord, stats.ops, stats.muls, stats.trig_calls
+    );
+    for ty in [Float::F64, Float::F32] {
+        let t = ty_tokens(ty);
+        let name = fname("forward_dynamics", ty);
+        let (stmts, _) = f.parts(ty);
+        let lines = match ty {
+            Float::F64 => doc_lines(&doc),
+            Float::F32 => doc_lines(" [`forward_dynamics`] in `f32`, for embedded targets."),
+        };
+        let ldl = &ldl;
+        let xs = &xs;
+        e.out.push(quote! {
+            #(#[doc = #lines])*
+            #[inline]
+            #[must_use]
+            #[allow(unused_variables, clippy::neg_multiply)]
+            pub fn #name(q: &[#t; N], qd: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]) -> Option<[#t; N]> {
+                #(#stmts)*
+                #(#ldl)*
+                Some([#(#xs),*])
+            }
+        });
+    }
+    stats
+}
+
+fn inverse_with_loads(e: &mut Emitter) {
+    let (eq, d) = (e.eq, e.d);
+    let n = d.n();
+    let mut dag = Dag::default();
+    // G = E − Σ (contact loads' generalized forces): what the joints and
+    // the base must supply.
+    let g: Vec<Poly> = (0..n)
+        .map(|i| {
+            let mut p = eq.lagrange[i].lhs.clone();
+            for (k, b) in d.input_map[i].iter().enumerate().skip(d.joint_count) {
+                p = p.sub(&b.mul_var(d.inputs[k].var));
+            }
+            p
+        })
+        .collect();
+    let gid = nodes(eq, &mut dag, &g);
+    let mut result = Vec::with_capacity(n);
+    for w in &d.joint_weights {
+        let mut weights = w.clone();
+        weights.sort_by_key(|w| std::cmp::Reverse(w.0));
+        let mut acc: Option<Signed> = None;
+        for &(q, s) in &weights {
+            let x = Signed(gid[q], s < 0);
+            acc = Some(match acc {
+                None => x,
+                Some(a) => dag.add(a, x),
+            });
+        }
+        let s = acc.unwrap_or(Signed(gid[0], false));
+        result.push(dag.resolve(s));
+    }
+    let outputs = Vec::new();
+    let f = Function {
+        dag,
+        outputs,
+        result,
+        slots: slots(d),
+    };
+    let _ = ident;
+    e.both(
+        "inverse_dynamics_with_loads",
+        " Inverse dynamics with known external loads (OpenSim's convention): given q, q̇, q̈ and the contact loads \
+         (in [`LOADS`] order), the generalized forces of the joint coordinates, in [`INVERSE_OUTPUTS`] order: for each \
+         segment with a joint the joint moment (N·m), for the root segment the residual moment on it (N·m), and for the \
+         base point the residual forces along x and y (N). With the true loads the residuals vanish.",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N], qdd: &[#t; N], loads: &[#t; LOAD_COUNT]),
+        |t| quote!([#t; N]),
+        flat,
+    );
+}
