@@ -30,6 +30,10 @@ pub mod paper;
 #[cfg(feature = "std")]
 pub mod cli;
 #[cfg(feature = "std")]
+pub mod finite;
+#[cfg(feature = "std")]
+pub mod out_dir;
+#[cfg(feature = "std")]
 pub mod report;
 #[cfg(feature = "std")]
 mod svg;
