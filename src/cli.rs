@@ -2,10 +2,12 @@
 //! `models`; every command takes `--json`. Bad input exits with code 2
 //! and a message naming the argument and its admissible range.
 
+use crate::finite::{first_non_finite, NonFinite};
 use crate::landing::Body;
 use crate::mat::{touchdown, Fall, Mat};
 use crate::models::{self, Model};
 use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
+use crate::out_dir::{self, OutError};
 use crate::paper;
 use crate::report::{self, body_from_model, MomentsOut, SolutionOut};
 use clap::{Parser, Subcommand};
@@ -125,23 +127,124 @@ pub enum CliError {
     Squat { value: f64, lo: f64, hi: f64 },
     #[error("{0}")]
     Mat(String),
-    #[error("--state {file}: {reason}")]
-    State { file: String, reason: String },
-    #[error("{path}: {source}")]
-    Io {
-        path: String,
+    #[error("--state {file}: {error}")]
+    State {
+        file: String,
         #[source]
-        source: std::io::Error,
+        error: StateError,
     },
+    #[error("--out {arg}: {error}")]
+    Out {
+        arg: String,
+        #[source]
+        error: OutError,
+    },
+    #[error("{inputs}: the result {result} is not a finite number; these inputs are outside what the model can compute, nothing was printed or written")]
+    NonFinite { inputs: String, result: NonFinite },
 }
 
 impl CliError {
     /// 2 for bad input, 1 for a failure to write.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Io { .. } => 1,
+            CliError::Out { error, .. } => error.exit_code(),
             _ => 2,
         }
+    }
+}
+
+/// The largest state file read (`--state`), in bytes.
+pub const STATE_CAP: u64 = 1 << 20;
+
+/// The admissible magnitude of a coordinate (rad or m), of its rate (per s)
+/// and of its acceleration (per s²) in a state file: beyond them the
+/// reaction and moments overflow or keep no significant digit.
+pub const STATE_BOUNDS: [(&str, f64, &str, &str); 3] = [
+    ("q", 1e3, "", "coordinates"),
+    ("qd", 1e3, "/s", "rates"),
+    ("qdd", 1e5, "/s²", "accelerations"),
+];
+
+/// Why a state file (`--state`) is not a state of the model.
+#[derive(Debug, thiserror::Error)]
+pub enum StateError {
+    #[error("cannot be read: {0}")]
+    Read(#[source] std::io::Error),
+    #[error("is a directory, not a state file")]
+    Directory,
+    #[error(
+        "is larger than {} bytes (1 MiB), the limit of a state file",
+        STATE_CAP
+    )]
+    TooLarge,
+    #[error("is not UTF-8 text (invalid byte at offset {0})")]
+    NotUtf8(usize),
+    #[error("not a state object: {0} (expected {{\"q\": {{…}}, \"qd\": {{…}}, \"qdd\": {{…}}}})")]
+    Json(#[source] serde_json::Error),
+    #[error("unknown key \"{0}\" (expected q, qd, qdd)")]
+    UnknownKey(String),
+    #[error("missing \"{0}\"")]
+    Missing(&'static str),
+    #[error("{key}: extra coordinate \"{name}\"; model {model} has {coordinates}")]
+    Extra {
+        key: &'static str,
+        name: String,
+        model: &'static str,
+        coordinates: String,
+    },
+    #[error("{key}: missing coordinate \"{name}\" [{unit}]")]
+    MissingCoordinate {
+        key: &'static str,
+        name: &'static str,
+        unit: &'static str,
+    },
+    #[error("{key}.{name}: {value} is not a finite number")]
+    NotANumber {
+        key: &'static str,
+        name: &'static str,
+        value: String,
+    },
+    #[error("{key}.{name} = {value:e} {unit}: outside the admissible range [-{bound:e}, {bound:e}] {unit} ({what} beyond it make the reaction and moments overflow or lose every digit)")]
+    OutOfRange {
+        key: &'static str,
+        name: &'static str,
+        value: f64,
+        bound: f64,
+        unit: String,
+        what: &'static str,
+    },
+}
+
+/// Reads a state file: at most [`STATE_CAP`] bytes of UTF-8 text, from a
+/// regular file or anything else that can be read (a pipe, `/dev/stdin`).
+pub fn read_state(path: &std::path::Path) -> Result<String, StateError> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(StateError::Read)?;
+    if meta.is_dir() {
+        return Err(StateError::Directory);
+    }
+    if meta.is_file() && meta.len() > STATE_CAP {
+        return Err(StateError::TooLarge);
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(STATE_CAP + 1).read_to_end(&mut bytes))
+        .map_err(StateError::Read)?;
+    if bytes.len() as u64 > STATE_CAP {
+        return Err(StateError::TooLarge);
+    }
+    String::from_utf8(bytes).map_err(|e| StateError::NotUtf8(e.utf8_error().valid_up_to()))
+}
+
+/// `v` if every number in it is finite; otherwise an error naming the
+/// inputs and the first non-finite result.
+fn finite<T: Serialize + ?Sized>(v: &T, inputs: impl FnOnce() -> String) -> Result<(), CliError> {
+    match first_non_finite(v) {
+        None => Ok(()),
+        Some(result) => Err(CliError::NonFinite {
+            inputs: inputs(),
+            result,
+        }),
     }
 }
 
@@ -183,15 +286,25 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             model: name,
             json,
         } => {
+            let out_err = |error: OutError| CliError::Out {
+                arg: out.display().to_string(),
+                error,
+            };
+            // Refuse a bad --out before the work, and again when writing.
+            out_dir::check(&out).map_err(|e| out_err(e.into()))?;
             let m = model(&name)?;
             let rep = report::compute(m).map_err(|reason| CliError::Model {
                 name: name.clone(),
                 reason,
             })?;
-            rep.write(&out).map_err(|source| CliError::Io {
-                path: out.display().to_string(),
-                source,
-            })?;
+            finite(&rep, || format!("touchdown paper --model {name}"))?;
+            let written = rep.write(&out).map_err(out_err)?;
+            if let Some((p, e)) = written.leftover {
+                eprintln!(
+                    "warning: the previous report, moved to {}, could not be removed: {e}",
+                    p.display()
+                );
+            }
             if json {
                 push_json(o, &rep);
             } else {
@@ -221,6 +334,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             };
             let r = touchdown(fall, mat).map_err(|e| CliError::Mat(e.to_string()))?;
             let out = MatOut::from(&r, weight_kn);
+            finite(&out, || {
+                let opt = |flag: &str, v: Option<f64>| {
+                    v.map_or(String::new(), |v| format!(" {flag} {v}"))
+                };
+                format!(
+                    "touchdown mat --height {height} --weight-kn {weight_kn}{}{}{} --gravity {gravity}",
+                    opt("--stiffness-kn-per-m", stiffness_kn_per_m),
+                    opt("--elastic-limit", elastic_limit),
+                    opt("--plastic", plastic)
+                )
+            })?;
             if json {
                 push_json(o, &out);
             } else {
@@ -284,6 +408,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 None => hi,
             };
             let out = optimize_out(&name, m, body, height, squat);
+            finite(&out, || {
+                format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
+            })?;
             if json {
                 push_json(o, &out);
             } else {
@@ -338,14 +465,12 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         } => {
             let m = model(&name)?;
             let file = state.display().to_string();
-            let text = std::fs::read_to_string(&state).map_err(|e| CliError::State {
+            let state_err = |error| CliError::State {
                 file: file.clone(),
-                reason: e.to_string(),
-            })?;
-            let (q, qd, qdd) = parse_state(m, &text).map_err(|reason| CliError::State {
-                file: file.clone(),
-                reason,
-            })?;
+                error,
+            };
+            let text = read_state(&state).map_err(state_err)?;
+            let (q, qd, qdd) = parse_state(m, &text).map_err(state_err)?;
             let mut u = vec![0.0; m.n()];
             m.inverse_dynamics(&q, &qd, &qdd, &mut u)
                 .expect("lengths checked");
@@ -363,6 +488,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     })
                     .collect(),
             };
+            finite(&out, || {
+                format!("touchdown inverse --model {name} --state {file}")
+            })?;
             if json {
                 push_json(o, &out);
             } else {
@@ -384,6 +512,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     operations: m.operations,
                 })
                 .collect();
+            finite(&list, || "touchdown models".into())?;
             if json {
                 push_json(o, &list);
             } else {
@@ -408,44 +537,83 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
 /// q, q̇, q̈ in the model's coordinate order.
 pub type StateVectors = (Vec<f64>, Vec<f64>, Vec<f64>);
 
-/// Parses a state file against the model's coordinates.
-pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, String> {
-    let v: BTreeMap<String, BTreeMap<String, serde_json::Value>> = serde_json::from_str(text).map_err(|e| format!("not a state object: {e} (expected {{\"q\": {{…}}, \"qd\": {{…}}, \"qdd\": {{…}}}})"))?;
-    for k in v.keys() {
-        if !["q", "qd", "qdd"].contains(&k.as_str()) {
-            return Err(format!("unknown key \"{k}\" (expected q, qd, qdd)"));
-        }
-    }
-    let mut out = Vec::new();
-    for key in ["q", "qd", "qdd"] {
-        let map = v.get(key).ok_or_else(|| format!("missing \"{key}\""))?;
-        for name in map.keys() {
-            if m.coordinate(name).is_none() {
-                return Err(format!(
-                    "{key}: extra coordinate \"{name}\"; model {} has {}",
-                    m.name,
-                    m.coordinates.join(", ")
-                ));
+/// A JSON object that refuses a repeated key (serde_json keeps the last).
+struct Strict<V>(BTreeMap<String, V>);
+
+impl<'de, V: serde::Deserialize<'de>> serde::Deserialize<'de> for Strict<V> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<V>(std::marker::PhantomData<V>);
+        impl<'de, V: serde::Deserialize<'de>> serde::de::Visitor<'de> for Visit<V> {
+            type Value = Strict<V>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Strict<V>, A::Error> {
+                let mut m = BTreeMap::new();
+                while let Some((k, v)) = a.next_entry::<String, V>()? {
+                    if m.contains_key(&k) {
+                        return Err(serde::de::Error::custom(format!("duplicate key \"{k}\"")));
+                    }
+                    m.insert(k, v);
+                }
+                Ok(Strict(m))
             }
         }
-        let mut x = vec![0.0; m.n()];
-        for (i, c) in m.coordinates.iter().enumerate() {
-            let val = map.get(*c).ok_or_else(|| {
-                format!(
-                    "{key}: missing coordinate \"{c}\" [{}]",
-                    m.coordinate_units[i]
-                )
-            })?;
-            x[i] = val
-                .as_f64()
-                .filter(|f| f.is_finite())
-                .ok_or_else(|| format!("{key}.{c}: {val} is not a finite number"))?;
-        }
-        out.push(x);
+        d.deserialize_map(Visit(std::marker::PhantomData))
     }
-    let qdd = out.pop().unwrap();
-    let qd = out.pop().unwrap();
-    Ok((out.pop().unwrap(), qd, qdd))
+}
+
+/// Parses a state file against the model's coordinates; every value must
+/// be a finite number within [`STATE_BOUNDS`].
+pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, StateError> {
+    let Strict(v): Strict<Strict<serde_json::Value>> =
+        serde_json::from_str(text).map_err(StateError::Json)?;
+    if let Some(k) = v.keys().find(|k| !["q", "qd", "qdd"].contains(&k.as_str())) {
+        return Err(StateError::UnknownKey(k.clone()));
+    }
+    let mut vectors: [Vec<f64>; 3] = Default::default();
+    for (x, (key, bound, per, what)) in vectors.iter_mut().zip(STATE_BOUNDS) {
+        let Strict(map) = v.get(key).ok_or(StateError::Missing(key))?;
+        if let Some(name) = map.keys().find(|n| m.coordinate(n).is_none()) {
+            return Err(StateError::Extra {
+                key,
+                name: name.clone(),
+                model: m.name,
+                coordinates: m.coordinates.join(", "),
+            });
+        }
+        x.resize(m.n(), 0.0);
+        for (i, &name) in m.coordinates.iter().enumerate() {
+            let unit = m.coordinate_units[i];
+            let val = map
+                .get(name)
+                .ok_or(StateError::MissingCoordinate { key, name, unit })?;
+            let value =
+                val.as_f64()
+                    .filter(|f| f.is_finite())
+                    .ok_or_else(|| StateError::NotANumber {
+                        key,
+                        name,
+                        value: val.to_string(),
+                    })?;
+            if value.abs() > bound {
+                return Err(StateError::OutOfRange {
+                    key,
+                    name,
+                    value,
+                    bound,
+                    unit: format!("{unit}{per}"),
+                    what,
+                });
+            }
+            x[i] = value;
+        }
+    }
+    let [q, qd, qdd] = vectors;
+    Ok((q, qd, qdd))
 }
 
 #[derive(Serialize)]

@@ -6,6 +6,7 @@ use crate::landing::{Body, Landing, PAPER_SEGMENTS};
 use crate::mat::{touchdown, Fall, Mat, MatResponse};
 use crate::models::Model;
 use crate::optimize::{lower_bound, solve, Formulation, Optimum, Problem};
+use crate::out_dir::{self, OutError, Written};
 use crate::paper::{self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_OPTIMUM, TABLE1};
 use crate::svg::{line_plot, stick_figures, Series};
 #[allow(unused_imports)]
@@ -954,39 +955,31 @@ impl PaperReport {
         o
     }
 
-    /// Writes the report folder: into a sibling temporary folder first, then
-    /// renamed into place, so that a failure leaves nothing half-written.
-    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        let parent = dir
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        std::fs::create_dir_all(parent)?;
-        let tmp = parent.join(format!(
-            ".{}.tmp-{}",
-            dir.file_name()
-                .map_or("report".into(), |n| n.to_string_lossy().into_owned()),
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&tmp);
-        std::fs::create_dir_all(&tmp)?;
-        let result = (|| {
-            std::fs::write(tmp.join("report.md"), self.markdown())?;
-            std::fs::write(
-                tmp.join("report.json"),
-                serde_json::to_string_pretty(self).map_err(std::io::Error::other)?,
-            )?;
-            for (name, svg) in &self.plots {
-                std::fs::write(tmp.join(name), svg)?;
-            }
-            if dir.exists() {
-                std::fs::remove_dir_all(dir)?;
-            }
-            std::fs::rename(&tmp, dir)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_dir_all(&tmp);
+    /// The files of the report folder: name and contents.
+    pub fn files(&self) -> Result<Vec<(String, Vec<u8>)>, serde_json::Error> {
+        let mut files = vec![
+            ("report.md".to_string(), self.markdown().into_bytes()),
+            ("report.json".to_string(), serde_json::to_vec_pretty(self)?),
+        ];
+        for (name, svg) in &self.plots {
+            files.push((name.clone(), svg.clone().into_bytes()));
         }
-        result
+        Ok(files)
+    }
+
+    /// Writes the report folder by the rules of [`crate::out_dir`]: only a
+    /// new directory or a previous report is replaced, atomically.
+    pub fn write(&self, dir: &Path) -> Result<Written, OutError> {
+        let out = out_dir::check(dir)?;
+        let files = self.files().map_err(|e| OutError::Io {
+            step: "rendering report.json for",
+            path: dir.display().to_string(),
+            source: e.into(),
+        })?;
+        let files: Vec<(&str, &[u8])> = files
+            .iter()
+            .map(|(n, b)| (n.as_str(), b.as_slice()))
+            .collect();
+        out.write(&files)
     }
 }
