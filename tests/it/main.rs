@@ -3,6 +3,7 @@
 mod cli;
 mod dynamics;
 mod fresh;
+mod hostile_cli;
 mod mats;
 mod ne;
 mod optimum;
