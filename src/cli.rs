@@ -123,7 +123,7 @@ pub enum CliError {
     UnknownModel { name: String, known: String },
     #[error("--model {name}: {reason}")]
     Model { name: String, reason: String },
-    #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (deeper than the legs allow)")]
+    #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (the upper end is the deepest squat the legs allow)")]
     Squat { value: f64, lo: f64, hi: f64 },
     #[error("{0}")]
     Mat(String),

@@ -29,7 +29,7 @@ pub const MARKER: &str = ".touchdown-report";
 
 /// The first line of [`MARKER`]; the following lines name the files written.
 pub const MARKER_FIRST_LINE: &str =
-    "touchdown report directory: written by `touchdown paper`, replaced by its next run";
+    "touchdown report directory: written by touchdown paper, replaced by its next run";
 
 /// The largest marker file read (a marker is a few hundred bytes).
 const MARKER_CAP: u64 = 64 * 1024;
@@ -55,7 +55,7 @@ pub enum Refusal {
     NotADirectory,
     #[error("is a project directory (it holds {0}); touchdown replaces only a directory holding a previous touchdown report")]
     Project(&'static str),
-    #[error("exists and is not a touchdown report (it has no {MARKER} marker); give a new directory, or move this one away yourself")]
+    #[error("exists and is not a touchdown report (it has no {MARKER} marker); give a new directory, or move this one away yourself (a report written before touchdown wrote markers is not recognised)")]
     NotAReport,
     #[error("holds a {MARKER} file whose first line is not touchdown's; it is not replaced")]
     BadMarker,
