@@ -319,6 +319,7 @@ fn out_refuses_a_report_holding_a_users_file_or_a_forged_marker() {
     out_refused(&sb.0, &[], "odd", "first line is not touchdown's", &sb.0);
 }
 
+#[cfg(unix)]
 #[test]
 fn out_refuses_symbolic_links() {
     let sb = Sandbox::new("links");
@@ -529,6 +530,15 @@ fn state_values_must_be_finite_and_within_range() {
             "unknown key \"t\"",
         ),
         ("[1, 2, 3]".into(), "not a state object"),
+        // Deep nesting stops in the parser, not in a stack overflow.
+        (
+            format!(
+                "{{\"q\": {{\"phi\": {}0{}}}}}",
+                "[".repeat(100_000),
+                "]".repeat(100_000)
+            ),
+            "recursion limit exceeded",
+        ),
         ("".into(), "not a state object"),
     ];
     for (i, (text, why)) in cases.iter().enumerate() {
