@@ -4,6 +4,7 @@ mod cli;
 mod dynamics;
 mod eom;
 mod fresh;
+mod hostile_cli;
 mod mats;
 mod ne;
 mod optimum;
