@@ -84,6 +84,33 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Forward dynamics: q̈ from a state (q, q̇) and the joint moments and
+    /// contact loads, in JSON.
+    Forward {
+        /// A generated model (see `touchdown models`).
+        #[arg(long)]
+        model: String,
+        /// JSON file {"q": {coordinate: value}, "qd": {…}, "unknowns": {name: value}} in rad, m, s, N, N·m;
+        /// "unknowns" names joint moments and contact loads (those `inverse` returns, and the load
+        /// contacts' NAME_fx, NAME_fy, NAME_m); a name left out carries no load.
+        #[arg(long)]
+        state: PathBuf,
+        /// Print JSON: {"model", "qdd": [{"name", "value", "unit"}]} in the coordinate order of `touchdown models`.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Kinetic and potential energy, momenta and the centre of mass of a state (q, q̇) in JSON.
+    Energy {
+        /// A generated model (see `touchdown models`).
+        #[arg(long)]
+        model: String,
+        /// JSON file {"q": {coordinate: value}, "qd": {…}} in rad, m, s.
+        #[arg(long)]
+        state: PathBuf,
+        /// Print JSON (keys in the README).
+        #[arg(long)]
+        json: bool,
+    },
     /// The models the build generated from model-spec/.
     Models {
         #[arg(long)]
@@ -141,6 +168,8 @@ pub enum CliError {
     },
     #[error("{inputs}: the result {result} is not a finite number; these inputs are outside what the model can compute, nothing was printed or written")]
     NonFinite { inputs: String, result: NonFinite },
+    #[error("--state {file}: the mass matrix of model {model} is not positive definite in this configuration (a singular configuration), so q̈ is not determined")]
+    Singular { file: String, model: &'static str },
 }
 
 impl CliError {
@@ -181,8 +210,14 @@ pub enum StateError {
     NotUtf8(usize),
     #[error("not a state object: {0} (expected {{\"q\": {{…}}, \"qd\": {{…}}, \"qdd\": {{…}}}})")]
     Json(#[source] serde_json::Error),
-    #[error("unknown key \"{0}\" (expected q, qd, qdd)")]
-    UnknownKey(String),
+    #[error("unknown key \"{0}\" (expected {1})")]
+    UnknownKey(String, &'static str),
+    #[error("unknowns: \"{name}\" is neither a joint moment nor a contact load of model {model}; known: {known}")]
+    UnknownInput {
+        name: String,
+        model: &'static str,
+        known: String,
+    },
     #[error("missing \"{0}\"")]
     Missing(&'static str),
     #[error("{key}: extra coordinate \"{name}\"; model {model} has {coordinates}")]
@@ -471,6 +506,12 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             };
             let text = read_state(&state).map_err(state_err)?;
             let (q, qd, qdd) = parse_state(m, &text).map_err(state_err)?;
+            if !m.has_closed_form() {
+                return Err(CliError::Model {
+                    name,
+                    reason: "the spec has no reaction contact, so its closed-form inverse dynamics is not offered (see the audit); use `touchdown forward`".into(),
+                });
+            }
             let mut u = vec![0.0; m.n()];
             m.inverse_dynamics(&q, &qd, &qdd, &mut u)
                 .expect("lengths checked");
@@ -500,6 +541,120 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             }
             Ok(())
         }
+        Cmd::Forward {
+            model: name,
+            state,
+            json,
+        } => {
+            let m = model(&name)?;
+            let file = state.display().to_string();
+            let state_err = |error| CliError::State {
+                file: file.clone(),
+                error,
+            };
+            let text = read_state(&state).map_err(state_err)?;
+            let [q, qd, tau, loads] = parse_forward_state(m, &text).map_err(state_err)?;
+            let mut qdd = vec![0.0; m.n()];
+            m.forward_dynamics(&q, &qd, &tau, &loads, &mut qdd)
+                .map_err(|_| CliError::Singular {
+                    file: file.clone(),
+                    model: m.name,
+                })?;
+            let out = ForwardOut {
+                model: m.name.into(),
+                qdd: m
+                    .coordinates
+                    .iter()
+                    .zip(m.coordinate_units)
+                    .zip(&qdd)
+                    .map(|((n, unit), v)| UnknownOut {
+                        name: (*n).into(),
+                        value: *v,
+                        unit: format!("{unit}/s^2"),
+                    })
+                    .collect(),
+            };
+            finite(&out, || {
+                format!("touchdown forward --model {name} --state {file}")
+            })?;
+            if json {
+                push_json(o, &out);
+            } else {
+                for x in &out.qdd {
+                    say!(
+                        o,
+                        "{:<12}{:>16.6} {}",
+                        format!("{}''", x.name),
+                        x.value,
+                        x.unit
+                    );
+                }
+            }
+            Ok(())
+        }
+        Cmd::Energy {
+            model: name,
+            state,
+            json,
+        } => {
+            let m = model(&name)?;
+            let file = state.display().to_string();
+            let state_err = |error| CliError::State {
+                file: file.clone(),
+                error,
+            };
+            let text = read_state(&state).map_err(state_err)?;
+            let [q, qd] = parse_energy_state(m, &text).map_err(state_err)?;
+            let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
+            let lengths = "lengths checked by parse_energy_state";
+            m.energy(&q, &qd, &mut e).expect(lengths);
+            m.momentum(&q, &qd, &mut p).expect(lengths);
+            m.centre_of_mass(&q, &mut c).expect(lengths);
+            let about_com = p[2] - (c[0] * p[1] - c[1] * p[0]);
+            let out = EnergyOut {
+                model: m.name.into(),
+                kinetic_j: e[0],
+                potential_j: e[1],
+                total_j: e[0] + e[1],
+                centre_of_mass_m: [c[0], c[1]],
+                linear_momentum_kg_m_per_s: [p[0], p[1]],
+                angular_momentum_origin_kg_m2_per_s: p[2],
+                angular_momentum_com_kg_m2_per_s: about_com,
+            };
+            finite(&out, || {
+                format!("touchdown energy --model {name} --state {file}")
+            })?;
+            if json {
+                push_json(o, &out);
+            } else {
+                say!(o, "kinetic energy T          {:>14.6} J", out.kinetic_j);
+                say!(o, "potential energy V        {:>14.6} J", out.potential_j);
+                say!(o, "T + V                     {:>14.6} J", out.total_j);
+                say!(
+                    o,
+                    "centre of mass (x, y)     {:>14.6} {:>14.6} m",
+                    c[0],
+                    c[1]
+                );
+                say!(
+                    o,
+                    "linear momentum (x, y)    {:>14.6} {:>14.6} kg·m/s",
+                    p[0],
+                    p[1]
+                );
+                say!(
+                    o,
+                    "angular momentum, origin  {:>14.6} kg·m²/s (counter-clockwise)",
+                    p[2]
+                );
+                say!(
+                    o,
+                    "angular momentum, CM      {:>14.6} kg·m²/s (counter-clockwise)",
+                    about_com
+                );
+            }
+            Ok(())
+        }
         Cmd::Models { json } => {
             let list: Vec<ModelOut> = models::MODELS
                 .iter()
@@ -508,6 +663,8 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     spec: m.spec.into(),
                     coordinates: m.coordinates.iter().map(|s| s.to_string()).collect(),
                     unknowns: m.unknowns.iter().map(|s| s.to_string()).collect(),
+                    joint_moments: m.joint_moments.iter().map(|s| s.to_string()).collect(),
+                    loads: m.loads.iter().map(|s| s.to_string()).collect(),
                     total_mass_kg: m.total_mass,
                     operations: m.operations,
                 })
@@ -569,12 +726,39 @@ impl<'de, V: serde::Deserialize<'de>> serde::Deserialize<'de> for Strict<V> {
 /// Parses a state file against the model's coordinates; every value must
 /// be a finite number within [`STATE_BOUNDS`].
 pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, StateError> {
+    let v = state_object(text, &["q", "qd", "qdd"], "q, qd, qdd")?;
+    let [q, qd, qdd] = coordinate_vectors(m, &v, 3)?
+        .try_into()
+        .map_err(|_| StateError::Missing("qdd"))?;
+    Ok((q, qd, qdd))
+}
+
+type StateObject = BTreeMap<String, Strict<serde_json::Value>>;
+
+fn state_object(
+    text: &str,
+    keys: &[&str],
+    expected: &'static str,
+) -> Result<StateObject, StateError> {
     let Strict(v): Strict<Strict<serde_json::Value>> =
         serde_json::from_str(text).map_err(StateError::Json)?;
-    if let Some(k) = v.keys().find(|k| !["q", "qd", "qdd"].contains(&k.as_str())) {
-        return Err(StateError::UnknownKey(k.clone()));
+    if let Some(k) = v.keys().find(|k| !keys.contains(&k.as_str())) {
+        return Err(StateError::UnknownKey(k.clone(), expected));
     }
-    let mut vectors: [Vec<f64>; 3] = Default::default();
+    Ok(v)
+}
+
+/// The largest joint moment or contact load (N or N·m) a state may give.
+pub const LOAD_BOUND: f64 = 1e6;
+
+/// The first `count` of q, q̇, q̈ from a state object, in the model's
+/// coordinate order.
+fn coordinate_vectors(
+    m: &Model,
+    v: &StateObject,
+    count: usize,
+) -> Result<Vec<Vec<f64>>, StateError> {
+    let mut vectors: Vec<Vec<f64>> = vec![Vec::new(); count];
     for (x, (key, bound, per, what)) in vectors.iter_mut().zip(STATE_BOUNDS) {
         let Strict(map) = v.get(key).ok_or(StateError::Missing(key))?;
         if let Some(name) = map.keys().find(|n| m.coordinate(n).is_none()) {
@@ -612,8 +796,77 @@ pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, StateError> {
             x[i] = value;
         }
     }
-    let [q, qd, qdd] = vectors;
-    Ok((q, qd, qdd))
+    Ok(vectors)
+}
+
+/// A state for `forward`: q, q̇, the joint moments τ and the contact loads.
+pub fn parse_forward_state(m: &Model, text: &str) -> Result<[Vec<f64>; 4], StateError> {
+    let v = state_object(text, &["q", "qd", "unknowns"], "q, qd, unknowns")?;
+    let [q, qd]: [Vec<f64>; 2] = coordinate_vectors(m, &v, 2)?
+        .try_into()
+        .map_err(|_| StateError::Missing("qd"))?;
+    let mut tau = vec![0.0; m.joint_moments.len()];
+    let mut loads = vec![0.0; m.loads.len()];
+    if let Some(Strict(map)) = v.get("unknowns") {
+        for (name, val) in map {
+            let slot = match (
+                m.joint_moments.iter().position(|j| j == name),
+                m.loads.iter().position(|l| l == name),
+            ) {
+                (Some(i), _) => &mut tau[i],
+                (None, Some(i)) => &mut loads[i],
+                (None, None) => {
+                    return Err(StateError::UnknownInput {
+                        name: name.clone(),
+                        model: m.name,
+                        known: m
+                            .joint_moments
+                            .iter()
+                            .chain(m.loads)
+                            .copied()
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })
+                }
+            };
+            let key = "unknowns";
+            let static_name = m
+                .joint_moments
+                .iter()
+                .chain(m.loads)
+                .find(|n| *n == name)
+                .copied()
+                .unwrap_or("");
+            let value =
+                val.as_f64()
+                    .filter(|f| f.is_finite())
+                    .ok_or_else(|| StateError::NotANumber {
+                        key,
+                        name: static_name,
+                        value: val.to_string(),
+                    })?;
+            if value.abs() > LOAD_BOUND {
+                return Err(StateError::OutOfRange {
+                    key,
+                    name: static_name,
+                    value,
+                    bound: LOAD_BOUND,
+                    unit: "N or N·m".into(),
+                    what: "loads",
+                });
+            }
+            *slot = value;
+        }
+    }
+    Ok([q, qd, tau, loads])
+}
+
+/// A state for `energy`: q and q̇.
+pub fn parse_energy_state(m: &Model, text: &str) -> Result<[Vec<f64>; 2], StateError> {
+    let v = state_object(text, &["q", "qd"], "q, qd")?;
+    coordinate_vectors(m, &v, 2)?
+        .try_into()
+        .map_err(|_| StateError::Missing("qd"))
 }
 
 #[derive(Serialize)]
@@ -630,11 +883,31 @@ struct InverseOut {
 }
 
 #[derive(Serialize)]
+struct ForwardOut {
+    model: String,
+    qdd: Vec<UnknownOut>,
+}
+
+#[derive(Serialize)]
+struct EnergyOut {
+    model: String,
+    kinetic_j: f64,
+    potential_j: f64,
+    total_j: f64,
+    centre_of_mass_m: [f64; 2],
+    linear_momentum_kg_m_per_s: [f64; 2],
+    angular_momentum_origin_kg_m2_per_s: f64,
+    angular_momentum_com_kg_m2_per_s: f64,
+}
+
+#[derive(Serialize)]
 struct ModelOut {
     name: String,
     spec: String,
     coordinates: Vec<String>,
     unknowns: Vec<String>,
+    joint_moments: Vec<String>,
+    loads: Vec<String>,
     total_mass_kg: f64,
     operations: usize,
 }

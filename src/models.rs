@@ -60,7 +60,7 @@ pub struct Model {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 7;
+const EOM_FUNCTIONS: usize = 8;
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -68,6 +68,7 @@ const INVERSE_WITH_LOADS: usize = 3;
 const RESIDUAL_JACOBIAN: usize = 4;
 const ENERGY: usize = 5;
 const MOMENTUM: usize = 6;
+const CENTRE_OF_MASS: usize = 7;
 
 /// Why an evaluation of the equations of motion failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -154,6 +155,11 @@ impl Model {
     #[inline]
     pub fn momentum(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         self.eom(MOMENTUM, &[q, qd], out)
+    }
+    /// The whole-body centre of mass (x, y) (m).
+    #[inline]
+    pub fn centre_of_mass(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(CENTRE_OF_MASS, &[q], out)
     }
     /// The unknowns (see [`Model::unknowns`]) from q, q̇, q̈ into `out`.
     #[inline]
@@ -328,6 +334,7 @@ macro_rules! registry {
                 eom_fn!($m::residual_jacobian; q, qd, qdd, tau, loads),
                 eom_fn!($m::energy; q, qd),
                 eom_fn!($m::momentum; q, qd),
+                eom_fn!($m::centre_of_mass; q),
             ],
         },)*];
     };

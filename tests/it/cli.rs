@@ -266,3 +266,128 @@ fn a_closed_pipe_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(status.success(), "{status:?}: {err}");
 }
+
+/// `forward` undoes `inverse` for every model with a closed form, through
+/// the files and JSON a user writes; `energy` reports T + V and momenta;
+/// bad names and values exit 2 naming them.
+#[test]
+fn forward_is_the_inverse_of_inverse_and_energy_reports_momenta() {
+    let dir = std::env::temp_dir().join(format!("touchdown-forward-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let models = json(&["models", "--json"]);
+    for m in models.as_array().unwrap() {
+        let name = m["name"].as_str().unwrap();
+        let coords: Vec<&str> = m["coordinates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap())
+            .collect();
+        let obj = |f: &dyn Fn(usize) -> f64| {
+            let kv: Vec<String> = coords
+                .iter()
+                .enumerate()
+                .map(|(i, c)| format!("\"{c}\": {}", f(i)))
+                .collect();
+            format!("{{{}}}", kv.join(", "))
+        };
+        let q = obj(&|i| 0.1 + 0.2 * i as f64);
+        let qd = obj(&|i| 0.5 - 0.3 * i as f64);
+        let qdd = obj(&|i| 1.0 + 0.7 * i as f64);
+        let state = dir.join(format!("{name}-inverse.json"));
+        std::fs::write(
+            &state,
+            format!("{{\"q\": {q}, \"qd\": {qd}, \"qdd\": {qdd}}}"),
+        )
+        .unwrap();
+        let inv = json(&[
+            "inverse",
+            "--model",
+            name,
+            "--state",
+            state.to_str().unwrap(),
+            "--json",
+        ]);
+        let unknowns: Vec<String> = inv["unknowns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|u| {
+                format!(
+                    "\"{}\": {:e}",
+                    u["name"].as_str().unwrap(),
+                    u["value"].as_f64().unwrap()
+                )
+            })
+            .collect();
+        let fstate = dir.join(format!("{name}-forward.json"));
+        std::fs::write(
+            &fstate,
+            format!(
+                "{{\"q\": {q}, \"qd\": {qd}, \"unknowns\": {{{}}}}}",
+                unknowns.join(", ")
+            ),
+        )
+        .unwrap();
+        let fw = json(&[
+            "forward",
+            "--model",
+            name,
+            "--state",
+            fstate.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(fw["model"], name);
+        for (i, x) in fw["qdd"].as_array().unwrap().iter().enumerate() {
+            assert_eq!(x["name"], coords[i]);
+            let want = 1.0 + 0.7 * i as f64;
+            let got = x["value"].as_f64().unwrap();
+            assert!(
+                (got - want).abs() < 1e-9 * (1.0 + want.abs()),
+                "{name} {}: {got} vs {want}",
+                coords[i]
+            );
+        }
+        let estate = dir.join(format!("{name}-energy.json"));
+        std::fs::write(&estate, format!("{{\"q\": {q}, \"qd\": {qd}}}")).unwrap();
+        let e = json(&[
+            "energy",
+            "--model",
+            name,
+            "--state",
+            estate.to_str().unwrap(),
+            "--json",
+        ]);
+        let (t, v) = (
+            e["kinetic_j"].as_f64().unwrap(),
+            e["potential_j"].as_f64().unwrap(),
+        );
+        assert!(
+            t > 0.0
+                && (e["total_j"].as_f64().unwrap() - (t + v)).abs() < 1e-9 * (t.abs() + v.abs())
+        );
+        assert_eq!(e["linear_momentum_kg_m_per_s"].as_array().unwrap().len(), 2);
+    }
+    // Bad input: an unknown load name, a non-finite load, a missing rate.
+    let bad = [
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_z\": 1}}", "\"R_z\""),
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_y\": \"NaN\"}}", "R_y"),
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_y\": 1e9}}", "R_y"),
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}}", "\"qd\""),
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qdd\": {}}", "\"qdd\""),
+    ];
+    for (i, (text, named)) in bad.iter().enumerate() {
+        let p = dir.join(format!("bad{i}.json"));
+        std::fs::write(&p, text).unwrap();
+        let (code, out, err) = run(&[
+            "forward",
+            "--model",
+            "single_rod",
+            "--state",
+            p.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(out.is_empty() && err.contains(named), "{text}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
