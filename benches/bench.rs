@@ -4,6 +4,9 @@
 //!   dynamics, sines and cosines included;
 //! - `inverse/newton_euler_nalgebra`: the generic runtime Newton–Euler of
 //!   the tests (nalgebra, no allocation per call) on the same model;
+//! - `eom/*`: the generated mass matrix and bias, forward dynamics and
+//!   residual Jacobian, and a generic runtime composite-rigid-body +
+//!   Cholesky forward dynamics with nalgebra on the same model;
 //! - `optimize/*`: one landing optimization;
 //! - `paper_process`: the whole `touchdown paper` process, report written.
 
@@ -74,6 +77,181 @@ mod inverse {
             body.inverse_into(&mut w, q, qd, qdd, &mut out);
             out
         });
+    }
+}
+
+mod eom {
+    use super::inverse::cycle;
+    use super::*;
+    use nalgebra::{SMatrix, SVector};
+
+    const N: usize = 7;
+    const S: usize = 5;
+
+    fn inputs() -> Vec<([f64; 7], [f64; 7], [f64; 4], [f64; gymnast::LOAD_COUNT])> {
+        let mut rng = ne::Rng(7);
+        states()
+            .into_iter()
+            .map(|(q, qd, _)| {
+                let tau = [0; 4].map(|_| rng.range(-200.0, 200.0));
+                let loads = [0; gymnast::LOAD_COUNT].map(|_| rng.range(-500.0, 500.0));
+                (q, qd, tau, loads)
+            })
+            .collect()
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn mass_matrix_and_bias(bencher: divan::Bencher) {
+        cycle(bencher, &inputs(), |(q, qd, _, _)| {
+            gymnast::mass_matrix_and_bias(q, qd)
+        });
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn forward_dynamics(bencher: divan::Bencher) {
+        cycle(bencher, &inputs(), |(q, qd, tau, loads)| {
+            gymnast::forward_dynamics(q, qd, tau, loads)
+        });
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn forward_dynamics_f32(bencher: divan::Bencher) {
+        let f = |a: &[f64]| -> Vec<f32> { a.iter().map(|&x| x as f32).collect() };
+        let s: Vec<([f32; 7], [f32; 7], [f32; 4], [f32; gymnast::LOAD_COUNT])> = inputs()
+            .iter()
+            .map(|(a, b, c, d)| {
+                (
+                    f(a).try_into().unwrap(),
+                    f(b).try_into().unwrap(),
+                    f(c).try_into().unwrap(),
+                    f(d).try_into().unwrap(),
+                )
+            })
+            .collect();
+        cycle(bencher, &s, |(q, qd, tau, loads)| {
+            gymnast::forward_dynamics_f32(q, qd, tau, loads)
+        });
+    }
+
+    #[divan::bench(sample_count = 1000, sample_size = 100)]
+    fn residual_jacobian(bencher: divan::Bencher) {
+        let s: Vec<_> = inputs()
+            .into_iter()
+            .zip(states())
+            .map(|((q, qd, tau, loads), (_, _, qdd))| (q, qd, qdd, tau, loads))
+            .collect();
+        cycle(bencher, &s, |(q, qd, qdd, tau, loads)| {
+            gymnast::residual_jacobian(q, qd, qdd, tau, loads)
+        });
+    }
+
+    /// A generic planar composite-rigid-body forward dynamics with
+    /// nalgebra: the centre-of-mass Jacobians from the tree, M = Σ m JᵀJ +
+    /// diag(I), h = Σ m Jᵀ(J̇q̇ + g), the joint moments mapped onto the
+    /// absolute angles, and a Cholesky solve; fixed-size, no allocation.
+    struct Crba {
+        mass: [f64; S],
+        inertia: [f64; S],
+        sigma: [f64; S],
+        kappa: [f64; S],
+        parent: [Option<usize>; S],
+        /// lever[j][k]: the distance along segment j to the path towards
+        /// the centre of mass of k (0 when j is not on k's path).
+        lever: [[f64; S]; S],
+        g: f64,
+    }
+
+    impl Crba {
+        fn new() -> Crba {
+            let src = include_str!("../model-spec/gymnast.toml");
+            let b = ne::Body::from_spec(
+                &touchdown_derive::parse("model-spec/gymnast.toml", src).unwrap(),
+            );
+            let mut lever = [[0.0; S]; S];
+            for k in 0..S {
+                lever[k][k] = b.com[k];
+                let mut c = k;
+                while let Some(p) = b.parent[c] {
+                    lever[p][k] = b.attach[c];
+                    c = p;
+                }
+            }
+            let arr = |v: &[f64]| -> [f64; S] { v.try_into().unwrap() };
+            Crba {
+                mass: arr(&b.mass),
+                inertia: arr(&b.inertia),
+                sigma: arr(&b.sigma),
+                kappa: arr(&b.sigma.iter().map(|s| -s).collect::<Vec<_>>()),
+                parent: b.parent.clone().try_into().unwrap(),
+                lever,
+                g: b.g,
+            }
+        }
+
+        fn forward(&self, q: &[f64; N], qd: &[f64; N], tau: &[f64; 4]) -> SVector<f64, N> {
+            let mut u = [[0.0; 2]; S];
+            let mut du = [[0.0; 2]; S];
+            for j in 0..S {
+                let (s, c) = q[j].sin_cos();
+                u[j] = [s, self.sigma[j] * c];
+                du[j] = [c, -self.sigma[j] * s];
+            }
+            let mut m = SMatrix::<f64, N, N>::zeros();
+            let mut h = SVector::<f64, N>::zeros();
+            for k in 0..S {
+                let mut jac = SMatrix::<f64, 2, N>::zeros();
+                let mut a = [0.0, self.g];
+                for j in 0..S {
+                    let l = self.lever[j][k];
+                    jac[(0, j)] = du[j][0] * l;
+                    jac[(1, j)] = du[j][1] * l;
+                    a[0] -= u[j][0] * l * qd[j] * qd[j];
+                    a[1] -= u[j][1] * l * qd[j] * qd[j];
+                }
+                jac[(0, S)] = 1.0;
+                jac[(1, S + 1)] = 1.0;
+                m += jac.transpose() * jac * self.mass[k];
+                m[(k, k)] += self.inertia[k];
+                h += jac.transpose() * nalgebra::Vector2::new(a[0], a[1]) * self.mass[k];
+            }
+            let mut f = -h;
+            let mut t = 0;
+            for k in 0..S {
+                if let Some(p) = self.parent[k] {
+                    f[k] += tau[t];
+                    f[p] -= self.kappa[k] * self.kappa[p] * tau[t];
+                    t += 1;
+                }
+            }
+            m.cholesky().map_or(f, |c| c.solve(&f))
+        }
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn forward_crba_cholesky_nalgebra(bencher: divan::Bencher) {
+        let crba = Crba::new();
+        cycle(bencher, &inputs(), |(q, qd, tau, _)| {
+            crba.forward(q, qd, tau)
+        });
+    }
+
+    /// The baseline is the same dynamics (checked here once, against the
+    /// generated code, so that the comparison is of equal work).
+    #[divan::bench(sample_count = 1, sample_size = 1)]
+    fn baseline_agrees() {
+        let crba = Crba::new();
+        for (q, qd, tau, _) in inputs() {
+            let a = crba.forward(&q, &qd, &tau);
+            let b = gymnast::forward_dynamics(&q, &qd, &tau, &[0.0; gymnast::LOAD_COUNT]).unwrap();
+            for i in 0..N {
+                assert!(
+                    (a[i] - b[i]).abs() <= 1e-8 * (1.0 + b[i].abs()),
+                    "{i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
+            }
+        }
     }
 }
 
