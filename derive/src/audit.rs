@@ -451,12 +451,155 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
         .unwrap();
     }
 
+    equations_of_motion(w, eq);
+
     writeln!(w, "\n## Generated code\n").unwrap();
     writeln!(w, "`inverse_dynamics` evaluates all {} unknowns with {} arithmetic operations ({} multiplications) after common-subexpression elimination, plus {} sine/cosine evaluations.\n", sy.unknowns.len(), stats.ops, stats.muls, stats.trig_calls).unwrap();
 
     writeln!(w, "## Dimension checks\n").unwrap();
-    for (what, d) in &eq.dimension_checks {
+    for (what, d) in eq
+        .dimension_checks
+        .iter()
+        .chain(&eq.dynamics.dimension_checks)
+    {
         writeln!(w, "- ✓ {what} [{d}]").unwrap();
     }
     o
+}
+
+/// The equations of motion M(q)·q̈ + h(q, q̇) = B(q)·u, the contact-point
+/// kinematics and the map to joint coordinates.
+fn equations_of_motion(w: &mut String, eq: &Equations) {
+    let d = &eq.dynamics;
+    let sy = &eq.symbols;
+    let m = &eq.model;
+    let n = d.n();
+    writeln!(w, "\n## Equations of motion\n").unwrap();
+    if let Some(note) = &eq.closed_form_note {
+        writeln!(w, "**The closed form is not offered:** {note}\n").unwrap();
+    }
+    writeln!(w, "M(q)·q̈ + h(q, q̇) = Q = B(q)·u, with M_ij = ∂E_i/∂q̈_j (symmetric, checked exactly), h = E at q̈ = 0 (the velocity and gravity parts of the split above) and u the inputs: the joint moments τ, then the contact loads of every contact (reaction contacts: the closed form's unknowns; load contacts: known or modelled loads).\n").unwrap();
+    writeln!(w, "| input | unit | what |\n|---|---|---|").unwrap();
+    for (k, i) in d.inputs.iter().enumerate() {
+        let what = match i.var.kind() {
+            Kind::Load => sy.loads[i.var.index()].meaning.clone(),
+            _ => sy.unknowns[i.var.index()].meaning.clone(),
+        };
+        let role = if k < d.joint_count { "τ" } else { "load" };
+        writeln!(
+            w,
+            "| {} ({role}) | {} | {what} |",
+            i.name,
+            i.dim.unit_name()
+        )
+        .unwrap();
+    }
+    writeln!(w).unwrap();
+    let large = m.segments.len() > 20;
+    let coord = |j: usize| latex_name(&sy.coords[j].name);
+    let unit_of = |dim: crate::units::Dim| unit_tex(&dim.unit_name());
+    let acc_dim = |j: usize| sy.coords[j].dim.div(crate::units::Dim::TIME.pow(2));
+    let nonzero: usize = (0..n)
+        .map(|i| (i..n).filter(|&j| !d.mass_matrix[i][j].is_zero()).count())
+        .sum();
+    writeln!(w, "### Mass matrix M(q)\n").unwrap();
+    writeln!(w, "{nonzero} non-zero entries on and above the diagonal of {n}×{n} (the others are zero: segments on no common path from the root do not couple).\n").unwrap();
+    if large {
+        writeln!(w, "(A model of {} segments: the entries are not written out; they are the q̈ coefficients of the Lagrange equations above.)\n", m.segments.len()).unwrap();
+    } else {
+        for i in 0..n {
+            for j in i..n {
+                let p = &d.mass_matrix[i][j];
+                if p.is_zero() {
+                    continue;
+                }
+                block(
+                    w,
+                    &format!("M_{{{},{}}}", coord(i), coord(j)),
+                    &latex(eq, p, 4),
+                    &unit_of(sy.force_dim(i).div(acc_dim(j))),
+                );
+            }
+        }
+        writeln!(w, "### Bias h(q, q̇)\n").unwrap();
+        for i in 0..n {
+            block(
+                w,
+                &format!("h_{{{}}}", coord(i)),
+                &latex(eq, &d.bias[i], 4),
+                &unit_of(sy.force_dim(i)),
+            );
+        }
+        writeln!(w, "### Input map B(q)\n").unwrap();
+        for i in 0..n {
+            for (k, b) in d.input_map[i].iter().enumerate() {
+                if b.is_zero() {
+                    continue;
+                }
+                block(
+                    w,
+                    &format!("B_{{{},{}}}", coord(i), latex_name(&d.inputs[k].name)),
+                    &latex(eq, b, 4),
+                    &unit_of(sy.force_dim(i).div(d.inputs[k].dim)),
+                );
+            }
+        }
+        writeln!(w, "### Contact points\n").unwrap();
+        writeln!(w, "Velocities and Jacobians are d/dt and ∂/∂q of these positions (generated, dimension-checked).\n").unwrap();
+        for p in &d.contacts {
+            for (k, axis) in ["x", "y"].iter().enumerate() {
+                block(
+                    w,
+                    &format!("{axis}_{{\\mathrm{{{}}}}}", p.name.replace('_', "\\_")),
+                    &latex(eq, &p.position[k], 4),
+                    "m",
+                );
+            }
+        }
+    }
+    writeln!(
+        w,
+        "### Joint coordinates (inverse dynamics with known loads)\n"
+    )
+    .unwrap();
+    writeln!(w, "With G = E − Q(loads), the generalized force of each joint coordinate ψ_k = φ_k − κ_k κ_p φ_p is its subtree sum; the root's and the base point's are the residuals:\n").unwrap();
+    writeln!(w, "| output | sum |\n|---|---|").unwrap();
+    let outputs: Vec<String> = m
+        .segments
+        .iter()
+        .map(|s| match &s.joint {
+            Some(j) => format!(
+                "{} (joint moment at the {} joint, {})",
+                j.moment,
+                j.name,
+                j.angle
+                    .clone()
+                    .unwrap_or_else(|| format!("{}_angle", j.name))
+            ),
+            None => format!("{}_moment (residual moment on {})", s.angle, s.name),
+        })
+        .chain([
+            format!(
+                "{}_force (residual force along x on {})",
+                m.base_x, m.base_name
+            ),
+            format!(
+                "{}_force (residual force along y on {})",
+                m.base_y, m.base_name
+            ),
+        ])
+        .collect();
+    for (o, wts) in outputs.iter().zip(&d.joint_weights) {
+        let sum: Vec<String> = wts
+            .iter()
+            .map(|&(q, s)| format!("{}G_{}", if s < 0 { "−" } else { "+" }, sy.coords[q].name))
+            .collect();
+        writeln!(w, "| {o} | {} |", sum.join(" ")).unwrap();
+    }
+    let order: Vec<&str> = d
+        .ldl_order
+        .iter()
+        .map(|&j| sy.coords[j].name.as_str())
+        .collect();
+    writeln!(w, "\nForward dynamics factors M = LDLᵀ in the order {} (children before parents, the base point last), unrolled over the {} structurally non-zero entries of L; the residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) has {} non-zero entries.\n", order.join(", "), d.factor_pattern.iter().enumerate().map(|(i, r)| r[..i].iter().filter(|&&x| x).count()).sum::<usize>(), d.residual_jacobian.len()).unwrap();
 }
