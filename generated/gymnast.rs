@@ -173,6 +173,12 @@ pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [4, 4, 4];
 pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = [0.0, 0.0, 0.2581];
 /// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
 pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [false, true, true];
+/// (first index, count) of each contact's loads in [`LOADS`].
+pub const CONTACT_LOAD_RANGES: [(usize, usize); CONTACT_COUNT] = [
+    (0, 3),
+    (3, 3),
+    (6, 3),
+];
 /// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
 pub const INVERSE_OUTPUTS: [&str; N] = [
     "phi1_moment",

@@ -82,6 +82,8 @@ pub const CONTACT_SEGMENTS: [usize; CONTACT_COUNT] = [0];
 pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = [0.0];
 /// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
 pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [false];
+/// (first index, count) of each contact's loads in [`LOADS`].
+pub const CONTACT_LOAD_RANGES: [(usize, usize); CONTACT_COUNT] = [(0, 3)];
 /// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
 pub const INVERSE_OUTPUTS: [&str; N] = ["phi_moment", "X_F_force", "Y_F_force"];
 /// Units of the outputs of [`inverse_dynamics_with_loads`].

@@ -36,4 +36,9 @@ pub mod out_dir;
 #[cfg(feature = "std")]
 pub mod report;
 #[cfg(feature = "std")]
+pub mod simulate;
+pub mod strength;
+#[cfg(feature = "std")]
+pub mod surface;
+#[cfg(feature = "std")]
 mod svg;

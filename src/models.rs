@@ -48,6 +48,12 @@ pub struct Model {
     pub load_units: &'static [&'static str],
     /// Contact point names.
     pub contacts: &'static [&'static str],
+    /// The segment of each contact.
+    pub contact_segments: &'static [usize],
+    /// Whether each contact is a load contact (a force element).
+    pub contact_is_load: &'static [bool],
+    /// (first index, count) of each contact's loads in [`Model::loads`].
+    pub contact_load_ranges: &'static [(usize, usize)],
     /// Outputs of [`Model::inverse_dynamics_with_loads`].
     pub inverse_outputs: &'static [&'static str],
     pub inverse_output_units: &'static [&'static str],
@@ -60,7 +66,7 @@ pub struct Model {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 8;
+const EOM_FUNCTIONS: usize = 11;
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -69,6 +75,9 @@ const RESIDUAL_JACOBIAN: usize = 4;
 const ENERGY: usize = 5;
 const MOMENTUM: usize = 6;
 const CENTRE_OF_MASS: usize = 7;
+const CONTACT_POSITIONS: usize = 8;
+const CONTACT_VELOCITIES: usize = 9;
+const JOINT_ANGLES: usize = 10;
 
 /// Why an evaluation of the equations of motion failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,6 +169,27 @@ impl Model {
     #[inline]
     pub fn centre_of_mass(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         self.eom(CENTRE_OF_MASS, &[q], out)
+    }
+    /// (x, y) of every contact point (m), flattened in [`Model::contacts`] order.
+    #[inline]
+    pub fn contact_positions(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(CONTACT_POSITIONS, &[q], out)
+    }
+    /// (ẋ, ẏ) of every contact point (m/s), flattened in [`Model::contacts`] order.
+    #[inline]
+    pub fn contact_velocities(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.eom(CONTACT_VELOCITIES, &[q, qd], out)
+    }
+    /// The relative joint angles ψ (rad) of q, in [`Model::joint_angles`]
+    /// order; linear in q, so that the same map turns q̇ into ψ̇.
+    #[inline]
+    pub fn joint_angles_of(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(JOINT_ANGLES, &[q], out)
     }
     /// The unknowns (see [`Model::unknowns`]) from q, q̇, q̈ into `out`.
     #[inline]
@@ -305,6 +335,9 @@ macro_rules! registry {
             loads: &$m::LOADS,
             load_units: &$m::LOAD_UNITS,
             contacts: &$m::CONTACTS,
+            contact_segments: &$m::CONTACT_SEGMENTS,
+            contact_is_load: &$m::CONTACT_IS_LOAD,
+            contact_load_ranges: &$m::CONTACT_LOAD_RANGES,
             inverse_outputs: &$m::INVERSE_OUTPUTS,
             inverse_output_units: &$m::INVERSE_OUTPUT_UNITS,
             residual_jacobian_rows: &$m::RESIDUAL_JACOBIAN_ROWS,
@@ -335,6 +368,9 @@ macro_rules! registry {
                 eom_fn!($m::energy; q, qd),
                 eom_fn!($m::momentum; q, qd),
                 eom_fn!($m::centre_of_mass; q),
+                eom_fn!($m::contact_positions; q),
+                eom_fn!($m::contact_velocities; q, qd),
+                eom_fn!($m::joint_angles; q),
             ],
         },)*];
     };

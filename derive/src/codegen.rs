@@ -791,6 +791,23 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         .collect();
     let contact_ats = f64_array(m.contacts.iter().map(|c| c.at.to_f64()));
     let contact_is_load: Vec<bool> = m.contacts.iter().map(|c| c.load).collect();
+    let mut next = 0;
+    let contact_load_ranges: Vec<TokenStream> = m
+        .contacts
+        .iter()
+        .map(|c| {
+            let k = [&c.force_x, &c.force_y, &c.moment]
+                .iter()
+                .filter(|x| x.is_some())
+                .count();
+            let (a, b) = (
+                Literal::usize_unsuffixed(next),
+                Literal::usize_unsuffixed(k),
+            );
+            next += k;
+            quote!((#a, #b))
+        })
+        .collect();
     let joint_segments: Vec<Literal> = m
         .segments
         .iter()
@@ -993,6 +1010,8 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         pub const CONTACT_POINTS_AT: [f64; CONTACT_COUNT] = #contact_ats;
         /// Whether each contact is a load contact (a force element) rather than a reaction of the closed form.
         pub const CONTACT_IS_LOAD: [bool; CONTACT_COUNT] = [#(#contact_is_load),*];
+        /// (first index, count) of each contact's loads in [`LOADS`].
+        pub const CONTACT_LOAD_RANGES: [(usize, usize); CONTACT_COUNT] = [#(#contact_load_ranges),*];
         /// The outputs of [`inverse_dynamics_with_loads`], one per coordinate.
         pub const INVERSE_OUTPUTS: [&str; N] = [#(#inverse_outputs),*];
         /// Units of the outputs of [`inverse_dynamics_with_loads`].

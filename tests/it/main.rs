@@ -5,6 +5,7 @@ mod dynamics;
 mod eom;
 mod fresh;
 mod hostile_cli;
+mod landing_sim;
 mod mats;
 mod ne;
 mod optimum;
