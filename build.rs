@@ -47,4 +47,20 @@ fn main() {
     }
     list.push_str(" }\n");
     std::fs::write(out.join("models.rs"), list).expect("write models.rs");
+    // The strength files, by model name, for the predictive landing.
+    println!("cargo:rerun-if-changed=strength-spec");
+    let mut strength = String::from("&[\n");
+    for g in &gens {
+        let path = root.join("strength-spec").join(format!("{}.toml", g.name));
+        if path.is_file() {
+            strength.push_str(&format!(
+                "    ({:?}, \"strength-spec/{}.toml\", include_str!({:?})),\n",
+                g.name,
+                g.name,
+                path.display().to_string()
+            ));
+        }
+    }
+    strength.push(']');
+    std::fs::write(out.join("strength_specs.rs"), strength).expect("write strength_specs.rs");
 }

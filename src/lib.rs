@@ -34,6 +34,8 @@ pub mod finite;
 #[cfg(feature = "std")]
 pub mod out_dir;
 #[cfg(feature = "std")]
+pub mod predict;
+#[cfg(feature = "std")]
 pub mod report;
 #[cfg(feature = "std")]
 pub mod simulate;

@@ -39,6 +39,8 @@ pub struct Model {
     pub gravity: f64,
     pub mass_coefficients: &'static [f64],
     pub operations: usize,
+    /// The segment of each joint (its child), in joint order.
+    pub joint_segments: &'static [usize],
     /// Joint moments τ, in the order [`Model::forward_dynamics`] takes them.
     pub joint_moments: &'static [&'static str],
     /// Relative joint angles (the spec's `joint.angle` names).
@@ -330,6 +332,7 @@ macro_rules! registry {
             gravity: $m::GRAVITY,
             mass_coefficients: &$m::MASS_COEFFICIENTS,
             operations: $m::OPERATIONS,
+            joint_segments: &$m::JOINT_SEGMENTS,
             joint_moments: &$m::JOINT_MOMENTS,
             joint_angles: &$m::JOINT_ANGLES,
             loads: &$m::LOADS,
@@ -377,6 +380,11 @@ macro_rules! registry {
 }
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+/// The strength files `strength-spec/MODEL.toml` found at build time:
+/// (model name, file, text).
+pub static STRENGTH_SPECS: &[(&str, &str, &str)] =
+    include!(concat!(env!("OUT_DIR"), "/strength_specs.rs"));
 
 /// The model with this name, if the build generated one.
 pub fn find(name: &str) -> Option<&'static Model> {

@@ -16,25 +16,46 @@ use ode_solvers::{DVector, Dopri5, OutputType, System};
 use std::cell::Cell;
 
 /// An activation plan: the touchdown posture and, for every joint, a net
-/// activation a(t) ∈ [−1, 1] (extensors > 0, flexors < 0), linear between
-/// the nodes and held after the last.
+/// activation a ∈ [−1, 1] (extensors > 0, flexors < 0): a feed-forward part
+/// plus a stiffness-and-damping part towards a target flexion angle,
+///
+/// a = clamp(a_ff(t) + k_p·(θ − θ*(t)) + k_d·θ̇, −1, 1),
+///
+/// the time functions linear between the nodes and held after the last
+/// (the muscles' own stiffness and short-latency reflexes, in the simplest
+/// form). The moment is then a·τ_max: within strength by construction.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Plan {
-    /// Segment angles φ at touchdown (rad), in segment order; a segment
-    /// with two or more contact points is set level instead (its entry is
-    /// ignored).
+    /// Segment angles φ at touchdown (rad), in segment order (a foot at
+    /// φ = 90° lands flat, heel and toe at once; below, toe first).
     pub posture: Vec<f64>,
     /// Node times (s after touchdown), increasing, from 0.
     pub nodes: Vec<f64>,
-    /// activation[joint][node], joints in the model's joint order.
+    /// Feed-forward activation[joint][node], joints in the model's joint order.
     pub activation: Vec<Vec<f64>>,
+    /// Target flexion angle θ*[joint][node] (rad); empty: no feedback.
+    #[serde(default)]
+    pub target: Vec<Vec<f64>>,
+    /// (k_p (1/rad), k_d (s/rad)) per joint; empty: no feedback.
+    #[serde(default)]
+    pub gains: Vec<[f64; 2]>,
 }
 
 impl Plan {
-    /// The activation of joint `j` at time `t`.
+    /// The activation of joint `j` at time `t`, flexion angle `theta` and
+    /// its rate `omega`.
     #[inline]
-    pub fn activation(&self, j: usize, t: f64) -> f64 {
-        let a = &self.activation[j];
+    pub fn activation(&self, j: usize, t: f64, theta: f64, omega: f64) -> f64 {
+        let mut a = self.at(&self.activation[j], t);
+        if let (Some(target), Some(&[kp, kd])) = (self.target.get(j), self.gains.get(j)) {
+            a += kp * (theta - self.at(target, t)) + kd * omega;
+        }
+        a.clamp(-1.0, 1.0)
+    }
+
+    /// A node function at `t`.
+    #[inline]
+    fn at(&self, a: &[f64], t: f64) -> f64 {
         let n = &self.nodes;
         if t <= n[0] {
             return a[0];
@@ -106,6 +127,8 @@ pub struct Simulation {
     pub final_balance_m: f64,
     /// Whether the integration ran to the end.
     pub completed: bool,
+    /// The time simulated (s): the duration, or when it stopped (collapse).
+    pub simulated_s: f64,
     pub steps: usize,
 }
 
@@ -170,49 +193,68 @@ struct Body<'a> {
     mass: f64,
 }
 
-/// Everything computed from one state.
-struct Eval {
+/// Buffers of one evaluation, allocated once per simulation.
+#[derive(Default)]
+struct Scratch {
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+    psi: Vec<f64>,
+    psid: Vec<f64>,
+    loads: Vec<f64>,
+    tau: Vec<f64>,
     qdd: Vec<f64>,
     set_rate: Vec<f64>,
-    sample: Sample,
+    fy: Vec<f64>,
+    fx: Vec<f64>,
+    act: Vec<f64>,
+    compression: f64,
+    cop: Option<f64>,
     bottomed_beyond: f64,
 }
 
+impl Scratch {
+    fn new(m: &Model, contacts: usize) -> Scratch {
+        let nc = 2 * m.contacts.len();
+        let nj = m.joint_moments.len();
+        Scratch {
+            pos: vec![0.0; nc],
+            vel: vec![0.0; nc],
+            psi: vec![0.0; nj],
+            psid: vec![0.0; nj],
+            loads: vec![0.0; m.loads.len()],
+            tau: vec![0.0; nj],
+            qdd: vec![0.0; m.n()],
+            set_rate: vec![0.0; contacts],
+            fy: vec![0.0; contacts],
+            fx: vec![0.0; contacts],
+            act: vec![0.0; nj],
+            ..Scratch::default()
+        }
+    }
+}
+
 impl Body<'_> {
-    fn eval(&self, t: f64, y: &[f64]) -> Option<Eval> {
+    /// Evaluates the state `y` at `t` into `s` (q̈, the set rates, the
+    /// forces); `None` when the dynamics cannot be evaluated.
+    fn eval(&self, t: f64, y: &[f64], s: &mut Scratch) -> Option<()> {
         let m = self.l.model;
         let n = m.n();
         let (q, rest) = y.split_at(n);
         let (qd, set) = rest.split_at(n);
-        let nc = m.contacts.len();
-        let (mut pos, mut vel) = (vec![0.0; 2 * nc], vec![0.0; 2 * nc]);
-        m.contact_positions(q, &mut pos).ok()?;
-        m.contact_velocities(q, qd, &mut vel).ok()?;
-        let nj = m.joint_moments.len();
-        let (mut psi, mut psid) = (vec![0.0; nj], vec![0.0; nj]);
-        m.joint_angles_of(q, &mut psi).ok()?;
-        m.joint_angles_of(qd, &mut psid).ok()?;
-        let mut loads = vec![0.0; m.loads.len()];
-        let mut sample = Sample {
-            t_s: t,
-            q: q.to_vec(),
-            grf_y_n: Vec::with_capacity(self.contacts.len()),
-            grf_x_n: Vec::with_capacity(self.contacts.len()),
-            cop_m: None,
-            compression_m: 0.0,
-            moments_nm: vec![0.0; nj],
-            utilization: vec![0.0; nj],
-            flexion_rad: vec![0.0; nj],
-        };
-        let mut set_rate = vec![0.0; self.contacts.len()];
+        m.contact_positions(q, &mut s.pos).ok()?;
+        m.contact_velocities(q, qd, &mut s.vel).ok()?;
+        m.joint_angles_of(q, &mut s.psi).ok()?;
+        m.joint_angles_of(qd, &mut s.psid).ok()?;
+        s.loads.fill(0.0);
         let (mut fsum, mut fx_sum) = (0.0, 0.0);
-        let mut bottomed_beyond: f64 = 0.0;
+        s.bottomed_beyond = f64::NEG_INFINITY;
+        s.compression = 0.0;
         let surf = self.l.surface;
         for (k, &(c, off)) in self.contacts.iter().enumerate() {
-            let depth = -pos[2 * c + 1];
+            let depth = -s.pos[2 * c + 1];
             let mut col = Column {
                 depth,
-                depth_rate: -vel[2 * c + 1],
+                depth_rate: -s.vel[2 * c + 1],
                 set: set[k],
                 resistance: self.resistance.get(),
             };
@@ -228,8 +270,8 @@ impl Body<'_> {
                 let (e0, v0) = self.before.get();
                 let e1 = depth - col.set;
                 let v = if e0.is_finite() && e1 > e0 {
-                    let s = ((limit - e0) / (e1 - e0)).clamp(0.0, 1.0);
-                    v0 + s * (v - v0)
+                    let w = ((limit - e0) / (e1 - e0)).clamp(0.0, 1.0);
+                    v0 + w * (v - v0)
                 } else {
                     v
                 };
@@ -239,43 +281,57 @@ impl Body<'_> {
                 f = surf.column(self.share, col);
             }
             if let Some(l) = surf.thickness() {
-                bottomed_beyond = bottomed_beyond.max(depth - col.set - l);
+                s.bottomed_beyond = s.bottomed_beyond.max(depth - col.set - l);
             }
             let fx = if f.normal > 0.0 {
-                surf.friction(self.share, f.normal, vel[2 * c])
+                surf.friction(self.share, f.normal, s.vel[2 * c])
             } else {
                 0.0
             };
-            loads[off] = fx;
-            loads[off + 1] = f.normal;
-            set_rate[k] = f.set_rate;
-            sample.grf_y_n.push(f.normal);
-            sample.grf_x_n.push(fx);
-            sample.compression_m = sample.compression_m.max(depth.max(0.0));
+            s.loads[off] = fx;
+            s.loads[off + 1] = f.normal;
+            s.set_rate[k] = f.set_rate;
+            s.fy[k] = f.normal;
+            s.fx[k] = fx;
+            s.compression = s.compression.max(depth);
             fsum += f.normal;
-            fx_sum += f.normal * pos[2 * c];
+            fx_sum += f.normal * s.pos[2 * c];
         }
-        if fsum > 0.0 {
-            sample.cop_m = Some(fx_sum / fsum);
+        s.cop = (fsum > 0.0).then(|| fx_sum / fsum);
+        for j in 0..s.tau.len() {
+            let g = &self.l.strength[j];
+            let (theta, omega) = g.flexion(s.psi[j], s.psid[j]);
+            let a = self.l.plan.activation(j, t, theta, omega);
+            s.act[j] = a;
+            s.tau[j] = self.l.strength_scale * g.moment(a, s.psi[j], s.psid[j])
+                + g.passive(s.psi[j], s.psid[j]);
         }
-        let mut tau = vec![0.0; nj];
-        for j in 0..nj {
-            let s = &self.l.strength[j];
-            let a = self.l.plan.activation(j, t);
-            tau[j] = self.l.strength_scale * s.moment(a, psi[j], psid[j]);
-            sample.moments_nm[j] = tau[j];
-            sample.utilization[j] = a.abs().min(1.0);
-            sample.flexion_rad[j] = s.flexion(psi[j], psid[j]).0;
-        }
-        let mut qdd = vec![0.0; n];
-        m.forward_dynamics(q, qd, &tau, &loads, &mut qdd).ok()?;
-        Some(Eval {
-            qdd,
-            set_rate,
-            sample,
-            bottomed_beyond,
-        })
+        m.forward_dynamics(q, qd, &s.tau, &s.loads, &mut s.qdd)
+            .ok()?;
+        Some(())
     }
+
+    /// The sample of an evaluated state.
+    fn sample(&self, t: f64, q: &[f64], s: &Scratch) -> Sample {
+        Sample {
+            t_s: t,
+            q: q.to_vec(),
+            grf_y_n: s.fy.clone(),
+            grf_x_n: s.fx.clone(),
+            cop_m: s.cop,
+            compression_m: s.compression.max(0.0),
+            moments_nm: s.tau.clone(),
+            utilization: s.act.iter().map(|a| a.abs().min(1.0)).collect(),
+            flexion_rad: (0..s.tau.len())
+                .map(|j| self.l.strength[j].flexion(s.psi[j], s.psid[j]).0)
+                .collect(),
+        }
+    }
+}
+
+struct Recorded {
+    sample: Sample,
+    bottomed_beyond: f64,
 }
 
 /// What the integration records, kept outside the solver.
@@ -289,18 +345,20 @@ struct Record {
 struct Ode<'a, 'r> {
     body: &'a Body<'a>,
     rec: &'r mut Record,
+    scratch: std::cell::RefCell<Scratch>,
 }
 
 impl System<f64, DVector<f64>> for Ode<'_, '_> {
     fn system(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
         let n = self.body.l.model.n();
-        match self.body.eval(t, y.as_slice()) {
-            Some(e) => {
+        let mut s = self.scratch.borrow_mut();
+        match self.body.eval(t, y.as_slice(), &mut s) {
+            Some(()) => {
                 for i in 0..n {
                     dy[i] = y[n + i];
-                    dy[n + i] = e.qdd[i];
+                    dy[n + i] = s.qdd[i];
                 }
-                for (k, r) in e.set_rate.iter().enumerate() {
+                for (k, r) in s.set_rate.iter().enumerate() {
                     dy[2 * n + k] = *r;
                 }
             }
@@ -311,10 +369,17 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
         }
     }
     fn solout(&mut self, t: f64, y: &DVector<f64>, _dy: &DVector<f64>) -> bool {
-        let Some(e) = self.body.eval(t, y.as_slice()) else {
+        let mut scratch = self.scratch.borrow_mut();
+        if self.body.eval(t, y.as_slice(), &mut scratch).is_none() {
             self.rec.failed.set(true);
             return true;
+        }
+        let n = self.body.l.model.n();
+        let e = Recorded {
+            sample: self.body.sample(t, &y.as_slice()[..n], &scratch),
+            bottomed_beyond: scratch.bottomed_beyond,
         };
+        drop(scratch);
         if !self.body.resistance.get().is_finite() {
             let m = self.body.l.model;
             let n = m.n();
@@ -364,22 +429,6 @@ impl Landing<'_> {
         let contacts = surface_contacts(m)?;
         let mut q = vec![0.0; n];
         q[..ns].copy_from_slice(&self.plan.posture);
-        for s in 0..ns {
-            if contacts
-                .iter()
-                .filter(|c| m.contact_segments[c.0] == s)
-                .count()
-                >= 2
-            {
-                // Level: cos φ = 0, the root of the segment's range.
-                let half = core::f64::consts::FRAC_PI_2;
-                q[s] = if m.angle_max[s] >= half && m.angle_min[s] <= half {
-                    half
-                } else {
-                    -half
-                };
-            }
-        }
         let mut pos = vec![0.0; 2 * m.contacts.len()];
         let _ = m.contact_positions(&q, &mut pos);
         let low = contacts
@@ -426,7 +475,35 @@ impl Landing<'_> {
                 });
             }
         }
+        for (what, rows) in [("target", p.target.len()), ("gains", p.gains.len())] {
+            if rows != 0 && rows != nj {
+                return Err(SimulateError::PlanShape {
+                    model,
+                    what,
+                    got: rows,
+                    want: nj,
+                });
+            }
+        }
+        if p.target.iter().any(|r| r.len() != p.nodes.len()) {
+            return Err(SimulateError::PlanShape {
+                model,
+                what: "target row",
+                got: p
+                    .target
+                    .iter()
+                    .map(|r| r.len())
+                    .find(|&l| l != p.nodes.len())
+                    .unwrap_or(0),
+                want: p.nodes.len(),
+            });
+        }
         let ok = p.posture.iter().chain(&p.nodes).all(|x| x.is_finite())
+            && p.target
+                .iter()
+                .flatten()
+                .chain(p.gains.iter().flatten())
+                .all(|x| x.is_finite())
             && p.activation
                 .iter()
                 .flatten()
@@ -462,12 +539,14 @@ impl Landing<'_> {
             range_violation: 0.0,
             bottoming: 0.0,
         };
-        if let Some(e) = body.eval(0.0, &y0) {
-            rec.samples.push(e.sample);
+        let mut scratch = Scratch::new(m, body.contacts.len());
+        if body.eval(0.0, &y0, &mut scratch).is_some() {
+            rec.samples.push(body.sample(0.0, &y0[..m.n()], &scratch));
         }
         let ode = Ode {
             body: &body,
             rec: &mut rec,
+            scratch: std::cell::RefCell::new(scratch),
         };
         let h_max = 2e-3;
         let mut solver = Dopri5::from_param(
@@ -476,8 +555,8 @@ impl Landing<'_> {
             self.duration,
             0.0,
             DVector::from_vec(y0),
-            1e-7,
-            1e-9,
+            1e-6,
+            1e-8,
             0.9,
             0.04,
             0.2,
@@ -519,6 +598,7 @@ impl Landing<'_> {
             final_kinetic_j: kinetic,
             final_balance_m: balance,
             completed,
+            simulated_s: last_t,
             steps,
             samples: ode.samples,
         })

@@ -19,6 +19,11 @@
 //! the moment |a|·τ_max, so that a moment within strength is one with
 //! |a| ≤ 1; the utilisation is |a|.
 
+/// Stiffness of the passive stop beyond a joint's range (N·m/rad).
+pub const PASSIVE_STIFFNESS: f64 = 300.0;
+/// Damping of the passive stop, per 0.1 rad beyond the range (N·m·s/rad).
+pub const PASSIVE_DAMPING: f64 = 20.0;
+
 /// One muscle group's torque generator (both sides of a lumped joint
 /// included).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,6 +107,23 @@ impl JointStrength {
         };
         self.sign * m_theta
     }
+    /// The passive moment of the joint's range of motion (N·m, the spec's
+    /// convention): zero inside the range, a stiff spring-damper beyond it
+    /// (ligaments and bony stops), [`PASSIVE_STIFFNESS`] and
+    /// [`PASSIVE_DAMPING`].
+    #[inline]
+    pub fn passive(&self, psi: f64, psi_rate: f64) -> f64 {
+        let (theta, omega) = self.flexion(psi, psi_rate);
+        let over = if theta > self.range.1 {
+            theta - self.range.1
+        } else if theta < self.range.0 {
+            theta - self.range.0
+        } else {
+            return 0.0;
+        };
+        self.sign * (-PASSIVE_STIFFNESS * over - PASSIVE_DAMPING * omega * over.abs() / 0.1)
+    }
+
     /// The strongest moment available (N·m, ≥ 0) against a moment `tau` at
     /// (ψ, ψ̇): the extensors' or the flexors', by the sign of `tau`.
     #[inline]
@@ -148,5 +170,258 @@ mod tests {
             (right - left).abs() < 1e-3 * right.abs(),
             "{right} vs {left}"
         );
+    }
+}
+
+/// Strength files (`strength-spec/MODEL.toml`): parsing with file:line:col
+/// errors.
+#[cfg(feature = "std")]
+pub mod spec {
+    use super::{Generator, JointStrength};
+    use serde::Deserialize;
+    use toml::Spanned;
+
+    /// A strength file that cannot be used, or a joint without data.
+    #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+    pub enum StrengthError {
+        #[error("{file}:{line}:{col}: {message}")]
+        Spec {
+            file: String,
+            line: usize,
+            col: usize,
+            message: String,
+        },
+        #[error("model {model} has no strength data (strength-spec/{model}.toml); the predictive landing needs a torque generator for every joint")]
+        NoFile { model: String },
+        #[error("strength-spec/{model}.toml: no strength data for the joint(s) {joints} of model {model}")]
+        Missing { model: String, joints: String },
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RawFile {
+        joint: Vec<Spanned<RawJoint>>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RawJoint {
+        name: String,
+        sides: Spanned<f64>,
+        flexion: RawFlexion,
+        range: RawRange,
+        touchdown: RawRange,
+        extensors: RawGenerator,
+        flexors: RawGenerator,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RawFlexion {
+        sign: Spanned<f64>,
+        offset: Spanned<String>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RawRange {
+        min: Spanned<String>,
+        max: Spanned<String>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct RawGenerator {
+        peak: Spanned<String>,
+        max_velocity: Spanned<String>,
+        angle_at_peak: Spanned<String>,
+        width: Spanned<String>,
+        eccentric: Spanned<String>,
+        half_velocity: Spanned<String>,
+    }
+
+    /// One joint's data: the generators, the range, and the touchdown range.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct Joint {
+        pub name: String,
+        pub strength: JointStrength,
+        /// The range of the flexion angle at touchdown (rad).
+        pub touchdown: (f64, f64),
+    }
+
+    struct Cx<'a> {
+        file: &'a str,
+        src: &'a str,
+    }
+
+    impl Cx<'_> {
+        fn err(&self, at: std::ops::Range<usize>, message: String) -> StrengthError {
+            let before = &self.src[..at.start.min(self.src.len())];
+            StrengthError::Spec {
+                file: self.file.into(),
+                line: before.matches('\n').count() + 1,
+                col: before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1,
+                message,
+            }
+        }
+        /// A "number unit" value in SI, with one of the units allowed.
+        fn value(
+            &self,
+            v: &Spanned<String>,
+            units: &[(&str, f64)],
+            what: &str,
+        ) -> Result<f64, StrengthError> {
+            let text = v.get_ref().trim();
+            let (num, unit) = text.split_once(' ').unwrap_or((text, ""));
+            let names: Vec<&str> = units
+                .iter()
+                .map(|u| if u.0.is_empty() { "no unit" } else { u.0 })
+                .collect();
+            let factor = units
+                .iter()
+                .find(|u| u.0 == unit.trim())
+                .map(|u| u.1)
+                .ok_or_else(|| {
+                    self.err(
+                        v.span(),
+                        format!("{what}: \"{text}\" must be given in {}", names.join(" or ")),
+                    )
+                })?;
+            let x: f64 = num
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| {
+                    self.err(
+                        v.span(),
+                        format!("{what}: \"{num}\" is not a finite number"),
+                    )
+                })?;
+            Ok(x * factor)
+        }
+    }
+
+    const ANGLE: &[(&str, f64)] = &[("rad", 1.0), ("deg", core::f64::consts::PI / 180.0)];
+
+    /// Parses a strength file.
+    pub fn parse(file: &str, src: &str) -> Result<Vec<Joint>, StrengthError> {
+        let cx = Cx { file, src };
+        let raw: RawFile = toml::from_str(src).map_err(|e| {
+            cx.err(
+                e.span().unwrap_or(0..0),
+                e.message().trim_end_matches('.').to_string(),
+            )
+        })?;
+        let mut out: Vec<Joint> = Vec::new();
+        for j in &raw.joint {
+            let r = j.get_ref();
+            let what = |f: &str| format!("joint \"{}\": {f}", r.name);
+            if out.iter().any(|o| o.name == r.name) {
+                return Err(cx.err(j.span(), what("duplicate joint")));
+            }
+            let sides = *r.sides.get_ref();
+            if !(sides == 1.0 || sides == 2.0) {
+                return Err(cx.err(r.sides.span(), what("sides must be 1 or 2")));
+            }
+            let sign = *r.flexion.sign.get_ref();
+            if sign != 1.0 && sign != -1.0 {
+                return Err(cx.err(r.flexion.sign.span(), what("flexion sign must be 1 or -1")));
+            }
+            let offset = cx.value(&r.flexion.offset, ANGLE, &what("flexion offset"))?;
+            let range_of = |g: &RawRange, name: &str| -> Result<(f64, f64), StrengthError> {
+                let lo = cx.value(&g.min, ANGLE, &what(&format!("{name} min")))?;
+                let hi = cx.value(&g.max, ANGLE, &what(&format!("{name} max")))?;
+                if lo >= hi {
+                    return Err(cx.err(
+                        g.min.span(),
+                        what(&format!("{name}: min must be below max")),
+                    ));
+                }
+                Ok((lo, hi))
+            };
+            let range = range_of(&r.range, "range")?;
+            let touchdown = range_of(&r.touchdown, "touchdown")?;
+            if touchdown.0 < range.0 || touchdown.1 > range.1 {
+                return Err(cx.err(
+                    r.touchdown.min.span(),
+                    what("touchdown must lie within the range"),
+                ));
+            }
+            let generator = |g: &RawGenerator, name: &str| -> Result<Generator, StrengthError> {
+                let w = |f: &str| what(&format!("{name} {f}"));
+                let peak = cx.value(&g.peak, &[("N*m", 1.0), ("N·m", 1.0)], &w("peak"))?;
+                let max_velocity =
+                    cx.value(&g.max_velocity, &[("rad/s", 1.0)], &w("max_velocity"))?;
+                let angle_at_peak = cx.value(&g.angle_at_peak, ANGLE, &w("angle_at_peak"))?;
+                let width = cx.value(&g.width, ANGLE, &w("width"))?;
+                let eccentric = cx.value(&g.eccentric, &[("", 1.0)], &w("eccentric"))?;
+                let half_velocity =
+                    cx.value(&g.half_velocity, &[("", 1.0)], &w("half_velocity"))?;
+                for (v, sp, rule, ok) in [
+                    (peak, &g.peak, "> 0", peak > 0.0),
+                    (max_velocity, &g.max_velocity, "> 0", max_velocity > 0.0),
+                    (width, &g.width, "> 0", width > 0.0),
+                    (eccentric, &g.eccentric, "≥ 1", eccentric >= 1.0),
+                    (
+                        half_velocity,
+                        &g.half_velocity,
+                        "in (0, 0.5)",
+                        half_velocity > 0.0 && half_velocity < 0.5,
+                    ),
+                ] {
+                    if !ok {
+                        return Err(cx.err(sp.span(), w(&format!("{v} must be {rule}"))));
+                    }
+                }
+                Ok(Generator {
+                    peak: peak * sides,
+                    max_velocity,
+                    angle_at_peak,
+                    width,
+                    eccentric,
+                    half_velocity,
+                })
+            };
+            out.push(Joint {
+                name: r.name.clone(),
+                strength: JointStrength {
+                    extensors: generator(&r.extensors, "extensors")?,
+                    flexors: generator(&r.flexors, "flexors")?,
+                    sign,
+                    offset,
+                    range,
+                },
+                touchdown,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The strength of every joint of `model`, in its joint order, from the
+    /// compiled-in strength files.
+    pub fn for_model(m: &crate::models::Model) -> Result<Vec<Joint>, StrengthError> {
+        let Some(&(_, file, src)) = crate::models::STRENGTH_SPECS.iter().find(|s| s.0 == m.name)
+        else {
+            return Err(StrengthError::NoFile {
+                model: m.name.into(),
+            });
+        };
+        let all = parse(file, src)?;
+        let mut out = Vec::new();
+        let mut missing = Vec::new();
+        for &seg in m.joint_segments {
+            let joint = m.joints[seg];
+            match all.iter().find(|j| j.name == joint) {
+                Some(j) => out.push(j.clone()),
+                None => missing.push(joint),
+            }
+        }
+        if !missing.is_empty() {
+            return Err(StrengthError::Missing {
+                model: m.name.into(),
+                joints: missing.join(", "),
+            });
+        }
+        Ok(out)
     }
 }

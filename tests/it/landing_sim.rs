@@ -13,6 +13,8 @@ fn rod_on(surface: &Surface, height: f64) -> touchdown::simulate::Simulation {
         posture: vec![0.0],
         nodes: vec![0.0],
         activation: vec![],
+        target: vec![],
+        gains: vec![],
     };
     Landing {
         model: m,

@@ -1,0 +1,276 @@
+//! The optimal landing: the activation [`Plan`] that minimises the peak
+//! vertical ground reaction of a simulated landing ([`crate::simulate`])
+//! on a surface, within human strength.
+//!
+//! Shooting over a low-dimensional plan: the touchdown posture (the
+//! segment angles within the spec's limits) and, per joint, a net
+//! activation at a few nodes, searched by CMA-ES (the `cmaes` crate) from
+//! several seeds. Strength holds by construction: a joint moment is an
+//! activation |a| ≤ 1 of its torque generator. The other requirements are
+//! penalties, and a plan is *feasible* when all of them vanish:
+//! the joints stay within their anatomical ranges; the body ends at rest
+//! (kinetic energy below 1 % of the fall's energy, at least 1 J) with its
+//! centre of mass over the support; the surface does not bottom out beyond
+//! its thickness; the simulation runs to the end (no collapse). The
+//! centre of pressure lies between the contact points by construction
+//! (compression-only columns).
+
+use crate::models::Model;
+use crate::simulate::{Landing, Plan, SimulateError, Simulation};
+use crate::strength::JointStrength;
+use crate::surface::Surface;
+use cmaes::{CMAESOptions, DVector};
+
+/// Node times of the activation plans (s after touchdown).
+pub const NODES: [f64; 5] = [0.0, 0.05, 0.12, 0.25, 0.5];
+/// Simulated time after touchdown (s).
+pub const DURATION: f64 = 1.0;
+
+/// A predictive landing problem.
+#[derive(Clone)]
+pub struct Problem<'a> {
+    pub model: &'static Model,
+    pub surface: &'a Surface,
+    pub strength: &'a [JointStrength],
+    pub height: f64,
+    /// The CMA-ES budget per start (function evaluations).
+    pub evaluations: usize,
+    /// Independent starts (seeds).
+    pub starts: usize,
+}
+
+/// The outcome of one plan.
+#[derive(Clone, Debug)]
+pub struct Scored {
+    pub plan: Plan,
+    pub simulation: Simulation,
+    /// Peak vertical force over body weight.
+    pub peak_bw: f64,
+    /// The sum of the normalised violations (0 when feasible).
+    pub violation: f64,
+    pub feasible: bool,
+}
+
+/// The optimal landing found.
+#[derive(Clone, Debug)]
+pub struct Prediction {
+    pub best: Scored,
+    /// The best peak (BW) of each start that found a feasible plan.
+    pub start_peaks_bw: Vec<f64>,
+    /// (max − min)/min of those peaks; `None` with fewer than two.
+    pub starts_spread: Option<f64>,
+    /// When no feasible plan exists at the spec's strength: the smallest
+    /// strength scale tried (1.25, 1.5, 2, 3, 4) at which one was found.
+    pub strength_needed: Option<f64>,
+    pub evaluations: usize,
+}
+
+impl Problem<'_> {
+    /// Segments whose touchdown angle the plan chooses.
+    fn free_segments(&self) -> Vec<usize> {
+        (0..self.model.segments.len()).collect()
+    }
+
+    /// The dimension of the search space.
+    pub fn dimension(&self) -> usize {
+        self.free_segments().len() + self.strength.len() * (NODES.len() + 2)
+    }
+
+    /// The plan of a point of the search space (every coordinate mapped
+    /// smoothly into its bounds).
+    pub fn plan(&self, x: &[f64]) -> Plan {
+        let m = self.model;
+        let mut posture: Vec<f64> = (0..m.segments.len())
+            .map(|s| {
+                let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
+                if lo.is_finite() && hi.is_finite() {
+                    0.0f64.clamp(lo, hi)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let free = self.free_segments();
+        let mut k = 0;
+        for &s in &free {
+            let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
+            let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+                (lo, hi)
+            } else {
+                (-core::f64::consts::PI, core::f64::consts::PI)
+            };
+            posture[s] = lo + (hi - lo) * 0.5 * (1.0 + x[k].tanh());
+            k += 1;
+        }
+        // Per joint: the target flexion at the nodes (within the range),
+        // then k_p in (0, 20) /rad and k_d in (0, 2) s/rad.
+        let mut target = Vec::new();
+        let mut gains = Vec::new();
+        for s in self.strength {
+            let (lo, hi) = s.range;
+            target.push(
+                (0..NODES.len())
+                    .map(|_| {
+                        let v = lo + (hi - lo) * 0.5 * (1.0 + x[k].tanh());
+                        k += 1;
+                        v
+                    })
+                    .collect(),
+            );
+            let kp = 10.0 * (1.0 + x[k].tanh());
+            let kd = 1.0 * (1.0 + x[k + 1].tanh());
+            k += 2;
+            gains.push([kp, kd]);
+        }
+        Plan {
+            posture,
+            nodes: NODES.to_vec(),
+            activation: vec![vec![0.0; NODES.len()]; self.strength.len()],
+            target,
+            gains,
+        }
+    }
+
+    /// The point of the search space of the plan's initial guess: upright,
+    /// the posture in the middle of no range but at φ = 0 where allowed,
+    /// extensors half on.
+    fn start(&self) -> Vec<f64> {
+        let m = self.model;
+        let mut x = Vec::new();
+        for s in self.free_segments() {
+            let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
+            let x0 = if lo.is_finite() && hi.is_finite() && hi > lo {
+                let u = ((0.0f64.clamp(lo, hi) - lo) / (hi - lo)).clamp(0.02, 0.98);
+                (2.0 * u - 1.0).atanh()
+            } else {
+                0.0
+            };
+            x.push(x0);
+        }
+        for _ in self.strength {
+            // Targets a third into the range, moderate gains.
+            x.extend(std::iter::repeat_n((-1.0f64 / 3.0).atanh(), NODES.len()));
+            x.extend([0.0, 0.0]);
+        }
+        x
+    }
+
+    /// Simulates and scores one plan at a strength scale.
+    pub fn score(&self, plan: Plan, scale: f64) -> Result<Scored, SimulateError> {
+        let sim = Landing {
+            model: self.model,
+            surface: self.surface,
+            strength: self.strength,
+            strength_scale: scale,
+            plan: &plan,
+            height: self.height,
+            duration: DURATION,
+        }
+        .simulate()?;
+        let m = self.model;
+        let weight = m.total_mass * m.gravity;
+        let fall = (weight * self.height).max(1.0);
+        let rest = (sim.final_kinetic_j - (0.01 * fall).max(1.0)).max(0.0) / fall;
+        let violation = sim.range_violation_rad
+            + rest
+            + if sim.final_balance_m.is_finite() {
+                sim.final_balance_m / 0.1
+            } else {
+                10.0
+            }
+            + sim.bottoming_m / 0.01
+            + if sim.completed {
+                0.0
+            } else {
+                1.0 + 10.0 * (1.0 - sim.simulated_s / DURATION).max(0.0)
+            };
+        let feasible = violation <= 1e-9;
+        Ok(Scored {
+            peak_bw: sim.peak_vertical_grf_n / weight,
+            plan,
+            simulation: sim,
+            violation,
+            feasible,
+        })
+    }
+
+    fn cost(&self, x: &[f64], scale: f64) -> f64 {
+        match self.score(self.plan(x), scale) {
+            Ok(s) if s.peak_bw.is_finite() => s.peak_bw + 100.0 * s.violation,
+            _ => 1e6,
+        }
+    }
+
+    /// One CMA-ES run from the start point with a seed.
+    fn run(&self, seed: u64, scale: f64, evaluations: usize) -> (Vec<f64>, usize) {
+        let x0 = self.start();
+        let f = |x: &DVector<f64>| self.cost(x.as_slice(), scale);
+        let Ok(mut cma) = CMAESOptions::new(x0.clone(), 0.5)
+            .seed(seed)
+            .max_function_evals(evaluations)
+            .tol_fun(1e-6)
+            .build(f)
+        else {
+            return (x0, 0);
+        };
+        let result = cma.run_parallel();
+        let evals = cma.function_evals();
+        let best = result
+            .overall_best
+            .map(|b| b.point.as_slice().to_vec())
+            .unwrap_or(x0);
+        (best, evals)
+    }
+
+    /// Finds the optimal landing.
+    pub fn solve(&self) -> Result<Prediction, SimulateError> {
+        let mut evaluations = 0;
+        let mut best: Option<Scored> = None;
+        let mut peaks = Vec::new();
+        for seed in 0..self.starts as u64 {
+            let (x, e) = self.run(seed + 1, 1.0, self.evaluations);
+            evaluations += e;
+            let s = self.score(self.plan(&x), 1.0)?;
+            if s.feasible {
+                peaks.push(s.peak_bw);
+            }
+            let better = match &best {
+                None => true,
+                Some(b) => {
+                    (s.feasible, -s.peak_bw - 100.0 * s.violation)
+                        > (b.feasible, -b.peak_bw - 100.0 * b.violation)
+                }
+            };
+            if better {
+                best = Some(s);
+            }
+        }
+        let best = match best {
+            Some(b) => b,
+            None => self.score(self.plan(&self.start()), 1.0)?,
+        };
+        let spread = (peaks.len() >= 2).then(|| {
+            let lo = peaks.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = peaks.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            (hi - lo) / lo
+        });
+        let mut strength_needed = None;
+        if !best.feasible {
+            for scale in [1.25, 1.5, 2.0, 3.0, 4.0] {
+                let (x, e) = self.run(101, scale, self.evaluations / 2);
+                evaluations += e;
+                if self.score(self.plan(&x), scale)?.feasible {
+                    strength_needed = Some(scale);
+                    break;
+                }
+            }
+        }
+        Ok(Prediction {
+            best,
+            start_peaks_bw: peaks,
+            starts_spread: spread,
+            strength_needed,
+            evaluations,
+        })
+    }
+}
