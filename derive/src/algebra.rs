@@ -44,16 +44,24 @@ pub enum Kind {
 
 /// A variable: a kind and an index (the coordinate index for `Coord`,
 /// `Cos`, `Sin`, `Vel`, `Acc`; an index into the symbol table otherwise).
+/// The kind takes the top 3 bits, the index the low 13.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Var(u16);
 
+const INDEX_BITS: u32 = 13;
+
 impl Var {
+    /// The number of variables of one kind that can be indexed.
+    pub const CAPACITY: usize = 1 << INDEX_BITS;
+
+    /// Panics when `index ≥ Var::CAPACITY`; the derivation checks its
+    /// symbol counts against the capacity first.
     pub fn new(kind: Kind, index: usize) -> Var {
-        assert!(index < 1 << 12, "too many variables");
-        Var(((kind as u16) << 12) | index as u16)
+        assert!(index < Var::CAPACITY, "too many variables");
+        Var(((kind as u16) << INDEX_BITS) | index as u16)
     }
     pub fn kind(self) -> Kind {
-        match self.0 >> 12 {
+        match self.0 >> INDEX_BITS {
             0 => Kind::Param,
             1 => Kind::Unknown,
             2 => Kind::Coord,
@@ -65,7 +73,7 @@ impl Var {
         }
     }
     pub fn index(self) -> usize {
-        (self.0 & 0x0fff) as usize
+        (self.0 & ((1 << INDEX_BITS) - 1)) as usize
     }
     pub fn param(i: usize) -> Var {
         Var::new(Kind::Param, i)
@@ -417,6 +425,28 @@ impl Poly {
             .map(|(m, c)| (m.without(v, 1), *c))
             .collect();
         Poly::from_terms(raw)
+    }
+
+    /// For each variable, the positions of the terms it occurs in
+    /// (ascending), so that [`Poly::select`] can cut out the only terms an
+    /// operation on that variable reads.
+    pub fn occurrences(&self) -> BTreeMap<Var, Vec<usize>> {
+        let mut at: BTreeMap<Var, Vec<usize>> = BTreeMap::new();
+        for (i, (m, _)) in self.terms.iter().enumerate() {
+            for &(v, _) in m.factors() {
+                at.entry(v).or_default().push(i);
+            }
+        }
+        at
+    }
+
+    /// The sub-polynomial of the terms at the given positions (ascending,
+    /// no repeats): a subsequence of a canonical form is canonical.
+    pub fn select(&self, positions: &[usize]) -> Poly {
+        debug_assert!(positions.windows(2).all(|w| w[0] < w[1]));
+        Poly {
+            terms: positions.iter().map(|&i| self.terms[i]).collect(),
+        }
     }
 
     /// The variables that occur, sorted.

@@ -13,7 +13,7 @@
 use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::mechanics::Equations;
 use crate::rational::Rational;
-use proc_macro2::{Ident, Literal, Span, TokenStream};
+use proc_macro2::{Delimiter, Group, Ident, Literal, Punct, Spacing, Span, TokenStream, TokenTree};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 
@@ -142,10 +142,38 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
         f.sort();
         f
     };
-    for j in 0..angles {
+    // Only terms holding q̈_j can start a pattern of angle j: index them by
+    // j (a new term joins the index as the loop below would have met it).
+    let mut by_acc: BTreeMap<usize, Vec<Vec<(Var, u8)>>> = BTreeMap::new();
+    let index = |by_acc: &mut BTreeMap<usize, Vec<Vec<(Var, u8)>>>, k: &Vec<(Var, u8)>| {
+        for &(v, _) in k {
+            if v.kind() == Kind::Acc && v.index() < angles {
+                by_acc.entry(v.index()).or_default().push(k.clone());
+            }
+        }
+    };
+    for k in terms.keys() {
+        index(&mut by_acc, k);
+    }
+    // The candidates of angle j present now, in canonical order.
+    let candidates = |by_acc: &BTreeMap<usize, Vec<Vec<(Var, u8)>>>,
+                      terms: &BTreeMap<Vec<(Var, u8)>, Coef>,
+                      j: usize| {
+        let mut keys: Vec<Vec<(Var, u8)>> = by_acc
+            .get(&j)
+            .into_iter()
+            .flatten()
+            .filter(|k| terms.contains_key(*k))
+            .cloned()
+            .collect();
+        keys.sort();
+        keys.dedup();
+        keys
+    };
+    let js: Vec<usize> = by_acc.keys().copied().collect();
+    for j in js {
         let (c, s, a, w) = (Var::cos(j), Var::sin(j), Var::acc(j), vel_sq(j));
-        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
-        for k in keys {
+        for k in candidates(&by_acc, &terms, j) {
             let Some(&coef) = terms.get(&k) else { continue };
             let Some(rest) = strip(&k, c, a) else {
                 continue;
@@ -158,13 +186,12 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
             if terms.get(&partner).is_some_and(|&p| p == coef.neg()) {
                 terms.remove(&k);
                 terms.remove(&partner);
-                *terms
-                    .entry(with(&rest, &[dd_sin(j)]))
-                    .or_insert(Coef::Exact(Rational::ZERO)) = coef;
+                let new = with(&rest, &[dd_sin(j)]);
+                index(&mut by_acc, &new);
+                *terms.entry(new).or_insert(Coef::Exact(Rational::ZERO)) = coef;
             }
         }
-        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
-        for k in keys {
+        for k in candidates(&by_acc, &terms, j) {
             let Some(&coef) = terms.get(&k) else { continue };
             let Some(rest) = strip(&k, s, a) else {
                 continue;
@@ -177,7 +204,9 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
             if terms.get(&partner).is_some_and(|&p| p == coef) {
                 terms.remove(&k);
                 terms.remove(&partner);
-                terms.insert(with(&rest, &[dd_cos_neg(j)]), coef);
+                let new = with(&rest, &[dd_cos_neg(j)]);
+                index(&mut by_acc, &new);
+                terms.insert(new, coef);
             }
         }
     }
@@ -578,12 +607,27 @@ impl Function {
     }
 
     fn expr(&self, i: usize, bound: &HashMap<usize, Ident>, ty: Float, top: bool) -> TokenStream {
+        let mut out = TokenStream::new();
+        self.expr_into(i, bound, ty, top, &mut out);
+        out
+    }
+
+    /// Appends the tokens of node `i` to `out` (one stream for the whole
+    /// expression: nested `quote!`s would copy each operand once per level).
+    fn expr_into(
+        &self,
+        i: usize,
+        bound: &HashMap<usize, Ident>,
+        ty: Float,
+        top: bool,
+        out: &mut TokenStream,
+    ) {
         if !top {
             if let Some(b) = bound.get(&i) {
-                return quote!(#b);
+                out.extend([TokenTree::Ident(b.clone())]);
+                return;
             }
         }
-        let sub = |j: usize| self.expr(j, bound, ty, false);
         let is_sum = |j: usize| {
             !bound.contains_key(&j)
                 && matches!(
@@ -591,13 +635,17 @@ impl Function {
                     Node::Add(..) | Node::Sub(..) | Node::Neg(..)
                 )
         };
-        let paren = |j: usize| {
-            let e = sub(j);
+        let paren = |j: usize, out: &mut TokenStream| {
             if is_sum(j) {
-                quote!((#e))
+                let mut inner = TokenStream::new();
+                self.expr_into(j, bound, ty, false, &mut inner);
+                out.extend([TokenTree::Group(Group::new(Delimiter::Parenthesis, inner))]);
             } else {
-                e
+                self.expr_into(j, bound, ty, false, out);
             }
+        };
+        let op = |c: char, out: &mut TokenStream| {
+            out.extend([TokenTree::Punct(Punct::new(c, Spacing::Alone))]);
         };
         match self.dag.nodes[i] {
             Node::Const(bits) => {
@@ -606,11 +654,11 @@ impl Function {
                     Float::F64 => Literal::f64_unsuffixed(c.f64()),
                     Float::F32 => Literal::f32_unsuffixed(c.f32()),
                 };
-                quote!(#lit)
+                out.extend([TokenTree::Literal(lit)]);
             }
             Node::Input(v) => {
                 let j = Literal::usize_unsuffixed(v.index());
-                match v.kind() {
+                out.extend(match v.kind() {
                     Kind::Cos => {
                         let c = format_ident!("c{}", v.index());
                         quote!(#c)
@@ -623,24 +671,26 @@ impl Function {
                     Kind::Acc => quote!(qdd[#j]),
                     Kind::Coord => quote!(q[#j]),
                     _ => unreachable!("helpers are nodes"),
-                }
+                });
             }
             Node::Add(a, b) => {
-                let (a, b) = (sub(a), sub(b));
-                quote!(#a + #b)
+                self.expr_into(a, bound, ty, false, out);
+                op('+', out);
+                self.expr_into(b, bound, ty, false, out);
             }
             Node::Sub(a, b) => {
-                let a = sub(a);
-                let b = paren(b);
-                quote!(#a - #b)
+                self.expr_into(a, bound, ty, false, out);
+                op('-', out);
+                paren(b, out);
             }
             Node::Mul(a, b) => {
-                let (a, b) = (paren(a), paren(b));
-                quote!(#a * #b)
+                paren(a, out);
+                op('*', out);
+                paren(b, out);
             }
             Node::Neg(a) => {
-                let a = paren(a);
-                quote!(-#a)
+                op('-', out);
+                paren(a, out);
             }
         }
     }

@@ -16,6 +16,7 @@
 
 mod algebra;
 mod audit;
+mod chain;
 mod codegen;
 mod generate;
 mod mechanics;
@@ -25,13 +26,15 @@ mod units;
 
 pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
+pub use chain::chain_spec;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use generate::{
     ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
     GenerateError, Generated,
 };
 pub use mechanics::{
-    derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
+    derive, derive_in, kappa, DeriveError, Equations, Form, MassCoefficient, SolutionStep, Symbols,
+    EXPANDED_MAX_SEGMENTS,
 };
 pub use rational::Rational;
 pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};

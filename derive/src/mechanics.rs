@@ -12,6 +12,7 @@ use crate::spec::{Direction, Model};
 use crate::units::Dim;
 #[allow(unused_imports)]
 use core::ops::{Div, Mul};
+use std::collections::BTreeMap;
 use std::fmt;
 
 /// A named model parameter with its exact value.
@@ -21,6 +22,32 @@ pub struct Param {
     pub dim: Dim,
     pub value: Rational,
     pub meaning: String,
+    /// For a subtree parameter of the [`Form::Aggregated`] derivation, its
+    /// definition in the spec's parameters and other subtree parameters;
+    /// `None` for the spec's own parameters.
+    pub definition: Option<Poly>,
+}
+
+/// The largest model derived in the spec's own parameters; larger models
+/// are derived in [`Form::Aggregated`].
+pub const EXPANDED_MAX_SEGMENTS: usize = 20;
+
+/// The parameters T, V and the Lagrange equations are written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// Fully expanded in the spec's parameters m, L, c, I, a, d. T has
+    /// O(N³) terms for a chain of N segments.
+    Expanded,
+    /// In three subtree parameters per segment k, each defined exactly from
+    /// the spec's parameters: μ_k the mass of the subtree of k, B_k its first
+    /// mass moment along k about the proximal joint, J_k its moment of inertia
+    /// about that joint (with I_k). With them
+    /// T = ½ μ_root |Ṗ|² + Σ_k B_k φ̇_k Ṗ·u_k' + ½ Σ_k J_k φ̇_k²
+    ///   + Σ_{i ancestor of k} ℓ_{i→k} B_k (u_i'·u_k') φ̇_i φ̇_k,
+    /// where ℓ_{i→k} is the attachment along i of the branch holding k:
+    /// O(N²) terms. Substituting the definitions gives the expanded form
+    /// exactly (a test checks it).
+    Aggregated,
 }
 
 /// A generalized coordinate.
@@ -165,6 +192,8 @@ pub struct Equations {
     pub mass: Vec<MassCoefficient>,
     /// The dimension checks that passed: (what, dimension).
     pub dimension_checks: Vec<(String, Dim)>,
+    /// The parameters the expressions are written in.
+    pub form: Form,
 }
 
 /// A model whose equations cannot be derived or solved.
@@ -182,6 +211,10 @@ pub enum DeriveError {
     Underdetermined { file: String, detail: String },
     /// Fewer unknowns than equations: the motion would be constrained.
     Overdetermined { file: String, detail: String },
+    /// The model needs more symbols of one kind than the algebra indexes.
+    TooLarge { file: String, detail: String },
+    /// An exact derived value does not fit 128-bit rationals.
+    Overflow { file: String, what: String },
 }
 
 impl fmt::Display for DeriveError {
@@ -200,6 +233,13 @@ impl fmt::Display for DeriveError {
             DeriveError::Overdetermined { file, detail } => {
                 write!(f, "{file}: the unknowns are over-determined: {detail}")
             }
+            DeriveError::TooLarge { file, detail } => {
+                write!(f, "{file}: the model is too large: {detail}")
+            }
+            DeriveError::Overflow { file, what } => write!(
+                f,
+                "{file}: the exact value of {what} does not fit 128-bit rationals; give the spec's numbers with fewer digits"
+            ),
         }
     }
 }
@@ -214,7 +254,7 @@ pub fn kappa(d: Direction) -> i64 {
     }
 }
 
-fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
+fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
     let mut params = Vec::new();
     let mut add = |name: String, dim, value, meaning: String| {
         params.push(Param {
@@ -222,6 +262,7 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
             dim,
             value,
             meaning,
+            definition: None,
         });
         params.len() - 1
     };
@@ -273,6 +314,42 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
                 format!("contact point along {}", s.name),
             );
         }
+    }
+    if form == Form::Aggregated {
+        // Values and definitions are filled in by `aggregate`.
+        for s in &model.segments {
+            let n = &s.name;
+            add(
+                format!("mu_{n}"),
+                Dim::MASS,
+                Rational::ZERO,
+                format!("mass of the subtree of {n}"),
+            );
+            add(
+                format!("B_{n}"),
+                Dim::MASS_LENGTH,
+                Rational::ZERO,
+                format!(
+                    "first mass moment of the subtree of {n} along {n} about its proximal joint"
+                ),
+            );
+            add(
+                format!("J_{n}"),
+                Dim::INERTIA,
+                Rational::ZERO,
+                format!("moment of inertia of the subtree of {n} about the proximal joint of {n}, the subtree moving with {n}"),
+            );
+        }
+    }
+    if params.len() > Var::CAPACITY {
+        return Err(DeriveError::TooLarge {
+            file: model.path.clone(),
+            detail: format!(
+                "{} parameters; the algebra indexes at most {}",
+                params.len(),
+                Var::CAPACITY
+            ),
+        });
     }
     let mut coords: Vec<Coord> = model
         .segments
@@ -349,9 +426,135 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
     })
 }
 
-/// Derives the equations of a checked model.
+/// Derives the equations of a checked model: in [`Form::Expanded`] up to
+/// [`EXPANDED_MAX_SEGMENTS`] segments, in [`Form::Aggregated`] beyond.
 pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
-    let sy = symbols(model)?;
+    let form = if model.segments.len() > EXPANDED_MAX_SEGMENTS {
+        Form::Aggregated
+    } else {
+        Form::Expanded
+    };
+    derive_in(model, form)
+}
+
+/// The subtree parameters (μ, B, J) of every segment as variables.
+struct Subtree {
+    mu: Vec<Var>,
+    b: Vec<Var>,
+    j: Vec<Var>,
+}
+
+/// Fills in the definitions and exact values of the subtree parameters
+/// (children before parents, so that every value is known when used).
+fn aggregate(model: &Model, sy: &mut Symbols, lever: &[Poly]) -> Result<Subtree, DeriveError> {
+    let n = model.segments.len();
+    let var = |name: String| sy.lookup(&name).map(|v| v.index());
+    let mut st = Subtree {
+        mu: Vec::with_capacity(n),
+        b: Vec::with_capacity(n),
+        j: Vec::with_capacity(n),
+    };
+    let mut own = Vec::with_capacity(n);
+    for s in &model.segments {
+        let n = &s.name;
+        let (Some(mu), Some(b), Some(j)) = (
+            var(format!("mu_{n}")),
+            var(format!("B_{n}")),
+            var(format!("J_{n}")),
+        ) else {
+            unreachable!("subtree parameters are declared by `symbols`");
+        };
+        st.mu.push(Var::param(mu));
+        st.b.push(Var::param(b));
+        st.j.push(Var::param(j));
+        let p = |pre: &str| Poly::var(sy.lookup(&format!("{pre}_{n}")).expect("segment parameter"));
+        own.push([p("m"), p("c"), p("I")]);
+    }
+    let mut children = vec![Vec::new(); n];
+    for (i, s) in model.segments.iter().enumerate() {
+        if let Some(p) = s.parent {
+            children[p].push(i);
+        }
+    }
+    for i in (0..n).rev() {
+        let [m, c, inertia] = &own[i];
+        let mc = m.mul(c);
+        let mut mu = m.clone();
+        let mut b = mc.clone();
+        let mut j = inertia.add(&mc.mul(c));
+        for &ch in &children[i] {
+            let muc = Poly::var(st.mu[ch]);
+            let l = &lever[ch];
+            mu = mu.add(&muc);
+            b = b.add(&l.mul(&muc));
+            j = j.add(&l.mul(l).mul(&muc));
+        }
+        for (v, def) in [(st.mu[i], mu), (st.b[i], b), (st.j[i], j)] {
+            let value =
+                def.eval_exact(|w| sy.param_value(w))
+                    .ok_or_else(|| DeriveError::Overflow {
+                        file: model.path.clone(),
+                        what: sy.params[v.index()].name.clone(),
+                    })?;
+            let p = &mut sy.params[v.index()];
+            p.value = value;
+            p.definition = Some(def);
+        }
+    }
+    Ok(st)
+}
+
+/// T and V in the subtree parameters (see [`Form::Aggregated`]).
+fn aggregated_energy(model: &Model, st: &Subtree, lever: &[Poly], g: &Poly) -> (Poly, Poly) {
+    let n = model.segments.len();
+    let half = Rational::new(1, 2).unwrap();
+    let root = model
+        .segments
+        .iter()
+        .position(|s| s.parent.is_none())
+        .expect("a checked model has a root");
+    let sign = |i: usize| Rational::int(model.segments[i].direction.sign());
+    let (xd, yd) = (Var::vel(n), Var::vel(n + 1));
+    let mut t = vec![Poly::var(st.mu[root])
+        .mul(&Poly::var(xd).pow(2).add(&Poly::var(yd).pow(2)))
+        .scale(half)];
+    let mut v = vec![g.mul(&Poly::var(st.mu[root])).mul_var(Var::coord(n + 1))];
+    for k in 0..n {
+        let (ck, sk) = (Poly::var(Var::cos(k)), Poly::var(Var::sin(k)));
+        let bk = Poly::var(st.b[k]);
+        // B_k φ̇_k Ṗ·u_k' with u_k' = (cos φ_k, −σ_k sin φ_k).
+        let pu = ck.mul_var(xd).sub(&sk.mul_var(yd).scale(sign(k)));
+        t.push(bk.mul_var(Var::vel(k)).mul(&pu));
+        t.push(
+            Poly::var(st.j[k])
+                .mul(&Poly::var(Var::vel(k)).pow(2))
+                .scale(half),
+        );
+        v.push(g.mul(&bk).mul(&ck).scale(sign(k)));
+        // Every proper ancestor i of k, through the branch holding k.
+        let mut branch = k;
+        while let Some(i) = model.segments[branch].parent {
+            if !lever[branch].is_zero() {
+                let dot = Poly::var(Var::cos(i))
+                    .mul(&ck)
+                    .add(&Poly::var(Var::sin(i)).mul(&sk).scale(sign(i) * sign(k)));
+                t.push(
+                    lever[branch]
+                        .mul(&bk)
+                        .mul(&dot)
+                        .mul_var(Var::vel(i))
+                        .mul_var(Var::vel(k)),
+                );
+            }
+            branch = i;
+        }
+    }
+    (Poly::sum(t.iter()), Poly::sum(v.iter()))
+}
+
+/// [`derive`] in a chosen [`Form`].
+pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
+    let mut sy = symbols(model, form)?;
     let n = model.segments.len();
     let p = |name: &str| Poly::var(sy.lookup(name).expect("derived parameter"));
     let half = Rational::new(1, 2).unwrap();
@@ -372,9 +575,14 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
     let plus = |a: &[Poly; 2], b: &[Poly; 2]| [a[0].add(&b[0]), a[1].add(&b[1])];
 
     let mut kin: Vec<SegmentKinematics> = Vec::with_capacity(n);
+    // The attachment of each segment along its parent (zero for the root).
+    let mut lever: Vec<Poly> = Vec::with_capacity(n);
     for (i, s) in model.segments.iter().enumerate() {
         let proximal = match s.parent {
-            None => [Poly::var(Var::coord(n)), Poly::var(Var::coord(n + 1))],
+            None => {
+                lever.push(Poly::zero());
+                [Poly::var(Var::coord(n)), Poly::var(Var::coord(n + 1))]
+            }
             Some(par) => {
                 let pn = &model.segments[par].name;
                 let a = match s.attach {
@@ -383,7 +591,9 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
                     Some(a) if a == model.segments[par].length => p(&format!("L_{pn}")),
                     Some(_) => p(&format!("a_{}", s.name)),
                 };
-                plus(&kin[par].proximal, &along(par, &a))
+                let r = plus(&kin[par].proximal, &along(par, &a));
+                lever.push(a);
+                r
             }
         };
         let cm = plus(&proximal, &along(i, &p(&format!("c_{}", s.name))));
@@ -410,21 +620,41 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         })
         .collect();
 
-    // T and V.
+    // T, V and the mass coefficients.
     let g = p("g");
-    let mut t_parts = Vec::new();
-    let mut v_parts = Vec::new();
-    for (i, s) in model.segments.iter().enumerate() {
-        let m = p(&format!("m_{}", s.name));
-        let v = &kin[i].cm_velocity;
-        let v2 = v[0].mul(&v[0]).add(&v[1].mul(&v[1]));
-        t_parts.push(m.mul(&v2).scale(half));
-        let w = Poly::var(Var::vel(i));
-        t_parts.push(p(&format!("I_{}", s.name)).mul(&w.mul(&w)).scale(half));
-        v_parts.push(m.mul(&g).mul(&kin[i].cm[1]));
-    }
-    let kinetic = Poly::sum(t_parts.iter());
-    let potential = Poly::sum(v_parts.iter());
+    let (kinetic, potential, mass) = match form {
+        Form::Expanded => {
+            let mut t_parts = Vec::new();
+            let mut v_parts = Vec::new();
+            for (i, s) in model.segments.iter().enumerate() {
+                let m = p(&format!("m_{}", s.name));
+                let v = &kin[i].cm_velocity;
+                let v2 = v[0].mul(&v[0]).add(&v[1].mul(&v[1]));
+                t_parts.push(m.mul(&v2).scale(half));
+                let w = Poly::var(Var::vel(i));
+                t_parts.push(p(&format!("I_{}", s.name)).mul(&w.mul(&w)).scale(half));
+                v_parts.push(m.mul(&g).mul(&kin[i].cm[1]));
+            }
+            let kinetic = Poly::sum(t_parts.iter());
+            let potential = Poly::sum(v_parts.iter());
+            let mass = expanded_mass_coefficients(model, &kin, p);
+            (kinetic, potential, mass)
+        }
+        Form::Aggregated => {
+            let st = aggregate(model, &mut sy, &lever)?;
+            let (kinetic, potential) = aggregated_energy(model, &st, &lever, &g);
+            // Σ m_k y_k = μ_root Y + Σ_k σ_k B_k cos φ_k, Σ m_k x_k = μ_root X + Σ_k B_k sin φ_k.
+            let mass = (0..n)
+                .map(|k| MassCoefficient {
+                    segment: k,
+                    vertical: Poly::var(st.b[k])
+                        .scale(Rational::int(model.segments[k].direction.sign())),
+                    horizontal: Poly::var(st.b[k]),
+                })
+                .collect();
+            (kinetic, potential, mass)
+        }
+    };
 
     // Generalized forces of the unknowns by virtual work.
     let nq = n + 2;
@@ -455,12 +685,28 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         }
     }
 
-    // Lagrange equations.
+    // Lagrange equations. Each derivative reads only the terms holding its
+    // variable (the others differentiate to zero).
+    let (at_t, at_v) = (kinetic.occurrences(), potential.occurrences());
+    let part = |p: &Poly, at: &BTreeMap<Var, Vec<usize>>, vars: &[Var]| {
+        let mut pos: Vec<usize> = vars
+            .iter()
+            .filter_map(|v| at.get(v))
+            .flatten()
+            .copied()
+            .collect();
+        pos.sort_unstable();
+        pos.dedup();
+        p.select(&pos)
+    };
     let mut lagrange = Vec::with_capacity(nq);
     for (q, force) in force.into_iter().enumerate() {
-        let momentum = kinetic.diff(Var::vel(q));
+        let momentum = part(&kinetic, &at_t, &[Var::vel(q)]).diff(Var::vel(q));
         let momentum_rate = momentum.dt();
-        let dl_dq = kinetic.diff_coord(q).sub(&potential.diff_coord(q));
+        let angle = [Var::coord(q), Var::cos(q), Var::sin(q)];
+        let dl_dq = part(&kinetic, &at_t, &angle)
+            .diff_coord(q)
+            .sub(&part(&potential, &at_v, &angle).diff_coord(q));
         let lhs = momentum_rate.sub(&dl_dq);
         lagrange.push(LagrangeEquation {
             coord: q,
@@ -472,7 +718,31 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         });
     }
 
-    // Mass coefficients.
+    let mut eq = Equations {
+        model: model.clone(),
+        symbols: sy,
+        kinematics: kin,
+        contact_points,
+        kinetic,
+        potential,
+        lagrange,
+        solution: Vec::new(),
+        mass,
+        dimension_checks: Vec::new(),
+        form,
+    };
+    eq.solution = solve(&eq)?;
+    check_dimensions(&mut eq)?;
+    Ok(eq)
+}
+
+/// The mass coefficients of the expanded form, from Σ m_k y_k and Σ m_k x_k.
+fn expanded_mass_coefficients(
+    model: &Model,
+    kin: &[SegmentKinematics],
+    p: impl Fn(&str) -> Poly,
+) -> Vec<MassCoefficient> {
+    let n = model.segments.len();
     let m_total = Poly::sum(
         model
             .segments
@@ -514,21 +784,7 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
         });
     assert_eq!(rebuilt, moment_y, "mass coefficients do not rebuild Σ m y");
 
-    let mut eq = Equations {
-        model: model.clone(),
-        symbols: sy,
-        kinematics: kin,
-        contact_points,
-        kinetic,
-        potential,
-        lagrange,
-        solution: Vec::new(),
-        mass,
-        dimension_checks: Vec::new(),
-    };
-    eq.solution = solve(&eq)?;
-    check_dimensions(&mut eq)?;
-    Ok(eq)
+    mass
 }
 
 /// Rows of the linear system in the unknowns: the whole-body force balance
@@ -705,6 +961,11 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             }
         }
     };
+    for p in &sy.params {
+        if let Some(def) = &p.definition {
+            check(format!("definition of {}", p.name), def, p.dim)?;
+        }
+    }
     for (i, k) in eq.kinematics.iter().enumerate() {
         let s = &eq.model.segments[i].name;
         check(
@@ -827,11 +1088,64 @@ mod tests {
         );
     }
 
+    /// Every expression of the aggregated form, with the subtree parameters
+    /// replaced by their definitions, equals the expanded form's exactly.
+    #[test]
+    fn the_aggregated_form_expands_to_the_expanded_form() {
+        let chain = crate::chain_spec(5);
+        for src in [
+            ROD,
+            include_str!("../../model-spec/gymnast.toml"),
+            include_str!("../../model-spec/gymnast-rich.toml"),
+            &chain,
+        ] {
+            let model = crate::spec::parse("m.toml", src).unwrap();
+            let e = derive_in(&model, Form::Expanded).unwrap();
+            let a = derive_in(&model, Form::Aggregated).unwrap();
+            assert_eq!((e.form, a.form), (Form::Expanded, Form::Aggregated));
+            let derived: Vec<(Var, &Poly)> = a
+                .symbols
+                .params
+                .iter()
+                .enumerate()
+                .filter_map(|(i, p)| p.definition.as_ref().map(|d| (Var::param(i), d)))
+                .collect();
+            assert_eq!(derived.len(), 3 * model.segments.len());
+            // Definitions refer to later subtree parameters only.
+            let expand = |p: &Poly| derived.iter().fold(p.clone(), |p, (v, d)| p.subs(*v, d));
+            assert!(a.kinetic.terms().len() < e.kinetic.terms().len() || model.segments.len() < 3);
+            assert_eq!(expand(&a.kinetic), e.kinetic);
+            assert_eq!(expand(&a.potential), e.potential);
+            for (x, y) in a.lagrange.iter().zip(&e.lagrange) {
+                assert_eq!(expand(&x.momentum), y.momentum);
+                assert_eq!(expand(&x.momentum_rate), y.momentum_rate);
+                assert_eq!(expand(&x.dl_dq), y.dl_dq);
+                assert_eq!(expand(&x.lhs), y.lhs);
+                assert_eq!(x.force, y.force);
+            }
+            for (x, y) in a.mass.iter().zip(&e.mass) {
+                assert_eq!(expand(&x.vertical), y.vertical);
+                assert_eq!(expand(&x.horizontal), y.horizontal);
+                assert_eq!(a.value(&x.vertical), e.value(&y.vertical));
+            }
+            for (x, y) in a.solution.iter().zip(&e.solution) {
+                assert_eq!(
+                    (x.unknown, &x.weights, x.pivot),
+                    (y.unknown, &y.weights, y.pivot)
+                );
+                assert_eq!(x.others.len(), y.others.len());
+            }
+            assert!(a.dimension_checks.len() > e.dimension_checks.len());
+        }
+    }
+
     #[test]
     fn the_solution_rebuilds_the_lagrange_equations() {
         // Substituting the closed-form unknowns back into E_q = Q_q leaves
         // zero for every coordinate (checked exactly, symbolically).
-        for src in [ROD, include_str!("../../model-spec/gymnast.toml")] {
+        // The chain is beyond EXPANDED_MAX_SEGMENTS: the aggregated form.
+        let chain = crate::chain_spec(EXPANDED_MAX_SEGMENTS + 4);
+        for src in [ROD, include_str!("../../model-spec/gymnast.toml"), &chain] {
             let model = crate::spec::parse("m.toml", src).unwrap();
             let eq = derive(&model).unwrap();
             let mut value: Vec<Option<Poly>> = vec![None; eq.symbols.unknowns.len()];
