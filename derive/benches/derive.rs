@@ -3,7 +3,9 @@
 //! - `gymnast_derive`: parse + Lagrange equations + closed-form unknowns;
 //! - `gymnast_derive_cse`: + code generation up to CSE (operation counts);
 //! - `gymnast_codegen`: + the formatted Rust and audit text;
-//! - `chain_derive/N`: serial chains of N segments;
+//! - `chain_derive/N`, `chain_codegen/N`: serial chains of N segments;
+//! - `chain_scale_derive/N`, `chain_scale_render/N`: the same for N = 50,
+//!   100, 200 (aggregated form, compact audit), 10 samples each;
 //! - `generate_process`: the whole `touchdown-derive generate` process.
 
 use divan::black_box;
@@ -34,28 +36,8 @@ fn gymnast_codegen() -> usize {
 }
 
 /// A serial chain of `n` upright segments standing on its base point.
-pub fn chain(n: usize) -> String {
-    let mut s = String::from("[model]\nname = \"chain\"\nsource = \"bench\"\ngravity = \"9.81 m/s^2\"\n[base]\nname = \"b\"\nx = \"X\"\ny = \"Y\"\n");
-    for i in 0..n {
-        let parent = if i == 0 {
-            "b".to_string()
-        } else {
-            format!("s{}", i - 1)
-        };
-        s.push_str(&format!(
-            "[[segment]]\nname = \"s{i}\"\nparent = \"{parent}\"\ndirection = \"up\"\nangle = \"q{i}\"\nmass = \"{}.5 kg\"\nlength = \"0.{} m\"\ncom = \"0.2 m\"\ninertia = \"0.0{} kg m^2\"\n",
-            1 + i % 3,
-            4 + i % 5,
-            1 + i % 7
-        ));
-        if i > 0 {
-            s.push_str(&format!(
-                "joint = {{ name = \"j{i}\", moment = \"m{i}\" }}\n"
-            ));
-        }
-    }
-    s.push_str("[[contact]]\nsegment = \"s0\"\nat = \"0 m\"\nforce_x = \"Rx\"\nforce_y = \"Ry\"\nmoment = \"Mg\"\n");
-    s
+fn chain(n: usize) -> String {
+    touchdown_derive::chain_spec(n)
 }
 
 #[divan::bench(args = [3, 5, 8, 12, 20])]
@@ -89,4 +71,22 @@ fn generate_process() {
         .status()
         .unwrap();
     assert!(status.success());
+}
+
+#[divan::bench(args = [50, 100, 200], sample_count = 10, sample_size = 1)]
+fn chain_scale_derive(bencher: divan::Bencher, n: usize) {
+    let spec = chain(n);
+    bencher.bench(|| {
+        let m = touchdown_derive::parse("chain.toml", black_box(&spec)).unwrap();
+        touchdown_derive::derive(&m).unwrap().solution.len()
+    });
+}
+
+#[divan::bench(args = [50, 100, 200], sample_count = 10, sample_size = 1)]
+fn chain_scale_render(bencher: divan::Bencher, n: usize) {
+    let spec = chain(n);
+    bencher.bench(|| {
+        let g = touchdown_derive::render("chain.toml", black_box(&spec)).unwrap();
+        g.rust.len() + g.audit.len()
+    });
 }

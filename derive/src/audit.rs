@@ -3,9 +3,9 @@
 //! closed-form unknowns, the mass coefficients) in Markdown with LaTeX, each
 //! with its unit, and the dimension checks that passed.
 
-use crate::algebra::{Kind, Poly, Var};
+use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::codegen::CodeStats;
-use crate::mechanics::Equations;
+use crate::mechanics::{kappa, Equations, Form, SolutionStep, EXPANDED_MAX_SEGMENTS};
 use crate::rational::Rational;
 use crate::spec::Direction;
 #[allow(unused_imports)]
@@ -139,7 +139,16 @@ struct Split {
 }
 
 fn split_lhs(lhs: &Poly, nq: usize) -> Split {
-    let mass: Vec<Poly> = (0..nq).map(|k| lhs.coefficient(Var::acc(k))).collect();
+    // The coefficient of every q̈_k in one pass over the terms.
+    let mut raw: Vec<Vec<(Mono, Rational)>> = vec![Vec::new(); nq];
+    for (m, c) in lhs.terms() {
+        for &(v, e) in m.factors() {
+            if v.kind() == Kind::Acc && e == 1 && v.index() < nq {
+                raw[v.index()].push((m.split(|w| w != v).0, *c));
+            }
+        }
+    }
+    let mass: Vec<Poly> = raw.into_iter().map(Poly::from_terms).collect();
     let groups = lhs.collect(|v| matches!(v.kind(), Kind::Vel | Kind::Acc));
     let mut velocity = Vec::new();
     let mut gravity = Poly::zero();
@@ -156,15 +165,16 @@ fn split_lhs(lhs: &Poly, nq: usize) -> Split {
         gravity,
     };
     // The split is exact: it rebuilds the left side.
-    let rebuilt = split
+    let parts: Vec<Poly> = split
         .mass
         .iter()
         .enumerate()
-        .fold(split.velocity.add(&split.gravity), |a, (k, m)| {
-            a.add(&m.mul_var(Var::acc(k)))
-        });
+        .map(|(k, m)| m.mul_var(Var::acc(k)))
+        .chain([split.velocity.clone(), split.gravity.clone()])
+        .collect();
     assert_eq!(
-        &rebuilt, lhs,
+        &Poly::sum(parts.iter()),
+        lhs,
         "M·q̈ + h + G does not rebuild the Lagrange left side"
     );
     split
@@ -181,6 +191,203 @@ impl From<f64> for Real {
     fn from(x: f64) -> Real {
         Real(x)
     }
+}
+
+/// Positions, energies and every Lagrange equation, expanded in full.
+fn full_equations(w: &mut String, eq: &Equations) {
+    let m = &eq.model;
+    let sy = &eq.symbols;
+    writeln!(w, "\n## Positions\n").unwrap();
+    for (i, k) in eq.kinematics.iter().enumerate() {
+        let s = latex_name(&format!("r_{}", m.segments[i].name));
+        block(w, &format!("x({s})"), &latex(eq, &k.cm[0], 6), "m");
+        block(w, &format!("y({s})"), &latex(eq, &k.cm[1], 6), "m");
+    }
+    for (c, p) in m.contacts.iter().zip(&eq.contact_points) {
+        let s = format!("P_{{\\mathrm{{contact}}}}({})", m.segments[c.segment].name);
+        block(w, &format!("x({s})"), &latex(eq, &p[0], 6), "m");
+        block(w, &format!("y({s})"), &latex(eq, &p[1], 6), "m");
+    }
+
+    writeln!(w, "## Energy\n").unwrap();
+    writeln!(w, "T = Σ ½ m_i |ṙ_i|² + ½ I_i φ̇_i², V = Σ m_i g y(r_i):\n").unwrap();
+    block(w, "T", &latex(eq, &eq.kinetic, 4), "J");
+    block(w, "V", &latex(eq, &eq.potential, 4), "J");
+
+    writeln!(w, "## Lagrange equations (2)\n").unwrap();
+    writeln!(w, "For each coordinate q: d/dt(∂L/∂q̇) − ∂L/∂q = Q_q, with L = T − V and Q_q the generalized force of the unknowns by virtual work.\n").unwrap();
+    for l in &eq.lagrange {
+        let c = &sy.coords[l.coord];
+        let q = latex_name(&c.name);
+        let fu = sy.force_dim(l.coord).unit_name();
+        let mom_unit = crate::units::Dim::ENERGY
+            .mul(crate::units::Dim::TIME)
+            .div(c.dim)
+            .unit_name();
+        writeln!(w, "### Equation of ${q}$ ({})\n", c.meaning).unwrap();
+        block(
+            w,
+            &format!("\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
+            &latex(eq, &l.momentum, 4),
+            &unit_tex(&mom_unit),
+        );
+        block(
+            w,
+            &format!("\\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
+            &latex(eq, &l.momentum_rate, 4),
+            &unit_tex(&fu),
+        );
+        block(
+            w,
+            &format!("\\frac{{\\partial L}}{{\\partial {q}}}"),
+            &latex(eq, &l.dl_dq, 4),
+            &unit_tex(&fu),
+        );
+        block(w, &format!("E_{{{q}}} = \\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}} - \\frac{{\\partial L}}{{\\partial {q}}}"), &latex(eq, &l.lhs, 4), &unit_tex(&fu));
+        block(
+            w,
+            &format!("Q_{{{q}}}"),
+            &latex(eq, &l.force, 4),
+            &unit_tex(&fu),
+        );
+        // The same left side as M(q)·q̈ + h(q, q̇) + G(q).
+        let split = split_lhs(&l.lhs, sy.coords.len());
+        writeln!(w, "In the form $\\sum_k M_{{{q},k}}\\,\\ddot q_k + h_{{{q}}}(q, \\dot q) + G_{{{q}}}(q) = Q_{{{q}}}$:\n").unwrap();
+        for (k, m) in split.mass.iter().enumerate() {
+            if m.is_zero() {
+                continue;
+            }
+            let qk = latex_name(&sy.coords[k].name);
+            let unit = sy.force_dim(l.coord).div(sy.dim(Var::acc(k))).unit_name();
+            block(
+                w,
+                &format!("M_{{{q},{qk}}}"),
+                &latex(eq, m, 6),
+                &unit_tex(&unit),
+            );
+        }
+        block(
+            w,
+            &format!("h_{{{q}}}"),
+            &latex(eq, &split.velocity, 4),
+            &unit_tex(&fu),
+        );
+        block(
+            w,
+            &format!("G_{{{q}}}"),
+            &latex(eq, &split.gravity, 4),
+            &unit_tex(&fu),
+        );
+    }
+}
+
+/// The equations of an aggregated model: the subtree parameters, the
+/// structure of T, V in full, and per coordinate the sizes of the
+/// expansions with the generalized force and the gravity part in full.
+fn compact_equations(w: &mut String, eq: &Equations) {
+    let m = &eq.model;
+    let sy = &eq.symbols;
+    writeln!(w, "\n## Subtree parameters\n").unwrap();
+    writeln!(w, "The model has more than {EXPANDED_MAX_SEGMENTS} segments, so T, V and the Lagrange equations are written in three parameters per segment k, each defined exactly from the spec's parameters and those of the children of k: μ_k, the mass of the subtree of k; B_k, its first mass moment along k about the proximal joint of k; J_k, its moment of inertia about that joint (I_k included). Substituting the definitions gives the expansion in the spec's parameters exactly. The equations are summarized below by their sizes; the generated code evaluates them in full.\n").unwrap();
+    writeln!(
+        w,
+        "| symbol | definition | value | unit |\n|---|---|---|---|"
+    )
+    .unwrap();
+    for p in &sy.params {
+        if let Some(d) = &p.definition {
+            writeln!(
+                w,
+                "| ${}$ | ${}$ | {} | {} |",
+                latex_name(&p.name),
+                latex(eq, d, 100),
+                num(p.value),
+                p.dim
+            )
+            .unwrap();
+        }
+    }
+
+    writeln!(w, "\n## Positions\n").unwrap();
+    writeln!(w, "The proximal joint of the root is the base point ({}, {}); that of every other segment is the proximal joint of its parent plus ℓ u_parent, with ℓ the attachment along the parent; the centre of mass of segment k is its proximal joint plus c_k u_k. The contact points:\n", m.base_x, m.base_y).unwrap();
+    for (c, p) in m.contacts.iter().zip(&eq.contact_points) {
+        let s = format!("P_{{\\mathrm{{contact}}}}({})", m.segments[c.segment].name);
+        block(w, &format!("x({s})"), &latex(eq, &p[0], 6), "m");
+        block(w, &format!("y({s})"), &latex(eq, &p[1], 6), "m");
+    }
+
+    writeln!(w, "## Energy\n").unwrap();
+    writeln!(w, "With u_k' = (cos φ_k, −σ_k sin φ_k), P the base point and ℓ_{{i→k}} the attachment along segment i of the branch that holds k,\n").unwrap();
+    writeln!(w, "$$\nT = \\tfrac12 \\mu_{{\\mathrm{{root}}}} |\\dot P|^2 + \\sum_k B_k \\dot\\varphi_k\\, \\dot P\\cdot u_k' + \\tfrac12 \\sum_k J_k \\dot\\varphi_k^2 + \\sum_{{i \\text{{ ancestor of }} k}} \\ell_{{i\\to k}} B_k\\, (u_i'\\cdot u_k')\\, \\dot\\varphi_i \\dot\\varphi_k \\quad [\\mathrm{{J}}]\n$$\n").unwrap();
+    writeln!(
+        w,
+        "Expanded and in canonical form, T has {} terms.\n",
+        eq.kinetic.terms().len()
+    )
+    .unwrap();
+    block(w, "V", &latex(eq, &eq.potential, 4), "J");
+
+    writeln!(w, "## Lagrange equations (2)\n").unwrap();
+    let total: usize = eq.lagrange.iter().map(|l| l.lhs.terms().len()).sum();
+    writeln!(w, "For each coordinate q: d/dt(∂L/∂q̇) − ∂L/∂q = Q_q, with L = T − V and Q_q the generalized force of the unknowns by virtual work; E_q = Σ_k M_{{q,k}} q̈_k + h_q(q, q̇) + G_q(q). The left sides have {total} terms in all. Per coordinate: the number of terms of each expansion, the number of nonzero entries of the row of M, and G_q and Q_q in full.\n").unwrap();
+    writeln!(w, "| coordinate | ∂L/∂q̇ | d/dt ∂L/∂q̇ | ∂L/∂q | E_q | M_{{q,k}} ≠ 0 | h_q | G_q | Q_q |\n|---|---|---|---|---|---|---|---|---|").unwrap();
+    for l in &eq.lagrange {
+        let split = split_lhs(&l.lhs, sy.coords.len());
+        writeln!(
+            w,
+            "| ${}$ | {} | {} | {} | {} | {} | {} | ${}$ | ${}$ |",
+            latex_name(&sy.coords[l.coord].name),
+            l.momentum.terms().len(),
+            l.momentum_rate.terms().len(),
+            l.dl_dq.terms().len(),
+            l.lhs.terms().len(),
+            split.mass.iter().filter(|p| !p.is_zero()).count(),
+            split.velocity.terms().len(),
+            latex(eq, &split.gravity, 100),
+            latex(eq, &l.force, 100),
+        )
+        .unwrap();
+    }
+    writeln!(w).unwrap();
+}
+
+/// Σ ±E_q of a solution row, term by term.
+fn full_sum(eq: &Equations, s: &SolutionStep, rhs: &mut String) {
+    let sy = &eq.symbols;
+    for (i, &(q, wt)) in s.weights.iter().enumerate() {
+        let e = format!("E_{{{}}}", latex_name(&sy.coords[q].name));
+        rhs.push_str(match (i, wt < 0) {
+            (0, true) => "-",
+            (0, false) => "",
+            (_, true) => " - ",
+            (_, false) => " + ",
+        });
+        rhs.push_str(&e);
+    }
+}
+
+/// For an aggregated model, a subtree row of more than four equations as
+/// ±Σ_{i ∈ sub(k)} κ_k κ_i E_i, when its weights are exactly that sum.
+fn subtree_sum(eq: &Equations, s: &SolutionStep) -> Option<String> {
+    let model = &eq.model;
+    let &(k, first) = s.weights.first()?;
+    if eq.form != Form::Aggregated || s.weights.len() <= 4 || k >= model.segments.len() {
+        return None;
+    }
+    let kk = kappa(model.segments[k].direction);
+    let want: Vec<(usize, i64)> = model
+        .subtree(k)
+        .into_iter()
+        .map(|i| (i, first * kk * kappa(model.segments[i].direction)))
+        .collect();
+    (want == s.weights).then(|| {
+        format!(
+            "{}\\sum_{{i \\in \\mathrm{{sub}}({})}} \\kappa_{{{}}} \\kappa_i E_i",
+            if first < 0 { "-" } else { "" },
+            latex_name(&model.segments[k].name),
+            latex_name(&model.segments[k].name),
+        )
+    })
 }
 
 /// The audit document of one derivation.
@@ -294,87 +501,9 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
         .unwrap();
     }
 
-    writeln!(w, "\n## Positions\n").unwrap();
-    for (i, k) in eq.kinematics.iter().enumerate() {
-        let s = latex_name(&format!("r_{}", m.segments[i].name));
-        block(w, &format!("x({s})"), &latex(eq, &k.cm[0], 6), "m");
-        block(w, &format!("y({s})"), &latex(eq, &k.cm[1], 6), "m");
-    }
-    for (c, p) in m.contacts.iter().zip(&eq.contact_points) {
-        let s = format!("P_{{\\mathrm{{contact}}}}({})", m.segments[c.segment].name);
-        block(w, &format!("x({s})"), &latex(eq, &p[0], 6), "m");
-        block(w, &format!("y({s})"), &latex(eq, &p[1], 6), "m");
-    }
-
-    writeln!(w, "## Energy\n").unwrap();
-    writeln!(w, "T = Σ ½ m_i |ṙ_i|² + ½ I_i φ̇_i², V = Σ m_i g y(r_i):\n").unwrap();
-    block(w, "T", &latex(eq, &eq.kinetic, 4), "J");
-    block(w, "V", &latex(eq, &eq.potential, 4), "J");
-
-    writeln!(w, "## Lagrange equations (2)\n").unwrap();
-    writeln!(w, "For each coordinate q: d/dt(∂L/∂q̇) − ∂L/∂q = Q_q, with L = T − V and Q_q the generalized force of the unknowns by virtual work.\n").unwrap();
-    for l in &eq.lagrange {
-        let c = &sy.coords[l.coord];
-        let q = latex_name(&c.name);
-        let fu = sy.force_dim(l.coord).unit_name();
-        let mom_unit = crate::units::Dim::ENERGY
-            .mul(crate::units::Dim::TIME)
-            .div(c.dim)
-            .unit_name();
-        writeln!(w, "### Equation of ${q}$ ({})\n", c.meaning).unwrap();
-        block(
-            w,
-            &format!("\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
-            &latex(eq, &l.momentum, 4),
-            &unit_tex(&mom_unit),
-        );
-        block(
-            w,
-            &format!("\\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}}"),
-            &latex(eq, &l.momentum_rate, 4),
-            &unit_tex(&fu),
-        );
-        block(
-            w,
-            &format!("\\frac{{\\partial L}}{{\\partial {q}}}"),
-            &latex(eq, &l.dl_dq, 4),
-            &unit_tex(&fu),
-        );
-        block(w, &format!("E_{{{q}}} = \\frac{{d}}{{dt}}\\frac{{\\partial L}}{{\\partial \\dot{{{q}}}}} - \\frac{{\\partial L}}{{\\partial {q}}}"), &latex(eq, &l.lhs, 4), &unit_tex(&fu));
-        block(
-            w,
-            &format!("Q_{{{q}}}"),
-            &latex(eq, &l.force, 4),
-            &unit_tex(&fu),
-        );
-        // The same left side as M(q)·q̈ + h(q, q̇) + G(q).
-        let split = split_lhs(&l.lhs, sy.coords.len());
-        writeln!(w, "In the form $\\sum_k M_{{{q},k}}\\,\\ddot q_k + h_{{{q}}}(q, \\dot q) + G_{{{q}}}(q) = Q_{{{q}}}$:\n").unwrap();
-        for (k, m) in split.mass.iter().enumerate() {
-            if m.is_zero() {
-                continue;
-            }
-            let qk = latex_name(&sy.coords[k].name);
-            let unit = sy.force_dim(l.coord).div(sy.dim(Var::acc(k))).unit_name();
-            block(
-                w,
-                &format!("M_{{{q},{qk}}}"),
-                &latex(eq, m, 6),
-                &unit_tex(&unit),
-            );
-        }
-        block(
-            w,
-            &format!("h_{{{q}}}"),
-            &latex(eq, &split.velocity, 4),
-            &unit_tex(&fu),
-        );
-        block(
-            w,
-            &format!("G_{{{q}}}"),
-            &latex(eq, &split.gravity, 4),
-            &unit_tex(&fu),
-        );
+    match eq.form {
+        Form::Expanded => full_equations(w, eq),
+        Form::Aggregated => compact_equations(w, eq),
     }
 
     writeln!(w, "## Closed-form unknowns\n").unwrap();
@@ -382,15 +511,9 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
     for s in &eq.solution {
         let u = &sy.unknowns[s.unknown];
         let mut rhs = String::new();
-        for (i, &(q, wt)) in s.weights.iter().enumerate() {
-            let e = format!("E_{{{}}}", latex_name(&sy.coords[q].name));
-            rhs.push_str(match (i, wt < 0) {
-                (0, true) => "-",
-                (0, false) => "",
-                (_, true) => " - ",
-                (_, false) => " + ",
-            });
-            rhs.push_str(&e);
+        match subtree_sum(eq, s) {
+            Some(text) => rhs.push_str(&text),
+            None => full_sum(eq, s, &mut rhs),
         }
         for (v, c) in &s.others {
             let u = latex_name(&sy.unknowns[*v].name);

@@ -225,7 +225,7 @@ enum Node {
 
 /// A hash-consed expression graph; node ids are creation order, so every
 /// node's operands precede it.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Dag {
     nodes: Vec<Node>,
     index: HashMap<Node, usize>,
@@ -329,53 +329,88 @@ impl Dag {
         let s = acc.expect("term has a factor");
         Signed(s.0, s.1 ^ c.is_negative())
     }
-    /// Greedy multivariate Horner form of a sum of terms.
+    /// Greedy multivariate Horner form of a sum of terms: factor out the
+    /// variable found in most terms (ties: the first in canonical order),
+    /// recurse on the terms that hold it, and repeat on the others until no
+    /// variable is in two terms; those are summed in order.
+    ///
+    /// The repetition is a loop over posting lists with the counts kept up
+    /// to date, so that each term is visited once per factor, not once per
+    /// factored variable; the nodes are created in the order of the plain
+    /// recursion `v·horner(with) + horner(without)`.
     fn horner(&mut self, terms: &[Term]) -> Signed {
         match terms {
             [] => return Signed(self.constant(Coef::Exact(Rational::ZERO)), false),
             [t] => return self.term(t),
             _ => {}
         }
-        let mut count: BTreeMap<Var, usize> = BTreeMap::new();
-        for (f, _) in terms {
+        let mut post: BTreeMap<Var, Vec<usize>> = BTreeMap::new();
+        for (i, (f, _)) in terms.iter().enumerate() {
             for &(v, _) in f {
-                *count.entry(v).or_default() += 1;
+                post.entry(v).or_default().push(i);
             }
         }
-        // Most frequent variable; ties go to the first in canonical order.
-        let best = count.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
-        let Some((&v, _)) = best.filter(|b| *b.1 > 1) else {
-            let mut acc = self.term(&terms[0]);
-            for t in &terms[1..] {
-                let x = self.term(t);
-                acc = self.add(acc, x);
+        let mut count: BTreeMap<Var, usize> = post.iter().map(|(v, p)| (*v, p.len())).collect();
+        // Most frequent first; ties to the first variable in canonical order.
+        let mut rank: std::collections::BTreeSet<(usize, std::cmp::Reverse<Var>)> = count
+            .iter()
+            .map(|(v, c)| (*c, std::cmp::Reverse(*v)))
+            .collect();
+        let mut alive = vec![true; terms.len()];
+        let mut left = terms.len();
+        let mut products = Vec::new();
+        let base = loop {
+            if left == 0 {
+                break None;
             }
-            return acc;
-        };
-        let (mut with, mut without) = (Vec::new(), Vec::new());
-        for (f, c) in terms {
-            match f.iter().position(|x| x.0 == v) {
-                Some(i) => {
-                    let mut g = f.clone();
-                    if g[i].1 == 1 {
-                        g.remove(i);
-                    } else {
-                        g[i].1 -= 1;
-                    }
-                    with.push((g, *c));
+            let best = rank.last().copied().filter(|b| b.0 > 1);
+            let Some((_, std::cmp::Reverse(v))) = best.filter(|_| left > 1) else {
+                let mut acc: Option<Signed> = None;
+                for (t, _) in terms.iter().zip(&alive).filter(|x| *x.1) {
+                    let x = self.term(t);
+                    acc = Some(match acc {
+                        None => x,
+                        Some(a) => self.add(a, x),
+                    });
                 }
-                None => without.push((f.clone(), *c)),
+                break acc;
+            };
+            let mut with = Vec::new();
+            for &i in &post[&v] {
+                if !std::mem::replace(&mut alive[i], false) {
+                    continue;
+                }
+                left -= 1;
+                let f = &terms[i].0;
+                for &(u, _) in f {
+                    let c = count.get_mut(&u).expect("counted");
+                    rank.remove(&(*c, std::cmp::Reverse(u)));
+                    *c -= 1;
+                    if *c > 0 {
+                        rank.insert((*c, std::cmp::Reverse(u)));
+                    }
+                }
+                let mut g = f.clone();
+                let k = g.iter().position(|x| x.0 == v).expect("posted");
+                if g[k].1 == 1 {
+                    g.remove(k);
+                } else {
+                    g[k].1 -= 1;
+                }
+                with.push((g, terms[i].1));
             }
+            let inner = self.horner(&with);
+            let x = Signed(self.input(v), false);
+            products.push(self.mul(x, inner));
+        };
+        let mut acc = base;
+        for p in products.into_iter().rev() {
+            acc = Some(match acc {
+                None => p,
+                Some(r) => self.add(p, r),
+            });
         }
-        let inner = self.horner(&with);
-        let x = Signed(self.input(v), false);
-        let prod = self.mul(x, inner);
-        if without.is_empty() {
-            prod
-        } else {
-            let rest = self.horner(&without);
-            self.add(prod, rest)
-        }
+        acc.expect("at least two terms")
     }
 }
 
@@ -425,13 +460,14 @@ fn residual_function(eq: &Equations) -> Function {
     }
 }
 
-/// The residuals, then the closed-form unknowns on the same graph.
-fn inverse_function(eq: &Equations) -> Function {
+/// The residuals, then the closed-form unknowns on the same graph
+/// (`residuals` is [`residual_function`]'s result).
+fn inverse_function(eq: &Equations, residuals: Function) -> Function {
     let Function {
         mut dag,
         mut outputs,
         result: e,
-    } = residual_function(eq);
+    } = residuals;
     let n = eq.model.segments.len();
     let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
     for step in &eq.solution {
@@ -715,7 +751,7 @@ fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
 /// The operation counts of the generated inverse dynamics: the whole
 /// code-generation pipeline up to and including CSE, without emitting text.
 pub fn code_stats(eq: &Equations) -> CodeStats {
-    inverse_function(eq).stats()
+    inverse_function(eq, residual_function(eq)).stats()
 }
 
 /// The generated module for one model, formatted, with its header.
@@ -724,8 +760,17 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let n = m.segments.len();
     let nq = n + 2;
     let sy = &eq.symbols;
-    let inv = inverse_function(eq);
+    // The residuals' graph is built once; the inverse dynamics extends a
+    // copy (each function's temporaries depend on its whole graph).
     let res = residual_function(eq);
+    let inv = inverse_function(
+        eq,
+        Function {
+            dag: res.dag.clone(),
+            outputs: res.outputs.clone(),
+            result: res.result.clone(),
+        },
+    );
     let stats = inv.stats();
     let rstats = res.stats();
     let inv_body = inv.body(Float::F64);

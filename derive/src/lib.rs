@@ -37,5 +37,7 @@ pub use mechanics::{
     EXPANDED_MAX_SEGMENTS,
 };
 pub use rational::Rational;
-pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};
+pub use spec::{
+    parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors, MAX_SEGMENTS,
+};
 pub use units::{parse_quantity, Dim, Quantity};

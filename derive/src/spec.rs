@@ -378,8 +378,10 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
 ];
 
-/// The largest model the symbolic core indexes (its variables hold 12-bit indices).
-pub const MAX_SEGMENTS: usize = 1000;
+/// The largest model: a serial chain of this many segments derives, with
+/// its code and audit, in about 10 s and 2 GB (README, "Speed"); the
+/// symbol count stays within the algebra's 13-bit variable indices.
+pub const MAX_SEGMENTS: usize = 500;
 
 /// Names from the spec become Rust identifiers and LaTeX symbols: ASCII
 /// letters, digits and `_`, starting with a letter, not a Rust keyword.
