@@ -42,8 +42,12 @@ pub enum Form {
     /// the spec's parameters: μ_k the mass of the subtree of k, B_k its first
     /// mass moment along k about the proximal joint, J_k its moment of inertia
     /// about that joint (with I_k). With them
+    ///
+    /// ```text
     /// T = ½ μ_root |Ṗ|² + Σ_k B_k φ̇_k Ṗ·u_k' + ½ Σ_k J_k φ̇_k²
-    ///   + Σ_{i ancestor of k} ℓ_{i→k} B_k (u_i'·u_k') φ̇_i φ̇_k,
+    ///     + Σ_{i ancestor of k} ℓ_{i→k} B_k (u_i'·u_k') φ̇_i φ̇_k,
+    /// ```
+    ///
     /// where ℓ_{i→k} is the attachment along i of the branch holding k:
     /// O(N²) terms. Substituting the definitions gives the expanded form
     /// exactly (a test checks it).
@@ -552,7 +556,7 @@ fn aggregated_energy(model: &Model, st: &Subtree, lever: &[Poly], g: &Poly) -> (
     (Poly::sum(t.iter()), Poly::sum(v.iter()))
 }
 
-/// [`derive`] in a chosen [`Form`].
+/// [`derive()`] in a chosen [`Form`].
 pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
     let mut sy = symbols(model, form)?;
     let n = model.segments.len();
