@@ -84,3 +84,23 @@ fn usage_errors_exit_2() {
     assert_eq!(run(&["generate", "model-spec/gymnast.toml"]).0, 2);
     assert_eq!(run(&["audit", "no/such/file.toml"]).0, 2);
 }
+
+#[test]
+fn a_spec_beyond_the_segment_limit_exits_2_with_its_position() {
+    let dir = std::env::temp_dir().join(format!("touchdown-derive-limit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("chain.toml");
+    let n = touchdown_derive::MAX_SEGMENTS + 1;
+    std::fs::write(&spec, touchdown_derive::chain_spec(n)).unwrap();
+    let (code, out, err) = run(&["audit", &spec.to_string_lossy()]);
+    assert_eq!(code, 2);
+    assert!(out.is_empty());
+    assert!(
+        err.contains(&format!(
+            "chain.toml:5008:1: the model has {n} segments; at most {} are supported",
+            n - 1
+        )),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
