@@ -92,3 +92,24 @@ fn the_chain_at_the_segment_limit_derives() {
     assert!(g.stats.ops <= 33 * n * n / 10, "{} operations", g.stats.ops);
     assert!(g.audit.contains("## Subtree parameters"));
 }
+
+#[test]
+fn a_subtree_value_beyond_exact_arithmetic_is_an_error_not_a_panic() {
+    // Centres of mass with 20 decimals: m·c² of one segment needs 10^40
+    // in the denominator, beyond i128.
+    let src = chain_spec(EXPANDED_MAX_SEGMENTS + 1)
+        .replace("com = \"0.2 m\"", "com = \"0.12345678901234567891 m\"");
+    let model = parse("chain.toml", &src).unwrap();
+    let Err(err) = derive(&model) else {
+        panic!("the subtree inertias were expected to overflow");
+    };
+    assert!(
+        matches!(err, touchdown_derive::DeriveError::Overflow { .. }),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .starts_with("chain.toml: the exact value of "),
+        "{err}"
+    );
+}
