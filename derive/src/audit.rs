@@ -301,7 +301,10 @@ fn compact_equations(w: &mut String, eq: &Equations) {
                 "| ${}$ | ${}$ | {} | {} |",
                 latex_name(&p.name),
                 latex(eq, d, 100),
-                num(p.value),
+                match p.inexact {
+                    Some(x) => format!("≈ {} (beyond exact 128-bit arithmetic)", num(x)),
+                    None => num(p.value),
+                },
                 p.dim
             )
             .unwrap();
@@ -471,7 +474,7 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
             "| ${}$ | {} | {} | {} |",
             latex_name(&p.name),
             p.meaning,
-            num(p.value),
+            p.inexact.map_or_else(|| num(p.value), num),
             p.dim
         )
         .unwrap();

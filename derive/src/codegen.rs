@@ -83,7 +83,7 @@ fn fold(eq: &Equations, p: &Poly) -> NumPoly {
             let c = match cof.eval_exact(|v| eq.symbols.param_value(v)) {
                 Some(r) if r.is_zero() => return None,
                 Some(r) => Coef::Exact(r),
-                None => Coef::Approx(cof.eval(|v| eq.symbols.params[v.index()].value.to_f64())),
+                None => Coef::Approx(cof.eval(|v| eq.symbols.param_f64(v))),
             };
             Some((m, c))
         })

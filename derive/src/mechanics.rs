@@ -26,6 +26,11 @@ pub struct Param {
     /// definition in the spec's parameters and other subtree parameters;
     /// `None` for the spec's own parameters.
     pub definition: Option<Poly>,
+    /// For a subtree parameter whose exact value does not fit 128-bit
+    /// rationals (a spec with very long decimals), its `f64` value; `value`
+    /// is then not meaningful and [`Symbols::param_value`] gives `None`, so
+    /// that the code generator folds it like any other inexact coefficient.
+    pub inexact: Option<f64>,
 }
 
 /// The largest model derived in the spec's own parameters; larger models
@@ -97,8 +102,18 @@ impl Symbols {
     pub fn force_dim(&self, j: usize) -> Dim {
         Dim::ENERGY.div(self.coords[j].dim)
     }
+    /// The exact value of a parameter, if it has one.
     pub fn param_value(&self, v: Var) -> Option<Rational> {
-        (v.kind() == Kind::Param).then(|| self.params[v.index()].value)
+        let p = self
+            .params
+            .get(v.index())
+            .filter(|_| v.kind() == Kind::Param)?;
+        p.inexact.is_none().then_some(p.value)
+    }
+    /// The value of a parameter in `f64` (rounded once when exact).
+    pub fn param_f64(&self, v: Var) -> f64 {
+        let p = &self.params[v.index()];
+        p.inexact.unwrap_or_else(|| p.value.to_f64())
     }
 }
 
@@ -217,8 +232,6 @@ pub enum DeriveError {
     Overdetermined { file: String, detail: String },
     /// The model needs more symbols of one kind than the algebra indexes.
     TooLarge { file: String, detail: String },
-    /// An exact derived value does not fit 128-bit rationals.
-    Overflow { file: String, what: String },
 }
 
 impl fmt::Display for DeriveError {
@@ -240,10 +253,7 @@ impl fmt::Display for DeriveError {
             DeriveError::TooLarge { file, detail } => {
                 write!(f, "{file}: the model is too large: {detail}")
             }
-            DeriveError::Overflow { file, what } => write!(
-                f,
-                "{file}: the exact value of {what} does not fit 128-bit rationals; give the spec's numbers with fewer digits"
-            ),
+
         }
     }
 }
@@ -267,6 +277,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
             value,
             meaning,
             definition: None,
+            inexact: None,
         });
         params.len() - 1
     };
@@ -450,7 +461,7 @@ struct Subtree {
 
 /// Fills in the definitions and exact values of the subtree parameters
 /// (children before parents, so that every value is known when used).
-fn aggregate(model: &Model, sy: &mut Symbols, lever: &[Poly]) -> Result<Subtree, DeriveError> {
+fn aggregate(model: &Model, sy: &mut Symbols, lever: &[Poly]) -> Subtree {
     let n = model.segments.len();
     let var = |name: String| sy.lookup(&name).map(|v| v.index());
     let mut st = Subtree {
@@ -494,18 +505,17 @@ fn aggregate(model: &Model, sy: &mut Symbols, lever: &[Poly]) -> Result<Subtree,
             j = j.add(&l.mul(l).mul(&muc));
         }
         for (v, def) in [(st.mu[i], mu), (st.b[i], b), (st.j[i], j)] {
-            let value =
-                def.eval_exact(|w| sy.param_value(w))
-                    .ok_or_else(|| DeriveError::Overflow {
-                        file: model.path.clone(),
-                        what: sy.params[v.index()].name.clone(),
-                    })?;
+            let exact = def.eval_exact(|w| sy.param_value(w));
+            let approx = def.eval(|w| sy.param_f64(w));
             let p = &mut sy.params[v.index()];
-            p.value = value;
+            match exact {
+                Some(value) => p.value = value,
+                None => p.inexact = Some(approx),
+            }
             p.definition = Some(def);
         }
     }
-    Ok(st)
+    st
 }
 
 /// T and V in the subtree parameters (see [`Form::Aggregated`]).
@@ -645,7 +655,7 @@ pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
             (kinetic, potential, mass)
         }
         Form::Aggregated => {
-            let st = aggregate(model, &mut sy, &lever)?;
+            let st = aggregate(model, &mut sy, &lever);
             let (kinetic, potential) = aggregated_energy(model, &st, &lever, &g);
             // Σ m_k y_k = μ_root Y + Σ_k σ_k B_k cos φ_k, Σ m_k x_k = μ_root X + Σ_k B_k sin φ_k.
             let mass = (0..n)
@@ -1053,7 +1063,7 @@ impl Equations {
     pub fn value(&self, p: &Poly) -> f64 {
         match p.eval_exact(|v| self.symbols.param_value(v)) {
             Some(r) => r.to_f64(),
-            None => p.eval(|v| self.symbols.params[v.index()].value.to_f64()),
+            None => p.eval(|v| self.symbols.param_f64(v)),
         }
     }
     /// Total mass M (kg).

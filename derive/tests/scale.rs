@@ -94,22 +94,29 @@ fn the_chain_at_the_segment_limit_derives() {
 }
 
 #[test]
-fn a_subtree_value_beyond_exact_arithmetic_is_an_error_not_a_panic() {
-    // Centres of mass with 20 decimals: m·c² of one segment needs 10^40
-    // in the denominator, beyond i128.
-    let src = chain_spec(EXPANDED_MAX_SEGMENTS + 1)
-        .replace("com = \"0.2 m\"", "com = \"0.12345678901234567891 m\"");
+fn a_subtree_value_beyond_exact_arithmetic_is_folded_in_f64() {
+    // Centres of mass with 20 decimals: m·c² of one segment needs 10^40 in
+    // the denominator, beyond i128. The definitions stay exact and
+    // dimension-checked; the values (and the code's constants) are f64, as
+    // for any coefficient of the expanded form that overflows.
+    let n = EXPANDED_MAX_SEGMENTS + 1;
+    let src = chain_spec(n).replace("com = \"0.2 m\"", "com = \"0.12345678901234567891 m\"");
     let model = parse("chain.toml", &src).unwrap();
-    let Err(err) = derive(&model) else {
-        panic!("the subtree inertias were expected to overflow");
-    };
-    assert!(
-        matches!(err, touchdown_derive::DeriveError::Overflow { .. }),
-        "{err}"
-    );
-    assert!(
-        err.to_string()
-            .starts_with("chain.toml: the exact value of "),
-        "{err}"
-    );
+    let eq = derive(&model).unwrap();
+    let j0 = eq.symbols.params.iter().find(|p| p.name == "J_s0").unwrap();
+    let approx = j0.inexact.expect("J_s0 is beyond exact arithmetic");
+    assert!(j0.definition.is_some());
+    assert!(eq
+        .dimension_checks
+        .iter()
+        .any(|(what, _)| what == "definition of J_s0"));
+    // J_s0 = I + m c² + L² μ_s1, in f64 from the spec's numbers.
+    let c = 0.123_456_789_012_345_68_f64;
+    let mu1: f64 = model.segments[1..].iter().map(|s| s.mass.to_f64()).sum();
+    let s0 = &model.segments[0];
+    let want = s0.inertia.to_f64() + s0.mass.to_f64() * c * c + s0.length.to_f64().powi(2) * mu1;
+    assert!((approx - want).abs() < 1e-12 * want, "{approx} vs {want}");
+    let g = render("chain.toml", &src).unwrap();
+    assert!(g.audit.contains("(beyond exact 128-bit arithmetic)"));
+    assert!(g.rust.contains("pub fn inverse_dynamics"));
 }
