@@ -379,8 +379,8 @@ const KEYWORDS: &[&str] = &[
 ];
 
 /// The largest model: a serial chain of this many segments derives, with
-/// its code and audit, in about 10 s and 2 GB (README, "Speed"); the
-/// symbol count stays within the algebra's 13-bit variable indices.
+/// its code and audit, in about 13 s of CPU and 1.2 GB (README, "Speed");
+/// the symbol count stays within the algebra's 13-bit variable indices.
 pub const MAX_SEGMENTS: usize = 500;
 
 /// Names from the spec become Rust identifiers and LaTeX symbols: ASCII
