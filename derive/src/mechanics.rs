@@ -459,8 +459,9 @@ struct Subtree {
     j: Vec<Var>,
 }
 
-/// Fills in the definitions and exact values of the subtree parameters
-/// (children before parents, so that every value is known when used).
+/// Fills in the definitions and values of the subtree parameters (children
+/// before parents, so that every value is known when used): exact, or in
+/// `f64` (`Param::inexact`) when the exact value does not fit `i128`.
 fn aggregate(model: &Model, sy: &mut Symbols, lever: &[Poly]) -> Subtree {
     let n = model.segments.len();
     let var = |name: String| sy.lookup(&name).map(|v| v.index());
