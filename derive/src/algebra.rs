@@ -51,8 +51,10 @@ pub struct Var(u16);
 const INDEX_BITS: u32 = 13;
 
 impl Var {
-    /// The number of variables of one kind that can be indexed.
-    pub const CAPACITY: usize = 1 << INDEX_BITS;
+    /// The number of variables of one kind that can be indexed (the last
+    /// index of the last kind is the padding of a [`Mono`], so it is never
+    /// a variable).
+    pub const CAPACITY: usize = (1 << INDEX_BITS) - 1;
 
     /// Panics when `index ≥ Var::CAPACITY`; the derivation checks its
     /// symbol counts against the capacity first.
@@ -725,6 +727,18 @@ mod tests {
 
     fn p(s: &str) -> Poly {
         Poly::parse(s, &N).unwrap()
+    }
+
+    #[test]
+    fn every_index_round_trips_and_no_variable_is_the_padding() {
+        for kind in [Kind::Param, Kind::Unknown, Kind::Acc, Kind::Aux] {
+            for i in [0, 4095, 4096, Var::CAPACITY - 1] {
+                let v = Var::new(kind, i);
+                assert_eq!((v.kind(), v.index()), (kind, i));
+                assert!(v < PAD.0);
+            }
+        }
+        assert!(Var::param(Var::CAPACITY - 1) < Var::unknown(0));
     }
 
     #[test]
