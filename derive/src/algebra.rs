@@ -41,35 +41,65 @@ pub enum Kind {
     /// A helper introduced by code generation (never in derived equations).
     Aux = 7,
     /// A known load: a force or moment of a load contact (an input of the
-    /// equations of motion, never solved for).
+    /// equations of motion, never solved for). Encoded with the unknowns'
+    /// bits (see [`Var::LOAD_BASE`]); its discriminant only orders kinds.
     Load = 8,
 }
 
 /// A variable: a kind and an index (the coordinate index for `Coord`,
 /// `Cos`, `Sin`, `Vel`, `Acc`; an index into the symbol table otherwise).
+/// The kind takes the top 3 bits, the index the low 13.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Var(u16);
 
+const INDEX_BITS: u32 = 13;
+
 impl Var {
+    /// The number of variables of one kind that can be indexed (the last
+    /// index of the last kind is the padding of a [`Mono`], so it is never
+    /// a variable).
+    pub const CAPACITY: usize = (1 << INDEX_BITS) - 1;
+
+    /// Loads share the unknowns' 3 bits of kind, at indices from here on
+    /// (the unknowns of a spec within the segment limit stay below).
+    pub const LOAD_BASE: usize = 1 << (INDEX_BITS - 1);
+
+    /// Panics when `index ≥ Var::CAPACITY` (for a load, `index ≥
+    /// Var::CAPACITY − Var::LOAD_BASE`); the derivation checks its symbol
+    /// counts against the capacity first.
     pub fn new(kind: Kind, index: usize) -> Var {
-        assert!(index < 1 << 12, "too many variables");
-        Var(((kind as u16) << 12) | index as u16)
+        let (bits, index) = match kind {
+            Kind::Load => (Kind::Unknown as u16, index + Var::LOAD_BASE),
+            Kind::Unknown => {
+                assert!(index < Var::LOAD_BASE, "too many unknowns");
+                (Kind::Unknown as u16, index)
+            }
+            k => (k as u16, index),
+        };
+        assert!(index < Var::CAPACITY, "too many variables");
+        Var((bits << INDEX_BITS) | index as u16)
     }
     pub fn kind(self) -> Kind {
-        match self.0 >> 12 {
+        match self.0 >> INDEX_BITS {
             0 => Kind::Param,
+            1 if self.raw_index() >= Var::LOAD_BASE => Kind::Load,
             1 => Kind::Unknown,
             2 => Kind::Coord,
             3 => Kind::Cos,
             4 => Kind::Sin,
             5 => Kind::Vel,
             6 => Kind::Acc,
-            8 => Kind::Load,
             _ => Kind::Aux,
         }
     }
+    fn raw_index(self) -> usize {
+        (self.0 & ((1 << INDEX_BITS) - 1)) as usize
+    }
     pub fn index(self) -> usize {
-        (self.0 & 0x0fff) as usize
+        match self.kind() {
+            Kind::Load => self.raw_index() - Var::LOAD_BASE,
+            _ => self.raw_index(),
+        }
     }
     pub fn param(i: usize) -> Var {
         Var::new(Kind::Param, i)
@@ -427,9 +457,31 @@ impl Poly {
     }
 
     /// The terms whose monomials satisfy `keep` (a sub-sum, still canonical).
-    pub fn select(&self, keep: impl Fn(&Mono) -> bool) -> Poly {
+    pub fn filter_terms(&self, keep: impl Fn(&Mono) -> bool) -> Poly {
         Poly {
             terms: self.terms.iter().filter(|t| keep(&t.0)).copied().collect(),
+        }
+    }
+
+    /// For each variable, the positions of the terms it occurs in
+    /// (ascending), so that [`Poly::select`] can cut out the only terms an
+    /// operation on that variable reads.
+    pub fn occurrences(&self) -> BTreeMap<Var, Vec<usize>> {
+        let mut at: BTreeMap<Var, Vec<usize>> = BTreeMap::new();
+        for (i, (m, _)) in self.terms.iter().enumerate() {
+            for &(v, _) in m.factors() {
+                at.entry(v).or_default().push(i);
+            }
+        }
+        at
+    }
+
+    /// The sub-polynomial of the terms at the given positions (ascending,
+    /// no repeats): a subsequence of a canonical form is canonical.
+    pub fn select(&self, positions: &[usize]) -> Poly {
+        debug_assert!(positions.windows(2).all(|w| w[0] < w[1]));
+        Poly {
+            terms: positions.iter().map(|&i| self.terms[i]).collect(),
         }
     }
 
@@ -709,6 +761,30 @@ mod tests {
 
     fn p(s: &str) -> Poly {
         Poly::parse(s, &N).unwrap()
+    }
+
+    #[test]
+    fn every_index_round_trips_and_no_variable_is_the_padding() {
+        for kind in [Kind::Param, Kind::Acc, Kind::Aux] {
+            for i in [0, 4095, 4096, Var::CAPACITY - 1] {
+                let v = Var::new(kind, i);
+                assert_eq!((v.kind(), v.index()), (kind, i));
+                assert!(v < PAD.0);
+            }
+        }
+        // Unknowns and loads share a kind's bits, split at LOAD_BASE.
+        for (kind, top) in [
+            (Kind::Unknown, Var::LOAD_BASE - 1),
+            (Kind::Load, Var::CAPACITY - Var::LOAD_BASE - 1),
+        ] {
+            for i in [0, 1, top] {
+                let v = Var::new(kind, i);
+                assert_eq!((v.kind(), v.index()), (kind, i));
+            }
+        }
+        assert!(Var::unknown(Var::LOAD_BASE - 1) < Var::load(0));
+        assert!(Var::load(0) < Var::coord(0));
+        assert!(Var::param(Var::CAPACITY - 1) < Var::unknown(0));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::mechanics::Equations;
 use crate::rational::Rational;
-use proc_macro2::{Ident, Literal, Span, TokenStream};
+use proc_macro2::{Delimiter, Group, Ident, Literal, Punct, Spacing, Span, TokenStream, TokenTree};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 
@@ -85,7 +85,7 @@ fn fold(eq: &Equations, p: &Poly) -> NumPoly {
             let c = match cof.eval_exact(|v| eq.symbols.param_value(v)) {
                 Some(r) if r.is_zero() => return None,
                 Some(r) => Coef::Exact(r),
-                None => Coef::Approx(cof.eval(|v| eq.symbols.params[v.index()].value.to_f64())),
+                None => Coef::Approx(cof.eval(|v| eq.symbols.param_f64(v))),
             };
             Some((m, c))
         })
@@ -144,10 +144,38 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
         f.sort();
         f
     };
-    for j in 0..angles {
+    // Only terms holding q̈_j can start a pattern of angle j: index them by
+    // j (a new term joins the index as the loop below would have met it).
+    let mut by_acc: BTreeMap<usize, Vec<Vec<(Var, u8)>>> = BTreeMap::new();
+    let index = |by_acc: &mut BTreeMap<usize, Vec<Vec<(Var, u8)>>>, k: &Vec<(Var, u8)>| {
+        for &(v, _) in k {
+            if v.kind() == Kind::Acc && v.index() < angles {
+                by_acc.entry(v.index()).or_default().push(k.clone());
+            }
+        }
+    };
+    for k in terms.keys() {
+        index(&mut by_acc, k);
+    }
+    // The candidates of angle j present now, in canonical order.
+    let candidates = |by_acc: &BTreeMap<usize, Vec<Vec<(Var, u8)>>>,
+                      terms: &BTreeMap<Vec<(Var, u8)>, Coef>,
+                      j: usize| {
+        let mut keys: Vec<Vec<(Var, u8)>> = by_acc
+            .get(&j)
+            .into_iter()
+            .flatten()
+            .filter(|k| terms.contains_key(*k))
+            .cloned()
+            .collect();
+        keys.sort();
+        keys.dedup();
+        keys
+    };
+    let js: Vec<usize> = by_acc.keys().copied().collect();
+    for j in js {
         let (c, s, a, w) = (Var::cos(j), Var::sin(j), Var::acc(j), vel_sq(j));
-        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
-        for k in keys {
+        for k in candidates(&by_acc, &terms, j) {
             let Some(&coef) = terms.get(&k) else { continue };
             let Some(rest) = strip(&k, c, a) else {
                 continue;
@@ -160,13 +188,12 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
             if terms.get(&partner).is_some_and(|&p| p == coef.neg()) {
                 terms.remove(&k);
                 terms.remove(&partner);
-                *terms
-                    .entry(with(&rest, &[dd_sin(j)]))
-                    .or_insert(Coef::Exact(Rational::ZERO)) = coef;
+                let new = with(&rest, &[dd_sin(j)]);
+                index(&mut by_acc, &new);
+                *terms.entry(new).or_insert(Coef::Exact(Rational::ZERO)) = coef;
             }
         }
-        let keys: Vec<Vec<(Var, u8)>> = terms.keys().cloned().collect();
-        for k in keys {
+        for k in candidates(&by_acc, &terms, j) {
             let Some(&coef) = terms.get(&k) else { continue };
             let Some(rest) = strip(&k, s, a) else {
                 continue;
@@ -179,7 +206,9 @@ fn rewrite(p: NumPoly, angles: usize) -> Vec<Term> {
             if terms.get(&partner).is_some_and(|&p| p == coef) {
                 terms.remove(&k);
                 terms.remove(&partner);
-                terms.insert(with(&rest, &[dd_cos_neg(j)]), coef);
+                let new = with(&rest, &[dd_cos_neg(j)]);
+                index(&mut by_acc, &new);
+                terms.insert(new, coef);
             }
         }
     }
@@ -198,7 +227,7 @@ enum Node {
 
 /// A hash-consed expression graph; node ids are creation order, so every
 /// node's operands precede it.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Dag {
     nodes: Vec<Node>,
     index: HashMap<Node, usize>,
@@ -302,53 +331,88 @@ impl Dag {
         let s = acc.expect("term has a factor");
         Signed(s.0, s.1 ^ c.is_negative())
     }
-    /// Greedy multivariate Horner form of a sum of terms.
+    /// Greedy multivariate Horner form of a sum of terms: factor out the
+    /// variable found in most terms (ties: the first in canonical order),
+    /// recurse on the terms that hold it, and repeat on the others until no
+    /// variable is in two terms; those are summed in order.
+    ///
+    /// The repetition is a loop over posting lists with the counts kept up
+    /// to date, so that each term is visited once per factor, not once per
+    /// factored variable; the nodes are created in the order of the plain
+    /// recursion `v·horner(with) + horner(without)`.
     fn horner(&mut self, terms: &[Term]) -> Signed {
         match terms {
             [] => return Signed(self.constant(Coef::Exact(Rational::ZERO)), false),
             [t] => return self.term(t),
             _ => {}
         }
-        let mut count: BTreeMap<Var, usize> = BTreeMap::new();
-        for (f, _) in terms {
+        let mut post: BTreeMap<Var, Vec<usize>> = BTreeMap::new();
+        for (i, (f, _)) in terms.iter().enumerate() {
             for &(v, _) in f {
-                *count.entry(v).or_default() += 1;
+                post.entry(v).or_default().push(i);
             }
         }
-        // Most frequent variable; ties go to the first in canonical order.
-        let best = count.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
-        let Some((&v, _)) = best.filter(|b| *b.1 > 1) else {
-            let mut acc = self.term(&terms[0]);
-            for t in &terms[1..] {
-                let x = self.term(t);
-                acc = self.add(acc, x);
+        let mut count: BTreeMap<Var, usize> = post.iter().map(|(v, p)| (*v, p.len())).collect();
+        // Most frequent first; ties to the first variable in canonical order.
+        let mut rank: std::collections::BTreeSet<(usize, std::cmp::Reverse<Var>)> = count
+            .iter()
+            .map(|(v, c)| (*c, std::cmp::Reverse(*v)))
+            .collect();
+        let mut alive = vec![true; terms.len()];
+        let mut left = terms.len();
+        let mut products = Vec::new();
+        let base = loop {
+            if left == 0 {
+                break None;
             }
-            return acc;
-        };
-        let (mut with, mut without) = (Vec::new(), Vec::new());
-        for (f, c) in terms {
-            match f.iter().position(|x| x.0 == v) {
-                Some(i) => {
-                    let mut g = f.clone();
-                    if g[i].1 == 1 {
-                        g.remove(i);
-                    } else {
-                        g[i].1 -= 1;
-                    }
-                    with.push((g, *c));
+            let best = rank.last().copied().filter(|b| b.0 > 1);
+            let Some((_, std::cmp::Reverse(v))) = best.filter(|_| left > 1) else {
+                let mut acc: Option<Signed> = None;
+                for (t, _) in terms.iter().zip(&alive).filter(|x| *x.1) {
+                    let x = self.term(t);
+                    acc = Some(match acc {
+                        None => x,
+                        Some(a) => self.add(a, x),
+                    });
                 }
-                None => without.push((f.clone(), *c)),
+                break acc;
+            };
+            let mut with = Vec::new();
+            for &i in &post[&v] {
+                if !std::mem::replace(&mut alive[i], false) {
+                    continue;
+                }
+                left -= 1;
+                let f = &terms[i].0;
+                for &(u, _) in f {
+                    let c = count.get_mut(&u).expect("counted");
+                    rank.remove(&(*c, std::cmp::Reverse(u)));
+                    *c -= 1;
+                    if *c > 0 {
+                        rank.insert((*c, std::cmp::Reverse(u)));
+                    }
+                }
+                let mut g = f.clone();
+                let k = g.iter().position(|x| x.0 == v).expect("posted");
+                if g[k].1 == 1 {
+                    g.remove(k);
+                } else {
+                    g[k].1 -= 1;
+                }
+                with.push((g, terms[i].1));
             }
+            let inner = self.horner(&with);
+            let x = Signed(self.input(v), false);
+            products.push(self.mul(x, inner));
+        };
+        let mut acc = base;
+        for p in products.into_iter().rev() {
+            acc = Some(match acc {
+                None => p,
+                Some(r) => self.add(p, r),
+            });
         }
-        let inner = self.horner(&with);
-        let x = Signed(self.input(v), false);
-        let prod = self.mul(x, inner);
-        if without.is_empty() {
-            prod
-        } else {
-            let rest = self.horner(&without);
-            self.add(prod, rest)
-        }
+        acc.expect("at least two terms")
     }
 }
 
@@ -402,14 +466,15 @@ fn residual_function(eq: &Equations) -> Function {
     }
 }
 
-/// The residuals, then the closed-form unknowns on the same graph.
-fn inverse_function(eq: &Equations) -> Function {
+/// The residuals, then the closed-form unknowns on the same graph
+/// (`residuals` is [`residual_function`]'s result).
+fn inverse_function(eq: &Equations, residuals: Function) -> Function {
     let Function {
         mut dag,
         mut outputs,
         result: e,
         ..
-    } = residual_function(eq);
+    } = residuals;
     let n = eq.model.segments.len();
     let mut unknown_node = vec![usize::MAX; eq.symbols.unknowns.len()];
     for step in &eq.solution {
@@ -597,12 +662,27 @@ impl Function {
     }
 
     fn expr(&self, i: usize, bound: &HashMap<usize, Ident>, ty: Float, top: bool) -> TokenStream {
+        let mut out = TokenStream::new();
+        self.expr_into(i, bound, ty, top, &mut out);
+        out
+    }
+
+    /// Appends the tokens of node `i` to `out` (one stream for the whole
+    /// expression: nested `quote!`s would copy each operand once per level).
+    fn expr_into(
+        &self,
+        i: usize,
+        bound: &HashMap<usize, Ident>,
+        ty: Float,
+        top: bool,
+        out: &mut TokenStream,
+    ) {
         if !top {
             if let Some(b) = bound.get(&i) {
-                return quote!(#b);
+                out.extend([TokenTree::Ident(b.clone())]);
+                return;
             }
         }
-        let sub = |j: usize| self.expr(j, bound, ty, false);
         let is_sum = |j: usize| {
             !bound.contains_key(&j)
                 && matches!(
@@ -610,13 +690,17 @@ impl Function {
                     Node::Add(..) | Node::Sub(..) | Node::Neg(..)
                 )
         };
-        let paren = |j: usize| {
-            let e = sub(j);
+        let paren = |j: usize, out: &mut TokenStream| {
             if is_sum(j) {
-                quote!((#e))
+                let mut inner = TokenStream::new();
+                self.expr_into(j, bound, ty, false, &mut inner);
+                out.extend([TokenTree::Group(Group::new(Delimiter::Parenthesis, inner))]);
             } else {
-                e
+                self.expr_into(j, bound, ty, false, out);
             }
+        };
+        let op = |c: char, out: &mut TokenStream| {
+            out.extend([TokenTree::Punct(Punct::new(c, Spacing::Alone))]);
         };
         match self.dag.nodes[i] {
             Node::Const(bits) => {
@@ -625,11 +709,11 @@ impl Function {
                     Float::F64 => Literal::f64_unsuffixed(c.f64()),
                     Float::F32 => Literal::f32_unsuffixed(c.f32()),
                 };
-                quote!(#lit)
+                out.extend([TokenTree::Literal(lit)]);
             }
             Node::Input(v) => {
                 let j = Literal::usize_unsuffixed(v.index());
-                match v.kind() {
+                out.extend(match v.kind() {
                     Kind::Cos => {
                         let c = format_ident!("c{}", v.index());
                         quote!(#c)
@@ -646,24 +730,26 @@ impl Function {
                         None => unreachable!("an input without a slot"),
                     },
                     _ => unreachable!("helpers are nodes"),
-                }
+                });
             }
             Node::Add(a, b) => {
-                let (a, b) = (sub(a), sub(b));
-                quote!(#a + #b)
+                self.expr_into(a, bound, ty, false, out);
+                op('+', out);
+                self.expr_into(b, bound, ty, false, out);
             }
             Node::Sub(a, b) => {
-                let a = sub(a);
-                let b = paren(b);
-                quote!(#a - #b)
+                self.expr_into(a, bound, ty, false, out);
+                op('-', out);
+                paren(b, out);
             }
             Node::Mul(a, b) => {
-                let (a, b) = (paren(a), paren(b));
-                quote!(#a * #b)
+                paren(a, out);
+                op('*', out);
+                paren(b, out);
             }
             Node::Neg(a) => {
-                let a = paren(a);
-                quote!(-#a)
+                op('-', out);
+                paren(a, out);
             }
         }
     }
@@ -688,7 +774,7 @@ fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
 /// The operation counts of the generated inverse dynamics: the whole
 /// code-generation pipeline up to and including CSE, without emitting text.
 pub fn code_stats(eq: &Equations) -> CodeStats {
-    inverse_function(eq).stats()
+    inverse_function(eq, residual_function(eq)).stats()
 }
 
 /// The generated module for one model, formatted, with its header.
@@ -697,17 +783,29 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     let n = m.segments.len();
     let nq = n + 2;
     let sy = &eq.symbols;
-    let closed = eq.closed_form_note.is_none();
-    let inv = inverse_function(eq);
+    // The residuals' graph is built once; the inverse dynamics extends a
+    // copy (each function's temporaries depend on its whole graph).
     let res = residual_function(eq);
+    let inv = inverse_function(
+        eq,
+        Function {
+            dag: res.dag.clone(),
+            outputs: res.outputs.clone(),
+            result: res.result.clone(),
+            slots: HashMap::new(),
+        },
+    );
+    let closed = eq.closed_form_note.is_none();
+    let closed_form_value = if closed {
+        quote!(Some(inverse_dynamics))
+    } else {
+        quote!(None)
+    };
     let dy = &eq.dynamics;
     let eom_code = eom::emit(eq, dy);
-    let eom_tokens = &eom_code.tokens;
+    let eom_tokens = eom_code.tokens;
     let stats = inv.stats();
     let rstats = res.stats();
-    let inv_body = inv.body(Float::F64);
-    let inv_body32 = inv.body(Float::F32);
-    let res_body = res.body(Float::F64);
 
     let name = &m.name;
     let spec = &m.path;
@@ -900,30 +998,6 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
             .collect()
     };
     let (doc_inv, doc_inv32, doc_res) = (lines(&doc_inv), lines(&doc_inv32), lines(&doc_res));
-    let inverse_fns = if closed {
-        quote! {
-            #(#[doc = #doc_inv])*
-            #[inline]
-            #[must_use]
-            pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-                #inv_body
-            }
-
-            #(#[doc = #doc_inv32])*
-            #[inline]
-            #[must_use]
-            pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
-                #inv_body32
-            }
-        }
-    } else {
-        quote!()
-    };
-    let closed_form_value = if closed {
-        quote!(Some(inverse_dynamics))
-    } else {
-        quote!(None)
-    };
     let title = format!(" Model `{name}`: {}", m.title);
     let source = format!(" Parameters: {}", m.source);
     let tokens = quote! {
@@ -1027,20 +1101,48 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
         #[doc = #closed_form_doc]
         #[allow(clippy::type_complexity)]
         pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = #closed_form_value;
-
-        #inverse_fns
-
+    };
+    // The constants, then one function at a time: prettyplease ends every
+    // item with a newline and puts nothing between items, so the pieces
+    // concatenate to the formatting of the whole file, while only one
+    // function's tokens and syntax tree are held at once.
+    let unparse = |tokens: TokenStream| {
+        let file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
+        prettyplease::unparse(&file)
+    };
+    let mut body = unparse(tokens);
+    if closed {
+    let inv_body = inv.body(Float::F64);
+    body.push_str(&unparse(quote! {
+        #(#[doc = #doc_inv])*
+        #[inline]
+        #[must_use]
+        pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+            #inv_body
+        }
+    }));
+    let inv_body32 = inv.body(Float::F32);
+    body.push_str(&unparse(quote! {
+        #(#[doc = #doc_inv32])*
+        #[inline]
+        #[must_use]
+        pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
+            #inv_body32
+        }
+    }));
+    }
+    drop(inv);
+    let res_body = res.body(Float::F64);
+    drop(res);
+    body.push_str(&unparse(quote! {
         #(#[doc = #doc_res])*
         #[inline]
         #[must_use]
         pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
             #res_body
         }
-
-        #eom_tokens
-    };
-    let file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
-    let body = prettyplease::unparse(&file);
+    }));
+    body.push_str(&unparse(eom_tokens));
     let header = format!(
         "//! @generated by touchdown-derive from {spec}. Do not edit: `cargo build` regenerates it,\n\
          //! or run `cargo run -p touchdown-derive -- generate {spec} --out generated`.\n"

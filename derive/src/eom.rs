@@ -151,7 +151,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         .collect();
     let bias: Vec<Poly> = lhs
         .iter()
-        .map(|e| e.select(|m| m.factors().iter().all(|f| f.0.kind() != Kind::Acc)))
+        .map(|e| e.filter_terms(|m| m.factors().iter().all(|f| f.0.kind() != Kind::Acc)))
         .collect();
     let file = model.path.clone();
     let internal = |what: String| DeriveError::Dimension {

@@ -16,6 +16,7 @@
 
 mod algebra;
 mod audit;
+mod chain;
 mod codegen;
 mod eom;
 mod generate;
@@ -26,6 +27,7 @@ mod units;
 
 pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
+pub use chain::chain_spec;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
@@ -33,8 +35,11 @@ pub use generate::{
     GenerateError, Generated,
 };
 pub use mechanics::{
-    derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
+    derive, derive_in, kappa, DeriveError, Equations, Form, MassCoefficient, SolutionStep, Symbols,
+    EXPANDED_MAX_SEGMENTS,
 };
 pub use rational::Rational;
-pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};
+pub use spec::{
+    parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors, MAX_SEGMENTS,
+};
 pub use units::{parse_quantity, Dim, Quantity};
