@@ -678,6 +678,62 @@ pub fn mass_matrix_and_bias_f32(
         ],
     )
 }
+/// The generalized forces Q(q, τ, loads) = B(q)·u of the joint moments and the contact loads, one per coordinate, in the units of the generalized forces.
+///
+/// Cost after CSE: 44 operations (20 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces(
+    q: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    [
+        tau[1] - tau[0],
+        tau[0],
+        (0.4222 * loads[0] + 0.4222 * loads[3] + 0.4222 * loads[6]) * c2
+            + (0.4222 * loads[1] + 0.4222 * loads[4] + 0.4222 * loads[7]) * s2 + tau[1]
+            - tau[2],
+        (loads[0] * 0.434 + loads[3] * 0.434 + loads[6] * 0.434) * c3
+            + (loads[1] * 0.434 + loads[4] * 0.434 + loads[7] * 0.434) * s3 + tau[2]
+            - tau[3],
+        tau[3] + loads[2] + loads[5] + loads[6] * 0.2581 * c4 + loads[7] * 0.2581 * s4
+            + loads[8],
+        loads[6] + loads[0] + loads[3],
+        loads[7] + loads[1] + loads[4],
+    ]
+}
+/// [`generalized_forces`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces_f32(
+    q: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    [
+        tau[1] - tau[0],
+        tau[0],
+        (0.4222 * loads[0] + 0.4222 * loads[3] + 0.4222 * loads[6]) * c2
+            + (0.4222 * loads[1] + 0.4222 * loads[4] + 0.4222 * loads[7]) * s2 + tau[1]
+            - tau[2],
+        (loads[0] * 0.434 + loads[3] * 0.434 + loads[6] * 0.434) * c3
+            + (loads[1] * 0.434 + loads[4] * 0.434 + loads[7] * 0.434) * s3 + tau[2]
+            - tau[3],
+        tau[3] + loads[2] + loads[5] + loads[6] * 0.2581 * c4 + loads[7] * 0.2581 * s4
+            + loads[8],
+        loads[6] + loads[0] + loads[3],
+        loads[7] + loads[1] + loads[4],
+    ]
+}
 /// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
 ///
 /// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [4, 3, 2, 1, 0, 5, 6]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
@@ -1097,7 +1153,7 @@ pub fn inverse_dynamics_with_loads_f32(
             - t2 * 2.3431034 + 7.7189336 * t15 + t9 * 2.2777135 + t11 * 0.24821979,
     ]
 }
-/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after). Not derived for models beyond 20 segments (its code grows as N³): there it has no entries.
 ///
 /// Cost after CSE: 278 operations (185 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
 #[inline]

@@ -1101,6 +1101,68 @@ pub fn mass_matrix_and_bias_f32(
         ],
     )
 }
+/// The generalized forces Q(q, τ, loads) = B(q)·u of the joint moments and the contact loads, one per coordinate, in the units of the generalized forces.
+///
+/// Cost after CSE: 47 operations (20 multiplications) and 3 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces(
+    q: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (s7, c7) = libm::sincos(q[7]);
+    [
+        tau[2] - (tau[0] + tau[1]),
+        tau[0],
+        tau[1] - tau[3],
+        (0.4222 * loads[0] + 0.4222 * loads[3] + 0.4222 * loads[6]) * c3
+            + (0.4222 * loads[1] + 0.4222 * loads[4] + 0.4222 * loads[7]) * s3 + tau[2]
+            - tau[4],
+        tau[3] - tau[5],
+        (loads[0] * 0.434 + loads[3] * 0.434 + loads[6] * 0.434) * c5
+            + (loads[1] * 0.434 + loads[4] * 0.434 + loads[7] * 0.434) * s5 + tau[4]
+            - tau[6],
+        tau[5],
+        tau[6] + loads[2] + loads[5] + loads[6] * 0.2581 * c7 + loads[7] * 0.2581 * s7
+            + loads[8],
+        loads[6] + loads[0] + loads[3],
+        loads[7] + loads[1] + loads[4],
+    ]
+}
+/// [`generalized_forces`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces_f32(
+    q: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s5, c5) = libm::sincosf(q[5]);
+    let (s7, c7) = libm::sincosf(q[7]);
+    [
+        tau[2] - (tau[0] + tau[1]),
+        tau[0],
+        tau[1] - tau[3],
+        (0.4222 * loads[0] + 0.4222 * loads[3] + 0.4222 * loads[6]) * c3
+            + (0.4222 * loads[1] + 0.4222 * loads[4] + 0.4222 * loads[7]) * s3 + tau[2]
+            - tau[4],
+        tau[3] - tau[5],
+        (loads[0] * 0.434 + loads[3] * 0.434 + loads[6] * 0.434) * c5
+            + (loads[1] * 0.434 + loads[4] * 0.434 + loads[7] * 0.434) * s5 + tau[4]
+            - tau[6],
+        tau[5],
+        tau[6] + loads[2] + loads[5] + loads[6] * 0.2581 * c7 + loads[7] * 0.2581 * s7
+            + loads[8],
+        loads[6] + loads[0] + loads[3],
+        loads[7] + loads[1] + loads[4],
+    ]
+}
 /// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
 ///
 /// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [7, 6, 5, 4, 3, 2, 1, 0, 8, 9]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
@@ -1787,7 +1849,7 @@ pub fn inverse_dynamics_with_loads_f32(
             + t19 * 2.2777135 - t8 * 0.06604825 + t21 * 0.24821979,
     ]
 }
-/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after). Not derived for models beyond 20 segments (its code grows as N³): there it has no entries.
 ///
 /// Cost after CSE: 530 operations (356 multiplications) and 8 sine/cosine evaluations. No allocation, no panics.
 #[inline]

@@ -227,6 +227,30 @@ pub fn mass_matrix_and_bias_f32(
         [-s0 * 678.8986, -t2 * t4, 779.895 - t1 * t4],
     )
 }
+/// The generalized forces Q(q, τ, loads) = B(q)·u of the joint moments and the contact loads, one per coordinate, in the units of the generalized forces.
+///
+/// Cost after CSE: 0 operations (0 multiplications) and 0 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces(
+    q: &[f64; N],
+    tau: &[f64; JOINT_COUNT],
+    loads: &[f64; LOAD_COUNT],
+) -> [f64; N] {
+    [loads[2], loads[0], loads[1]]
+}
+/// [`generalized_forces`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn generalized_forces_f32(
+    q: &[f32; N],
+    tau: &[f32; JOINT_COUNT],
+    loads: &[f32; LOAD_COUNT],
+) -> [f32; N] {
+    [loads[2], loads[0], loads[1]]
+}
 /// Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order and the contact loads in [`LOADS`] order (a contact without load: zeros).
 ///
 /// The solve is an LDLᵀ factorisation unrolled for this spec's sparsity (elimination order [0, 1, 2]: children before parents, the base point last; no fill but what the order implies). `None` when a pivot is not positive (a singular configuration, or a non-finite input).
@@ -357,7 +381,7 @@ pub fn inverse_dynamics_with_loads_f32(
         779.895 - loads[1] + qdd[2] * 79.5 - 69.20475 * (s0 * qdd[0] + c0 * t1),
     ]
 }
-/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).
+/// The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after). Not derived for models beyond 20 segments (its code grows as N³): there it has no entries.
 ///
 /// Cost after CSE: 27 operations (16 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
 #[inline]

@@ -1112,24 +1112,24 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     };
     let mut body = unparse(tokens);
     if closed {
-    let inv_body = inv.body(Float::F64);
-    body.push_str(&unparse(quote! {
-        #(#[doc = #doc_inv])*
-        #[inline]
-        #[must_use]
-        pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
-            #inv_body
-        }
-    }));
-    let inv_body32 = inv.body(Float::F32);
-    body.push_str(&unparse(quote! {
-        #(#[doc = #doc_inv32])*
-        #[inline]
-        #[must_use]
-        pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
-            #inv_body32
-        }
-    }));
+        let inv_body = inv.body(Float::F64);
+        body.push_str(&unparse(quote! {
+            #(#[doc = #doc_inv])*
+            #[inline]
+            #[must_use]
+            pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
+                #inv_body
+            }
+        }));
+        let inv_body32 = inv.body(Float::F32);
+        body.push_str(&unparse(quote! {
+            #(#[doc = #doc_inv32])*
+            #[inline]
+            #[must_use]
+            pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
+                #inv_body32
+            }
+        }));
     }
     drop(inv);
     let res_body = res.body(Float::F64);

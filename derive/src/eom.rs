@@ -272,8 +272,11 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         .iter()
         .map(|l| l.lhs.sub(&l.force).sub(&l.load_force))
         .collect();
+    // Beyond the expanded form's size the Jacobians of the residual and of
+    // the centres of mass are not derived (their code grows as N³).
+    let large = model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
     let mut residual_jacobian = Vec::new();
-    for (i, r) in residual.iter().enumerate() {
+    for (i, r) in residual.iter().enumerate().filter(|_| !large) {
         let mut row: Vec<(usize, Poly)> = Vec::new();
         for j in 0..nq {
             row.push((j, r.diff_coord(j)));

@@ -149,7 +149,12 @@ impl Names for Symbols {
                     .position(|c| c.name == name)
                     .map(Var::coord)
             })
-            .or_else(|| self.loads.iter().position(|u| u.name == name).map(Var::load))
+            .or_else(|| {
+                self.loads
+                    .iter()
+                    .position(|u| u.name == name)
+                    .map(Var::load)
+            })
     }
 }
 
@@ -348,7 +353,9 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
                     "{} along {}",
                     c.name
                         .as_ref()
-                        .map_or("contact point".to_string(), |n| format!("contact point {n}")),
+                        .map_or("contact point".to_string(), |n| format!(
+                            "contact point {n}"
+                        )),
                     s.name
                 ),
             );

@@ -40,7 +40,8 @@ fn the_code_and_audit_of_a_100_segment_chain_stay_within_their_sizes() {
     let g = render("chain.toml", &chain_spec(100)).unwrap();
     // The code is O(N²) statements; the audit is compact beyond
     // EXPANDED_MAX_SEGMENTS: O(N) lines, no expansion of an equation.
-    assert!(g.rust.len() < 1_100_000, "{} bytes of Rust", g.rust.len());
+    // With the equations of motion (f64 only beyond 20 segments): ~3.1 MB.
+    assert!(g.rust.len() < 3_500_000, "{} bytes of Rust", g.rust.len());
     assert!(g.audit.len() < 300_000, "{} bytes of audit", g.audit.len());
     assert!(g.audit.contains("## Subtree parameters"));
     assert!(

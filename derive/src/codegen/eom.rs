@@ -82,6 +82,9 @@ struct Emitter<'a> {
     eq: &'a Equations,
     d: &'a Dynamics,
     out: Vec<TokenStream>,
+    /// A model beyond the expanded form's size: f64 code only, and no
+    /// separate mass matrix and bias (see [`emit`]).
+    large: bool,
 }
 
 fn ty_tokens(ty: Float) -> TokenStream {
@@ -120,7 +123,12 @@ impl Emitter<'_> {
             "{doc}\n\n Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
             stats.ops, stats.muls, stats.trig_calls
         );
-        for ty in [Float::F64, Float::F32] {
+        let types: &[Float] = if self.large {
+            &[Float::F64]
+        } else {
+            &[Float::F64, Float::F32]
+        };
+        for &ty in types {
             let t = ty_tokens(ty);
             let name = fname(base, ty);
             let (stmts, res) = f.parts(ty);
@@ -162,10 +170,12 @@ fn chunks(res: Vec<TokenStream>, inner: usize) -> Vec<TokenStream> {
 pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     let n = d.n();
     let nj = d.joint_count;
+    let large = eq.model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
     let mut e = Emitter {
         eq,
         d,
         out: Vec::new(),
+        large,
     };
     let sy = &eq.symbols;
     let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
@@ -184,9 +194,10 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         }
         v
     };
-    let mut f = values(eq, d, &mass_polys);
-    f.result = full(&f.result);
-    e.both(
+    if !large {
+        let mut f = values(eq, d, &mass_polys);
+        f.result = full(&f.result);
+        e.both(
         "mass_matrix",
         &format!(
             " The mass matrix M(q) of the equations of motion M(q)·q̈ + h(q, q̇) = Q, symmetric positive definite, \
@@ -199,8 +210,8 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([[#t; N]; N]),
         |r| flat(chunks(r, n)),
     );
-    let f = values(eq, d, &d.bias);
-    e.both(
+        let f = values(eq, d, &d.bias);
+        e.both(
         "bias",
         " The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.",
         &f,
@@ -208,6 +219,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; N]),
         flat,
     );
+    }
     let mut polys = mass_polys.clone();
     polys.extend(d.bias.iter().cloned());
     let mut f = values(eq, d, &polys);
@@ -228,6 +240,25 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         },
     );
 
+    // Q(q, τ, loads) = B(q)·u.
+    let q_polys: Vec<Poly> = (0..n)
+        .map(|i| {
+            d.input_map[i]
+                .iter()
+                .enumerate()
+                .fold(Poly::zero(), |a, (k, b)| a.add(&b.mul_var(d.inputs[k].var)))
+        })
+        .collect();
+    let f = values(eq, d, &q_polys);
+    e.both(
+        "generalized_forces",
+        " The generalized forces Q(q, τ, loads) = B(q)·u of the joint moments and the contact loads, one per coordinate, in the units of the generalized forces.",
+        &f,
+        |t| quote!(q: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]),
+        |t| quote!([#t; N]),
+        flat,
+    );
+
     // Forward dynamics: M entries and Q − h on one graph, then LDLᵀ.
     let forward = forward_dynamics(&mut e, &upper);
 
@@ -241,7 +272,8 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         "residual_jacobian",
         " The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to \
          z = (q, q̇, q̈, τ, loads), as the non-zero entries listed by [`RESIDUAL_JACOBIAN_ROWS`] and \
-         [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after).",
+         [`RESIDUAL_JACOBIAN_COLS`] (triplets, row-major; columns: q at 0, q̇ at N, q̈ at 2N, τ at 3N, the loads after). \
+         Not derived for models beyond 20 segments (its code grows as N³): there it has no entries.",
         &f,
         |t| quote!(q: &[#t; N], qd: &[#t; N], qdd: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]),
         |t| quote!([#t; RESIDUAL_JACOBIAN_NNZ]),
@@ -283,6 +315,9 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
             |t| quote!([[#t; 2]; #count]),
             |r| flat(chunks(r, 2)),
         );
+        if large && base == "com" {
+            continue;
+        }
         let jac: Vec<Poly> = pts
             .iter()
             .flat_map(|p| p.jacobian.iter().flat_map(|r| r.iter().cloned()))
@@ -332,7 +367,12 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; 2]),
         flat,
     );
-    for ty in [Float::F64, Float::F32] {
+    let types: Vec<Float> = if large {
+        vec![Float::F64]
+    } else {
+        vec![Float::F64, Float::F32]
+    };
+    for &ty in &types {
         let t = ty_tokens(ty);
         let name = fname("angular_momentum", ty);
         let mom = fname("momentum", ty);
@@ -363,7 +403,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
             });
         }
     }
-    for ty in [Float::F64, Float::F32] {
+    for &ty in &types {
         let t = ty_tokens(ty);
         let name = fname("joint_angles", ty);
         let angles = &angles;
@@ -399,7 +439,14 @@ fn total_mass_inverse(eq: &Equations) -> Rational {
         .unwrap_or(Rational::ZERO)
 }
 
+/// Beyond this many coordinates the LDLᵀ solve is emitted as loops over
+/// fixed-size arrays (its unrolled form grows as N³).
+const UNROLLED_MAX: usize = 24;
+
 fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
+    if e.d.n() > UNROLLED_MAX {
+        return forward_dynamics_looped(e, upper);
+    }
     let (eq, d) = (e.eq, e.d);
     let n = d.n();
     let mut dag = Dag::default();
@@ -556,7 +603,12 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
          No allocation, no panics.",
         ord, stats.ops, stats.muls, stats.trig_calls
     );
-    for ty in [Float::F64, Float::F32] {
+    let types: &[Float] = if e.large {
+        &[Float::F64]
+    } else {
+        &[Float::F64, Float::F32]
+    };
+    for &ty in types {
         let t = ty_tokens(ty);
         let name = fname("forward_dynamics", ty);
         let (stmts, _) = f.parts(ty);
@@ -578,6 +630,101 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
             }
         });
     }
+    stats
+}
+
+/// Forward dynamics of a large model: M and Q − h from one graph into
+/// arrays, then a dense LDLᵀ in the elimination order by loops.
+fn forward_dynamics_looped(e: &mut Emitter, _upper: &[(usize, usize)]) -> CodeStats {
+    let d = e.d;
+    let n = d.n();
+    let mut stats = CodeStats::default();
+    stats.ops += n * n * n / 3 + 2 * n * n;
+    stats.muls += n * n * n / 6 + n * n;
+    let order: Vec<Literal> = d.ldl_order.iter().map(|&i| lit(i)).collect();
+    let doc = format!(
+        " Forward dynamics: q̈ = M(q)⁻¹·(Q(q, τ, loads) − h(q, q̇)), with τ the joint moments in [`JOINT_MOMENTS`] order \
+         and the contact loads in [`LOADS`] order (a contact without load: zeros).\n\n \
+         M and h from [`mass_matrix_and_bias`], Q from [`generalized_forces`]; the solve is a dense LDLᵀ \
+         factorisation by loops over fixed-size arrays in the elimination order of [`LDL_ORDER`] (this model has {n} \
+         coordinates; small models get it unrolled). `None` when a pivot is not positive (a singular configuration, \
+         or a non-finite input).\n\n Cost of the solve: about {} operations. No allocation, no panics.",
+        stats.ops
+    );
+    let types: &[Float] = if e.large {
+        &[Float::F64]
+    } else {
+        &[Float::F64, Float::F32]
+    };
+    for &ty in types {
+        let t = ty_tokens(ty);
+        let name = fname("forward_dynamics", ty);
+        let mb = fname("mass_matrix_and_bias", ty);
+        let gf = fname("generalized_forces", ty);
+        let lines = match ty {
+            Float::F64 => doc_lines(&doc),
+            Float::F32 => doc_lines(" [`forward_dynamics`] in `f32`, for embedded targets."),
+        };
+        e.out.push(quote! {
+            #(#[doc = #lines])*
+            #[inline]
+            #[must_use]
+            #[allow(unused_variables, clippy::needless_range_loop)]
+            pub fn #name(q: &[#t; N], qd: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]) -> Option<[#t; N]> {
+                let (m, h) = #mb(q, qd);
+                let mut b = #gf(q, tau, loads);
+                for r in 0..N {
+                    b[r] -= h[r];
+                }
+                // A = P M Pᵀ in the elimination order; L unit lower, D diagonal.
+                let mut l = [[0.0 as #t; N]; N];
+                let mut dg = [0.0 as #t; N];
+                for r in 0..N {
+                    for c in 0..=r {
+                        let mut s = m[LDL_ORDER[r]][LDL_ORDER[c]];
+                        for k in 0..c {
+                            s -= l[r][k] * l[c][k] * dg[k];
+                        }
+                        if r == c {
+                            if !(s > 0.0) {
+                                return None;
+                            }
+                            dg[r] = s;
+                            l[r][r] = 1.0;
+                        } else {
+                            l[r][c] = s / dg[c];
+                        }
+                    }
+                }
+                let mut y = [0.0 as #t; N];
+                for r in 0..N {
+                    let mut s = b[LDL_ORDER[r]];
+                    for k in 0..r {
+                        s -= l[r][k] * y[k];
+                    }
+                    y[r] = s;
+                }
+                let mut x = [0.0 as #t; N];
+                for r in (0..N).rev() {
+                    let mut s = y[r] / dg[r];
+                    for k in r + 1..N {
+                        s -= l[k][r] * x[k];
+                    }
+                    x[r] = s;
+                }
+                let mut qdd = [0.0 as #t; N];
+                for r in 0..N {
+                    qdd[LDL_ORDER[r]] = x[r];
+                }
+                Some(qdd)
+            }
+        });
+    }
+    e.out.push(quote! {
+        /// The elimination order of the LDLᵀ factorisation of [`forward_dynamics`]:
+        /// children before parents, the base point last.
+        pub const LDL_ORDER: [usize; N] = [#(#order),*];
+    });
     stats
 }
 
