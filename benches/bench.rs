@@ -9,6 +9,8 @@
 //!   Cholesky forward dynamics with nalgebra on the same model;
 //! - `optimize/*`: one landing optimization;
 //! - `paper_process`: the whole `touchdown paper` process, report written.
+// Index loops mirror the formulas; the state tuples are read once.
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
 use divan::black_box;
 use touchdown::models::gymnast;

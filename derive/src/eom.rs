@@ -98,6 +98,8 @@ impl Dynamics {
 }
 
 /// Derives the equations of motion.
+// Index loops mirror the LDLᵀ and mass-matrix formulas.
+#[allow(clippy::needless_range_loop)]
 pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
     let model = &eq.model;
     let sy = &eq.symbols;

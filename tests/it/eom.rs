@@ -3,6 +3,8 @@
 //! kinematics of `ne.rs` (never the derived expressions), central finite
 //! differences for the exact derivatives, and a passive flight that must
 //! conserve energy and angular momentum.
+// Index loops mirror the formulas; the state tuples are read once.
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
 use crate::ne::{Body, Rng, Workspace};
 use nalgebra::{DMatrix, Vector2};

@@ -399,6 +399,8 @@ fn total_mass_inverse(eq: &Equations) -> Rational {
         .unwrap_or(Rational::ZERO)
 }
 
+// Index loops mirror the LDLᵀ and mass-matrix formulas.
+#[allow(clippy::needless_range_loop)]
 fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     let (eq, d) = (e.eq, e.d);
     let n = d.n();
