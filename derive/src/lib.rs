@@ -29,8 +29,8 @@ pub use audit::emit_audit;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
-    GenerateError, Generated,
+    ensure_file_contents, generate, generate_dir, modules_source, render, render_dir, write_dir,
+    Builder, Check, GenerateError, Generated, MODULES_FILE,
 };
 pub use mechanics::{
     derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
