@@ -118,28 +118,41 @@ enum Cmd {
     },
 }
 
+/// A command-line number outside its admissible range (clap shows it with
+/// the argument's name).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RangeError {
+    #[error("{value} is outside the admissible range {range}")]
+    Outside { value: f64, range: String },
+    #[error("\"{text}\" is not a number; admissible range {range}")]
+    NotANumber { text: String, range: String },
+}
+
 /// A finite number in [lo, hi] (or (lo, hi] when `open`), for clap.
-fn in_range(s: &str, lo: f64, hi: f64, open: bool, unit: &str) -> Result<f64, String> {
+fn in_range(s: &str, lo: f64, hi: f64, open: bool, unit: &str) -> Result<f64, RangeError> {
     let range = format!("{}{lo}, {hi}] {unit}", if open { "(" } else { "[" });
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && (x > lo || !open && x == lo) && x <= hi => Ok(x),
-        Ok(x) => Err(format!("{x} is outside the admissible range {range}")),
-        Err(_) => Err(format!("\"{s}\" is not a number; admissible range {range}")),
+        Ok(value) => Err(RangeError::Outside { value, range }),
+        Err(_) => Err(RangeError::NotANumber {
+            text: s.into(),
+            range,
+        }),
     }
 }
-fn height(s: &str) -> Result<f64, String> {
+fn height(s: &str) -> Result<f64, RangeError> {
     in_range(s, 0.0, 100.0, true, "m")
 }
-fn weight(s: &str) -> Result<f64, String> {
+fn weight(s: &str) -> Result<f64, RangeError> {
     in_range(s, 0.01, 100.0, false, "kN")
 }
-fn stiffness(s: &str) -> Result<f64, String> {
+fn stiffness(s: &str) -> Result<f64, RangeError> {
     in_range(s, 0.001, 1e6, false, "kN/m")
 }
-fn length(s: &str) -> Result<f64, String> {
+fn length(s: &str) -> Result<f64, RangeError> {
     in_range(s, 1e-6, 10.0, false, "m")
 }
-fn gravity(s: &str) -> Result<f64, String> {
+fn gravity(s: &str) -> Result<f64, RangeError> {
     in_range(s, 0.1, 100.0, false, "m/s^2")
 }
 
@@ -148,12 +161,22 @@ fn gravity(s: &str) -> Result<f64, String> {
 pub enum CliError {
     #[error("--model {name}: unknown model; known: {known}")]
     UnknownModel { name: String, known: String },
-    #[error("--model {name}: {reason}")]
-    Model { name: String, reason: String },
+    #[error("--model {name}: {error}")]
+    Model {
+        name: String,
+        #[source]
+        error: report::ModelError,
+    },
+    #[error("--model {name}: {error}")]
+    Report {
+        name: String,
+        #[source]
+        error: report::ReportError,
+    },
     #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (the upper end is the deepest squat the legs allow)")]
     Squat { value: f64, lo: f64, hi: f64 },
     #[error("{0}")]
-    Mat(String),
+    Mat(#[from] crate::mat::MatError),
     #[error("--state {file}: {error}")]
     State {
         file: String,
@@ -328,9 +351,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             // Refuse a bad --out before the work, and again when writing.
             out_dir::check(&out).map_err(|e| out_err(e.into()))?;
             let m = model(&name)?;
-            let rep = report::compute(m).map_err(|reason| CliError::Model {
+            let rep = report::compute(m).map_err(|error| CliError::Report {
                 name: name.clone(),
-                reason,
+                error,
             })?;
             finite(&rep, || format!("touchdown paper --model {name}"))?;
             let written = rep.write(&out).map_err(out_err)?;
@@ -367,7 +390,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 elastic_limit,
                 plastic,
             };
-            let r = touchdown(fall, mat).map_err(|e| CliError::Mat(e.to_string()))?;
+            let r = touchdown(fall, mat).map_err(CliError::Mat)?;
             let out = MatOut::from(&r, weight_kn);
             finite(&out, || {
                 let opt = |flag: &str, v: Option<f64>| {
@@ -414,18 +437,18 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             let (body, m) = if name == "paper" {
                 let g = model("gymnast")?;
                 let lim = body_from_model(g)
-                    .map_err(|reason| CliError::Model {
+                    .map_err(|error| CliError::Model {
                         name: name.clone(),
-                        reason,
+                        error,
                     })?
                     .limits;
                 (paper::fitted_body(lim).0, None)
             } else {
                 let m = model(&name)?;
                 (
-                    body_from_model(m).map_err(|reason| CliError::Model {
+                    body_from_model(m).map_err(|error| CliError::Model {
                         name: name.clone(),
-                        reason,
+                        error,
                     })?,
                     Some(m),
                 )
@@ -509,7 +532,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             if !m.has_closed_form() {
                 return Err(CliError::Model {
                     name,
-                    reason: "the spec has no reaction contact, so its closed-form inverse dynamics is not offered (see the audit); use `touchdown forward`".into(),
+                    error: report::ModelError::NoClosedForm,
                 });
             }
             let mut u = vec![0.0; m.n()];

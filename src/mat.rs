@@ -67,6 +67,8 @@ impl fmt::Display for MatError {
     }
 }
 
+impl core::error::Error for MatError {}
+
 /// The elastic phase: harmonic compression from Y = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElasticPhase {

@@ -9,24 +9,53 @@ use crate::optimize::{lower_bound, solve, Formulation, Optimum, Problem};
 use crate::out_dir::{self, OutError, Written};
 use crate::paper::{self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_OPTIMUM, TABLE1};
 use crate::svg::{line_plot, stick_figures, Series};
-#[allow(unused_imports)]
-use core::ops::{Div, Mul};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
-use touchdown_derive::Dim;
+
+/// The dimensions of the paper's printed formulas, checked by `build.rs`
+/// with `touchdown-derive`'s dimension algebra (the runtime does no
+/// symbolic work).
+mod printed_dims {
+    include!(concat!(env!("OUT_DIR"), "/paper_dims.rs"));
+}
+pub use printed_dims::{EQ20_PRINTED, EQ23_CORRECTED_TERM, EQ23_PRINTED_TERM};
+
+/// Why a model cannot stand beside the paper.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ModelError {
+    /// The paper's landing needs its five segments, found by name.
+    #[error("model \"{model}\" has no segment \"{segment}\"; the paper's landing needs the segments {}", PAPER_SEGMENTS.join(", "))]
+    MissingSegment {
+        model: &'static str,
+        segment: &'static str,
+    },
+    /// No reaction contact: no closed-form inverse dynamics.
+    #[error("the spec has no reaction contact, so its closed-form inverse dynamics is not offered (see the audit); use `touchdown forward`")]
+    NoClosedForm,
+}
+
+/// Why the reproduction could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error("Table 1, row {row}: {source}")]
+    Mat {
+        row: &'static str,
+        #[source]
+        source: crate::mat::MatError,
+    },
+}
 
 /// A body for the landing from a generated model with the paper's five
 /// segments (found by name).
-pub fn body_from_model(m: &Model) -> Result<Body, String> {
+pub fn body_from_model(m: &Model) -> Result<Body, ModelError> {
     let mut idx = [0usize; 5];
     for (k, name) in PAPER_SEGMENTS.iter().enumerate() {
-        idx[k] = m.segment(name).ok_or_else(|| {
-            format!(
-                "model \"{}\" has no segment \"{name}\"; the paper's landing needs the segments {}",
-                m.name,
-                PAPER_SEGMENTS.join(", ")
-            )
+        idx[k] = m.segment(name).ok_or(ModelError::MissingSegment {
+            model: m.name,
+            segment: PAPER_SEGMENTS[k],
         })?;
     }
     Ok(Body {
@@ -314,7 +343,7 @@ pub fn moments(
 }
 
 /// Computes the whole reproduction. `model` must have the paper's five segments.
-pub fn compute(model: &Model) -> Result<PaperReport, String> {
+pub fn compute(model: &Model) -> Result<PaperReport, ReportError> {
     let mb = body_from_model(model)?;
     let (pb, fit) = paper::fitted_body(mb.limits);
     let pmax = pb.max_squat();
@@ -322,7 +351,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     let mut table1 = Vec::new();
     let mut mats = Vec::new();
     for r in &TABLE1 {
-        let (res, out) = table1_row(r).map_err(|e| e.to_string())?;
+        let (res, out) = table1_row(r).map_err(|source| ReportError::Mat { row: r.row, source })?;
         mats.push((r.row, res));
         table1.push(out);
     }
@@ -429,15 +458,6 @@ pub fn compute(model: &Model) -> Result<PaperReport, String> {
     Ok(rep)
 }
 
-fn dim_of_printed() -> (Dim, Dim, Dim) {
-    // h, g, M, K [kg], S [kg·m]
-    let (h, g, k, s) = (Dim::LENGTH, Dim::ACCEL, Dim::MASS, Dim::MASS_LENGTH);
-    let eq20 = h.mul(s).div(g.mul(h.mul(k)));
-    let eq23_term2 = h.mul(g).mul(k).div(s);
-    let eq23_ours = g.mul(h).mul(k.pow(2)).div(s);
-    (eq20, eq23_term2, eq23_ours)
-}
-
 fn discrepancies(
     pb: &Body,
     mb: &Body,
@@ -476,7 +496,7 @@ fn discrepancies(
             -ydd / pb.thigh
         ),
     );
-    let (d20, d23, d23o) = dim_of_printed();
+    let (d20, d23, d23o) = (EQ20_PRINTED, EQ23_PRINTED_TERM, EQ23_CORRECTED_TERM);
     let dr = |y: f64| paper::reaction_19(pb, h, y);
     let e = 1e-6 * ys;
     let slope = (dr(ys + e) - dr(ys - e)) / (2.0 * e);
@@ -509,7 +529,7 @@ fn discrepancies(
         "eq-23",
         "(23)",
         format!("R = Mg + hg[M − (M3+M4)/2L_S]/(2S) + gS/(2h): second term in {d23}, not N; evaluates to {:.4} (meaningless)", paper::printed_23(pb, h) / 1e3),
-        format!("R = Mg + g·h·K²/(2S) + g·S/(2h) (second term in {}) = {:.3} kN", d23o.unit_name(), paper::corrected_23(pb, h) / 1e3),
+        format!("R = Mg + g·h·K²/(2S) + g·S/(2h) (second term in {d23o}) = {:.3} kN", paper::corrected_23(pb, h) / 1e3),
         format!("(19) evaluated at Y2* = {:.3} kN, equal to the corrected (23) = {:.3} kN", dr(ys) / 1e3, paper::corrected_23(pb, h) / 1e3),
     );
     // (19) valid only for A0 > 0.
