@@ -15,9 +15,13 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// Mechanics of a gymnast's touchdown (Kalachnikov, Nyashin, Saratchev).
+/// Mechanics of a gymnast's touchdown (Kalachnikov, Nyashin, Saratchev,
+/// "Dynamics of a gymnast's touchdown on elasto-plastic mats").
+///
+/// Exit codes: 0 success, 1 a failure to write, 2 bad input (the message
+/// names the argument and its admissible range).
 #[derive(Parser, Debug)]
-#[command(name = "touchdown", version, about)]
+#[command(name = "touchdown", version, about, long_about)]
 pub struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -28,12 +32,18 @@ enum Cmd {
     /// Reproduce the paper: every table beside our values, the discrepancy
     /// table, and a report folder (Markdown + SVG plots).
     Paper {
-        /// Report folder.
+        /// Report folder: a new directory (its parent must exist) or a previous report, replaced
+        /// atomically (see the README, Hardening).
         #[arg(long, default_value = "target/touchdown-report")]
         out: PathBuf,
         /// Model whose M_i and geometry stand beside the paper's.
         #[arg(long, default_value = "gymnast")]
         model: String,
+        /// Print the whole report as JSON on stdout instead of the tables (the keys of report.json:
+        /// table1, leg_fit, max_squat_m, mass_coefficients, optimum, moments_knm,
+        /// moments_physical_knm, discrepancies; see the README); the report folder is written as well.
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
@@ -54,9 +64,14 @@ enum Cmd {
         /// Plastic deformation Δ (m), in [1e-6, 10].
         #[arg(long, value_parser = length, allow_negative_numbers = true)]
         plastic: Option<f64>,
-        /// g [m/s²], in [0.1, 100].
+        /// Gravitational acceleration g [m/s²], in [0.1, 100].
         #[arg(long, value_parser = gravity, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
         gravity: f64,
+        /// Print JSON on stdout: height_m, weight_kn, mass_kg, touchdown_speed_m_per_s, elastic {…},
+        /// plastic {…}, reaction_kn, compression_m, duration_s, and history [{t_s, compression_m,
+        /// reaction_kn}] at 51 instants.
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
@@ -71,16 +86,26 @@ enum Cmd {
         /// Deepest squat Ȳ2 (m) (default: what the spec's leg limits allow).
         #[arg(long, value_parser = length, allow_negative_numbers = true)]
         max_squat: Option<f64>,
+        /// Print JSON on stdout: model, height_m, touchdown_speed_m_per_s, max_squat_m, paper and
+        /// physical {reaction_kn, squat_depth_m, c1, c2, peak_time_s, …}, lower_bound_kn, and moments
+        /// at the physical optimum (null for --model paper).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
     /// Ground reaction and joint moments from a state (q, q̇, q̈) in JSON.
     Inverse {
+        /// A generated model with a reaction contact (see `touchdown models`).
         #[arg(long)]
         model: String,
         /// JSON file {"q": {coordinate: value}, "qd": {…}, "qdd": {…}} in rad, m, s.
         #[arg(long)]
         state: PathBuf,
+        /// Print JSON on stdout: {"model", "unknowns": [{"name", "value", "unit"}]} in the order of
+        /// `touchdown models` (R_x, R_y, M_g, then the joint moments).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
@@ -95,7 +120,10 @@ enum Cmd {
         /// contacts' NAME_fx, NAME_fy, NAME_m); a name left out carries no load.
         #[arg(long)]
         state: PathBuf,
-        /// Print JSON: {"model", "qdd": [{"name", "value", "unit"}]} in the coordinate order of `touchdown models`.
+        /// Print JSON on stdout: {"model", "qdd": [{"name", "value", "unit"}]} in the coordinate order
+        /// of `touchdown models`.
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
@@ -107,12 +135,20 @@ enum Cmd {
         /// JSON file {"q": {coordinate: value}, "qd": {…}} in rad, m, s.
         #[arg(long)]
         state: PathBuf,
-        /// Print JSON (keys in the README).
+        /// Print JSON on stdout: model, kinetic_j, potential_j, total_j, centre_of_mass_m [x, y],
+        /// linear_momentum_kg_m_per_s [x, y], angular_momentum_origin_kg_m2_per_s,
+        /// angular_momentum_com_kg_m2_per_s.
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
     /// The models the build generated from model-spec/.
     Models {
+        /// Print JSON on stdout: [{"name", "spec", "coordinates", "unknowns", "joint_moments", "loads",
+        /// "total_mass_kg", "operations"}].
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
         json: bool,
     },
@@ -331,6 +367,27 @@ macro_rules! say {
         use std::fmt::Write as _;
         let _ = writeln!($o, $($t)*);
     }};
+}
+
+impl Cli {
+    /// Whether the command asked for JSON (then errors are JSON too).
+    pub fn json(&self) -> bool {
+        match &self.cmd {
+            Cmd::Paper { json, .. }
+            | Cmd::Mat { json, .. }
+            | Cmd::Optimize { json, .. }
+            | Cmd::Inverse { json, .. }
+            | Cmd::Forward { json, .. }
+            | Cmd::Energy { json, .. }
+            | Cmd::Models { json } => *json,
+        }
+    }
+}
+
+/// An error as `--json` prints it on stderr: one line
+/// `{"error": message, "exit_code": N}`.
+pub fn json_error(message: &str, exit_code: u8) -> String {
+    serde_json::json!({ "error": message, "exit_code": exit_code }).to_string()
 }
 
 /// Runs the command line and returns what it prints; the caller writes

@@ -8,15 +8,63 @@
 //! ```
 //! Exit codes: 0 success, 1 stale files (check), 2 bad input or usage.
 
-use std::path::{Path, PathBuf};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use touchdown_derive::{generate, generate_dir, render, Check, GenerateError};
 
-const USAGE: &str = "usage:
-  touchdown-derive audit SPEC
-  touchdown-derive generate SPEC --out DIR
-  touchdown-derive generate-all [--specs DIR] [--out DIR]
-  touchdown-derive check [--specs DIR] [--out DIR]";
+/// Derives the exact planar Lagrange equations of a body spec, solves them
+/// for the ground reaction and the joint moments, and generates `no_std`
+/// Rust and an audit of every step.
+///
+/// Exit codes: 0 success, 1 stale generated files (`check`), 2 bad input
+/// or usage (the message names the file, line and column).
+#[derive(Parser, Debug)]
+#[command(name = "touchdown-derive", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Print the audit of one spec to stdout: Markdown with LaTeX, every
+    /// step from T and V to the closed-form unknowns and the dimension
+    /// checks (what `generated/NAME.md` holds).
+    Audit {
+        /// The spec file (TOML, see docs/spec-format.md).
+        spec: PathBuf,
+    },
+    /// Write DIR/NAME.rs (the generated module) and DIR/NAME.md (its audit)
+    /// of one spec, each only when its contents change.
+    Generate {
+        /// The spec file (TOML, see docs/spec-format.md).
+        spec: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Generate every *.toml of a directory, and remove generated files
+    /// whose spec is gone. With the defaults this refreshes `generated/`.
+    GenerateAll {
+        /// Directory of the specs.
+        #[arg(long, value_name = "DIR", default_value = "model-spec")]
+        specs: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "generated")]
+        out: PathBuf,
+    },
+    /// Write nothing; exit 1 and name the stale files and the command that
+    /// refreshes them when DIR does not hold what `generate-all` would write.
+    Check {
+        /// Directory of the specs.
+        #[arg(long, value_name = "DIR", default_value = "model-spec")]
+        specs: PathBuf,
+        /// Directory of the generated files.
+        #[arg(long, value_name = "DIR", default_value = "generated")]
+        out: PathBuf,
+    },
+}
 
 /// Writes to stdout; a closed pipe (`… | head`) just ends the output.
 fn emit(text: &str) {
@@ -30,88 +78,67 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let Some(cmd) = args.first().map(String::as_str) else {
-        return fail(USAGE);
-    };
-    let mut positional = Vec::new();
-    let mut out: Option<PathBuf> = None;
-    let mut specs: Option<PathBuf> = None;
-    let mut it = args[1..].iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" | "--specs" => {
-                let Some(v) = it.next() else {
-                    return fail(format!("{a} needs a directory\n{USAGE}"));
-                };
-                if a == "--out" {
-                    out = Some(v.into());
-                } else {
-                    specs = Some(v.into());
-                }
-            }
-            "-h" | "--help" => {
-                emit(&format!("{USAGE}\n"));
-                return ExitCode::SUCCESS;
-            }
-            s if s.starts_with('-') => return fail(format!("unknown option {s}\n{USAGE}")),
-            s => positional.push(s.to_string()),
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version print to stdout and exit 0; usage
+            // errors go to stderr with exit code 2.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
-    }
+    };
     let root = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
-    let specs = specs.unwrap_or_else(|| "model-spec".into());
-    let result = match (cmd, positional.as_slice()) {
-        ("audit", [spec]) => match std::fs::read_to_string(spec) {
-            Ok(src) => render(spec, &src).map(|g| emit(&g.audit)),
-            Err(e) => return fail(format!("{spec}: {e}")),
+    let result = match cli.cmd {
+        Cmd::Audit { spec } => match std::fs::read_to_string(&spec) {
+            Ok(src) => render(&spec.display().to_string(), &src).map(|g| emit(&g.audit)),
+            Err(e) => return fail(format!("{}: {e}", spec.display())),
         },
-        ("generate", [spec]) => match &out {
-            Some(out) => generate(Path::new(spec), &root, out, Check::No).map(|g| {
+        Cmd::Generate { spec, out } => generate(&spec, &root, &out, Check::No).map(|g| {
+            emit(&format!(
+                "wrote {}/{}.rs and .md ({} operations)\n",
+                out.display(),
+                g.name,
+                g.stats.ops
+            ));
+        }),
+        Cmd::GenerateAll { specs, out } => generate_dir(&specs, &root, &out, Check::No).map(|gs| {
+            for g in gs {
                 emit(&format!(
-                    "wrote {}/{}.rs and .md ({} operations)\n",
+                    "{} → {}/{}.rs, .md ({} operations)\n",
+                    g.spec,
                     out.display(),
                     g.name,
                     g.stats.ops
                 ));
-            }),
-            None => return fail(format!("generate needs --out DIR\n{USAGE}")),
-        },
-        ("generate-all", []) => {
-            let out = out.unwrap_or_else(|| "generated".into());
-            generate_dir(&specs, &root, &out, Check::No).map(|gs| {
-                for g in gs {
-                    emit(&format!(
-                        "{} → {}/{}.rs, .md ({} operations)\n",
-                        g.spec,
-                        out.display(),
-                        g.name,
-                        g.stats.ops
-                    ));
-                }
-            })
-        }
-        ("check", []) => {
-            let out = out.unwrap_or_else(|| "generated".into());
-            match generate_dir(&specs, &root, &out, Check::Yes) {
-                Ok(gs) => {
-                    emit(&format!(
-                        "{} model(s) fresh in {}\n",
-                        gs.len(),
-                        out.display()
-                    ));
-                    Ok(())
-                }
-                Err(e @ GenerateError::Stale { .. }) => {
-                    eprintln!("{e}");
-                    return ExitCode::from(1);
-                }
-                Err(e) => Err(e),
             }
-        }
-        _ => return fail(USAGE),
+        }),
+        Cmd::Check { specs, out } => match generate_dir(&specs, &root, &out, Check::Yes) {
+            Ok(gs) => {
+                emit(&format!(
+                    "{} model(s) fresh in {}\n",
+                    gs.len(),
+                    out.display()
+                ));
+                Ok(())
+            }
+            Err(e @ GenerateError::Stale { .. }) => {
+                eprintln!("{e}");
+                return ExitCode::from(1);
+            }
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_command_line_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
     }
 }

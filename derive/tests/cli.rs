@@ -83,4 +83,38 @@ fn usage_errors_exit_2() {
     assert_eq!(run(&[]).0, 2);
     assert_eq!(run(&["generate", "model-spec/gymnast.toml"]).0, 2);
     assert_eq!(run(&["audit", "no/such/file.toml"]).0, 2);
+    let (code, out, err) = run(&["generate-all", "--frobnicate"]);
+    assert_eq!(code, 2);
+    assert!(out.is_empty() && err.contains("--frobnicate"), "{err}");
+}
+
+#[test]
+fn help_goes_to_stdout_with_exit_0_and_documents_every_option() {
+    let (code, out, err) = run(&["--help"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    for needle in ["audit", "generate", "generate-all", "check", "Exit codes"] {
+        assert!(out.contains(needle), "--help lacks {needle}: {out}");
+    }
+    for (cmd, needles) in [
+        (
+            "generate",
+            &["<SPEC>", "--out <DIR>", "Output directory"][..],
+        ),
+        (
+            "generate-all",
+            &[
+                "--specs <DIR>",
+                "[default: model-spec]",
+                "[default: generated]",
+            ][..],
+        ),
+        ("check", &["--specs <DIR>", "exit 1"][..]),
+    ] {
+        let (code, out, _) = run(&[cmd, "--help"]);
+        assert_eq!(code, 0);
+        for n in needles {
+            assert!(out.contains(n), "{cmd} --help lacks {n}: {out}");
+        }
+    }
 }

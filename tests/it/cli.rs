@@ -391,3 +391,78 @@ fn forward_is_the_inverse_of_inverse_and_energy_reports_momenta() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_option_is_documented_in_help() {
+    use clap::CommandFactory;
+    let cmd = touchdown::cli::Cli::command();
+    cmd.clone().debug_assert();
+    let mut seen = 0;
+    for sub in cmd.get_subcommands() {
+        assert!(sub.get_about().is_some(), "{} has no help", sub.get_name());
+        for arg in sub.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            let help = arg
+                .get_long_help()
+                .or(arg.get_help())
+                .unwrap_or_else(|| panic!("{} --{id} has no help", sub.get_name()))
+                .to_string();
+            if id == "json" {
+                seen += 1;
+                assert!(
+                    help.contains("JSON on stdout") && help.contains("stderr"),
+                    "{} --json: {help}",
+                    sub.get_name()
+                );
+            }
+        }
+    }
+    assert_eq!(
+        seen,
+        cmd.get_subcommands().count(),
+        "a command without --json"
+    );
+    let (code, out, err) = run(&["mat", "--help"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("--json") && out.contains("JSON on stdout"),
+        "{out}"
+    );
+}
+
+#[test]
+fn errors_under_json_are_json_on_stderr_with_the_same_exit_code() {
+    let check = |args: &[&str], needles: &[&str]| {
+        let (code, out, err) = run(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?} printed {out}");
+        let v: serde_json::Value = serde_json::from_str(err.trim())
+            .unwrap_or_else(|e| panic!("{args:?}: stderr is not JSON ({e}): {err}"));
+        assert_eq!(v["exit_code"], 2, "{err}");
+        let msg = v["error"].as_str().unwrap_or_else(|| panic!("{err}"));
+        for n in needles {
+            assert!(msg.contains(n), "{args:?}: {msg} lacks {n}");
+        }
+        // Without --json the same error is plain text.
+        let plain: Vec<&str> = args.iter().copied().filter(|a| *a != "--json").collect();
+        let (code, _, err) = run(&plain);
+        assert_eq!(code, 2);
+        assert!(
+            serde_json::from_str::<serde_json::Value>(err.trim()).is_err(),
+            "{err}"
+        );
+    };
+    // Refused by the command.
+    check(
+        &["optimize", "--model", "nosuch", "--height", "5", "--json"],
+        &["--model nosuch", "unknown model"],
+    );
+    // Refused by the argument parser.
+    check(
+        &["mat", "--height", "-1", "--weight-kn", "0.78", "--json"],
+        &["--height", "-1 is outside the admissible range (0, 100] m"],
+    );
+}

@@ -129,6 +129,15 @@ fn refused(cwd: &Path, env: &[(&str, &Path)], args: &[&str], needles: &[&str]) {
     assert_eq!(code, 2, "{args:?}: {err}");
     assert!(out.is_empty(), "{args:?} printed {out}");
     assert!(!err.contains("panicked"), "{args:?}: {err}");
+    // Under --json the message is the "error" of one JSON line.
+    let err = if args.contains(&"--json") {
+        let v: serde_json::Value = serde_json::from_str(err.trim())
+            .unwrap_or_else(|e| panic!("{args:?}: stderr is not JSON ({e}): {err}"));
+        assert_eq!(v["exit_code"], 2, "{err}");
+        v["error"].as_str().unwrap_or_default().to_string()
+    } else {
+        err
+    };
     for n in needles {
         assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
     }
