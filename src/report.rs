@@ -8,7 +8,9 @@ use crate::models::Model;
 use crate::optimize::{lower_bound, solve, Formulation, Optimum, Problem};
 use crate::out_dir::{self, OutError, Written};
 use crate::paper::{self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_OPTIMUM, TABLE1};
-use crate::svg::{line_plot, stick_figures, Series};
+use crate::svg::{
+    line_plot, stick_figures, Frame, GroundForce, Markers, Plot, Reference, Series, Stroke,
+};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
@@ -633,58 +635,123 @@ fn plots(
             .map(|t| (t, f(t)))
             .collect()
     };
+    // The time in the middle of the stretch where a curve is at its
+    // largest (its peak, or the middle of a plateau such as a plastic phase).
+    let at_peak = |pts: &[(f64, f64)]| {
+        let top = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let on_top = || pts.iter().filter(|p| p.1 >= top - 1e-9 * top.abs());
+        let first = on_top().next().map_or(f64::NAN, |p| p.0);
+        let last = on_top().next_back().map_or(f64::NAN, |p| p.0);
+        0.5 * (first + last)
+    };
+    let weight_line = |mass: f64, gravity: f64| Reference {
+        name: format!("body weight Mg = {:.3} kN", mass * gravity / 1e3),
+        y: mass * gravity / 1e3,
+    };
+
+    // Table 1: reaction and compression of the three mats.
     let react: Vec<Series> = mats
         .iter()
-        .map(|(r, m)| Series {
+        .enumerate()
+        .map(|(i, (r, m))| Series {
             name: format!("row {r}"),
             points: sample(200, m.duration(), &|t| m.at(t).reaction / 1e3),
-            dashed: false,
+            color: i,
+            dash: Stroke::ALL[i % Stroke::ALL.len()],
         })
+        .collect();
+    let printed_reactions = Markers {
+        name: "printed in Table 1 (at our peak or mid-plateau)".into(),
+        points: TABLE1
+            .iter()
+            .zip(&react)
+            .map(|(row, s)| (at_peak(&s.points), row.printed_reaction_kn))
+            .collect(),
+    };
+    let fall = mats.first().map(|m| m.1.fall);
+    let refs: Vec<Reference> = fall
+        .map(|f| weight_line(f.mass, f.gravity))
+        .into_iter()
         .collect();
     out.push((
         "mats_reaction.svg".into(),
-        line_plot(
-            "Table 1: ground reaction on the mats, h = 5 m",
-            "t [s]",
-            "R_Y [kN]",
-            &react,
-        ),
+        line_plot(&Plot {
+            title: "Table 1: ground reaction on the mats, h = 5 m",
+            xlabel: "t [s]",
+            ylabel: "R_Y [kN]",
+            series: &react,
+            markers: &[printed_reactions],
+            references: &refs,
+        }),
     ));
     let comp: Vec<Series> = mats
         .iter()
-        .map(|(r, m)| Series {
+        .enumerate()
+        .map(|(i, (r, m))| Series {
             name: format!("row {r}"),
             points: sample(200, m.duration(), &|t| m.at(t).y),
-            dashed: false,
+            color: i,
+            dash: Stroke::ALL[i % Stroke::ALL.len()],
         })
         .collect();
+    // The printed elastic deformation l, at the end of the elastic phase.
+    let printed_l = Markers {
+        name: "printed elastic deformation l (Table 1)".into(),
+        points: TABLE1
+            .iter()
+            .zip(mats)
+            .filter_map(|(row, (_, m))| Some((m.elastic?.duration, row.printed_elastic_m?)))
+            .collect(),
+    };
     out.push((
         "mats_compression.svg".into(),
-        line_plot("Table 1: mat compression, h = 5 m", "t [s]", "Y [m]", &comp),
+        line_plot(&Plot {
+            title: "Table 1: mat compression, h = 5 m",
+            xlabel: "t [s]",
+            ylabel: "Y [m]",
+            series: &comp,
+            markers: &[printed_l],
+            references: &[],
+        }),
     ));
+
+    // R_Y(t) of the paper's stationary point and of the physical optimum:
+    // colour = height, dash = solution.
     let mut ls = Vec::new();
-    for (h, stat, oii) in landings {
+    let mut printed_peaks = Vec::new();
+    for (i, (h, stat, oii)) in landings.iter().enumerate() {
         ls.push(Series {
             name: format!("paper Y2*, C = −C̄, h = {h} m"),
             points: sample(200, stat.harmonic.t2, &|t| stat.reaction_y(t) / 1e3),
-            dashed: true,
+            color: i,
+            dash: Stroke::Dashed,
         });
         let l = oii.landing;
         ls.push(Series {
             name: format!("physical optimum, h = {h} m"),
             points: sample(200, l.harmonic.t2, &|t| l.reaction_y(t) / 1e3),
-            dashed: false,
+            color: i,
+            dash: Stroke::Solid,
         });
+        if let Some(&(_, printed)) = PRINTED_OPTIMUM.iter().find(|p| p.0 == *h) {
+            printed_peaks.push((stat.harmonic.t2, printed));
+        }
     }
     out.push((
         "landing_reaction.svg".into(),
-        line_plot(
-            "R_Y(t) on a rigid floor (paper's parameters)",
-            "t [s]",
-            "R_Y [kN]",
-            &ls,
-        ),
+        line_plot(&Plot {
+            title: "R_Y(t) on a rigid floor (paper's parameters)",
+            xlabel: "t [s]",
+            ylabel: "R_Y [kN]",
+            series: &ls,
+            markers: &[Markers {
+                name: "paper's printed R_Y⁰ (at t2 of Y2*)".into(),
+                points: printed_peaks,
+            }],
+            references: &[weight_line(pb.mass, pb.gravity)],
+        }),
     ));
+
     // Peak against height.
     let hs: Vec<f64> = (1..=12).map(|i| 0.5 * i as f64).collect();
     let curve = |f: &dyn Fn(f64) -> f64| hs.iter().map(|&h| (h, f(h) / 1e3)).collect::<Vec<_>>();
@@ -692,46 +759,63 @@ fn plots(
         Series {
             name: "paper's stationary point, corrected (23)".into(),
             points: curve(&|h| paper::corrected_23(pb, h)),
-            dashed: true,
+            color: 0,
+            dash: Stroke::Dashed,
         },
         Series {
             name: "formulation (i), numeric (paper's M_i)".into(),
             points: curve(&|h| solve(&Problem::new(*pb, h, Formulation::Paper)).peak),
-            dashed: false,
+            color: 1,
+            dash: Stroke::Dotted,
         },
         Series {
             name: "formulation (ii), paper's M_i".into(),
             points: curve(&|h| solve(&Problem::new(*pb, h, Formulation::Physical)).peak),
-            dashed: false,
+            color: 2,
+            dash: Stroke::Solid,
         },
         Series {
             name: format!("formulation (ii), {}", model.name),
             points: curve(&|h| solve(&Problem::new(*mb, h, Formulation::Physical)).peak),
-            dashed: false,
+            color: 3,
+            dash: Stroke::DashDot,
         },
         Series {
             name: format!("bound Mg(1 + h/d), d = Ȳ2 = {pmax:.3} m"),
             points: curve(&|h| lower_bound(pb, h, pmax)),
-            dashed: true,
+            color: 4,
+            dash: Stroke::LongDash,
         },
     ];
     out.push((
         "peak_vs_height.svg".into(),
-        line_plot(
-            "Peak ground reaction against falling height",
-            "h [m]",
-            "max R_Y [kN]",
-            &series,
-        ),
+        line_plot(&Plot {
+            title: "Peak ground reaction against falling height",
+            xlabel: "h [m]",
+            ylabel: "max R_Y [kN]",
+            series: &series,
+            markers: &[Markers {
+                name: "paper's printed R_Y⁰ at h = 5, 2, 0.5 m".into(),
+                points: PRINTED_OPTIMUM.to_vec(),
+            }],
+            references: &[weight_line(pb.mass, pb.gravity)],
+        }),
     ));
-    // Stick figure of the model's physical optimum at h = 5 m.
+
+    // Stick figure of the model's physical optimum at h = 5 m, with the
+    // ground force from the generated inverse dynamics.
     let l = mii5.landing;
-    let frames: Vec<crate::svg::Frame> = (0..5)
+    let frames: Vec<Frame> = (0..5)
         .map(|k| {
             let t = l.harmonic.t2 * k as f64 / 4.0;
             let s = l.state(t.max(1e-9));
-            let (q, _, _) = model_state(model, &s);
-            (format!("t = {:.3} s", t), segment_lines(model, &q))
+            let (q, qd, qdd) = model_state(model, &s);
+            let lines = segment_lines(model, &q);
+            Frame {
+                caption: format!("t = {:.3} s", t),
+                force: ground_force(model, &lines, &q, &qd, &qdd),
+                lines,
+            }
         })
         .collect();
     out.push((
@@ -741,10 +825,45 @@ fn plots(
                 "{}: physical optimum, h = 5 m (Y2 = {:.3} m)",
                 model.name, l.harmonic.y2
             ),
+            model.segments,
             &frames,
         ),
     ));
     out
+}
+
+/// The ground force at the centre of pressure (contact point + M_g/R_y
+/// along the ground), or None while the feet carry less than 1 % of the
+/// weight (no centre of pressure).
+fn ground_force(
+    m: &Model,
+    lines: &[[(f64, f64); 2]],
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Option<GroundForce> {
+    let mut u = vec![0.0; m.n()];
+    m.inverse_dynamics(q, qd, qdd, &mut u).ok()?;
+    let (rx, ry, mg) = (
+        u[m.unknown("R_x")?],
+        u[m.unknown("R_y")?],
+        u[m.unknown("M_g")?],
+    );
+    let seg = lines.get(m.contact_segment)?;
+    let len = m.length[m.contact_segment];
+    let f = if len > 0.0 { m.contact_at / len } else { 0.0 };
+    let contact = (
+        seg[0].0 + f * (seg[1].0 - seg[0].0),
+        seg[0].1 + f * (seg[1].1 - seg[0].1),
+    );
+    let cop = mg / ry;
+    (ry > 0.01 * m.total_mass * m.gravity && cop.is_finite() && rx.is_finite()).then_some(
+        GroundForce {
+            at: (contact.0 + cop, contact.1),
+            fx: rx,
+            fy: ry,
+        },
+    )
 }
 
 /// Segment end points of a model at configuration `q` (m).

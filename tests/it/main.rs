@@ -9,4 +9,5 @@ mod hostile_cli;
 mod mats;
 mod ne;
 mod optimum;
+mod plots;
 mod spec_errors;
