@@ -5,7 +5,12 @@
 //!
 //! The stages are pure: [`parse`] (text → [`Model`]), [`derive()`]
 //! ([`Model`] → [`Equations`]), [`emit_rust`] and [`emit_audit`]
-//! ([`Equations`] → text). Only [`generate`] touches the filesystem.
+//! ([`Equations`] → text). Only [`generate`], [`generate_dir`] and
+//! [`Builder`] touch the filesystem.
+//!
+//! A crate generates the code of its own specs from its `build.rs` with
+//! [`Builder`] (into `OUT_DIR`) and `include!`s the module: the generated
+//! files hold no inner attributes, so `include!` and file modules both work.
 //!
 //! ```
 //! let src = include_str!("../../model-spec/single-rod.toml");
