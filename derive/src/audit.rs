@@ -583,12 +583,16 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
     writeln!(w, "`inverse_dynamics` evaluates all {} unknowns with {} arithmetic operations ({} multiplications) after common-subexpression elimination, plus {} sine/cosine evaluations.\n", sy.unknowns.len(), stats.ops, stats.muls, stats.trig_calls).unwrap();
 
     writeln!(w, "## Dimension checks\n").unwrap();
-    for (what, d) in eq
-        .dimension_checks
-        .iter()
-        .chain(&eq.dynamics.dimension_checks)
-    {
+    for (what, d) in &eq.dimension_checks {
         writeln!(w, "- ✓ {what} [{d}]").unwrap();
+    }
+    let dy = &eq.dynamics.dimension_checks;
+    if m.segments.len() > EXPANDED_MAX_SEGMENTS {
+        writeln!(w, "- ✓ the equations of motion: {} checks passed (M, h, B, the contact points and centres of mass, the momenta; listed one by one up to {EXPANDED_MAX_SEGMENTS} segments)", dy.len()).unwrap();
+    } else {
+        for (what, d) in dy {
+            writeln!(w, "- ✓ {what} [{d}]").unwrap();
+        }
     }
     o
 }

@@ -5,7 +5,12 @@
 //!
 //! The stages are pure: [`parse`] (text → [`Model`]), [`derive()`]
 //! ([`Model`] → [`Equations`]), [`emit_rust`] and [`emit_audit`]
-//! ([`Equations`] → text). Only [`generate`] touches the filesystem.
+//! ([`Equations`] → text). Only [`generate`], [`generate_dir`] and
+//! [`Builder`] touch the filesystem.
+//!
+//! A crate generates the code of its own specs from its `build.rs` with
+//! [`Builder`] (into `OUT_DIR`) and `include!`s the module: the generated
+//! files hold no inner attributes, so `include!` and file modules both work.
 //!
 //! ```
 //! let src = include_str!("../../model-spec/single-rod.toml");
@@ -31,8 +36,8 @@ pub use chain::chain_spec;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
-    GenerateError, Generated,
+    ensure_file_contents, generate, generate_dir, modules_source, render, render_dir, write_dir,
+    Builder, Check, GenerateError, Generated, MODULES_FILE,
 };
 pub use mechanics::{
     derive, derive_in, kappa, DeriveError, Equations, Form, MassCoefficient, SolutionStep, Symbols,

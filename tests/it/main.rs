@@ -1,6 +1,7 @@
 //! Integration tests: one binary, one module per concern.
 
 mod cli;
+mod dims;
 mod dynamics;
 mod eom;
 mod fresh;
@@ -9,4 +10,5 @@ mod landing_sim;
 mod mats;
 mod ne;
 mod optimum;
+mod plots;
 mod spec_errors;

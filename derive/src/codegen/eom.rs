@@ -443,6 +443,8 @@ fn total_mass_inverse(eq: &Equations) -> Rational {
 /// fixed-size arrays (its unrolled form grows as N³).
 const UNROLLED_MAX: usize = 24;
 
+// Index loops mirror the LDLᵀ and mass-matrix formulas.
+#[allow(clippy::needless_range_loop)]
 fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     if e.d.n() > UNROLLED_MAX {
         return forward_dynamics_looped(e, upper);
