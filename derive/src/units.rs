@@ -7,7 +7,6 @@
 
 use crate::rational::Rational;
 use core::fmt;
-use core::ops::Mul;
 
 /// The dimension kg^`m` · m^`l` · s^`t`.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default, PartialOrd, Ord)]
@@ -28,12 +27,33 @@ impl Dim {
     pub const INERTIA: Dim = Dim { m: 1, l: 2, t: 0 };
     pub const MASS_LENGTH: Dim = Dim { m: 1, l: 1, t: 0 };
 
+    /// `self^e`; `None` when an exponent leaves `i8`.
+    pub fn checked_pow(self, e: i8) -> Option<Dim> {
+        Some(Dim {
+            m: self.m.checked_mul(e)?,
+            l: self.l.checked_mul(e)?,
+            t: self.t.checked_mul(e)?,
+        })
+    }
+    /// `self · o`; `None` when an exponent leaves `i8`.
+    pub fn checked_mul(self, o: Dim) -> Option<Dim> {
+        Some(Dim {
+            m: self.m.checked_add(o.m)?,
+            l: self.l.checked_add(o.l)?,
+            t: self.t.checked_add(o.t)?,
+        })
+    }
+    /// `self / o`; `None` when an exponent leaves `i8`.
+    pub fn checked_div(self, o: Dim) -> Option<Dim> {
+        Some(Dim {
+            m: self.m.checked_sub(o.m)?,
+            l: self.l.checked_sub(o.l)?,
+            t: self.t.checked_sub(o.t)?,
+        })
+    }
+    /// `self^e` for the derivation's own dimensions (see [`Mul`]).
     pub fn pow(self, e: i8) -> Dim {
-        Dim {
-            m: self.m * e,
-            l: self.l * e,
-            t: self.t * e,
-        }
+        self.checked_pow(e).expect(INTERNAL)
     }
     /// The SI name used in prints: "N", "N·m", "kg·m", "m/s^2", ….
     pub fn unit_name(self) -> String {
@@ -72,25 +92,23 @@ impl Dim {
     }
 }
 
+/// The operators serve the derivation, whose dimensions come from a fixed
+/// table (a spec value must have its field's dimension, checked with the
+/// `checked_*` forms at parse time), with exponents of at most a few units:
+/// they cannot leave `i8`, and would panic rather than wrap if they did.
+const INTERNAL: &str = "dimension exponent beyond i8 in the derivation (internal error)";
+
 impl core::ops::Mul for Dim {
     type Output = Dim;
     fn mul(self, o: Dim) -> Dim {
-        Dim {
-            m: self.m + o.m,
-            l: self.l + o.l,
-            t: self.t + o.t,
-        }
+        self.checked_mul(o).expect(INTERNAL)
     }
 }
 
 impl core::ops::Div for Dim {
     type Output = Dim;
     fn div(self, o: Dim) -> Dim {
-        Dim {
-            m: self.m - o.m,
-            l: self.l - o.l,
-            t: self.t - o.t,
-        }
+        self.checked_div(o).expect(INTERNAL)
     }
 }
 
@@ -128,12 +146,13 @@ pub fn parse_quantity(text: &str) -> Result<Quantity, String> {
     let text = text.trim();
     let split = text
         .find(|c: char| c.is_whitespace())
-        .ok_or_else(|| format!("missing unit in \"{text}\""))?;
+        .ok_or_else(|| format!("missing unit in \"{}\"", short(text)))?;
     let (num, unit) = (text[..split].trim(), text[split..].trim());
     let value = NumParser {
         s: num.as_bytes(),
         i: 0,
         text: num,
+        depth: 0,
     }
     .parse()?;
     let (dim, degrees) = parse_unit(unit)?;
@@ -150,7 +169,15 @@ struct NumParser<'a> {
     s: &'a [u8],
     i: usize,
     text: &'a str,
+    /// Parentheses open at `i`.
+    depth: usize,
 }
+
+/// The deepest nesting of parentheses in a value (the parser recurses).
+pub const MAX_NESTING: usize = 64;
+/// The largest exponent of `^` in a value: any base but 0 and ±1 overflows
+/// `i128` beyond it.
+pub const MAX_EXPONENT: u32 = 127;
 
 impl NumParser<'_> {
     fn parse(mut self) -> Result<Rational, String> {
@@ -158,13 +185,14 @@ impl NumParser<'_> {
         if self.i != self.s.len() {
             return Err(format!(
                 "\"{}\" is not a number (unexpected '{}')",
-                self.text, self.s[self.i] as char
+                short(self.text),
+                self.text[self.i..].chars().next().unwrap_or('?')
             ));
         }
         Ok(v)
     }
     fn overflow(&self) -> String {
-        format!("\"{}\" is too long to hold exactly", self.text)
+        format!("\"{}\" is too long to hold exactly", short(self.text))
     }
     fn expr(&mut self) -> Result<Rational, String> {
         let mut v = self.term()?;
@@ -191,7 +219,7 @@ impl NumParser<'_> {
                 v.checked_mul(t).ok_or_else(|| self.overflow())?
             } else {
                 if t.is_zero() {
-                    return Err(format!("\"{}\" divides by zero", self.text));
+                    return Err(format!("\"{}\" divides by zero", short(self.text)));
                 }
                 v.checked_div(t).ok_or_else(|| self.overflow())?
             };
@@ -206,19 +234,40 @@ impl NumParser<'_> {
             while self.s.get(self.i).is_some_and(|c| c.is_ascii_digit()) {
                 self.i += 1;
             }
-            let e: u32 = self.text[start..self.i]
-                .parse()
-                .map_err(|_| format!("\"{}\": bad exponent", self.text))?;
+            let digits = &self.text[start..self.i];
+            if digits.is_empty() {
+                return Err(format!("\"{}\": bad exponent", short(self.text)));
+            }
+            let e: u32 = match digits.trim_start_matches('0').len() {
+                0 => 0,
+                1..=3 => digits.parse().unwrap_or(u32::MAX),
+                _ => u32::MAX,
+            };
+            if e > MAX_EXPONENT {
+                return Err(format!(
+                    "\"{}\": the exponent {} exceeds {MAX_EXPONENT}",
+                    short(self.text),
+                    if digits.len() > 12 { "^…" } else { digits }
+                ));
+            }
             return base.checked_pow(e).ok_or_else(|| self.overflow());
         }
         Ok(base)
     }
     fn atom(&mut self) -> Result<Rational, String> {
         if self.s.get(self.i) == Some(&b'(') {
+            if self.depth == MAX_NESTING {
+                return Err(format!(
+                    "\"{}\": parentheses nested deeper than {MAX_NESTING} levels",
+                    short(self.text)
+                ));
+            }
             self.i += 1;
+            self.depth += 1;
             let v = self.expr()?;
+            self.depth -= 1;
             if self.s.get(self.i) != Some(&b')') {
-                return Err(format!("\"{}\": missing ')'", self.text));
+                return Err(format!("\"{}\": missing ')'", short(self.text)));
             }
             self.i += 1;
             return Ok(v);
@@ -240,10 +289,18 @@ impl NumParser<'_> {
         let t = &self.text[start..self.i];
         Rational::parse_decimal(t).ok_or_else(|| {
             format!(
-                "\"{}\" is not a decimal number",
-                if t.is_empty() { self.text } else { t }
+                "\"{}\" is not a decimal number (or has more than 38 significant digits or a power of ten beyond 10^±38)",
+                short(if t.is_empty() { self.text } else { t })
             )
         })
+    }
+}
+
+/// A long text shortened for a message.
+fn short(s: &str) -> String {
+    match s.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
     }
 }
 
@@ -257,11 +314,18 @@ fn parse_unit(unit: &str) -> Result<(Dim, bool), String> {
         let end = rest.find(['*', '/']).unwrap_or(rest.len());
         let token = &rest[..end];
         if !token.is_empty() {
+            let overflow = || {
+                format!(
+                    "the exponents of unit \"{}\" exceed the range −128…127",
+                    short(unit)
+                )
+            };
             let (base, exp) = match token.split_once('^') {
                 Some((b, e)) => (
                     b,
-                    e.parse::<i8>()
-                        .map_err(|_| format!("bad exponent \"{e}\" in unit \"{unit}\""))?,
+                    e.parse::<i8>().map_err(|_| {
+                        format!("bad exponent \"{}\" in unit \"{}\"", short(e), short(unit))
+                    })?,
                 ),
                 None => (token, 1),
             };
@@ -278,11 +342,17 @@ fn parse_unit(unit: &str) -> Result<(Dim, bool), String> {
                 }
                 _ => {
                     return Err(format!(
-                        "unknown unit \"{base}\" in \"{unit}\" (known: kg, m, s, N, J, rad, deg, 1)"
+                        "unknown unit \"{}\" in \"{}\" (known: kg, m, s, N, J, rad, deg, 1)",
+                        short(base),
+                        short(unit)
                     ))
                 }
             };
-            dim = dim.mul(d.pow(exp * sign));
+            dim = exp
+                .checked_mul(sign)
+                .and_then(|e| d.checked_pow(e))
+                .and_then(|d| dim.checked_mul(d))
+                .ok_or_else(overflow)?;
         }
         if end == rest.len() {
             break;
@@ -324,6 +394,36 @@ mod tests {
         assert!(parse_quantity("3 furlong")
             .unwrap_err()
             .contains("unknown unit"));
+    }
+
+    #[test]
+    fn unit_exponents_never_wrap() {
+        // i8 exponents: 127 + 127 + 3 wrapped to 1 (a length) before.
+        let e = parse_quantity("1 m^127*m^127*m^3").unwrap_err();
+        assert!(e.contains("exceed the range"), "{e}");
+        assert!(parse_quantity("1 m^127/m^-128").is_err());
+        assert!(parse_quantity("1 kg/kg^-128").is_err());
+        assert!(parse_quantity("1 s^999").unwrap_err().contains("bad exponent"));
+        assert_eq!(parse_quantity("1 m^127/m^126").unwrap().dim, Dim::LENGTH);
+    }
+
+    #[test]
+    fn nesting_and_exponents_are_limited() {
+        let ok = format!("{}2{} m", "(".repeat(MAX_NESTING), ")".repeat(MAX_NESTING));
+        assert_eq!(parse_quantity(&ok).unwrap().value, Rational::int(2));
+        let deep = format!("{}2{} m", "(".repeat(100_000), ")".repeat(100_000));
+        let e = parse_quantity(&deep).unwrap_err();
+        assert!(e.contains("nested deeper than 64"), "{e}");
+        assert!(e.len() < 200, "{e}");
+        let t0 = std::time::Instant::now();
+        let e = parse_quantity("1^1000000000 m").unwrap_err();
+        assert!(e.contains("exponent 1000000000 exceeds 127"), "{e}");
+        assert!(parse_quantity("1^99999999999999999999999 m").unwrap_err().contains("exceeds 127"));
+        assert!(t0.elapsed().as_millis() < 100);
+        assert_eq!(parse_quantity("1^127 m").unwrap().value, Rational::ONE);
+        assert_eq!(parse_quantity("2^0 m").unwrap().value, Rational::ONE);
+        assert!(parse_quantity("2^127 m").unwrap_err().contains("too long"));
+        assert!(parse_quantity("2^ m").unwrap_err().contains("bad exponent"));
     }
 
     #[test]
