@@ -4,7 +4,7 @@
 
 use crate::codegen::CodeStats;
 use crate::mechanics::DeriveError;
-use crate::spec::SpecErrors;
+use crate::spec::{SpecErrors, MAX_SPEC_BYTES};
 use std::path::{Path, PathBuf};
 
 /// Whether to write files or only compare them.
@@ -56,7 +56,7 @@ pub struct Generated {
 pub fn render(spec: &str, src: &str) -> Result<Generated, GenerateError> {
     let model = crate::spec::parse(spec, src).map_err(GenerateError::Spec)?;
     let eq = crate::mechanics::derive(&model).map_err(GenerateError::Derive)?;
-    let (rust, stats) = crate::codegen::emit_rust(&eq);
+    let (rust, stats) = crate::codegen::emit_rust(&eq).map_err(GenerateError::Derive)?;
     let audit = crate::audit::emit_audit(&eq, &stats);
     Ok(Generated {
         name: model.name,
@@ -67,11 +67,34 @@ pub fn render(spec: &str, src: &str) -> Result<Generated, GenerateError> {
     })
 }
 
-fn read(path: &Path) -> Result<String, GenerateError> {
-    std::fs::read_to_string(path).map_err(|source| GenerateError::Io {
+/// [`render`] of a spec's raw bytes: at most [`MAX_SPEC_BYTES`] of UTF-8
+/// (an error with the line and column of the first invalid byte otherwise).
+pub fn render_bytes(spec: &str, bytes: &[u8]) -> Result<Generated, GenerateError> {
+    let src = crate::spec::decode(spec, bytes).map_err(GenerateError::Spec)?;
+    render(spec, src)
+}
+
+/// Reads and renders the spec file `path`, named `spec` in errors and
+/// headers. A file larger than [`MAX_SPEC_BYTES`] is refused without being
+/// read whole.
+pub fn render_path(spec: &str, path: &Path) -> Result<Generated, GenerateError> {
+    use std::io::Read;
+    let io = |source| GenerateError::Io {
         path: path.to_path_buf(),
         source,
-    })
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SPEC_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() > MAX_SPEC_BYTES {
+        let len = std::fs::metadata(path)
+            .ok()
+            .and_then(|m| usize::try_from(m.len()).ok());
+        return Err(GenerateError::Spec(crate::spec::too_large(spec, len)));
+    }
+    render_bytes(spec, &bytes)
 }
 
 /// Display form of a spec path: relative to `root` when it lies below it,
@@ -91,7 +114,7 @@ pub fn generate(
     out: &Path,
     check: Check,
 ) -> Result<Generated, GenerateError> {
-    let g = render(&display(spec, root), &read(spec)?)?;
+    let g = render_path(&display(spec, root), spec)?;
     let mut stale = Vec::new();
     write_pair(&g, out, check, &mut stale)?;
     if !stale.is_empty() {
@@ -135,7 +158,7 @@ pub fn render_dir(specs: &Path, root: &Path) -> Result<Vec<Generated>, GenerateE
     files.sort();
     let mut out: Vec<Generated> = Vec::new();
     for f in files {
-        let g = render(&display(&f, root), &read(&f)?)?;
+        let g = render_path(&display(&f, root), &f)?;
         if let Some(prev) = out.iter().find(|p| p.name == g.name) {
             return Err(GenerateError::DuplicateModel {
                 name: g.name,

@@ -27,12 +27,15 @@ pub use algebra::{Kind, Mono, Names, Poly, Var};
 pub use audit::emit_audit;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, render, render_dir, write_dir, Check,
-    GenerateError, Generated,
+    ensure_file_contents, generate, generate_dir, render, render_bytes, render_dir, render_path,
+    write_dir, Check, GenerateError, Generated,
 };
 pub use mechanics::{
     derive, kappa, DeriveError, Equations, MassCoefficient, SolutionStep, Symbols,
 };
 pub use rational::Rational;
-pub use spec::{parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors};
-pub use units::{parse_quantity, Dim, Quantity};
+pub use spec::{
+    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Model, ModelSpans, Segment,
+    SegmentSpans, Span, SpecError, SpecErrors, MAX_SPEC_BYTES,
+};
+pub use units::{parse_quantity, Dim, Quantity, MAX_EXPONENT, MAX_NESTING};

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use touchdown_derive::{generate, generate_dir, render, Check, GenerateError};
+use touchdown_derive::{generate, generate_dir, render_path, Check, GenerateError};
 
 const USAGE: &str = "usage:
   touchdown-derive audit SPEC
@@ -61,10 +61,7 @@ fn main() -> ExitCode {
     let root = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
     let specs = specs.unwrap_or_else(|| "model-spec".into());
     let result = match (cmd, positional.as_slice()) {
-        ("audit", [spec]) => match std::fs::read_to_string(spec) {
-            Ok(src) => render(spec, &src).map(|g| emit(&g.audit)),
-            Err(e) => return fail(format!("{spec}: {e}")),
-        },
+        ("audit", [spec]) => render_path(spec, Path::new(spec)).map(|g| emit(&g.audit)),
         ("generate", [spec]) => match &out {
             Some(out) => generate(Path::new(spec), &root, out, Check::No).map(|g| {
                 emit(&format!(

@@ -8,7 +8,7 @@
 
 use crate::algebra::{Kind, Names, Poly, Var};
 use crate::rational::Rational;
-use crate::spec::{Direction, Model};
+use crate::spec::{Direction, Model, Span};
 use crate::units::Dim;
 #[allow(unused_imports)]
 use core::ops::{Div, Mul};
@@ -21,6 +21,8 @@ pub struct Param {
     pub dim: Dim,
     pub value: Rational,
     pub meaning: String,
+    /// Where the spec gives the value.
+    pub span: Span,
 }
 
 /// A generalized coordinate.
@@ -30,6 +32,8 @@ pub struct Coord {
     /// `Dim::NONE` for angles, `Dim::LENGTH` for the base position.
     pub dim: Dim,
     pub meaning: String,
+    /// Where the spec names it.
+    pub span: Span,
 }
 
 /// An unknown force or moment.
@@ -38,6 +42,8 @@ pub struct Unknown {
     pub name: String,
     pub dim: Dim,
     pub meaning: String,
+    /// Where the spec names it.
+    pub span: Span,
 }
 
 /// The symbol table of a derivation. Coordinate `j < n` is the angle of
@@ -167,39 +173,70 @@ pub struct Equations {
     pub dimension_checks: Vec<(String, Dim)>,
 }
 
-/// A model whose equations cannot be derived or solved.
+/// A model whose equations cannot be derived, solved or emitted. Every
+/// variant names the file and the line and column of the part of the spec
+/// it concerns (`at`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum DeriveError {
-    /// Two terms of one expression have different dimensions.
+    /// Two terms of one expression have different dimensions (an internal
+    /// check: the spec's values have their fields' dimensions).
     Dimension {
         file: String,
+        at: Span,
         what: String,
         detail: String,
     },
-    /// A derived parameter name collides with a spec symbol.
-    NameClash { file: String, name: String },
-    /// More unknowns than equations, or unknowns the equations cannot fix.
-    Underdetermined { file: String, detail: String },
-    /// Fewer unknowns than equations: the motion would be constrained.
-    Overdetermined { file: String, detail: String },
+    /// A derived parameter name collides with a spec symbol (at the symbol).
+    NameClash {
+        file: String,
+        at: Span,
+        name: String,
+    },
+    /// More unknowns than equations, or unknowns the equations cannot fix
+    /// (at a surplus or unsolvable unknown).
+    Underdetermined {
+        file: String,
+        at: Span,
+        detail: String,
+    },
+    /// Fewer unknowns than equations: the motion would be constrained (at
+    /// the first contact, where reactions are added).
+    Overdetermined {
+        file: String,
+        at: Span,
+        detail: String,
+    },
+    /// A constant of the generated code outside the finite normal range of
+    /// `f32` (or `f64`) (at a parameter it is made of).
+    ConstantRange {
+        file: String,
+        at: Span,
+        detail: String,
+    },
 }
 
 impl fmt::Display for DeriveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            DeriveError::Dimension { file, what, detail } => {
-                write!(f, "{file}: dimension error in {what}: {detail}")
+            DeriveError::Dimension {
+                file,
+                at,
+                what,
+                detail,
+            } => {
+                write!(f, "{file}:{at}: dimension error in {what}: {detail}")
             }
-            DeriveError::NameClash { file, name } => write!(
+            DeriveError::NameClash { file, at, name } => write!(
                 f,
-                "{file}: the derived parameter name \"{name}\" is also a symbol of the spec; rename the symbol"
+                "{file}:{at}: the derived parameter name \"{name}\" is also a symbol of the spec; rename the symbol"
             ),
-            DeriveError::Underdetermined { file, detail } => {
-                write!(f, "{file}: the unknowns are under-determined: {detail}")
+            DeriveError::Underdetermined { file, at, detail } => {
+                write!(f, "{file}:{at}: the unknowns are under-determined: {detail}")
             }
-            DeriveError::Overdetermined { file, detail } => {
-                write!(f, "{file}: the unknowns are over-determined: {detail}")
+            DeriveError::Overdetermined { file, at, detail } => {
+                write!(f, "{file}:{at}: the unknowns are over-determined: {detail}")
             }
+            DeriveError::ConstantRange { file, at, detail } => write!(f, "{file}:{at}: {detail}"),
         }
     }
 }
@@ -216,12 +253,13 @@ pub fn kappa(d: Direction) -> i64 {
 
 fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
     let mut params = Vec::new();
-    let mut add = |name: String, dim, value, meaning: String| {
+    let mut add = |name: String, dim, value, meaning: String, span| {
         params.push(Param {
             name,
             dim,
             value,
             meaning,
+            span,
         });
         params.len() - 1
     };
@@ -230,27 +268,38 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         Dim::ACCEL,
         model.gravity,
         "gravitational acceleration".into(),
+        model.spans.gravity,
     );
     for s in &model.segments {
         let n = &s.name;
-        add(format!("m_{n}"), Dim::MASS, s.mass, format!("mass of {n}"));
+        let sp = &s.spans;
+        add(
+            format!("m_{n}"),
+            Dim::MASS,
+            s.mass,
+            format!("mass of {n}"),
+            sp.mass,
+        );
         add(
             format!("L_{n}"),
             Dim::LENGTH,
             s.length,
             format!("length of {n}"),
+            sp.length,
         );
         add(
             format!("c_{n}"),
             Dim::LENGTH,
             s.com,
             format!("centre of mass of {n} from its proximal joint"),
+            sp.com,
         );
         add(
             format!("I_{n}"),
             Dim::INERTIA,
             s.inertia,
             format!("moment of inertia of {n} about its centre of mass"),
+            sp.inertia,
         );
         if let (Some(a), Some(p)) = (s.attach, s.parent) {
             if !a.is_zero() && a != model.segments[p].length {
@@ -259,18 +308,24 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
                     Dim::LENGTH,
                     a,
                     format!("attachment of {n} along {}", model.segments[p].name),
+                    sp.attach,
                 );
             }
         }
     }
+    let mut contact_params = std::collections::BTreeSet::new();
     for c in &model.contacts {
         let s = &model.segments[c.segment];
-        if !c.at.is_zero() && c.at != s.length {
+        let name = format!("d_{}", s.name);
+        // The spec allows one inner contact point per segment (and repeats
+        // of the same point), so one d_SEG per segment.
+        if !c.at.is_zero() && c.at != s.length && contact_params.insert(name.clone()) {
             add(
-                format!("d_{}", s.name),
+                name,
                 Dim::LENGTH,
                 c.at,
                 format!("contact point along {}", s.name),
+                c.spans.at,
             );
         }
     }
@@ -279,6 +334,7 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         .iter()
         .map(|s| Coord {
             name: s.angle.clone(),
+            span: s.spans.angle,
             dim: Dim::NONE,
             meaning: format!(
                 "angle of {} from the {} vertical",
@@ -293,27 +349,40 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         .collect();
     coords.push(Coord {
         name: model.base_x.clone(),
+        span: model.spans.base_x,
         dim: Dim::LENGTH,
         meaning: format!("x of the base point {}", model.base_name),
     });
     coords.push(Coord {
         name: model.base_y.clone(),
+        span: model.spans.base_y,
         dim: Dim::LENGTH,
         meaning: format!("y of the base point {}", model.base_name),
     });
     let mut unknowns = Vec::new();
     for c in &model.contacts {
         let s = &model.segments[c.segment].name;
-        for (sym, dim, what) in [
-            (&c.force_x, Dim::FORCE, "horizontal ground reaction on"),
-            (&c.force_y, Dim::FORCE, "vertical ground reaction on"),
-            (&c.moment, Dim::ENERGY, "ground moment on"),
+        for (sym, dim, what, span) in [
+            (
+                &c.force_x,
+                Dim::FORCE,
+                "horizontal ground reaction on",
+                c.spans.force_x,
+            ),
+            (
+                &c.force_y,
+                Dim::FORCE,
+                "vertical ground reaction on",
+                c.spans.force_y,
+            ),
+            (&c.moment, Dim::ENERGY, "ground moment on", c.spans.moment),
         ] {
             if let Some(name) = sym {
                 unknowns.push(Unknown {
                     name: name.clone(),
                     dim,
                     meaning: format!("{what} {s}"),
+                    span,
                 });
             }
         }
@@ -322,6 +391,7 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         if let Some(j) = &s.joint {
             unknowns.push(Unknown {
                 name: j.moment.clone(),
+                span: j.span,
                 dim: Dim::ENERGY,
                 meaning: format!(
                     "moment at the {} joint, on {} from {}",
@@ -333,11 +403,15 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
         }
     }
     for p in &params {
-        let clash =
-            coords.iter().any(|c| c.name == p.name) || unknowns.iter().any(|u| u.name == p.name);
-        if clash {
+        let clash = coords
+            .iter()
+            .map(|c| (&c.name, c.span))
+            .chain(unknowns.iter().map(|u| (&u.name, u.span)))
+            .find(|(n, _)| **n == p.name);
+        if let Some((_, at)) = clash {
             return Err(DeriveError::NameClash {
                 file: model.path.clone(),
+                at,
                 name: p.name.clone(),
             });
         }
@@ -549,9 +623,17 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             .collect::<Vec<_>>()
             .join(", ")
     };
+    // The contacts' reactions come first among the unknowns; the last of
+    // them is where a surplus is best removed.
+    let contact_unknowns: usize = model
+        .contacts
+        .iter()
+        .map(|c| [&c.force_x, &c.force_y, &c.moment].iter().filter(|s| s.is_some()).count())
+        .sum();
     if nu > nq {
         return Err(DeriveError::Underdetermined {
             file,
+            at: eq.symbols.unknowns[contact_unknowns.clamp(1, nu) - 1].span,
             detail: format!(
                 "{nu} unknowns ({}) but {nq} equations (one per coordinate); remove {} reaction(s) or moment(s)",
                 names(&(0..nu).collect::<Vec<_>>()),
@@ -562,6 +644,10 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
     if nu < nq {
         return Err(DeriveError::Overdetermined {
             file,
+            at: model
+                .contacts
+                .first()
+                .map_or(model.spans.base, |c| c.spans.segment),
             detail: format!(
                 "{nu} unknowns ({}) but {nq} equations (one per coordinate): the remaining equations would constrain the motion; add {} reaction(s) or joint moment(s)",
                 names(&(0..nu).collect::<Vec<_>>()),
@@ -672,7 +758,11 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
                 names(&open)
             )
         };
-        return Err(DeriveError::Underdetermined { file, detail });
+        return Err(DeriveError::Underdetermined {
+            file,
+            at: eq.symbols.unknowns[open[0]].span,
+            detail,
+        });
     }
     Ok(steps)
 }
@@ -680,11 +770,13 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
 fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
     let sy = eq.symbols.clone();
     let file = eq.model.path.clone();
+    let at = eq.model.spans.name;
     let mut checks = Vec::new();
     let mut check = |what: String, p: &Poly, want: Dim| -> Result<(), DeriveError> {
         match p.dim(|v| sy.dim(v)) {
             Err(m) => Err(DeriveError::Dimension {
                 file: file.clone(),
+                at,
                 what,
                 detail: format!(
                     "the term {} is in {} but {} is in {}",
@@ -696,6 +788,7 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             }),
             Ok(Some(d)) if d != want => Err(DeriveError::Dimension {
                 file: file.clone(),
+                at,
                 what,
                 detail: format!("expected {want}, found {d}"),
             }),
@@ -746,6 +839,7 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
         if row_dim != u.dim {
             return Err(DeriveError::Dimension {
                 file,
+                at: u.span,
                 what: format!("the solution for {}", u.name),
                 detail: format!(
                     "the {} is in {row_dim} but {} is in {}",

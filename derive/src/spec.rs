@@ -12,6 +12,19 @@ use std::fmt;
 use std::ops::Range;
 use toml::Spanned;
 
+/// A place in a spec: 1-based line and column (in characters).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Span {
+    pub line: usize,
+    pub col: usize,
+}
+
+impl fmt::Display for Span {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.line, self.col)
+    }
+}
+
 /// One problem in a spec, located by file, line and column (1-based).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SpecError {
@@ -74,6 +87,45 @@ pub struct Joint {
     /// The symbol of the joint moment: the moment the parent exerts on the
     /// segment, positive in the sense of increasing φ of the segment.
     pub moment: String,
+    /// Where the moment's symbol is written.
+    pub span: Span,
+}
+
+/// Where a segment's name and values are written (for the parts of a
+/// segment made of parts, mass, com and inertia point at the first part).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SegmentSpans {
+    pub name: Span,
+    pub angle: Span,
+    pub mass: Span,
+    pub length: Span,
+    pub com: Span,
+    pub inertia: Span,
+    /// The `attach` value, or the name when there is none.
+    pub attach: Span,
+}
+
+/// Where a contact's values are written (a reaction that is not named
+/// points at the `segment` value).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ContactSpans {
+    pub segment: Span,
+    pub at: Span,
+    pub force_x: Span,
+    pub force_y: Span,
+    pub moment: Span,
+}
+
+/// Where the model-wide values are written.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ModelSpans {
+    /// The `[model]` name.
+    pub name: Span,
+    pub gravity: Span,
+    /// The `[base]` table.
+    pub base: Span,
+    pub base_x: Span,
+    pub base_y: Span,
 }
 
 /// One rigid segment. Invariants (checked by [`parse`]): `mass > 0`,
@@ -101,6 +153,7 @@ pub struct Segment {
     /// Admissible range of φ in radians (the paper's f_i ≤ 0).
     pub limits: Option<(f64, f64)>,
     pub joint: Option<Joint>,
+    pub spans: SegmentSpans,
 }
 
 /// A contact of a segment with the ground, and which reactions are unknown.
@@ -114,6 +167,7 @@ pub struct Contact {
     /// The ground moment on the segment about the contact point, positive
     /// in the sense of increasing φ of the segment.
     pub moment: Option<String>,
+    pub spans: ContactSpans,
 }
 
 /// A published value to set beside a derived mass coefficient.
@@ -140,6 +194,7 @@ pub struct Model {
     pub segments: Vec<Segment>,
     pub contacts: Vec<Contact>,
     pub references: Vec<Reference>,
+    pub spans: ModelSpans,
 }
 
 impl Model {
@@ -298,6 +353,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    fn at(&self, span: Range<usize>) -> Span {
+        let (line, col) = line_col(self.src, span.start);
+        Span { line, col }
+    }
+
     fn err(&mut self, span: Range<usize>, message: impl Into<String>) {
         let (line, col) = line_col(self.src, span.start);
         self.errors.push((
@@ -345,6 +405,17 @@ impl Ctx<'_> {
                 );
                 None
             }
+            Ok(q) if !q.value.is_zero() && q.value.abs() < f32_min_positive() => {
+                self.err(
+                    s.span(),
+                    format!(
+                        "{what}: {:e} is too small for the f32 code: a nonzero value must be at least {:e} (f32::MIN_POSITIVE) in magnitude",
+                        q.value.to_f64(),
+                        f32::MIN_POSITIVE
+                    ),
+                );
+                None
+            }
             Ok(q) => Some(q),
         }
     }
@@ -359,6 +430,12 @@ impl Ctx<'_> {
             }
         }
     }
+}
+
+/// `f32::MIN_POSITIVE` = 2^-126 exactly. The upper end of f32's range needs
+/// no check: every `i128` rational is below 2^127 < `f32::MAX`.
+fn f32_min_positive() -> Rational {
+    Rational::new(1, 1 << 126).unwrap_or(Rational::ZERO)
 }
 
 /// 1-based line and column (in characters) of a byte offset.
@@ -381,6 +458,36 @@ const KEYWORDS: &[&str] = &[
 /// The largest model the symbolic core indexes (its variables hold 12-bit indices).
 pub const MAX_SEGMENTS: usize = 1000;
 
+/// Names the generated functions use themselves: their arguments, the
+/// constants of the module, and (checked by [`reserved`]) the prefixes of
+/// their local variables. A symbol with such a name would shadow them.
+const GENERATED_NAMES: &[&str] = &[
+    "q", "qd", "qdd", "libm", "NAME", "SPEC", "N", "SEGMENT_COUNT", "COORDINATES",
+    "COORDINATE_UNITS", "UNKNOWNS", "UNKNOWN_UNITS", "SEGMENTS", "JOINTS", "PARENT", "ATTACH",
+    "LENGTH", "COM", "MASS", "INERTIA", "DIRECTION", "ANGLE_MIN", "ANGLE_MAX", "CONTACT_SEGMENT",
+    "CONTACT_AT", "TOTAL_MASS", "GRAVITY", "MASS_COEFFICIENTS", "MASS_COEFFICIENTS_X",
+    "OPERATIONS", "inverse_dynamics", "inverse_dynamics_f32", "residuals",
+];
+
+/// Why a symbol (coordinate, moment, reaction) may not have this name in
+/// the generated code: `t1`, `s0`, `c0` are its temporaries and sines and
+/// cosines, `e_q` its residuals.
+pub fn reserved(t: &str) -> Option<&'static str> {
+    let numbered = |p: char| {
+        t.strip_prefix(p)
+            .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
+    };
+    if GENERATED_NAMES.contains(&t) {
+        Some("is a name of the generated code")
+    } else if numbered('t') || numbered('s') || numbered('c') {
+        Some("is reserved for the generated code's temporaries (t1, s0, c0, …)")
+    } else if t.starts_with("e_") {
+        Some("starts with e_, reserved for the generated residuals")
+    } else {
+        None
+    }
+}
+
 /// Names from the spec become Rust identifiers and LaTeX symbols: ASCII
 /// letters, digits and `_`, starting with a letter, not a Rust keyword.
 pub fn check_ident(t: &str) -> Result<(), String> {
@@ -399,8 +506,58 @@ pub fn check_ident(t: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The largest spec [`parse`] reads: 1 MiB (the models here are a few
+/// kilobytes; 1000 segments take about 300 KB).
+pub const MAX_SPEC_BYTES: usize = 1 << 20;
+
+/// The error for a spec longer than [`MAX_SPEC_BYTES`] (`len` bytes, or
+/// `None` when only "more than the limit" is known).
+pub fn too_large(file: &str, len: Option<usize>) -> SpecErrors {
+    let size = len.map_or_else(|| "more than 1 MiB".to_string(), |n| format!("{n} bytes"));
+    SpecErrors(vec![SpecError {
+        file: file.to_string(),
+        line: 1,
+        col: 1,
+        message: format!(
+            "the spec is {size}; at most {MAX_SPEC_BYTES} bytes (1 MiB) are read"
+        ),
+    }])
+}
+
+/// Checks that a spec's bytes are UTF-8 text of at most [`MAX_SPEC_BYTES`];
+/// otherwise the error names the line and column of the first invalid byte.
+pub fn decode<'a>(file: &str, bytes: &'a [u8]) -> Result<&'a str, SpecErrors> {
+    if bytes.len() > MAX_SPEC_BYTES {
+        return Err(too_large(file, Some(bytes.len())));
+    }
+    std::str::from_utf8(bytes).map_err(|e| {
+        let ok = e.valid_up_to();
+        // The prefix is valid UTF-8 by definition of `valid_up_to`.
+        let prefix = std::str::from_utf8(&bytes[..ok]).unwrap_or_default();
+        let (line, col) = line_col(prefix, ok);
+        SpecErrors(vec![SpecError {
+            file: file.to_string(),
+            line,
+            col,
+            message: format!(
+                "invalid UTF-8 (byte 0x{:02X}): a spec must be UTF-8 text",
+                bytes[ok]
+            ),
+        }])
+    })
+}
+
+/// [`parse`] of raw bytes: [`decode`], then parse.
+pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<Model, SpecErrors> {
+    parse(file, decode(file, bytes)?)
+}
+
 /// Parses and checks a spec. `file` names it in errors and provenance.
+/// A text longer than [`MAX_SPEC_BYTES`] is refused unread.
 pub fn parse(file: &str, src: &str) -> Result<Model, SpecErrors> {
+    if src.len() > MAX_SPEC_BYTES {
+        return Err(too_large(file, Some(src.len())));
+    }
     let mut cx = Ctx {
         file,
         src,
@@ -443,11 +600,22 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     }
     let base_span = raw.base.span();
     let b = raw.base.into_inner();
+    let model_spans = ModelSpans {
+        name: cx.at(m.name.span()),
+        gravity: cx.at(m.gravity.span()),
+        base: cx.at(base_span.clone()),
+        base_x: cx.at(b.x.span()),
+        base_y: cx.at(b.y.span()),
+    };
     let base_name = b.name.get_ref().clone();
     // All symbols share one namespace: coordinates, moments, reactions.
     let mut symbols: BTreeMap<String, Range<usize>> = BTreeMap::new();
     let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>| -> Option<String> {
         let id = cx.ident(what, s)?;
+        if let Some(why) = reserved(&id) {
+            cx.err(s.span(), format!("{what} \"{id}\": {why}"));
+            return None;
+        }
         if symbols.insert(id.clone(), s.span()).is_some() {
             cx.err(
                 s.span(),
@@ -678,7 +846,12 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 let j = j.get_ref();
                 let jn = cx.ident(&what("joint name"), &j.name);
                 let mo = symbol(cx, &what("joint moment"), &j.moment);
-                jn.zip(mo).map(|(name, moment)| Joint { name, moment })
+                let span = cx.at(j.moment.span());
+                jn.zip(mo).map(|(name, moment)| Joint {
+                    name,
+                    moment,
+                    span,
+                })
             }
             _ => None,
         };
@@ -695,6 +868,22 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 .map(|q| (q.value, a.span())),
             _ => None,
         };
+        let first_part = r.part.first().map(|p| p.span());
+        let value_span = |v: &Option<S<String>>| {
+            v.as_ref()
+                .map(|v| v.span())
+                .or(first_part.clone())
+                .unwrap_or_else(|| s.span())
+        };
+        let spans = SegmentSpans {
+            name: cx.at(r.name.span()),
+            angle: cx.at(r.angle.span()),
+            mass: cx.at(value_span(&r.mass)),
+            length: cx.at(r.length.span()),
+            com: cx.at(value_span(&r.com)),
+            inertia: cx.at(value_span(&r.inertia)),
+            attach: cx.at(r.attach.as_ref().map_or(r.name.span(), |a| a.span())),
+        };
         segs.push(Some(Segment {
             name: sn.clone(),
             parent: parent[i].flatten(),
@@ -707,6 +896,7 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             inertia: inertia.map_or(Rational::ZERO, |j| j.0),
             limits,
             joint,
+            spans,
         }));
         if let (Some(a), Some(Some(p))) = (attach, parent[i]) {
             attachments.push((i, p, a));
@@ -785,13 +975,42 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 "contact: names no unknown reaction (give force_x, force_y and/or moment)",
             );
         }
+        let name_at = |v: &Option<S<String>>| v.as_ref().map_or(r.segment.span(), |v| v.span());
+        let spans = ContactSpans {
+            segment: cx.at(r.segment.span()),
+            at: cx.at(r.at.span()),
+            force_x: cx.at(name_at(&r.force_x)),
+            force_y: cx.at(name_at(&r.force_y)),
+            moment: cx.at(name_at(&r.moment)),
+        };
         if let (Some(segment), Some(at)) = (seg, at) {
+            // One derived name d_SEG per segment: a second contact point
+            // inside the same segment would need a second one.
+            let inner = |a: Rational| !a.is_zero() && Some(a) != lengths[segment];
+            if inner(at) {
+                if let Some(first) = contacts
+                    .iter()
+                    .find(|c: &&Contact| c.segment == segment && inner(c.at) && c.at != at)
+                {
+                    cx.err(
+                        r.at.span(),
+                        format!(
+                            "contact: segment \"{}\" already has a contact at {} m ({}); the derived parameter d_{} can name only one point inside a segment",
+                            r.segment.get_ref(),
+                            first.at.to_f64(),
+                            first.spans.at,
+                            r.segment.get_ref()
+                        ),
+                    );
+                }
+            }
             contacts.push(Contact {
                 segment,
                 at,
                 force_x: fx,
                 force_y: fy,
                 moment: mo,
+                spans,
             });
         }
     }
@@ -854,6 +1073,7 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         segments,
         contacts,
         references,
+        spans: model_spans,
     })
 }
 
