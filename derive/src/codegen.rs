@@ -10,8 +10,8 @@
 //! expression graph so that common subexpressions are computed once; emit
 //! with `quote!` and format with prettyplease.
 
-use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::algebra::Names;
+use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::mechanics::{DeriveError, Equations};
 use crate::rational::Rational;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -88,7 +88,12 @@ fn constant_error(eq: &Equations) -> Option<DeriveError> {
     let polys = eq
         .lagrange
         .iter()
-        .map(|l| (&l.lhs, format!("Lagrange equation of {}", sy.coords[l.coord].name)))
+        .map(|l| {
+            (
+                &l.lhs,
+                format!("Lagrange equation of {}", sy.coords[l.coord].name),
+            )
+        })
         .chain(eq.solution.iter().flat_map(|st| {
             st.others.iter().map(move |(v, c)| {
                 (
@@ -112,7 +117,7 @@ fn constant_error(eq: &Equations) -> Option<DeriveError> {
             let far = cof
                 .vars()
                 .into_iter()
-                .filter(|v| v.kind() == Kind::Param)
+                .filter(|v| v.kind() == Kind::Param && !sy.params[v.index()].value.is_zero())
                 .max_by(|a, b| {
                     let mag = |v: &Var| sy.params[v.index()].value.to_f64().abs().ln().abs();
                     mag(a).total_cmp(&mag(b))
@@ -747,11 +752,14 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
     let res = residual_function(eq);
     let bad = |f: &Function| f.dag.consts.values().any(|c| !c.emittable());
     if bad(&inv) || bad(&res) {
-        return Err(constant_error(eq).unwrap_or_else(|| DeriveError::ConstantRange {
-            file: m.path.clone(),
-            at: m.spans.name,
-            detail: "a constant of the generated code is outside the range of the f32 code".into(),
-        }));
+        return Err(
+            constant_error(eq).unwrap_or_else(|| DeriveError::ConstantRange {
+                file: m.path.clone(),
+                at: m.spans.name,
+                detail: "a constant of the generated code is outside the range of the f32 code"
+                    .into(),
+            }),
+        );
     }
     let stats = inv.stats();
     let rstats = res.stats();

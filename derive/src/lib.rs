@@ -35,7 +35,7 @@ pub use mechanics::{
 };
 pub use rational::Rational;
 pub use spec::{
-    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Model, ModelSpans, Segment,
-    SegmentSpans, Span, SpecError, SpecErrors, MAX_SPEC_BYTES,
+    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Model, ModelSpans,
+    Segment, SegmentSpans, Span, SpecError, SpecErrors, MAX_SPEC_BYTES,
 };
 pub use units::{parse_quantity, Dim, Quantity, MAX_EXPONENT, MAX_NESTING};

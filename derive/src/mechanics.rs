@@ -628,7 +628,12 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
     let contact_unknowns: usize = model
         .contacts
         .iter()
-        .map(|c| [&c.force_x, &c.force_y, &c.moment].iter().filter(|s| s.is_some()).count())
+        .map(|c| {
+            [&c.force_x, &c.force_y, &c.moment]
+                .iter()
+                .filter(|s| s.is_some())
+                .count()
+        })
         .sum();
     if nu > nq {
         return Err(DeriveError::Underdetermined {

@@ -203,7 +203,11 @@ impl Rational {
             return Some(if self.num < 0 && !odd { -self } else { self });
         }
         // Lower bound of the result's size: ⌊log2 |x|⌋ · e bits.
-        let bits = self.num.unsigned_abs().ilog2().max(self.den.unsigned_abs().ilog2());
+        let bits = self
+            .num
+            .unsigned_abs()
+            .ilog2()
+            .max(self.den.unsigned_abs().ilog2());
         if e >= 127 || bits.saturating_mul(e) >= 127 {
             return None;
         }
@@ -370,12 +374,24 @@ mod tests {
         assert_eq!(Rational::parse_decimal("79.5"), Rational::new(159, 2));
         assert_eq!(Rational::parse_decimal("1e-3"), Rational::new(1, 1000));
         assert_eq!(Rational::parse_decimal("abc"), None);
-        assert_eq!(Rational::parse_decimal("0001.2500000000000000000000000000000000000000000"), Rational::new(5, 4));
-        assert_eq!(Rational::parse_decimal("1e-38"), Rational::new(1, 10i128.pow(38)));
+        assert_eq!(
+            Rational::parse_decimal("0001.2500000000000000000000000000000000000000000"),
+            Rational::new(5, 4)
+        );
+        assert_eq!(
+            Rational::parse_decimal("1e-38"),
+            Rational::new(1, 10i128.pow(38))
+        );
         assert_eq!(Rational::parse_decimal("1e-39"), None);
         assert_eq!(Rational::parse_decimal("1.5e-2147483648"), None);
-        assert_eq!(Rational::parse_decimal("0e-2147483648"), Some(Rational::ZERO));
-        assert_eq!(Rational::parse_decimal("1234567890123456789012345678901234567890"), None);
+        assert_eq!(
+            Rational::parse_decimal("0e-2147483648"),
+            Some(Rational::ZERO)
+        );
+        assert_eq!(
+            Rational::parse_decimal("1234567890123456789012345678901234567890"),
+            None
+        );
         assert_eq!(Rational::parse_decimal("."), None);
     }
 
@@ -398,19 +414,44 @@ mod tests {
         (i128::MAX, 1, 0x47e0000000000000, 0x7f000000),
         (i128::MAX, i128::MAX - 1, 0x3ff0000000000000, 0x3f800000),
         // Denominator above 3.4e37: the old decimal expansion overflowed here.
-        (12345678901234567890, 35000000000000000000000000000000000000, 0x3c1a06f36d41d243, 0x20d0379b),
-        (-1, 30000000000000000000000000000000000007, 0xb826af7c58b8ba14, 0x81357be3),
+        (
+            12345678901234567890,
+            35000000000000000000000000000000000000,
+            0x3c1a06f36d41d243,
+            0x20d0379b,
+        ),
+        (
+            -1,
+            30000000000000000000000000000000000007,
+            0xb826af7c58b8ba14,
+            0x81357be3,
+        ),
         // Ties to even.
         (9007199254740993, 1, 0x4340000000000000, 0x5a000000),
         (16777217, 1, 0x4170000010000000, 0x4b800000),
         (16777219, 1, 0x4170000030000000, 0x4b800002),
         // f32 subnormals.
         (3, i128::MAX, 0x3818000000000000, 0x00c00000),
-        (i128::MAX - 2, (1 << 126) + 1, 0x4000000000000000, 0x40000000),
+        (
+            i128::MAX - 2,
+            (1 << 126) + 1,
+            0x4000000000000000,
+            0x40000000,
+        ),
         (7, i128::MAX - 2, 0x382c000000000000, 0x01600000),
         (i128::MAX, 3, 0x47c5555555555555, 0x7e2aaaab),
-        (1, 100000000000000000000000000000000000000, 0x380b38fb9daa78e4, 0x006ce3ee),
-        (99999999999999999999999999999999999999, 100000000000000000000000000000000000000, 0x3ff0000000000000, 0x3f800000),
+        (
+            1,
+            100000000000000000000000000000000000000,
+            0x380b38fb9daa78e4,
+            0x006ce3ee,
+        ),
+        (
+            99999999999999999999999999999999999999,
+            100000000000000000000000000000000000000,
+            0x3ff0000000000000,
+            0x3f800000,
+        ),
         (1 << 126, i128::MAX, 0x3fe0000000000000, 0x3f000000),
     ];
 
@@ -460,14 +501,26 @@ mod tests {
     #[test]
     fn powers_are_bounded_before_computing() {
         let t0 = std::time::Instant::now();
-        assert_eq!(Rational::ONE.checked_pow(1_000_000_000), Some(Rational::ONE));
-        assert_eq!(Rational::int(-1).checked_pow(1_000_000_001), Some(Rational::int(-1)));
-        assert_eq!(Rational::int(-1).checked_pow(4_000_000_000), Some(Rational::ONE));
+        assert_eq!(
+            Rational::ONE.checked_pow(1_000_000_000),
+            Some(Rational::ONE)
+        );
+        assert_eq!(
+            Rational::int(-1).checked_pow(1_000_000_001),
+            Some(Rational::int(-1))
+        );
+        assert_eq!(
+            Rational::int(-1).checked_pow(4_000_000_000),
+            Some(Rational::ONE)
+        );
         assert_eq!(Rational::ZERO.checked_pow(u32::MAX), Some(Rational::ZERO));
         assert_eq!(Rational::int(2).checked_pow(u32::MAX), None);
         assert_eq!(Rational::new(1, 2).unwrap().checked_pow(127), None);
         assert!(t0.elapsed().as_millis() < 100);
-        assert_eq!(Rational::int(2).checked_pow(126), Rational::new(1 << 126, 1));
+        assert_eq!(
+            Rational::int(2).checked_pow(126),
+            Rational::new(1 << 126, 1)
+        );
         // 3^80 = 147808829414345923316083210206383297601 (Python) fits; 3^81 does not.
         assert_eq!(
             Rational::int(3).checked_pow(80),

@@ -462,16 +462,45 @@ pub const MAX_SEGMENTS: usize = 1000;
 /// constants of the module, and (checked by [`reserved`]) the prefixes of
 /// their local variables. A symbol with such a name would shadow them.
 const GENERATED_NAMES: &[&str] = &[
-    "q", "qd", "qdd", "libm", "NAME", "SPEC", "N", "SEGMENT_COUNT", "COORDINATES",
-    "COORDINATE_UNITS", "UNKNOWNS", "UNKNOWN_UNITS", "SEGMENTS", "JOINTS", "PARENT", "ATTACH",
-    "LENGTH", "COM", "MASS", "INERTIA", "DIRECTION", "ANGLE_MIN", "ANGLE_MAX", "CONTACT_SEGMENT",
-    "CONTACT_AT", "TOTAL_MASS", "GRAVITY", "MASS_COEFFICIENTS", "MASS_COEFFICIENTS_X",
-    "OPERATIONS", "inverse_dynamics", "inverse_dynamics_f32", "residuals",
+    "q",
+    "qd",
+    "qdd",
+    "libm",
+    "NAME",
+    "SPEC",
+    "N",
+    "SEGMENT_COUNT",
+    "COORDINATES",
+    "COORDINATE_UNITS",
+    "UNKNOWNS",
+    "UNKNOWN_UNITS",
+    "SEGMENTS",
+    "JOINTS",
+    "PARENT",
+    "ATTACH",
+    "LENGTH",
+    "COM",
+    "MASS",
+    "INERTIA",
+    "DIRECTION",
+    "ANGLE_MIN",
+    "ANGLE_MAX",
+    "CONTACT_SEGMENT",
+    "CONTACT_AT",
+    "TOTAL_MASS",
+    "GRAVITY",
+    "MASS_COEFFICIENTS",
+    "MASS_COEFFICIENTS_X",
+    "OPERATIONS",
+    "inverse_dynamics",
+    "inverse_dynamics_f32",
+    "residuals",
 ];
 
-/// Why a symbol (coordinate, moment, reaction) may not have this name in
-/// the generated code: `t1`, `s0`, `c0` are its temporaries and sines and
-/// cosines, `e_q` its residuals.
+/// Why an unknown (a moment or reaction, which the generated functions bind
+/// as a local variable) may not have this name: `t1`, `s0`, `c0` are their
+/// temporaries, sines and cosines, `e_q` their residuals (coordinates only
+/// appear inside `e_q`, so they may have any name).
 pub fn reserved(t: &str) -> Option<&'static str> {
     let numbered = |p: char| {
         t.strip_prefix(p)
@@ -518,9 +547,7 @@ pub fn too_large(file: &str, len: Option<usize>) -> SpecErrors {
         file: file.to_string(),
         line: 1,
         col: 1,
-        message: format!(
-            "the spec is {size}; at most {MAX_SPEC_BYTES} bytes (1 MiB) are read"
-        ),
+        message: format!("the spec is {size}; at most {MAX_SPEC_BYTES} bytes (1 MiB) are read"),
     }])
 }
 
@@ -610,9 +637,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     let base_name = b.name.get_ref().clone();
     // All symbols share one namespace: coordinates, moments, reactions.
     let mut symbols: BTreeMap<String, Range<usize>> = BTreeMap::new();
-    let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>| -> Option<String> {
+    // Unknowns (`local`) become local variables of the generated functions.
+    let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>, local: bool| -> Option<String> {
         let id = cx.ident(what, s)?;
-        if let Some(why) = reserved(&id) {
+        if let Some(why) = reserved(&id).filter(|_| local) {
             cx.err(s.span(), format!("{what} \"{id}\": {why}"));
             return None;
         }
@@ -625,8 +653,8 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         }
         Some(id)
     };
-    let base_x = symbol(cx, "base coordinate", &b.x);
-    let base_y = symbol(cx, "base coordinate", &b.y);
+    let base_x = symbol(cx, "base coordinate", &b.x, false);
+    let base_y = symbol(cx, "base coordinate", &b.y, false);
 
     // Segment names, then parents.
     let mut index: BTreeMap<String, usize> = BTreeMap::new();
@@ -762,7 +790,7 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
                 None
             }
         };
-        let angle = symbol(cx, &what("angle"), &r.angle);
+        let angle = symbol(cx, &what("angle"), &r.angle, false);
         // Mass, com and inertia: given directly or combined from parts.
         let (mass, com, inertia) = if r.part.is_empty() {
             let need = |cx: &mut Ctx, f: &str, v: &Option<S<String>>, dim| match v {
@@ -845,13 +873,10 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
             (Some(j), false) => {
                 let j = j.get_ref();
                 let jn = cx.ident(&what("joint name"), &j.name);
-                let mo = symbol(cx, &what("joint moment"), &j.moment);
+                let mo = symbol(cx, &what("joint moment"), &j.moment, true);
                 let span = cx.at(j.moment.span());
-                jn.zip(mo).map(|(name, moment)| Joint {
-                    name,
-                    moment,
-                    span,
-                })
+                jn.zip(mo)
+                    .map(|(name, moment)| Joint { name, moment, span })
             }
             _ => None,
         };
@@ -960,15 +985,15 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         let fx = r
             .force_x
             .as_ref()
-            .and_then(|s| symbol(cx, "contact force_x", s));
+            .and_then(|s| symbol(cx, "contact force_x", s, true));
         let fy = r
             .force_y
             .as_ref()
-            .and_then(|s| symbol(cx, "contact force_y", s));
+            .and_then(|s| symbol(cx, "contact force_y", s, true));
         let mo = r
             .moment
             .as_ref()
-            .and_then(|s| symbol(cx, "contact moment", s));
+            .and_then(|s| symbol(cx, "contact moment", s, true));
         if r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
             cx.err(
                 c.span(),

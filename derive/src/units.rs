@@ -403,7 +403,9 @@ mod tests {
         assert!(e.contains("exceed the range"), "{e}");
         assert!(parse_quantity("1 m^127/m^-128").is_err());
         assert!(parse_quantity("1 kg/kg^-128").is_err());
-        assert!(parse_quantity("1 s^999").unwrap_err().contains("bad exponent"));
+        assert!(parse_quantity("1 s^999")
+            .unwrap_err()
+            .contains("bad exponent"));
         assert_eq!(parse_quantity("1 m^127/m^126").unwrap().dim, Dim::LENGTH);
     }
 
@@ -418,7 +420,9 @@ mod tests {
         let t0 = std::time::Instant::now();
         let e = parse_quantity("1^1000000000 m").unwrap_err();
         assert!(e.contains("exponent 1000000000 exceeds 127"), "{e}");
-        assert!(parse_quantity("1^99999999999999999999999 m").unwrap_err().contains("exceeds 127"));
+        assert!(parse_quantity("1^99999999999999999999999 m")
+            .unwrap_err()
+            .contains("exceeds 127"));
         assert!(t0.elapsed().as_millis() < 100);
         assert_eq!(parse_quantity("1^127 m").unwrap().value, Rational::ONE);
         assert_eq!(parse_quantity("2^0 m").unwrap().value, Rational::ONE);

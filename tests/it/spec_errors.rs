@@ -15,17 +15,18 @@ fn malformed_specs_give_their_stated_errors() {
     files.sort();
     assert!(files.len() >= 20, "only {} failing specs", files.len());
     for f in files {
-        let src = std::fs::read_to_string(&f).unwrap();
-        let expect = src
-            .lines()
-            .next()
+        // Bytes, not text: some cases are not UTF-8 past their first line.
+        let src = std::fs::read(&f).unwrap();
+        let first = src.split(|&b| b == b'\n').next().unwrap_or_default();
+        let expect = std::str::from_utf8(first)
+            .ok()
             .and_then(|l| l.strip_prefix("# expect: "))
             .unwrap_or_else(|| panic!("{} lacks an `# expect:` line", f.display()));
         let name = format!(
             "tests/data/fail/{}",
             f.file_name().unwrap().to_string_lossy()
         );
-        match touchdown_derive::render(&name, &src) {
+        match touchdown_derive::render_bytes(&name, &src) {
             Ok(_) => panic!("{name} was accepted"),
             Err(e) => {
                 let text = e.to_string();
@@ -81,33 +82,5 @@ moment = "Mg"
     assert_eq!(s.inertia, touchdown_derive::Rational::new(3, 4).unwrap());
 }
 
-#[test]
-fn mutated_specs_never_panic() {
-    // Deterministic random edits of a real spec: every result is a model
-    // or an error, never a panic.
-    let base = include_str!("../../model-spec/gymnast.toml");
-    let mut rng = crate::ne::Rng(0xC0FFEE);
-    let alphabet: Vec<char> = "\"=[]{}.,-+*/^()0123456789 abcmkgsN#\n_".chars().collect();
-    for case in 0..1500 {
-        let mut chars: Vec<char> = base.chars().collect();
-        for _ in 0..1 + (rng.next() * 4.0) as usize {
-            let i = (rng.next() * chars.len() as f64) as usize;
-            match (rng.next() * 3.0) as u32 {
-                0 => {
-                    chars.remove(i.min(chars.len() - 1));
-                }
-                1 => chars.insert(i, alphabet[(rng.next() * alphabet.len() as f64) as usize]),
-                _ => {
-                    let last = chars.len() - 1;
-                    let j = (rng.next() * chars.len() as f64) as usize;
-                    chars.swap(i.min(last), j.min(last));
-                }
-            }
-        }
-        let src: String = chars.into_iter().collect();
-        let r = std::panic::catch_unwind(|| {
-            touchdown_derive::render("m.toml", &src).map(|g| g.stats.ops)
-        });
-        assert!(r.is_ok(), "case {case} panicked on:\n{src}");
-    }
-}
+// The mutation test of the derivation (no panic, no hang on any input) is
+// `derive/tests/fuzz.rs`.
