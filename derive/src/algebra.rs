@@ -628,12 +628,19 @@ mod parse {
                     ),
                     None => (factor, 1),
                 };
+                // Checked: the text may come from anywhere.
+                let scaled = |coef: Rational, r: Rational| {
+                    r.checked_pow(exp as u32)
+                        .and_then(|p| coef.checked_mul(p))
+                        .ok_or(format!("\"{factor}\" overflows i128"))
+                };
                 if let Some((n, d)) = base.split_once('/') {
                     let n = Rational::parse_decimal(n).ok_or(format!("bad number \"{base}\""))?;
                     let d = Rational::parse_decimal(d).ok_or(format!("bad number \"{base}\""))?;
-                    coef = coef * (n / d).checked_pow(exp as u32).ok_or("overflow")?;
+                    let q = n.checked_div(d).ok_or(format!("bad number \"{base}\""))?;
+                    coef = scaled(coef, q)?;
                 } else if let Some(r) = Rational::parse_decimal(base) {
-                    coef = coef * r.checked_pow(exp as u32).ok_or("overflow")?;
+                    coef = scaled(coef, r)?;
                 } else {
                     let v = var_from_text(base, names)?;
                     mono = mono.with(v, exp);
@@ -760,6 +767,13 @@ mod tests {
             assert_eq!(e.text(&N).to_string(), s);
             assert_eq!(p(&e.text(&N).to_string()), e);
         }
+    }
+
+    #[test]
+    fn parsing_bad_text_is_an_error_not_a_panic() {
+        assert!(Poly::parse("1/0*p0", &N).is_err());
+        assert!(Poly::parse("170141183460469231731687303715884105727*2*p0", &N).is_err());
+        assert!(Poly::parse("10^200", &N).is_err());
     }
 
     #[test]

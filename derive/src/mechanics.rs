@@ -206,6 +206,13 @@ pub enum DeriveError {
         at: Span,
         detail: String,
     },
+    /// More parameters than the symbolic core can index (at the first
+    /// value that does not fit).
+    TooLarge {
+        file: String,
+        at: Span,
+        detail: String,
+    },
     /// A constant of the generated code outside the finite normal range of
     /// `f32` (or `f64`) (at a parameter it is made of).
     ConstantRange {
@@ -236,7 +243,8 @@ impl fmt::Display for DeriveError {
             DeriveError::Overdetermined { file, at, detail } => {
                 write!(f, "{file}:{at}: the unknowns are over-determined: {detail}")
             }
-            DeriveError::ConstantRange { file, at, detail } => write!(f, "{file}:{at}: {detail}"),
+            DeriveError::ConstantRange { file, at, detail }
+            | DeriveError::TooLarge { file, at, detail } => write!(f, "{file}:{at}: {detail}"),
         }
     }
 }
@@ -402,6 +410,18 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
             });
         }
     }
+    // Var holds 12-bit indices.
+    const MAX_VARS: usize = 1 << 12;
+    if let Some(p) = params.get(MAX_VARS) {
+        return Err(DeriveError::TooLarge {
+            file: model.path.clone(),
+            at: p.span,
+            detail: format!(
+                "the model has {} parameters (masses, lengths, centres of mass, inertias, attachments, contact points); at most {MAX_VARS} are supported",
+                params.len()
+            ),
+        });
+    }
     for p in &params {
         let clash = coords
             .iter()
@@ -423,9 +443,68 @@ fn symbols(model: &Model) -> Result<Symbols, DeriveError> {
     })
 }
 
+/// As many unknowns as equations, checked before anything is derived (a
+/// spec may name thousands of reactions).
+fn count_unknowns(model: &Model, sy: &Symbols) -> Result<(), DeriveError> {
+    let nq = sy.coords.len();
+    let nu = sy.unknowns.len();
+    let file = model.path.clone();
+    let names = |us: &[usize]| {
+        let mut s = us
+            .iter()
+            .take(12)
+            .map(|&u| sy.unknowns[u].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        if us.len() > 12 {
+            s.push_str(", …");
+        }
+        s
+    };
+    // The contacts' reactions come first among the unknowns; the last of
+    // them is where a surplus is best removed.
+    let contact_unknowns: usize = model
+        .contacts
+        .iter()
+        .map(|c| {
+            [&c.force_x, &c.force_y, &c.moment]
+                .iter()
+                .filter(|s| s.is_some())
+                .count()
+        })
+        .sum();
+    if nu > nq {
+        return Err(DeriveError::Underdetermined {
+            file,
+            at: sy.unknowns[contact_unknowns.clamp(1, nu) - 1].span,
+            detail: format!(
+                "{nu} unknowns ({}) but {nq} equations (one per coordinate); remove {} reaction(s) or moment(s)",
+                names(&(0..nu).collect::<Vec<_>>()),
+                nu - nq
+            ),
+        });
+    }
+    if nu < nq {
+        return Err(DeriveError::Overdetermined {
+            file,
+            at: model
+                .contacts
+                .first()
+                .map_or(model.spans.base, |c| c.spans.segment),
+            detail: format!(
+                "{nu} unknowns ({}) but {nq} equations (one per coordinate): the remaining equations would constrain the motion; add {} reaction(s) or joint moment(s)",
+                names(&(0..nu).collect::<Vec<_>>()),
+                nq - nu
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Derives the equations of a checked model.
 pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
     let sy = symbols(model)?;
+    count_unknowns(model, &sy)?;
     let n = model.segments.len();
     let p = |name: &str| Poly::var(sy.lookup(name).expect("derived parameter"));
     let half = Rational::new(1, 2).unwrap();
@@ -614,7 +693,6 @@ pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
 fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
     let model = &eq.model;
     let n = model.segments.len();
-    let nq = n + 2;
     let nu = eq.symbols.unknowns.len();
     let file = model.path.clone();
     let names = |us: &[usize]| {
@@ -623,43 +701,6 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    // The contacts' reactions come first among the unknowns; the last of
-    // them is where a surplus is best removed.
-    let contact_unknowns: usize = model
-        .contacts
-        .iter()
-        .map(|c| {
-            [&c.force_x, &c.force_y, &c.moment]
-                .iter()
-                .filter(|s| s.is_some())
-                .count()
-        })
-        .sum();
-    if nu > nq {
-        return Err(DeriveError::Underdetermined {
-            file,
-            at: eq.symbols.unknowns[contact_unknowns.clamp(1, nu) - 1].span,
-            detail: format!(
-                "{nu} unknowns ({}) but {nq} equations (one per coordinate); remove {} reaction(s) or moment(s)",
-                names(&(0..nu).collect::<Vec<_>>()),
-                nu - nq
-            ),
-        });
-    }
-    if nu < nq {
-        return Err(DeriveError::Overdetermined {
-            file,
-            at: model
-                .contacts
-                .first()
-                .map_or(model.spans.base, |c| c.spans.segment),
-            detail: format!(
-                "{nu} unknowns ({}) but {nq} equations (one per coordinate): the remaining equations would constrain the motion; add {} reaction(s) or joint moment(s)",
-                names(&(0..nu).collect::<Vec<_>>()),
-                nq - nu
-            ),
-        });
-    }
     let mut rows: Vec<(String, Vec<(usize, i64)>)> = vec![
         (
             format!(

@@ -350,16 +350,17 @@ struct Ctx<'a> {
     file: &'a str,
     src: &'a str,
     errors: Vec<(usize, SpecError)>,
+    lines: LineIndex,
 }
 
 impl Ctx<'_> {
     fn at(&self, span: Range<usize>) -> Span {
-        let (line, col) = line_col(self.src, span.start);
+        let (line, col) = self.lines.line_col(self.src, span.start);
         Span { line, col }
     }
 
     fn err(&mut self, span: Range<usize>, message: impl Into<String>) {
-        let (line, col) = line_col(self.src, span.start);
+        let (line, col) = self.lines.line_col(self.src, span.start);
         self.errors.push((
             span.start,
             SpecError {
@@ -436,6 +437,52 @@ impl Ctx<'_> {
 /// no check: every `i128` rational is below 2^127 < `f32::MAX`.
 fn f32_min_positive() -> Rational {
     Rational::new(1, 1 << 126).unwrap_or(Rational::ZERO)
+}
+
+/// Line and column of byte offsets in O(log n) each (a spec has thousands
+/// of spans; scanning from the start for each would be quadratic).
+struct LineIndex {
+    /// Byte offset of the start of each line.
+    starts: Vec<usize>,
+    /// Characters before every `BLOCK`-th byte.
+    chars: Vec<usize>,
+}
+
+const BLOCK: usize = 256;
+
+impl LineIndex {
+    fn new(src: &str) -> LineIndex {
+        let b = src.as_bytes();
+        let starts = std::iter::once(0)
+            .chain(
+                b.iter()
+                    .enumerate()
+                    .filter(|e| *e.1 == b'\n')
+                    .map(|e| e.0 + 1),
+            )
+            .collect();
+        let mut chars = Vec::with_capacity(b.len() / BLOCK + 1);
+        let mut n = 0;
+        for block in b.chunks(BLOCK) {
+            chars.push(n);
+            n += block.iter().filter(|&&c| c & 0xC0 != 0x80).count();
+        }
+        chars.push(n);
+        LineIndex { starts, chars }
+    }
+    /// Characters before byte `x` (UTF-8 continuation bytes do not count).
+    fn chars_before(&self, src: &str, x: usize) -> usize {
+        let k = x / BLOCK;
+        let tail = &src.as_bytes()[k * BLOCK..x];
+        self.chars[k] + tail.iter().filter(|&&c| c & 0xC0 != 0x80).count()
+    }
+    fn line_col(&self, src: &str, offset: usize) -> (usize, usize) {
+        let offset = offset.min(src.len());
+        let line = self.starts.partition_point(|&s| s <= offset);
+        let start = self.starts[line - 1];
+        let col = self.chars_before(src, offset) - self.chars_before(src, start) + 1;
+        (line, col)
+    }
 }
 
 /// 1-based line and column (in characters) of a byte offset.
@@ -589,6 +636,7 @@ pub fn parse(file: &str, src: &str) -> Result<Model, SpecErrors> {
         file,
         src,
         errors: Vec::new(),
+        lines: LineIndex::new(src),
     };
     let raw: RawSpec = match toml::from_str(src) {
         Ok(r) => r,

@@ -536,3 +536,59 @@ fn a_decimal_with_a_denominator_beyond_3e37_gives_the_right_constants() {
     assert_eq!(value("MASS"), 1.2345678901234568e-19);
     assert_eq!(value("TOTAL_MASS"), 1.2345678901234568e-19);
 }
+
+/// The single rod with `extra` more contacts, or a chain of `n` attached
+/// segments.
+fn big_spec(extra_contacts: usize, chain: usize) -> String {
+    let base = include_str!("../../model-spec/single-rod.toml");
+    let i = base.find("[[contact]]").unwrap();
+    let (head, contact) = base.split_at(i);
+    let mut s = head.replace("\"body\"", "\"s0\"");
+    for k in 1..chain {
+        s.push_str(&format!(
+            "[[segment]]\nname = \"s{k}\"\nparent = \"s{}\"\nattach = \"0.5 m\"\ndirection = \"up\"\nangle = \"q{k}\"\nmass = \"1 kg\"\nlength = \"1 m\"\ncom = \"0.5 m\"\ninertia = \"0.1 kg m^2\"\njoint = {{ name = \"j{k}\", moment = \"m{k}\" }}\n\n",
+            k - 1
+        ));
+    }
+    s.push_str(&contact.replace("\"body\"", "\"s0\""));
+    for k in 0..extra_contacts {
+        s.push_str(
+            &contact
+                .replace("\"body\"", "\"s0\"")
+                .replace("R_x", &format!("Rx{k}"))
+                .replace("R_y", &format!("Ry{k}"))
+                .replace("M_g", &format!("Mg{k}")),
+        );
+    }
+    s
+}
+
+#[test]
+fn thousands_of_contacts_are_refused_quickly_at_their_place() {
+    // 15 003 unknowns: refused before any derivation (the virtual work of
+    // so many unknowns overflowed the 12-bit variable index: a panic), and
+    // the spans cost O(log n) each (they were quadratic: 14 s in debug).
+    let src = big_spec(5000, 1);
+    assert!(src.len() < touchdown_derive::MAX_SPEC_BYTES);
+    let t0 = Instant::now();
+    let model = touchdown_derive::parse("many.toml", &src).unwrap();
+    let e = touchdown_derive::derive(&model).unwrap_err().to_string();
+    assert!(
+        e.starts_with("many.toml:30033:10: the unknowns are under-determined: 15003 unknowns"),
+        "{e}"
+    );
+    assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
+}
+
+#[test]
+fn more_parameters_than_the_core_indexes_are_an_error_not_a_panic() {
+    // 900 attached segments: 1 + 5·900 − 1 parameters > 4096.
+    let src = big_spec(0, 900);
+    let model = touchdown_derive::parse("chain.toml", &src).unwrap();
+    let e = catch_unwind(|| touchdown_derive::derive(&model).map(|_| ()))
+        .expect("no panic")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("the model has 4500 parameters"), "{e}");
+    assert!(e.starts_with("chain.toml:"), "{e}");
+}
