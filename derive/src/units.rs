@@ -51,7 +51,7 @@ impl Dim {
             t: self.t.checked_sub(o.t)?,
         })
     }
-    /// `self^e` for the derivation's own dimensions (see [`Mul`]).
+    /// `self^e` for the derivation's own dimensions (see the operators).
     pub fn pow(self, e: i8) -> Dim {
         self.checked_pow(e).expect(INTERNAL)
     }
