@@ -643,6 +643,12 @@ mod parse {
                     coef = scaled(coef, r)?;
                 } else {
                     let v = var_from_text(base, names)?;
+                    if mono.degree_of(v).checked_add(exp).is_none() {
+                        return Err(format!("the exponent of \"{base}\" exceeds 255"));
+                    }
+                    if mono.degree_of(v) == 0 && mono.len as usize == MAX_FACTORS {
+                        return Err(format!("\"{piece}\" has more than {MAX_FACTORS} factors"));
+                    }
                     mono = mono.with(v, exp);
                 }
             }
@@ -774,6 +780,8 @@ mod tests {
         assert!(Poly::parse("1/0*p0", &N).is_err());
         assert!(Poly::parse("170141183460469231731687303715884105727*2*p0", &N).is_err());
         assert!(Poly::parse("10^200", &N).is_err());
+        assert!(Poly::parse("p0^200*p0^200", &N).is_err());
+        assert!(Poly::parse("p0*p1*p2*p3*p4*p5*p6*p7*p8*p9*p10*p11*p12", &N).is_err());
     }
 
     #[test]

@@ -352,8 +352,9 @@ fn spanned(file: &str, text: &str) -> bool {
 }
 
 /// A consistency check of the generated constants against an independent
-/// `f64` computation: the total mass is the sum of the segment masses, and
-/// every literal is finite.
+/// `f64` computation: the total mass is the sum of the segment masses, the
+/// mass coefficients M_i follow from the masses, centres of mass and
+/// attachments, and every number is finite.
 fn consistent(rust: &str) -> bool {
     // `pub const NAME: TYPE = VALUE;`, the value possibly over several lines.
     let value = |name: &str| -> Option<&str> {
@@ -371,17 +372,69 @@ fn consistent(rust: &str) -> bool {
             .map(|x| x.parse::<f64>().ok().filter(|v| v.is_finite()))
             .collect()
     };
-    let (Some(mass), Some(total)) = (numbers("MASS"), numbers("TOTAL_MASS")) else {
+    let parents: Option<Vec<Option<usize>>> = value("PARENT").map(|v| {
+        v.split(|c: char| !c.is_ascii_alphanumeric())
+            .filter(|t| !t.is_empty() && *t != "Some")
+            .map(|t| t.parse().ok())
+            .collect()
+    });
+    let (Some(mass), Some(total), Some(parent)) = (numbers("MASS"), numbers("TOTAL_MASS"), parents)
+    else {
+        return false;
+    };
+    let (Some(com), Some(attach), Some(dir)) =
+        (numbers("COM"), numbers("ATTACH"), numbers("DIRECTION"))
+    else {
+        return false;
+    };
+    let (Some(mv), Some(mx)) = (numbers("MASS_COEFFICIENTS"), numbers("MASS_COEFFICIENTS_X"))
+    else {
         return false;
     };
     let sum: f64 = mass.iter().sum();
-    numbers("MASS_COEFFICIENTS").is_some()
-        && numbers("MASS_COEFFICIENTS_X").is_some()
-        && numbers("GRAVITY").is_some()
+    let n = mass.len();
+    if [
+        com.len(),
+        attach.len(),
+        dir.len(),
+        mv.len(),
+        mx.len(),
+        parent.len(),
+    ] != [n; 6]
+    {
+        return false;
+    }
+    // M_i = σ_i (m_i c_i + Σ_k m_k a_ik) over the segments k below i, with
+    // a_ik the attachment on i of the child of i towards k (an independent
+    // f64 computation from the generated geometry).
+    let below = |i: usize, k: usize| -> Option<usize> {
+        let mut c = k;
+        while let Some(p) = parent[c] {
+            if p == i {
+                return Some(c);
+            }
+            c = p;
+        }
+        None
+    };
+    let coefficients_agree = (0..n).all(|i| {
+        let mut want = mass[i] * com[i];
+        let mut scale = want.abs();
+        for k in 0..n {
+            if let Some(child) = below(i, k) {
+                want += mass[k] * attach[child];
+                scale += (mass[k] * attach[child]).abs();
+            }
+        }
+        let tol = 1e-9 * scale + f64::MIN_POSITIVE;
+        (mx[i] - want).abs() <= tol && (mv[i] - dir[i] * want).abs() <= tol
+    });
+    numbers("GRAVITY").is_some()
         && !rust.contains("NaN")
         && mass.iter().all(|&m| m > 0.0)
         && total.len() == 1
         && (total[0] - sum).abs() <= 1e-12 * sum
+        && coefficients_agree
 }
 
 fn run_case(file: &str, src: &[u8], out: &mut Outcome) -> Result<(), String> {
@@ -591,4 +644,23 @@ fn more_parameters_than_the_core_indexes_are_an_error_not_a_panic() {
         .to_string();
     assert!(e.contains("the model has 4500 parameters"), "{e}");
     assert!(e.starts_with("chain.toml:"), "{e}");
+}
+
+#[test]
+fn the_consistency_oracle_accepts_the_real_models_and_catches_a_wrong_constant() {
+    for rust in [
+        include_str!("../../generated/gymnast.rs"),
+        include_str!("../../generated/gymnast_rich.rs"),
+        include_str!("../../generated/single_rod.rs"),
+    ] {
+        assert!(consistent(rust));
+    }
+    let rust = include_str!("../../generated/gymnast.rs");
+    // M_3 of the gymnast, one digit off in the 8th place; and a total mass off.
+    assert!(!consistent(&rust.replace("-7.71893347896,", "-7.71893357896,")));
+    let total = rust
+        .lines()
+        .find(|l| l.starts_with("pub const TOTAL_MASS"))
+        .unwrap();
+    assert!(!consistent(&rust.replace(total, "pub const TOTAL_MASS: f64 = 79.6;")));
 }
