@@ -66,7 +66,8 @@ impl Dim {
         let mut num = Vec::new();
         let mut den = Vec::new();
         for (e, s) in [(self.m, "kg"), (self.l, "m"), (self.t, "s")] {
-            let part = |e: i8| {
+            // i16: the magnitude of −128 has no i8.
+            let part = |e: i16| {
                 if e == 1 {
                     s.to_string()
                 } else {
@@ -74,9 +75,9 @@ impl Dim {
                 }
             };
             if e > 0 {
-                num.push(part(e));
+                num.push(part(e.into()));
             } else if e < 0 {
-                den.push(part(-e));
+                den.push(part(-i16::from(e)));
             }
         }
         let n = if num.is_empty() {
@@ -436,5 +437,8 @@ mod tests {
         assert_eq!(Dim::MASS_LENGTH.unit_name(), "kg·m");
         assert_eq!(Dim::ACCEL.unit_name(), "m/s^2");
         assert_eq!(Dim::INERTIA.unit_name(), "kg·m^2");
+        // −128 printed without negating an i8 (a debug-build panic before).
+        let d = parse_quantity("1 m^-128").unwrap().dim;
+        assert_eq!(d.unit_name(), "1/m^128");
     }
 }

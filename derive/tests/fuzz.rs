@@ -657,10 +657,14 @@ fn the_consistency_oracle_accepts_the_real_models_and_catches_a_wrong_constant()
     }
     let rust = include_str!("../../generated/gymnast.rs");
     // M_3 of the gymnast, one digit off in the 8th place; and a total mass off.
-    assert!(!consistent(&rust.replace("-7.71893347896,", "-7.71893357896,")));
+    assert!(!consistent(
+        &rust.replace("-7.71893347896,", "-7.71893357896,")
+    ));
     let total = rust
         .lines()
         .find(|l| l.starts_with("pub const TOTAL_MASS"))
         .unwrap();
-    assert!(!consistent(&rust.replace(total, "pub const TOTAL_MASS: f64 = 79.6;")));
+    assert!(!consistent(
+        &rust.replace(total, "pub const TOTAL_MASS: f64 = 79.6;")
+    ));
 }
