@@ -420,10 +420,10 @@ fn consistent(rust: &str) -> bool {
     let coefficients_agree = (0..n).all(|i| {
         let mut want = mass[i] * com[i];
         let mut scale = want.abs();
-        for k in 0..n {
+        for (k, &m) in mass.iter().enumerate() {
             if let Some(child) = below(i, k) {
-                want += mass[k] * attach[child];
-                scale += (mass[k] * attach[child]).abs();
+                want += m * attach[child];
+                scale += (m * attach[child]).abs();
             }
         }
         let tol = 1e-9 * scale + f64::MIN_POSITIVE;
