@@ -84,3 +84,26 @@ fn usage_errors_exit_2() {
     assert_eq!(run(&["generate", "model-spec/gymnast.toml"]).0, 2);
     assert_eq!(run(&["audit", "no/such/file.toml"]).0, 2);
 }
+
+#[test]
+fn a_file_beyond_1_mib_or_not_utf8_exits_2_naming_the_place() {
+    // 20 MiB: refused after reading 1 MiB + 1 byte (it was read and parsed whole).
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("huge-spec.toml");
+    std::fs::write(&path, vec![b'#'; 20 << 20]).unwrap();
+    let p = path.to_string_lossy().to_string();
+    let (code, _, err) = run(&["audit", &p]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!(
+            "{p}:1:1: the spec is 20971520 bytes; at most 1048576 bytes (1 MiB) are read"
+        )),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(&path);
+    let (code, _, err) = run(&["audit", "tests/data/fail/non-utf8.toml"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("tests/data/fail/non-utf8.toml:4:14: invalid UTF-8 (byte 0xE9)"),
+        "{err}"
+    );
+}
