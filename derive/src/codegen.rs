@@ -10,8 +10,9 @@
 //! expression graph so that common subexpressions are computed once; emit
 //! with `quote!` and format with prettyplease.
 
+use crate::algebra::Names;
 use crate::algebra::{Kind, Mono, Poly, Var};
-use crate::mechanics::Equations;
+use crate::mechanics::{DeriveError, Equations};
 use crate::rational::Rational;
 use proc_macro2::{Delimiter, Group, Ident, Literal, Punct, Spacing, Span, TokenStream, TokenTree};
 use quote::{format_ident, quote};
@@ -72,6 +73,75 @@ impl Coef {
             Coef::Approx(x) => x == 1.0,
         }
     }
+    /// Whether both the `f64` and the `f32` code can hold the constant:
+    /// finite, and a nonzero value at least `f32::MIN_POSITIVE` in magnitude
+    /// in `f32` (no subnormal or flush to zero).
+    fn emittable(self) -> bool {
+        let (x, y) = (self.f64(), self.f32());
+        x.is_finite() && y.is_finite() && (x == 0.0 || y.abs() >= f32::MIN_POSITIVE)
+    }
+}
+
+/// The first constant of the generated code that [`Coef::emittable`]
+/// refuses, as an error at the parameter that is farthest from 1 in the
+/// product it comes from. Runs only when a constant was refused.
+fn constant_error(eq: &Equations) -> Option<DeriveError> {
+    let sy = &eq.symbols;
+    let polys = eq
+        .lagrange
+        .iter()
+        .map(|l| {
+            (
+                &l.lhs,
+                format!("Lagrange equation of {}", sy.coords[l.coord].name),
+            )
+        })
+        .chain(eq.solution.iter().flat_map(|st| {
+            st.others.iter().map(move |(v, c)| {
+                (
+                    c,
+                    format!(
+                        "coefficient of {} in the solution for {}",
+                        sy.unknowns[*v].name, sy.unknowns[st.unknown].name
+                    ),
+                )
+            })
+        }));
+    for (p, what) in polys {
+        for (m, cof) in p.collect(|v| v.kind() != Kind::Param) {
+            let c = match cof.eval_exact(|v| sy.param_value(v)) {
+                Some(r) => Coef::Exact(r),
+                None => Coef::Approx(cof.eval(|v| sy.params[v.index()].value.to_f64())),
+            };
+            if c.emittable() {
+                continue;
+            }
+            let far = cof
+                .vars()
+                .into_iter()
+                .filter(|v| v.kind() == Kind::Param && !sy.params[v.index()].value.is_zero())
+                .max_by(|a, b| {
+                    let mag = |v: &Var| sy.params[v.index()].value.to_f64().abs().ln().abs();
+                    mag(a).total_cmp(&mag(b))
+                })?;
+            let mono = Poly::from_terms(vec![(m, Rational::ONE)]);
+            return Some(DeriveError::ConstantRange {
+                file: eq.model.path.clone(),
+                at: sy.params[far.index()].span,
+                detail: format!(
+                    "the constant {} = {:e} (the coefficient of {} in the {what}) is outside the range of the f32 code: a nonzero constant must lie between {:e} and {:e} in magnitude; scale {} ({})",
+                    cof.text(sy as &dyn Names),
+                    c.f64(),
+                    mono.text(sy as &dyn Names),
+                    f32::MIN_POSITIVE,
+                    f32::MAX,
+                    sy.params[far.index()].name,
+                    sy.params[far.index()].meaning
+                ),
+            });
+        }
+    }
+    None
 }
 
 type NumPoly = Vec<(Mono, Coef)>;
@@ -778,7 +848,11 @@ pub fn code_stats(eq: &Equations) -> CodeStats {
 }
 
 /// The generated module for one model, formatted, with its header.
-pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
+///
+/// Fails when a constant of the generated code (a product of parameter
+/// values) is outside the range `f32` holds in full precision (see
+/// [`DeriveError::ConstantRange`]): the `f32` function is always emitted.
+pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
     let m = &eq.model;
     let n = m.segments.len();
     let nq = n + 2;
@@ -803,7 +877,19 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
     };
     let dy = &eq.dynamics;
     let eom_code = eom::emit(eq, dy);
+    let eom_bad = eom_code.bad;
     let eom_tokens = eom_code.tokens;
+    let bad = |f: &Function| f.dag.consts.values().any(|c| !c.emittable());
+    if bad(&inv) || bad(&res) || eom_bad {
+        return Err(
+            constant_error(eq).unwrap_or_else(|| DeriveError::ConstantRange {
+                file: m.path.clone(),
+                at: m.spans.name,
+                detail: "a constant of the generated code is outside the range of the f32 code"
+                    .into(),
+            }),
+        );
+    }
     let stats = inv.stats();
     let rstats = res.stats();
 
@@ -1157,7 +1243,7 @@ pub fn emit_rust(eq: &Equations) -> (String, CodeStats) {
          // Parameters: {source}\n\
          // As a module: `pub mod {name} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{name}.rs\")); }}`.\n"
     );
-    (format!("{header}{body}"), stats)
+    Ok((format!("{header}{body}"), stats))
 }
 
 /// Whether `tokens` bind a local with both upper- and lower-case letters

@@ -158,6 +158,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
     let file = model.path.clone();
     let internal = |what: String| DeriveError::Dimension {
         file: file.clone(),
+        at: model.spans.name,
         what,
         detail: "the identity does not hold exactly (an internal error of the derivation)".into(),
     };
@@ -369,6 +370,7 @@ fn check_dimensions(eq: &Equations, d: &Dynamics) -> Result<Vec<(String, Dim)>, 
         match p.dim(|v| sy.dim(v)) {
             Err(m) => Err(DeriveError::Dimension {
                 file: eq.model.path.clone(),
+                at: eq.model.spans.name,
                 what,
                 detail: format!(
                     "the term {} is in {} but {} is in {}",
@@ -380,6 +382,7 @@ fn check_dimensions(eq: &Equations, d: &Dynamics) -> Result<Vec<(String, Dim)>, 
             }),
             Ok(Some(got)) if got != want => Err(DeriveError::Dimension {
                 file: eq.model.path.clone(),
+                at: eq.model.spans.name,
                 what,
                 detail: format!("expected {want}, found {got}"),
             }),

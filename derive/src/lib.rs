@@ -36,8 +36,8 @@ pub use chain::chain_spec;
 pub use codegen::{code_stats, emit_rust, CodeStats};
 pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, modules_source, render, render_dir, write_dir,
-    Builder, Check, GenerateError, Generated, MODULES_FILE,
+    ensure_file_contents, generate, generate_dir, modules_source, render, render_bytes, render_dir,
+    render_path, write_dir, Builder, Check, GenerateError, Generated, MODULES_FILE,
 };
 pub use mechanics::{
     derive, derive_in, kappa, DeriveError, Equations, Form, MassCoefficient, SolutionStep, Symbols,
@@ -45,6 +45,7 @@ pub use mechanics::{
 };
 pub use rational::Rational;
 pub use spec::{
-    parse, Contact, Direction, Joint, Model, Segment, SpecError, SpecErrors, MAX_SEGMENTS,
+    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Model, ModelSpans,
+    Segment, SegmentSpans, Span, SpecError, SpecErrors, MAX_SEGMENTS, MAX_SPEC_BYTES,
 };
-pub use units::{parse_quantity, Dim, Quantity};
+pub use units::{parse_quantity, Dim, Quantity, MAX_EXPONENT, MAX_NESTING};

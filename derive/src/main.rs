@@ -11,7 +11,7 @@
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use touchdown_derive::{generate, generate_dir, render, Check, GenerateError};
+use touchdown_derive::{generate, generate_dir, render_path, Check, GenerateError};
 
 /// Derives the exact planar Lagrange equations of a body spec, solves them
 /// for the ground reaction and the joint moments, and generates `no_std`
@@ -89,10 +89,9 @@ fn main() -> ExitCode {
     };
     let root = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
     let result = match cli.cmd {
-        Cmd::Audit { spec } => match std::fs::read_to_string(&spec) {
-            Ok(src) => render(&spec.display().to_string(), &src).map(|g| emit(&g.audit)),
-            Err(e) => return fail(format!("{}: {e}", spec.display())),
-        },
+        Cmd::Audit { spec } => {
+            render_path(&spec.display().to_string(), &spec).map(|g| emit(&g.audit))
+        }
         Cmd::Generate { spec, out } => generate(&spec, &root, &out, Check::No).map(|g| {
             emit(&format!(
                 "wrote {}/{}.rs and .md ({} operations)\n",

@@ -8,7 +8,7 @@
 
 use crate::algebra::{Kind, Names, Poly, Var};
 use crate::rational::Rational;
-use crate::spec::{Direction, Model};
+use crate::spec::{Direction, Model, Span};
 use crate::units::Dim;
 #[allow(unused_imports)]
 use core::ops::{Div, Mul};
@@ -31,6 +31,8 @@ pub struct Param {
     /// is then not meaningful and [`Symbols::param_value`] gives `None`, so
     /// that the code generator folds it like any other inexact coefficient.
     pub inexact: Option<f64>,
+    /// Where the spec gives the value.
+    pub span: Span,
 }
 
 /// The largest model derived in the spec's own parameters; larger models
@@ -66,6 +68,8 @@ pub struct Coord {
     /// `Dim::NONE` for angles, `Dim::LENGTH` for the base position.
     pub dim: Dim,
     pub meaning: String,
+    /// Where the spec names it.
+    pub span: Span,
 }
 
 /// An unknown force or moment.
@@ -74,6 +78,8 @@ pub struct Unknown {
     pub name: String,
     pub dim: Dim,
     pub meaning: String,
+    /// Where the spec names it.
+    pub span: Span,
 }
 
 /// The symbol table of a derivation. Coordinate `j < n` is the angle of
@@ -238,45 +244,78 @@ pub struct Equations {
     pub form: Form,
 }
 
-/// A model whose equations cannot be derived or solved.
+/// A model whose equations cannot be derived, solved or emitted. Every
+/// variant names the file and the line and column of the part of the spec
+/// it concerns (`at`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum DeriveError {
-    /// Two terms of one expression have different dimensions.
+    /// Two terms of one expression have different dimensions (an internal
+    /// check: the spec's values have their fields' dimensions).
     Dimension {
         file: String,
+        at: Span,
         what: String,
         detail: String,
     },
-    /// A derived parameter name collides with a spec symbol.
-    NameClash { file: String, name: String },
-    /// More unknowns than equations, or unknowns the equations cannot fix.
-    Underdetermined { file: String, detail: String },
-    /// Fewer unknowns than equations: the motion would be constrained.
-    Overdetermined { file: String, detail: String },
-    /// The model needs more symbols of one kind than the algebra indexes.
-    TooLarge { file: String, detail: String },
+    /// A derived parameter name collides with a spec symbol (at the symbol).
+    NameClash {
+        file: String,
+        at: Span,
+        name: String,
+    },
+    /// More unknowns than equations, or unknowns the equations cannot fix
+    /// (at a surplus or unsolvable unknown).
+    Underdetermined {
+        file: String,
+        at: Span,
+        detail: String,
+    },
+    /// Fewer unknowns than equations: the motion would be constrained (at
+    /// the first contact, where reactions are added).
+    Overdetermined {
+        file: String,
+        at: Span,
+        detail: String,
+    },
+    /// More parameters than the symbolic core can index (at the first
+    /// value that does not fit).
+    TooLarge {
+        file: String,
+        at: Span,
+        detail: String,
+    },
+    /// A constant of the generated code outside the finite normal range of
+    /// `f32` (or `f64`) (at a parameter it is made of).
+    ConstantRange {
+        file: String,
+        at: Span,
+        detail: String,
+    },
 }
 
 impl fmt::Display for DeriveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            DeriveError::Dimension { file, what, detail } => {
-                write!(f, "{file}: dimension error in {what}: {detail}")
+            DeriveError::Dimension {
+                file,
+                at,
+                what,
+                detail,
+            } => {
+                write!(f, "{file}:{at}: dimension error in {what}: {detail}")
             }
-            DeriveError::NameClash { file, name } => write!(
+            DeriveError::NameClash { file, at, name } => write!(
                 f,
-                "{file}: the derived parameter name \"{name}\" is also a symbol of the spec; rename the symbol"
+                "{file}:{at}: the derived parameter name \"{name}\" is also a symbol of the spec; rename the symbol"
             ),
-            DeriveError::Underdetermined { file, detail } => {
-                write!(f, "{file}: the unknowns are under-determined: {detail}")
+            DeriveError::Underdetermined { file, at, detail } => {
+                write!(f, "{file}:{at}: the unknowns are under-determined: {detail}")
             }
-            DeriveError::Overdetermined { file, detail } => {
-                write!(f, "{file}: the unknowns are over-determined: {detail}")
+            DeriveError::Overdetermined { file, at, detail } => {
+                write!(f, "{file}:{at}: the unknowns are over-determined: {detail}")
             }
-            DeriveError::TooLarge { file, detail } => {
-                write!(f, "{file}: the model is too large: {detail}")
-            }
-
+            DeriveError::ConstantRange { file, at, detail }
+            | DeriveError::TooLarge { file, at, detail } => write!(f, "{file}:{at}: {detail}"),
         }
     }
 }
@@ -293,7 +332,7 @@ pub fn kappa(d: Direction) -> i64 {
 
 fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
     let mut params = Vec::new();
-    let mut add = |name: String, dim, value, meaning: String| {
+    let mut add = |name: String, dim, value, meaning: String, span| {
         params.push(Param {
             name,
             dim,
@@ -301,6 +340,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
             meaning,
             definition: None,
             inexact: None,
+            span,
         });
         params.len() - 1
     };
@@ -309,27 +349,38 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         Dim::ACCEL,
         model.gravity,
         "gravitational acceleration".into(),
+        model.spans.gravity,
     );
     for s in &model.segments {
         let n = &s.name;
-        add(format!("m_{n}"), Dim::MASS, s.mass, format!("mass of {n}"));
+        let sp = &s.spans;
+        add(
+            format!("m_{n}"),
+            Dim::MASS,
+            s.mass,
+            format!("mass of {n}"),
+            sp.mass,
+        );
         add(
             format!("L_{n}"),
             Dim::LENGTH,
             s.length,
             format!("length of {n}"),
+            sp.length,
         );
         add(
             format!("c_{n}"),
             Dim::LENGTH,
             s.com,
             format!("centre of mass of {n} from its proximal joint"),
+            sp.com,
         );
         add(
             format!("I_{n}"),
             Dim::INERTIA,
             s.inertia,
             format!("moment of inertia of {n} about its centre of mass"),
+            sp.inertia,
         );
         if let (Some(a), Some(p)) = (s.attach, s.parent) {
             if !a.is_zero() && a != model.segments[p].length {
@@ -338,13 +389,18 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
                     Dim::LENGTH,
                     a,
                     format!("attachment of {n} along {}", model.segments[p].name),
+                    sp.attach,
                 );
             }
         }
     }
+    let mut contact_params = std::collections::BTreeSet::new();
     for c in &model.contacts {
         let s = &model.segments[c.segment];
-        if !c.at.is_zero() && c.at != s.length {
+        let name = format!("d_{}", s.name);
+        // The spec allows one inner contact point per segment (and repeats
+        // of the same point), so one d_SEG per segment.
+        if !c.at.is_zero() && c.at != s.length && contact_params.insert(name.clone()) {
             add(
                 contact_param(model, c),
                 Dim::LENGTH,
@@ -358,6 +414,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
                         )),
                     s.name
                 ),
+                c.spans.at,
             );
         }
     }
@@ -370,6 +427,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
                 Dim::MASS,
                 Rational::ZERO,
                 format!("mass of the subtree of {n}"),
+                s.spans.name,
             );
             add(
                 format!("B_{n}"),
@@ -378,18 +436,21 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
                 format!(
                     "first mass moment of the subtree of {n} along {n} about its proximal joint"
                 ),
+                s.spans.name,
             );
             add(
                 format!("J_{n}"),
                 Dim::INERTIA,
                 Rational::ZERO,
                 format!("moment of inertia of the subtree of {n} about the proximal joint of {n}, the subtree moving with {n}"),
+                s.spans.name,
             );
         }
     }
     if params.len() > Var::CAPACITY {
         return Err(DeriveError::TooLarge {
             file: model.path.clone(),
+            at: model.spans.name,
             detail: format!(
                 "{} parameters; the algebra indexes at most {}",
                 params.len(),
@@ -402,6 +463,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         .iter()
         .map(|s| Coord {
             name: s.angle.clone(),
+            span: s.spans.angle,
             dim: Dim::NONE,
             meaning: format!(
                 "angle of {} from the {} vertical",
@@ -416,11 +478,13 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         .collect();
     coords.push(Coord {
         name: model.base_x.clone(),
+        span: model.spans.base_x,
         dim: Dim::LENGTH,
         meaning: format!("x of the base point {}", model.base_name),
     });
     coords.push(Coord {
         name: model.base_y.clone(),
+        span: model.spans.base_y,
         dim: Dim::LENGTH,
         meaning: format!("y of the base point {}", model.base_name),
     });
@@ -430,31 +494,43 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         let s = &model.segments[c.segment].name;
         if c.load {
             let n = c.name.as_deref().unwrap_or(s);
-            for (sym, dim, what) in [
-                (&c.force_x, Dim::FORCE, "horizontal force"),
-                (&c.force_y, Dim::FORCE, "vertical force"),
-                (&c.moment, Dim::ENERGY, "moment"),
+            for (sym, dim, what, span) in [
+                (&c.force_x, Dim::FORCE, "horizontal force", c.spans.force_x),
+                (&c.force_y, Dim::FORCE, "vertical force", c.spans.force_y),
+                (&c.moment, Dim::ENERGY, "moment", c.spans.moment),
             ] {
                 if let Some(name) = sym {
                     loads.push(Unknown {
                         name: name.clone(),
                         dim,
                         meaning: format!("{what} of the load at {n} on {s}"),
+                        span,
                     });
                 }
             }
             continue;
         }
-        for (sym, dim, what) in [
-            (&c.force_x, Dim::FORCE, "horizontal ground reaction on"),
-            (&c.force_y, Dim::FORCE, "vertical ground reaction on"),
-            (&c.moment, Dim::ENERGY, "ground moment on"),
+        for (sym, dim, what, span) in [
+            (
+                &c.force_x,
+                Dim::FORCE,
+                "horizontal ground reaction on",
+                c.spans.force_x,
+            ),
+            (
+                &c.force_y,
+                Dim::FORCE,
+                "vertical ground reaction on",
+                c.spans.force_y,
+            ),
+            (&c.moment, Dim::ENERGY, "ground moment on", c.spans.moment),
         ] {
             if let Some(name) = sym {
                 unknowns.push(Unknown {
                     name: name.clone(),
                     dim,
                     meaning: format!("{what} {s}"),
+                    span,
                 });
             }
         }
@@ -463,6 +539,7 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         if let Some(j) = &s.joint {
             unknowns.push(Unknown {
                 name: j.moment.clone(),
+                span: j.span,
                 dim: Dim::ENERGY,
                 meaning: format!(
                     "moment at the {} joint, on {} from {}",
@@ -473,12 +550,28 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
             });
         }
     }
+    // Var holds 12-bit indices.
+    const MAX_VARS: usize = 1 << 12;
+    if let Some(p) = params.get(MAX_VARS) {
+        return Err(DeriveError::TooLarge {
+            file: model.path.clone(),
+            at: p.span,
+            detail: format!(
+                "the model has {} parameters (masses, lengths, centres of mass, inertias, attachments, contact points); at most {MAX_VARS} are supported",
+                params.len()
+            ),
+        });
+    }
     for p in &params {
-        let clash = coords.iter().any(|c| c.name == p.name)
-            || unknowns.iter().chain(&loads).any(|u| u.name == p.name);
-        if clash {
+        let clash = coords
+            .iter()
+            .map(|c| (&c.name, c.span))
+            .chain(unknowns.iter().chain(&loads).map(|u| (&u.name, u.span)))
+            .find(|(n, _)| **n == p.name);
+        if let Some((_, at)) = clash {
             return Err(DeriveError::NameClash {
                 file: model.path.clone(),
+                at,
                 name: p.name.clone(),
             });
         }
@@ -489,6 +582,66 @@ fn symbols(model: &Model, form: Form) -> Result<Symbols, DeriveError> {
         unknowns,
         loads,
     })
+}
+
+/// As many unknowns as equations, checked before anything is derived (a
+/// spec may name thousands of reactions).
+fn count_unknowns(model: &Model, sy: &Symbols) -> Result<(), DeriveError> {
+    let nq = sy.coords.len();
+    let nu = sy.unknowns.len();
+    let file = model.path.clone();
+    let names = |us: &[usize]| {
+        let mut s = us
+            .iter()
+            .take(12)
+            .map(|&u| sy.unknowns[u].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        if us.len() > 12 {
+            s.push_str(", …");
+        }
+        s
+    };
+    // The contacts' reactions come first among the unknowns; the last of
+    // them is where a surplus is best removed.
+    let contact_unknowns: usize = model
+        .contacts
+        .iter()
+        .filter(|c| !c.load)
+        .map(|c| {
+            [&c.force_x, &c.force_y, &c.moment]
+                .iter()
+                .filter(|s| s.is_some())
+                .count()
+        })
+        .sum();
+    if nu > nq {
+        return Err(DeriveError::Underdetermined {
+            file,
+            at: sy.unknowns[contact_unknowns.clamp(1, nu) - 1].span,
+            detail: format!(
+                "{nu} unknowns ({}) but {nq} equations (one per coordinate); remove {} reaction(s) or moment(s)",
+                names(&(0..nu).collect::<Vec<_>>()),
+                nu - nq
+            ),
+        });
+    }
+    if nu < nq {
+        return Err(DeriveError::Overdetermined {
+            file,
+            at: model
+                .contacts
+                .iter()
+                .find(|c| !c.load)
+                .map_or(model.spans.base, |c| c.spans.segment),
+            detail: format!(
+                "{nu} unknowns ({}) but {nq} equations (one per coordinate): the remaining equations would constrain the motion; add {} reaction(s) or joint moment(s)",
+                names(&(0..nu).collect::<Vec<_>>()),
+                nq - nu
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The parameter name of a contact point's distance along its segment:
@@ -629,6 +782,11 @@ fn aggregated_energy(model: &Model, st: &Subtree, lever: &[Poly], g: &Poly) -> (
 /// [`derive()`] in a chosen [`Form`].
 pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
     let mut sy = symbols(model, form)?;
+    // A closed form is asked for by reaction contacts; it needs exactly as
+    // many unknowns as coordinates.
+    if model.contacts.iter().any(|c| !c.load) {
+        count_unknowns(model, &sy)?;
+    }
     let n = model.segments.len();
     let p = |name: &str| Poly::var(sy.lookup(name).expect("derived parameter"));
     let half = Rational::new(1, 2).unwrap();
@@ -903,7 +1061,6 @@ fn expanded_mass_coefficients(
 fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
     let model = &eq.model;
     let n = model.segments.len();
-    let nq = n + 2;
     let nu = eq.symbols.unknowns.len();
     let file = model.path.clone();
     let names = |us: &[usize]| {
@@ -912,26 +1069,6 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    if nu > nq {
-        return Err(DeriveError::Underdetermined {
-            file,
-            detail: format!(
-                "{nu} unknowns ({}) but {nq} equations (one per coordinate); remove {} reaction(s) or moment(s)",
-                names(&(0..nu).collect::<Vec<_>>()),
-                nu - nq
-            ),
-        });
-    }
-    if nu < nq {
-        return Err(DeriveError::Overdetermined {
-            file,
-            detail: format!(
-                "{nu} unknowns ({}) but {nq} equations (one per coordinate): the remaining equations would constrain the motion; add {} reaction(s) or joint moment(s)",
-                names(&(0..nu).collect::<Vec<_>>()),
-                nq - nu
-            ),
-        });
-    }
     let mut rows: Vec<(String, Vec<(usize, i64)>)> = vec![
         (
             format!(
@@ -1035,7 +1172,11 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
                 names(&open)
             )
         };
-        return Err(DeriveError::Underdetermined { file, detail });
+        return Err(DeriveError::Underdetermined {
+            file,
+            at: eq.symbols.unknowns[open[0]].span,
+            detail,
+        });
     }
     Ok(steps)
 }
@@ -1043,11 +1184,13 @@ fn solve(eq: &Equations) -> Result<Vec<SolutionStep>, DeriveError> {
 fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
     let sy = eq.symbols.clone();
     let file = eq.model.path.clone();
+    let at = eq.model.spans.name;
     let mut checks = Vec::new();
     let mut check = |what: String, p: &Poly, want: Dim| -> Result<(), DeriveError> {
         match p.dim(|v| sy.dim(v)) {
             Err(m) => Err(DeriveError::Dimension {
                 file: file.clone(),
+                at,
                 what,
                 detail: format!(
                     "the term {} is in {} but {} is in {}",
@@ -1059,6 +1202,7 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             }),
             Ok(Some(d)) if d != want => Err(DeriveError::Dimension {
                 file: file.clone(),
+                at,
                 what,
                 detail: format!("expected {want}, found {d}"),
             }),
@@ -1119,6 +1263,7 @@ fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
         if row_dim != u.dim {
             return Err(DeriveError::Dimension {
                 file,
+                at: u.span,
                 what: format!("the solution for {}", u.name),
                 detail: format!(
                     "the {} is in {row_dim} but {} is in {}",

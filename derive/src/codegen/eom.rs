@@ -76,6 +76,9 @@ pub(super) struct EomCode {
     pub forward: CodeStats,
     pub jacobian: CodeStats,
     pub jacobian_nnz: usize,
+    /// A constant of some function is outside the f32 code's range (the
+    /// caller reports it; nothing of that function was emitted).
+    pub bad: bool,
 }
 
 struct Emitter<'a> {
@@ -85,6 +88,8 @@ struct Emitter<'a> {
     /// A model beyond the expanded form's size: f64 code only, and no
     /// separate mass matrix and bias (see [`emit`]).
     large: bool,
+    /// Whether a function had a constant outside the f32 range.
+    bad: bool,
 }
 
 fn ty_tokens(ty: Float) -> TokenStream {
@@ -119,6 +124,10 @@ impl Emitter<'_> {
         shape: impl Fn(Vec<TokenStream>) -> TokenStream,
     ) -> CodeStats {
         let stats = f.stats();
+        if f.dag.consts.values().any(|c| !c.emittable()) {
+            self.bad = true;
+            return stats;
+        }
         let doc = format!(
             "{doc}\n\n Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
             stats.ops, stats.muls, stats.trig_calls
@@ -176,6 +185,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         d,
         out: Vec::new(),
         large,
+        bad: false,
     };
     let sy = &eq.symbols;
     let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
@@ -426,6 +436,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         forward,
         jacobian,
         jacobian_nnz: d.residual_jacobian.len(),
+        bad: e.bad,
     }
 }
 
@@ -496,6 +507,10 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
         slots: slots(d),
     };
     let mut stats = f.stats();
+    if f.dag.consts.values().any(|c| !c.emittable()) {
+        e.bad = true;
+        return stats;
+    }
     let ord = &d.ldl_order;
     let pat = &d.factor_pattern;
     // Permuted entry A[a][b] = M[ord[a]][ord[b]].
