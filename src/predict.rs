@@ -274,3 +274,166 @@ impl Problem<'_> {
         })
     }
 }
+
+/// The drop heights the predictive landing admits (m): the simulation
+/// starts at touchdown and neglects air resistance (eq. 1), as the paper.
+pub const HEIGHT_RANGE: (f64, f64) = (0.05, 10.0);
+
+/// Why a landing cannot be simulated or predicted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LandingError {
+    #[error(transparent)]
+    Surface(#[from] crate::surface::SurfaceError),
+    #[error(transparent)]
+    Strength(#[from] crate::strength::spec::StrengthError),
+    #[error("{0}")]
+    Simulate(#[from] SimulateError),
+    #[error("--plan {file}: {message}")]
+    Plan { file: String, message: String },
+}
+
+/// One sample of the history, as `--json` prints it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct HistoryOut {
+    pub t_s: f64,
+    pub grf_y_n: f64,
+    pub grf_x_n: f64,
+    pub cop_m: Option<f64>,
+    pub compression_m: f64,
+    pub moments_nm: std::collections::BTreeMap<String, f64>,
+    pub utilization: std::collections::BTreeMap<String, f64>,
+    pub contacts_grf_y_n: std::collections::BTreeMap<String, f64>,
+}
+
+/// A simulated or predicted landing, as `--json` prints it.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LandingOut {
+    pub model: String,
+    pub height_m: f64,
+    pub surface: String,
+    pub surface_source: String,
+    pub strength_source: String,
+    pub feasible: bool,
+    /// The sum of the normalised violations (0 when feasible).
+    pub violation: f64,
+    pub peak_vertical_grf_n: f64,
+    pub peak_vertical_grf_bw: f64,
+    pub time_to_peak_s: f64,
+    pub peak_joint_moments_nm_per_kg: std::collections::BTreeMap<String, f64>,
+    pub strength_utilization_max: f64,
+    pub cop_within_foot: bool,
+    pub max_mat_compression_m: f64,
+    pub range_violation_rad: f64,
+    pub final_kinetic_j: f64,
+    pub completed: bool,
+    /// `predict`: the best peaks (BW) of the starts that found a feasible
+    /// plan, and their spread (max − min)/min.
+    pub start_peaks_bw: Vec<f64>,
+    pub starts_agreeing: Option<f64>,
+    /// `predict`, when infeasible: the smallest strength scale tried at
+    /// which a feasible landing was found.
+    pub strength_needed_factor: Option<f64>,
+    pub evaluations: usize,
+    pub solve_time_s: f64,
+    pub plan: Plan,
+    pub history: Vec<HistoryOut>,
+}
+
+impl LandingOut {
+    /// The output of a scored plan.
+    pub fn new(
+        model: &'static Model,
+        surface: &Surface,
+        height: f64,
+        s: &Scored,
+        joints: &[&str],
+    ) -> LandingOut {
+        let sim = &s.simulation;
+        let mut peak = std::collections::BTreeMap::new();
+        let mut util: f64 = 0.0;
+        for (j, name) in joints.iter().enumerate() {
+            let m = sim
+                .samples
+                .iter()
+                .map(|x| x.moments_nm[j].abs())
+                .fold(0.0, f64::max);
+            peak.insert((*name).to_string(), m / model.total_mass);
+            util = sim
+                .samples
+                .iter()
+                .map(|x| x.utilization[j])
+                .fold(util, f64::max);
+        }
+        // The history at about 1 ms intervals (and every sample in the first 20 ms).
+        let mut history = Vec::new();
+        let mut next = 0.0;
+        for x in &sim.samples {
+            if x.t_s + 1e-12 < next && x.t_s > 0.02 {
+                continue;
+            }
+            next = x.t_s + 1e-3;
+            history.push(HistoryOut {
+                t_s: x.t_s,
+                grf_y_n: x.grf_y_n.iter().sum(),
+                grf_x_n: x.grf_x_n.iter().sum(),
+                cop_m: x.cop_m,
+                compression_m: x.compression_m,
+                moments_nm: joints
+                    .iter()
+                    .zip(&x.moments_nm)
+                    .map(|(n, v)| ((*n).to_string(), *v))
+                    .collect(),
+                utilization: joints
+                    .iter()
+                    .zip(&x.utilization)
+                    .map(|(n, v)| ((*n).to_string(), *v))
+                    .collect(),
+                contacts_grf_y_n: sim
+                    .contacts
+                    .iter()
+                    .zip(&x.grf_y_n)
+                    .map(|(n, v)| (n.clone(), *v))
+                    .collect(),
+            });
+        }
+        LandingOut {
+            model: model.name.into(),
+            height_m: height,
+            surface: surface.name.clone(),
+            surface_source: surface.source.clone(),
+            strength_source: format!("strength-spec/{}.toml", model.name),
+            feasible: s.feasible,
+            violation: s.violation,
+            peak_vertical_grf_n: sim.peak_vertical_grf_n,
+            peak_vertical_grf_bw: s.peak_bw,
+            time_to_peak_s: sim.time_to_peak_s,
+            peak_joint_moments_nm_per_kg: peak,
+            strength_utilization_max: util,
+            // Compression-only columns under the contact points: the centre of
+            // pressure lies between them whenever the surface pushes.
+            cop_within_foot: sim.samples.iter().all(|x| {
+                x.grf_y_n.iter().all(|&f| f >= 0.0)
+            }),
+            max_mat_compression_m: sim.max_compression_m,
+            range_violation_rad: sim.range_violation_rad,
+            final_kinetic_j: sim.final_kinetic_j,
+            completed: sim.completed,
+            start_peaks_bw: Vec::new(),
+            starts_agreeing: None,
+            strength_needed_factor: None,
+            evaluations: 1,
+            solve_time_s: 0.0,
+            plan: s.plan.clone(),
+            history,
+        }
+    }
+}
+
+/// The joints' strength of a model, and their names.
+pub fn strength_of(m: &'static Model) -> Result<(Vec<JointStrength>, Vec<(f64, f64)>), LandingError> {
+    let joints = crate::strength::spec::for_model(m)?;
+    Ok((
+        joints.iter().map(|j| j.strength).collect(),
+        joints.iter().map(|j| j.touchdown).collect(),
+    ))
+}
