@@ -116,6 +116,74 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Inverse dynamics of a recorded motion (OpenSim's Inverse Dynamics
+    /// tool): joint moments and base residuals per frame, in OpenSim's .sto
+    /// layout.
+    Id(IdArgs),
+    /// Write a model as OpenSim .osim, MuJoCo MJCF or URDF.
+    Export {
+        /// A generated model (see `touchdown models`).
+        #[arg(long)]
+        model: String,
+        #[arg(long, value_enum)]
+        format: crate::interchange::Format,
+        /// A new file, or one a previous `touchdown export` wrote (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Read a planar OpenSim model (.osim) into a spec (TOML for model-spec/).
+    Import {
+        /// The .osim file.
+        file: PathBuf,
+        /// A new file, or one a previous `touchdown import` wrote (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// The arguments of `touchdown id`.
+#[derive(clap::Args, Debug)]
+pub struct IdArgs {
+    /// A generated model (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// The motion: OpenSim .mot/.sto (header with inDegrees, endheader, a time column) or .csv.
+    #[arg(long)]
+    motion: PathBuf,
+    /// Measured loads in OpenSim's external-loads layout (.mot/.sto/.csv, SI: N, m, N·m, ground frame).
+    #[arg(long)]
+    loads: Option<PathBuf>,
+    /// SEG=PREFIX: the load PREFIX_force_v{x,y}, PREFIX_force_p{x,y}, PREFIX_torque_z acts on segment SEG (repeatable).
+    #[arg(long, value_parser = apply_arg)]
+    apply: Vec<crate::id::Apply>,
+    /// Low-pass cut-off (Hz) of the coordinates before differentiation: a fourth-order zero-lag Butterworth; -1: none (OpenSim's default).
+    #[arg(long, allow_negative_numbers = true, default_value_t = -1.0)]
+    lowpass: f64,
+    /// The joint convention of the output.
+    #[arg(long, value_enum, default_value = "opensim")]
+    convention: crate::id::Convention,
+    /// Divide every moment and force by the total mass (N·m/kg, N/kg).
+    #[arg(long)]
+    per_kg: bool,
+    /// A new .sto file, or one a previous `touchdown id` wrote (default: the table on standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// SVG plots of the moments and residuals over time, into a new report directory (or a previous one).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print JSON {model, frames, sampling_hz, lowpass_hz, derivatives, convention, per_kg, time_s, columns [{name, unit, values}]}.
+    #[arg(long)]
+    json: bool,
+}
+
+fn apply_arg(s: &str) -> Result<crate::id::Apply, String> {
+    match s.split_once('=') {
+        Some((seg, prefix)) if !seg.is_empty() && !prefix.is_empty() => Ok(crate::id::Apply {
+            segment: seg.into(),
+            prefix: prefix.into(),
+        }),
+        _ => Err(format!("`{s}`: expected SEG=PREFIX, e.g. foot=ground")),
+    }
 }
 
 /// A finite number in [lo, hi] (or (lo, hi] when `open`), for clap.
@@ -170,6 +238,16 @@ pub enum CliError {
     NonFinite { inputs: String, result: NonFinite },
     #[error("--state {file}: the mass matrix of model {model} is not positive definite in this configuration (a singular configuration), so q̈ is not determined")]
     Singular { file: String, model: &'static str },
+    #[error(transparent)]
+    Id(#[from] crate::id::IdError),
+    #[error("--out {arg}: {error}")]
+    OutFile {
+        arg: String,
+        #[source]
+        error: crate::out_file::FileError,
+    },
+    #[error(transparent)]
+    Interchange(#[from] crate::interchange::InterchangeError),
 }
 
 impl CliError {
@@ -177,6 +255,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Out { error, .. } => error.exit_code(),
+            CliError::OutFile { error, .. } => error.exit_code(),
             _ => 2,
         }
     }
@@ -687,8 +766,127 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             }
             Ok(())
         }
+        Cmd::Id(args) => run_id(args, o),
+        Cmd::Export {
+            model: name,
+            format,
+            out,
+        } => {
+            let m = model(&name)?;
+            let text = crate::interchange::export(m, format);
+            write_or_print(
+                o,
+                out.as_deref(),
+                &text,
+                format.marker(),
+                "touchdown export",
+            )
+        }
+        Cmd::Import { file, out } => {
+            let text = crate::interchange::import_file(&file)?;
+            write_or_print(
+                o,
+                out.as_deref(),
+                &text,
+                crate::interchange::TOML_MARKER,
+                "touchdown import",
+            )
+        }
     };
     result.map(|()| buf)
+}
+
+/// Writes `text` to `--out FILE` (see `out_file`) or into the output.
+fn write_or_print(
+    o: &mut String,
+    out: Option<&std::path::Path>,
+    text: &str,
+    marker: &str,
+    by: &'static str,
+) -> Result<(), CliError> {
+    match out {
+        None => o.push_str(text),
+        Some(p) => {
+            crate::out_file::write(p, text.as_bytes(), marker, by).map_err(|error| {
+                CliError::OutFile {
+                    arg: p.display().to_string(),
+                    error,
+                }
+            })?;
+            say!(o, "wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown id`: checks every output path first, then reads, computes
+/// and writes.
+fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
+    use crate::id;
+    let m = model(&a.model)?;
+    let out_err = |p: &std::path::Path| {
+        let arg = p.display().to_string();
+        move |error: crate::out_file::FileError| CliError::OutFile { arg, error }
+    };
+    if let Some(p) = &a.out {
+        crate::out_file::check(p, id::MARKER, "touchdown id").map_err(|e| out_err(p)(e.into()))?;
+    }
+    if let Some(p) = &a.plot {
+        out_dir::check(p).map_err(|e| CliError::Out {
+            arg: p.display().to_string(),
+            error: e.into(),
+        })?;
+    }
+    let motion = crate::motion::read_table(&a.motion).map_err(id::IdError::from)?;
+    let loads = match &a.loads {
+        Some(p) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
+        None => None,
+    };
+    let opts = id::Options {
+        lowpass_hz: (a.lowpass >= 0.0).then_some(a.lowpass),
+        convention: a.convention,
+        per_kg: a.per_kg,
+        apply: a.apply.clone(),
+    };
+    let res = id::inverse_dynamics(m, &motion, loads.as_ref(), &opts)?;
+    let sto = res.to_sto();
+    if let Some(p) = &a.plot {
+        let files = id::plots(&res);
+        let refs: Vec<(&str, &[u8])> = files
+            .iter()
+            .map(|(n, t)| (n.as_str(), t.as_bytes()))
+            .collect();
+        let dir = out_dir::check(p).map_err(|e| CliError::Out {
+            arg: p.display().to_string(),
+            error: e.into(),
+        })?;
+        dir.write(&refs).map_err(|error| CliError::Out {
+            arg: p.display().to_string(),
+            error,
+        })?;
+    }
+    if let Some(p) = &a.out {
+        crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
+            .map_err(out_err(p))?;
+    }
+    if a.json {
+        push_json(o, &res);
+    } else if a.out.is_none() {
+        o.push_str(&sto);
+    } else {
+        say!(
+            o,
+            "{} frames at {} Hz, {} columns: wrote {}",
+            res.frames,
+            res.sampling_hz,
+            res.columns.len(),
+            a.out
+                .as_deref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
 }
 
 /// q, q̇, q̈ in the model's coordinate order.

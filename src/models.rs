@@ -30,6 +30,8 @@ pub struct Model {
     pub length: &'static [f64],
     pub com: &'static [f64],
     pub mass: &'static [f64],
+    /// Moments of inertia about the centres of mass (kg·m²).
+    pub inertia: &'static [f64],
     pub direction: &'static [f64],
     pub angle_min: &'static [f64],
     pub angle_max: &'static [f64],
@@ -48,6 +50,13 @@ pub struct Model {
     pub load_units: &'static [&'static str],
     /// Contact point names.
     pub contacts: &'static [&'static str],
+    /// The segment of each joint (the child), in [`Model::joint_moments`] order.
+    pub joint_segments: &'static [usize],
+    /// The segment of each contact, its distance along it (m), and whether
+    /// it is a load contact.
+    pub contact_segments: &'static [usize],
+    pub contact_points_at: &'static [f64],
+    pub contact_is_load: &'static [bool],
     /// Outputs of [`Model::inverse_dynamics_with_loads`].
     pub inverse_outputs: &'static [&'static str],
     pub inverse_output_units: &'static [&'static str],
@@ -291,6 +300,7 @@ macro_rules! registry {
             length: &$m::LENGTH,
             com: &$m::COM,
             mass: &$m::MASS,
+            inertia: &$m::INERTIA,
             direction: &$m::DIRECTION,
             angle_min: &$m::ANGLE_MIN,
             angle_max: &$m::ANGLE_MAX,
@@ -305,6 +315,10 @@ macro_rules! registry {
             loads: &$m::LOADS,
             load_units: &$m::LOAD_UNITS,
             contacts: &$m::CONTACTS,
+            joint_segments: &$m::JOINT_SEGMENTS,
+            contact_segments: &$m::CONTACT_SEGMENTS,
+            contact_points_at: &$m::CONTACT_POINTS_AT,
+            contact_is_load: &$m::CONTACT_IS_LOAD,
             inverse_outputs: &$m::INVERSE_OUTPUTS,
             inverse_output_units: &$m::INVERSE_OUTPUT_UNITS,
             residual_jacobian_rows: &$m::RESIDUAL_JACOBIAN_ROWS,

@@ -6,6 +6,7 @@ mod eom;
 mod fresh;
 mod hostile_cli;
 mod mats;
+mod motion_id;
 mod ne;
 mod optimum;
 mod spec_errors;

@@ -1,0 +1,740 @@
+//! `touchdown id`: OpenSim-style inverse dynamics of a recorded motion.
+//!
+//! Pipeline: the motion table → the spec's absolute coordinates q per
+//! frame (SI) → optional low-pass ([`crate::filter::lowpass`]) → q̇, q̈ from
+//! the interpolating quintic spline ([`crate::filter::spline_derivatives`])
+//! → the measured loads, interpolated linearly to the frames → the
+//! generated `inverse_dynamics_with_loads` with the contact loads zero,
+//! less the generalized forces of the measured loads (see
+//! [`applied_forces`]) → the joint moments and the base residuals in the
+//! chosen convention.
+//!
+//! Column names of a motion: a spec coordinate (absolute angle φ or base
+//! point, rad/m), a joint angle of `JOINT_ANGLES` (ψ = φ_child −
+//! κ_child·κ_parent·φ_parent, κ = −1 for up, +1 for down segments), or
+//! either name with the suffix `_ccw` for its counter-clockwise form κ·φ
+//! or κ·ψ (the coordinates of `touchdown export --format osim`). Each
+//! segment's angle is given exactly once; the base point always.
+//!
+//! A measured load (OpenSim's external-loads layout, ground frame: force
+//! `P_force_vx`, `P_force_vy`, point `P_force_px`, `P_force_py`, free
+//! torque `P_torque_z`; the z components and x, y torques are out of the
+//! plane and ignored) acts on a named segment at the point P, taken as
+//! fixed on that segment. Its generalized forces in the spec's absolute
+//! coordinates are exact virtual work: Q_X = F_x, Q_Y = F_y; for the
+//! segment s, Q_φs = κ_s·(T_z + (P − O_s) × F); for every ancestor a of s,
+//! Q_φa = κ_a·(O_c − O_a) × F, with O the proximal joint of a segment and c
+//! the child of a towards s (× the planar cross product, counter-clockwise
+//! positive). This is the same as moving the force to any point c of the
+//! segment with the moment M_c = T_z + (P − c) × F (times κ_s in the spec's
+//! sense), so the load needs no contact point of the spec.
+
+use crate::filter::{self, FilterError};
+use crate::models::Model;
+use crate::motion::{LabelUnit, Table, TableError};
+use std::fmt::Write as _;
+
+/// The marker line of an `id` output (`--out FILE.sto` replaces only a
+/// file holding it among its first header lines).
+pub const MARKER: &str = "touchdown=written by touchdown id, replaced by its next run";
+
+/// The relative tolerance of the sampling interval.
+pub const STEP_TOLERANCE: f64 = 1e-3;
+
+/// The joint convention of the output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Convention {
+    /// OpenSim's: the generalized forces of relative, counter-clockwise joint
+    /// coordinates (the moment of the parent on the child, counter-clockwise);
+    /// columns `<coordinate>_moment`, `<coordinate>_force` of the model that
+    /// `touchdown export --format osim` writes.
+    Opensim,
+    /// The generated `inverse_dynamics_with_loads`: `INVERSE_OUTPUTS`,
+    /// moments positive in the sense of increasing φ of the child.
+    Spec,
+}
+
+/// A measured load applied to a segment: `--apply SEG=PREFIX`.
+#[derive(Clone, Debug)]
+pub struct Apply {
+    pub segment: String,
+    pub prefix: String,
+}
+
+/// Options of `touchdown id`.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Low-pass cut-off (Hz); `None`: no filtering.
+    pub lowpass_hz: Option<f64>,
+    pub convention: Convention,
+    pub per_kg: bool,
+    pub apply: Vec<Apply>,
+}
+
+/// Why `touchdown id` cannot run on these inputs.
+#[derive(Debug, thiserror::Error)]
+pub enum IdError {
+    #[error(transparent)]
+    Table(#[from] TableError),
+    #[error("{file}:{line}:{col}: column `{name}` is neither a coordinate nor a joint angle of model {model}; known: {known}")]
+    UnknownColumn {
+        file: String,
+        line: usize,
+        col: usize,
+        name: String,
+        model: &'static str,
+        known: String,
+    },
+    #[error(
+        "{file}:{line}: the angle of segment {segment} is given twice, by `{first}` and `{second}`"
+    )]
+    Twice {
+        file: String,
+        line: usize,
+        segment: &'static str,
+        first: String,
+        second: String,
+    },
+    #[error("{file}:{line}: missing column(s) {missing} of model {model}")]
+    Missing {
+        file: String,
+        line: usize,
+        missing: String,
+        model: &'static str,
+    },
+    #[error("{file}:{line}:{col}: column `{name}` is {what} but its label says [{unit}]")]
+    Unit {
+        file: String,
+        line: usize,
+        col: usize,
+        name: String,
+        what: &'static str,
+        unit: &'static str,
+    },
+    #[error("{file}: the header has no `inDegrees=yes` or `inDegrees=no`, so the angles' unit is unknown")]
+    NoInDegrees { file: String },
+    #[error("{file}:{line}:1: {what}: the step from the row before is {step} s, the mean step is {mean} s (tolerance {tol} %)")]
+    Sampling {
+        file: String,
+        line: usize,
+        what: &'static str,
+        step: f64,
+        mean: f64,
+        tol: f64,
+    },
+    #[error("{file}: has {n} frame(s); at least {min} are needed for the quintic spline")]
+    TooFew { file: String, n: usize, min: usize },
+    #[error("--lowpass {0}")]
+    Filter(#[source] FilterError),
+    #[error("--apply {arg}: {reason}")]
+    Apply { arg: String, reason: String },
+    #[error("--apply needs --loads FILE")]
+    ApplyWithoutLoads,
+    #[error("--loads given without any --apply SEG=PREFIX")]
+    LoadsWithoutApply,
+    #[error("{file}:{line}: missing column(s) {missing} of the load `{prefix}` (OpenSim's layout: PREFIX_force_vx, PREFIX_force_vy, PREFIX_force_px, PREFIX_force_py, PREFIX_torque_z)")]
+    LoadColumns {
+        file: String,
+        line: usize,
+        prefix: String,
+        missing: String,
+    },
+    #[error("{file}: the loads cover {from} s to {to} s, the motion {mfrom} s to {mto} s: the loads must cover every frame")]
+    LoadsCover {
+        file: String,
+        from: f64,
+        to: f64,
+        mfrom: f64,
+        mto: f64,
+    },
+    #[error("{file}: frame at {t} s: the mass matrix is singular or the state is not finite")]
+    Eval { file: String, t: f64 },
+    #[error("{file}: frame at {t} s: output `{name}` is not a finite number (the motion or loads are outside what the model can compute)")]
+    NonFinite { file: String, t: f64, name: String },
+}
+
+/// Where each motion column goes: coordinate `k`, relative (ψ) or absolute
+/// (φ), and the factor to SI and to the spec's sense.
+#[derive(Clone, Copy, Debug)]
+struct ColumnMap {
+    segment_or_coord: usize,
+    relative: bool,
+    factor: f64,
+}
+
+/// κ of a segment: −1 for up, +1 for down (κ·φ is counter-clockwise).
+pub fn kappa(m: &Model, seg: usize) -> f64 {
+    -m.direction[seg]
+}
+
+/// The name of a segment's angle as a coordinate of the exported OpenSim
+/// model: the spec's (joint angle for a joint, φ for the root), with the
+/// suffix `_ccw` where κ = −1 (the counter-clockwise angle is −ψ or −φ).
+pub fn osim_angle_name(m: &Model, seg: usize) -> String {
+    let base = match m.parent[seg] {
+        None => m.coordinates[seg].to_string(),
+        Some(_) => {
+            let j = m.joint_segments.iter().position(|&s| s == seg).unwrap_or(0);
+            m.joint_angles[j].to_string()
+        }
+    };
+    if kappa(m, seg) < 0.0 {
+        format!("{base}_ccw")
+    } else {
+        base
+    }
+}
+
+/// The absolute coordinates q (one vector per coordinate, SI) of every
+/// frame of a motion table, and the sampling interval h (s).
+pub fn motion_coordinates(m: &Model, t: &Table) -> Result<(Vec<Vec<f64>>, f64), IdError> {
+    let nseg = m.segments.len();
+    let n = m.n();
+    let deg = core::f64::consts::PI / 180.0;
+    let in_degrees = if t.csv {
+        false
+    } else {
+        t.in_degrees.ok_or_else(|| IdError::NoInDegrees {
+            file: t.file.clone(),
+        })?
+    };
+    let mut maps: Vec<ColumnMap> = Vec::with_capacity(t.names.len());
+    let mut given: Vec<Option<String>> = vec![None; n];
+    for (c, name) in t.names.iter().enumerate() {
+        let (stem, ccw) = match name.strip_suffix("_ccw") {
+            Some(s) => (s, true),
+            None => (name.as_str(), false),
+        };
+        let coord = m.coordinate(stem);
+        let joint = m.joint_angles.iter().position(|a| *a == stem);
+        let (k, relative) = match (coord, joint) {
+            (Some(k), _) if !(ccw && k >= nseg) => (k, false),
+            (None, Some(j)) => (m.joint_segments[j], true),
+            _ => {
+                let mut known: Vec<String> = m.coordinates.iter().map(|s| s.to_string()).collect();
+                known.extend(m.joint_angles.iter().map(|s| s.to_string()));
+                known.extend((0..nseg).map(|s| osim_angle_name(m, s)));
+                known.sort();
+                known.dedup();
+                return Err(IdError::UnknownColumn {
+                    file: t.file.clone(),
+                    line: t.label_line,
+                    col: c + 2,
+                    name: name.clone(),
+                    model: m.name,
+                    known: known.join(", "),
+                });
+            }
+        };
+        if let Some(first) = &given[k] {
+            return Err(IdError::Twice {
+                file: t.file.clone(),
+                line: t.label_line,
+                segment: if k < nseg {
+                    m.segments[k]
+                } else {
+                    m.coordinates[k]
+                },
+                first: first.clone(),
+                second: name.clone(),
+            });
+        }
+        given[k] = Some(name.clone());
+        let angle = k < nseg;
+        let unit_factor = match t.units[c] {
+            None => {
+                if angle && in_degrees {
+                    deg
+                } else {
+                    1.0
+                }
+            }
+            Some(LabelUnit::Rad) if angle => 1.0,
+            Some(LabelUnit::Deg) if angle => deg,
+            Some(LabelUnit::Metre) if !angle => 1.0,
+            Some(u) => {
+                return Err(IdError::Unit {
+                    file: t.file.clone(),
+                    line: t.label_line,
+                    col: c + 2,
+                    name: name.clone(),
+                    what: if angle { "an angle" } else { "a length" },
+                    unit: match u {
+                        LabelUnit::Rad => "rad",
+                        LabelUnit::Deg => "deg",
+                        LabelUnit::Metre => "m",
+                        LabelUnit::Second => "s",
+                    },
+                })
+            }
+        };
+        let sense = if ccw { kappa(m, k) } else { 1.0 };
+        maps.push(ColumnMap {
+            segment_or_coord: k,
+            relative,
+            factor: unit_factor * sense,
+        });
+    }
+    let missing: Vec<String> = (0..n)
+        .filter(|&k| given[k].is_none())
+        .map(|k| {
+            if k < nseg && m.parent[k].is_some() {
+                let j = m.joint_segments.iter().position(|&s| s == k).unwrap_or(0);
+                format!("{} (or {})", m.coordinates[k], m.joint_angles[j])
+            } else {
+                m.coordinates[k].to_string()
+            }
+        })
+        .collect();
+    if !missing.is_empty() {
+        return Err(IdError::Missing {
+            file: t.file.clone(),
+            line: t.label_line,
+            missing: missing.join(", "),
+            model: m.name,
+        });
+    }
+    let frames = t.time.len();
+    if frames < filter::MIN_SAMPLES {
+        return Err(IdError::TooFew {
+            file: t.file.clone(),
+            n: frames,
+            min: filter::MIN_SAMPLES,
+        });
+    }
+    let h = (t.time[frames - 1] - t.time[0]) / (frames - 1) as f64;
+    for i in 1..frames {
+        let step = t.time[i] - t.time[i - 1];
+        if (step - h).abs() > STEP_TOLERANCE * h {
+            return Err(IdError::Sampling {
+                file: t.file.clone(),
+                line: t.row_lines[i],
+                what: if step > 1.5 * h {
+                    "a gap in the sampling"
+                } else {
+                    "uneven sampling"
+                },
+                step,
+                mean: h,
+                tol: STEP_TOLERANCE * 100.0,
+            });
+        }
+    }
+    // Absolute coordinates, parents first (segments are listed parents first).
+    let mut q = vec![vec![0.0; frames]; n];
+    let mut relative = vec![false; n];
+    for (c, map) in maps.iter().enumerate() {
+        let k = map.segment_or_coord;
+        relative[k] = map.relative;
+        for (dst, src) in q[k].iter_mut().zip(&t.columns[c]) {
+            *dst = src * map.factor;
+        }
+    }
+    for k in 0..nseg {
+        if relative[k] {
+            let p = m.parent[k].unwrap_or(0);
+            let s = m.direction[k] * m.direction[p];
+            let (lo, hi) = q.split_at_mut(k);
+            for (qk, qp) in hi[0].iter_mut().zip(&lo[p]) {
+                *qk += s * qp;
+            }
+        }
+    }
+    Ok((q, h))
+}
+
+/// Proximal joint positions O_j (m) and unit vectors u_j of every segment.
+fn frames_of(m: &Model, q: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let nseg = m.segments.len();
+    let mut o = vec![[0.0; 2]; nseg];
+    let mut u = vec![[0.0; 2]; nseg];
+    for j in 0..nseg {
+        let (s, c) = q[j].sin_cos();
+        u[j] = [s, m.direction[j] * c];
+        o[j] = match m.parent[j] {
+            None => [q[nseg], q[nseg + 1]],
+            Some(p) => [
+                o[p][0] + m.attach[j] * u[p][0],
+                o[p][1] + m.attach[j] * u[p][1],
+            ],
+        };
+    }
+    (o, u)
+}
+
+/// Adds to `qrel` (the joint-coordinate generalized forces: one per
+/// coordinate, root rotation, joints, base x, y in coordinate order) those
+/// of a force `f` (N) at point `p` (m) fixed on segment `seg` with the free
+/// moment `tz` (N·m, counter-clockwise), all in the ground frame, at the
+/// configuration `q` (the spec's absolute coordinates).
+pub fn applied_forces(
+    m: &Model,
+    q: &[f64],
+    seg: usize,
+    p: [f64; 2],
+    f: [f64; 2],
+    tz: f64,
+    qrel: &mut [f64],
+) {
+    let nseg = m.segments.len();
+    let (o, _) = frames_of(m, q);
+    let cross = |r: [f64; 2], f: [f64; 2]| r[0] * f[1] - r[1] * f[0];
+    // Generalized forces in absolute coordinates.
+    let mut qabs = vec![0.0; nseg];
+    qabs[seg] = kappa(m, seg) * (tz + cross([p[0] - o[seg][0], p[1] - o[seg][1]], f));
+    let mut c = seg;
+    while let Some(a) = m.parent[c] {
+        qabs[a] = kappa(m, a) * cross([o[c][0] - o[a][0], o[c][1] - o[a][1]], f);
+        c = a;
+    }
+    // To joint coordinates: Q_rel_j = Σ_{k in subtree(j)} σ_j σ_k Q_abs_k.
+    for (k, &qk) in qabs.iter().enumerate() {
+        if qk == 0.0 {
+            continue;
+        }
+        let mut j = k;
+        loop {
+            qrel[j] += m.direction[j] * m.direction[k] * qk;
+            match m.parent[j] {
+                Some(pj) => j = pj,
+                None => break,
+            }
+        }
+    }
+    qrel[nseg] += f[0];
+    qrel[nseg + 1] += f[1];
+}
+
+/// One measured load, resolved against the loads table and the model.
+struct Load {
+    segment: usize,
+    columns: [usize; 5],
+}
+
+fn resolve_loads(m: &Model, loads: &Table, apply: &[Apply]) -> Result<Vec<Load>, IdError> {
+    let mut out = Vec::new();
+    for a in apply {
+        let arg = format!("{}={}", a.segment, a.prefix);
+        let segment = m.segment(&a.segment).ok_or_else(|| IdError::Apply {
+            arg: arg.clone(),
+            reason: format!(
+                "`{}` is not a segment of model {}; segments: {}",
+                a.segment,
+                m.name,
+                m.segments.join(", ")
+            ),
+        })?;
+        let want = [
+            format!("{}_force_vx", a.prefix),
+            format!("{}_force_vy", a.prefix),
+            format!("{}_force_px", a.prefix),
+            format!("{}_force_py", a.prefix),
+            format!("{}_torque_z", a.prefix),
+        ];
+        let mut columns = [0usize; 5];
+        let mut missing = Vec::new();
+        for (i, w) in want.iter().enumerate() {
+            match loads.names.iter().position(|n| n == w) {
+                Some(c) => columns[i] = c,
+                None => missing.push(w.clone()),
+            }
+        }
+        if !missing.is_empty() {
+            return Err(IdError::LoadColumns {
+                file: loads.file.clone(),
+                line: loads.label_line,
+                prefix: a.prefix.clone(),
+                missing: missing.join(", "),
+            });
+        }
+        out.push(Load { segment, columns });
+    }
+    Ok(out)
+}
+
+/// Linear interpolation of the loads table's column `c` at the motion
+/// times (which the loads cover).
+fn interpolate(loads: &Table, c: usize, times: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    let (t, y) = (&loads.time, &loads.columns[c]);
+    let mut i = 0;
+    for &s in times {
+        while i + 2 < t.len() && t[i + 1] < s {
+            i += 1;
+        }
+        if t.len() == 1 {
+            out.push(y[0]);
+            continue;
+        }
+        let w = ((s - t[i]) / (t[i + 1] - t[i])).clamp(0.0, 1.0);
+        out.push(y[i] + w * (y[i + 1] - y[i]));
+    }
+}
+
+/// The result of `touchdown id`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct IdOut {
+    pub model: &'static str,
+    pub frames: usize,
+    pub sampling_hz: f64,
+    pub lowpass_hz: f64,
+    pub derivatives: String,
+    pub convention: Convention,
+    pub per_kg: bool,
+    pub time_s: Vec<f64>,
+    pub columns: Vec<IdColumn>,
+    /// `key=value` lines of the output header.
+    #[serde(skip)]
+    pub header: Vec<(String, String)>,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct IdColumn {
+    pub name: String,
+    /// Whether this is a residual of the base (the root's moment, the base point's forces).
+    pub residual: bool,
+    pub unit: String,
+    pub values: Vec<f64>,
+}
+
+/// The text of the derivative method in the output header.
+pub fn derivative_method() -> String {
+    "interpolating quintic spline (knots at the frames, not-a-knot ends: one quintic over the first and over the last three intervals)".into()
+}
+
+/// Runs the inverse dynamics of a motion with optional measured loads.
+pub fn inverse_dynamics(
+    m: &Model,
+    motion: &Table,
+    loads: Option<&Table>,
+    opts: &Options,
+) -> Result<IdOut, IdError> {
+    let n = m.n();
+    let nseg = m.segments.len();
+    let (mut q, h) = motion_coordinates(m, motion)?;
+    let frames = motion.time.len();
+    let rate = 1.0 / h;
+    if let Some(fc) = opts.lowpass_hz {
+        filter::check_cutoff(fc, rate).map_err(IdError::Filter)?;
+        for qk in q.iter_mut() {
+            *qk = filter::lowpass(qk, fc, rate).map_err(IdError::Filter)?;
+        }
+    }
+    let (qd, qdd) = filter::spline_derivatives(&q, h).map_err(IdError::Filter)?;
+    let resolved = match (loads, opts.apply.is_empty()) {
+        (Some(_), true) => return Err(IdError::LoadsWithoutApply),
+        (None, false) => return Err(IdError::ApplyWithoutLoads),
+        (None, true) => Vec::new(),
+        (Some(l), false) => {
+            let (t0, t1) = (motion.time[0], motion.time[frames - 1]);
+            let slack = 1e-9 * (1.0 + t0.abs().max(t1.abs()));
+            let (l0, l1) = (l.time.first().copied(), l.time.last().copied());
+            match (l0, l1) {
+                (Some(a), Some(b)) if a <= t0 + slack && b >= t1 - slack => {}
+                _ => {
+                    return Err(IdError::LoadsCover {
+                        file: l.file.clone(),
+                        from: l0.unwrap_or(f64::NAN),
+                        to: l1.unwrap_or(f64::NAN),
+                        mfrom: t0,
+                        mto: t1,
+                    })
+                }
+            }
+            resolve_loads(m, l, &opts.apply)?
+        }
+    };
+    // Interpolated load columns: per load, [fx, fy, px, py, tz] per frame.
+    let mut lv: Vec<[Vec<f64>; 5]> = Vec::with_capacity(resolved.len());
+    if let Some(l) = loads {
+        for r in &resolved {
+            let mut cols: [Vec<f64>; 5] = Default::default();
+            for (i, &c) in r.columns.iter().enumerate() {
+                interpolate(l, c, &motion.time, &mut cols[i]);
+            }
+            lv.push(cols);
+        }
+    }
+    let zero_loads = vec![0.0; m.loads.len()];
+    let mut out = vec![vec![0.0; frames]; n];
+    let (mut qi, mut qdi, mut qddi, mut o, mut ext) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    for i in 0..frames {
+        for k in 0..n {
+            qi[k] = q[k][i];
+            qdi[k] = qd[k][i];
+            qddi[k] = qdd[k][i];
+        }
+        m.inverse_dynamics_with_loads(&qi, &qdi, &qddi, &zero_loads, &mut o)
+            .map_err(|_| IdError::Eval {
+                file: motion.file.clone(),
+                t: motion.time[i],
+            })?;
+        ext.iter_mut().for_each(|e| *e = 0.0);
+        for (r, cols) in resolved.iter().zip(&lv) {
+            applied_forces(
+                m,
+                &qi,
+                r.segment,
+                [cols[2][i], cols[3][i]],
+                [cols[0][i], cols[1][i]],
+                cols[4][i],
+                &mut ext,
+            );
+        }
+        for k in 0..n {
+            out[k][i] = o[k] - ext[k];
+        }
+    }
+    // Convention, order, names and units.
+    let scale = if opts.per_kg { 1.0 / m.total_mass } else { 1.0 };
+    let per = if opts.per_kg { "/kg" } else { "" };
+    let order: Vec<usize> = match opts.convention {
+        Convention::Spec => (0..n).collect(),
+        Convention::Opensim => {
+            let root = (0..nseg).find(|&s| m.parent[s].is_none()).unwrap_or(0);
+            let mut v = vec![root, nseg, nseg + 1];
+            v.extend((0..nseg).filter(|&s| s != root));
+            v
+        }
+    };
+    let mut columns = Vec::with_capacity(n);
+    for &k in &order {
+        let (name, factor) = match opts.convention {
+            Convention::Spec => (m.inverse_outputs[k].to_string(), 1.0),
+            Convention::Opensim if k < nseg => {
+                (format!("{}_moment", osim_angle_name(m, k)), kappa(m, k))
+            }
+            Convention::Opensim => (format!("{}_force", m.coordinates[k]), 1.0),
+        };
+        let unit = format!("{}{per}", if k < nseg { "N·m" } else { "N" });
+        let values: Vec<f64> = out[k].iter().map(|v| v * factor * scale).collect();
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(IdError::NonFinite {
+                file: motion.file.clone(),
+                t: motion.time[i],
+                name,
+            });
+        }
+        columns.push(IdColumn {
+            name,
+            residual: k >= nseg || m.parent[k].is_none(),
+            unit,
+            values,
+        });
+    }
+    let lowpass_hz = opts.lowpass_hz.unwrap_or(-1.0);
+    let mut header: Vec<(String, String)> = vec![
+        ("touchdown".into(), MARKER["touchdown=".len()..].into()),
+        ("model".into(), m.name.into()),
+        ("motion".into(), motion.file.clone()),
+    ];
+    if let Some(l) = loads {
+        let mut s = l.file.clone();
+        for a in &opts.apply {
+            let _ = write!(s, " {}={}", a.segment, a.prefix);
+        }
+        header.push(("loads".into(), s));
+    }
+    header.push(("sampling_hz".into(), format!("{rate}")));
+    header.push((
+        "lowpass_hz".into(),
+        match opts.lowpass_hz {
+            None => "-1 (none)".into(),
+            Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 2·fs/fc samples by odd reflection about a local least-squares cubic)"),
+        },
+    ));
+    header.push(("derivatives".into(), derivative_method()));
+    header.push((
+        "convention".into(),
+        match opts.convention {
+            Convention::Opensim => "opensim (relative joint coordinates, counter-clockwise, moment of the parent on the child)".into(),
+            Convention::Spec => "spec (inverse_dynamics_with_loads: moments positive in the sense of increasing phi of the child)".into(),
+        },
+    ));
+    header.push((
+        "units".into(),
+        format!("time s; *_moment N·m{per}; *_force N{per}"),
+    ));
+    Ok(IdOut {
+        model: m.name,
+        frames,
+        sampling_hz: rate,
+        lowpass_hz,
+        derivatives: derivative_method(),
+        convention: opts.convention,
+        per_kg: opts.per_kg,
+        time_s: motion.time.clone(),
+        columns,
+        header,
+    })
+}
+
+impl IdOut {
+    /// The output as an OpenSim `.sto` table.
+    pub fn to_sto(&self) -> String {
+        let labels: Vec<String> = self.columns.iter().map(|c| c.name.clone()).collect();
+        let cols: Vec<&[f64]> = self.columns.iter().map(|c| c.values.as_slice()).collect();
+        crate::motion::write_sto(
+            "Inverse Dynamics Generalized Forces",
+            &self.header,
+            &labels,
+            &self.time_s,
+            &cols,
+        )
+    }
+}
+
+/// SVG plots of an `id` result: `moments.svg` (the joint moments) and
+/// `residuals.svg` (the base residuals), over time.
+pub fn plots(r: &IdOut) -> Vec<(String, String)> {
+    use crate::svg::{line_plot, Series};
+    let series = |pick: &dyn Fn(&IdColumn) -> bool| -> Vec<Series> {
+        r.columns
+            .iter()
+            .filter(|c| pick(c))
+            .map(|c| Series {
+                name: c.name.clone(),
+                points: r
+                    .time_s
+                    .iter()
+                    .copied()
+                    .zip(c.values.iter().copied())
+                    .collect(),
+                dashed: false,
+            })
+            .collect()
+    };
+    let per = if r.per_kg { "/kg" } else { "" };
+    let joints = series(&|c| !c.residual);
+    let residuals = series(&|c| c.residual);
+    vec![
+        (
+            "moments.svg".into(),
+            line_plot(
+                &format!(
+                    "joint moments, model {} ({:?} convention)",
+                    r.model, r.convention
+                ),
+                "time (s)",
+                &format!("moment (N·m{per})"),
+                &joints,
+            ),
+        ),
+        (
+            "residuals.svg".into(),
+            line_plot(
+                &format!("base residuals, model {}", r.model),
+                "time (s)",
+                &format!("force (N{per}) / moment (N·m{per})"),
+                &residuals,
+            ),
+        ),
+    ]
+}

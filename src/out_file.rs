@@ -1,0 +1,168 @@
+//! The one place the runtime writes a single file (`--out FILE` of `id`,
+//! `export`, `import`): a new file, or the replacement of a file that a
+//! previous run of the same command wrote, recognised by its marker line
+//! among its first [`MARKER_LINES`] lines. Never through a symbolic link,
+//! never over a directory or any other file; the parent must exist. The
+//! text goes into a fresh temporary sibling (created with `create_new`),
+//! is synced, and is renamed over the target: a reader sees the old file
+//! or the new one, never a part.
+
+use std::fs;
+use std::io::{self, BufRead, Write};
+use std::path::{Component, Path, PathBuf};
+
+/// How many leading lines are searched for the marker.
+pub const MARKER_LINES: usize = 40;
+
+/// Why `--out FILE` is refused (nothing was written).
+#[derive(Debug, thiserror::Error)]
+pub enum FileRefusal {
+    #[error("is empty; give a new file name")]
+    Empty,
+    #[error("does not end in a file name")]
+    NotAName,
+    #[error("its parent directory {0} does not exist; touchdown creates only the file itself")]
+    NoParent(String),
+    #[error("its parent {0} is not a directory")]
+    ParentNotDirectory(String),
+    #[error("is a symbolic link; touchdown never writes through a link")]
+    Symlink,
+    #[error("is a directory, not a file")]
+    Directory,
+    #[error("exists and is not a file {by} wrote (its first {MARKER_LINES} lines have no line `{marker}`); give a new name, or move it away yourself")]
+    Foreign { by: &'static str, marker: String },
+    #[error("cannot be inspected: {0}")]
+    Inspect(#[source] io::Error),
+}
+
+/// A refusal (exit code 2) or a failure to write (exit code 1).
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    #[error(transparent)]
+    Refused(#[from] FileRefusal),
+    #[error("{step} {path}: {source}")]
+    Io {
+        step: &'static str,
+        path: String,
+        #[source]
+        source: io::Error,
+    },
+}
+
+impl FileError {
+    /// 2 for a refused path, 1 for a failure to write.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            FileError::Refused(_) => 2,
+            FileError::Io { .. } => 1,
+        }
+    }
+}
+
+/// Checks `path` for a file whose marker line is `marker` (written by
+/// `by`); returns whether it replaces a previous output. Touches nothing.
+pub fn check(path: &Path, marker: &str, by: &'static str) -> Result<bool, FileRefusal> {
+    if path.as_os_str().is_empty() {
+        return Err(FileRefusal::Empty);
+    }
+    if !matches!(path.components().next_back(), Some(Component::Normal(_))) {
+        return Err(FileRefusal::NotAName);
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    match fs::metadata(&parent) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(FileRefusal::ParentNotDirectory(
+                parent.display().to_string(),
+            ))
+        }
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            return Err(FileRefusal::NoParent(parent.display().to_string()))
+        }
+        Err(e) => return Err(FileRefusal::Inspect(e)),
+    }
+    let meta = match fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+        Err(e) => return Err(FileRefusal::Inspect(e)),
+    };
+    if meta.file_type().is_symlink() {
+        return Err(FileRefusal::Symlink);
+    }
+    if meta.is_dir() {
+        return Err(FileRefusal::Directory);
+    }
+    let foreign = || FileRefusal::Foreign {
+        by,
+        marker: marker.to_string(),
+    };
+    if !meta.is_file() {
+        return Err(foreign());
+    }
+    let f = fs::File::open(path).map_err(FileRefusal::Inspect)?;
+    let reader = io::BufReader::new(io::Read::take(f, 64 * 1024));
+    for line in reader.lines().take(MARKER_LINES) {
+        match line {
+            Ok(l) if l.trim_end() == marker => return Ok(true),
+            Ok(_) => {}
+            Err(_) => return Err(foreign()),
+        }
+    }
+    Err(foreign())
+}
+
+/// Writes `bytes` to `path` under the rules of [`check`] (checked again
+/// here), atomically.
+pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Result<(), FileError> {
+    check(path, marker, by)?;
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let io_err = |step: &'static str, p: &Path| {
+        let path = p.display().to_string();
+        move |source| FileError::Io { step, path, source }
+    };
+    let mut tmp = None;
+    for k in 0..1000u32 {
+        let candidate = parent.join(format!(".{name}.touchdown-tmp-{}-{k}", std::process::id()));
+        match fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&candidate)
+        {
+            Ok(f) => {
+                tmp = Some((candidate, f));
+                break;
+            }
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(io_err("creating a temporary file beside", path)(e)),
+        }
+    }
+    let Some((tmp_path, mut f)) = tmp else {
+        return Err(io_err("creating a temporary file beside", path)(
+            io::Error::other("no free temporary name"),
+        ));
+    };
+    let result = f
+        .write_all(bytes)
+        .and_then(|_| f.sync_all())
+        .map_err(io_err("writing", &tmp_path))
+        .and_then(|_| {
+            drop(f);
+            // The target may have changed since the first check.
+            check(path, marker, by).map_err(FileError::from)?;
+            fs::rename(&tmp_path, path).map_err(io_err("renaming into", path))
+        });
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp_path);
+    }
+    result
+}
