@@ -8,7 +8,7 @@
 //! three and the last three intervals (not the "natural" f''' = f'''' = 0,
 //! which biases q̈ at the ends by about h·q⃛); the end frames are then as
 //! accurate as the middle to within a small factor.
-//! The filter pads each end with 2·fs/fc samples: the odd reflection of
+//! The filter pads each end with 3·fs/fc samples: the odd reflection of
 //! the signal about the end sample after removing the end's least-squares
 //! cubic over 0.6·fs/fc samples (at least 10), so that value, slope and
 //! curvature continue across the end; it starts from the steady state of
@@ -278,10 +278,11 @@ pub fn spline_derivatives(
     Ok((d1, d2))
 }
 
-/// Samples of padding on each end of [`lowpass`]: two periods of the
-/// cut-off, at most the signal's length less one.
+/// Samples of padding on each end of [`lowpass`]: three periods of the
+/// cut-off (the start-up transient decays by e^(−3·2π·0.707) ≈ 2·10⁻⁶),
+/// at most the signal's length less one.
 pub fn pad_len(n: usize, cutoff_hz: f64, rate_hz: f64) -> usize {
-    let p = (2.0 * rate_hz / cutoff_hz).ceil() as usize;
+    let p = (3.0 * rate_hz / cutoff_hz).ceil() as usize;
     p.clamp(1, n.saturating_sub(1).max(1))
 }
 
@@ -289,7 +290,7 @@ pub fn pad_len(n: usize, cutoff_hz: f64, rate_hz: f64) -> usize {
 /// returns the `p` samples before y[0], earliest first.
 fn pad_start(y: &[f64], p: usize) -> Vec<f64> {
     let n = y.len();
-    let w = (p * 3 / 10).max(PAD_WINDOW_MIN).min(n);
+    let w = (p / 5).max(PAD_WINDOW_MIN).min(n);
     let deg = PAD_DEGREE.min(w.saturating_sub(1));
     let s = (w.max(2) - 1) as f64;
     let x: Vec<f64> = (0..w).map(|k| k as f64 / s).collect();

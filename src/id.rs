@@ -647,7 +647,7 @@ pub fn inverse_dynamics(
         "lowpass_hz".into(),
         match opts.lowpass_hz {
             None => "-1 (none)".into(),
-            Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 2·fs/fc samples by odd reflection about a local least-squares cubic)"),
+            Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 3·fs/fc samples by odd reflection about a local least-squares cubic)"),
         },
     ));
     header.push(("derivatives".into(), derivative_method()));

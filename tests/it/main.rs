@@ -7,6 +7,7 @@ mod fresh;
 mod hostile_cli;
 mod mats;
 mod motion_id;
+mod motion_units;
 mod ne;
 mod optimum;
 mod spec_errors;
