@@ -114,7 +114,7 @@ pub enum IdError {
     },
     #[error("{file}: the header has no `inDegrees=yes` or `inDegrees=no`, so the angles' unit is unknown")]
     NoInDegrees { file: String },
-    #[error("{file}:{line}:1: {what}: the step from the row before is {step} s, the mean step is {mean} s (tolerance {tol} %)")]
+    #[error("{file}:{line}:1: {what}: the step from the row before is {step} s, the usual (median) step is {mean} s (tolerance {tol} %)")]
     Sampling {
         file: String,
         line: usize,
@@ -161,6 +161,12 @@ struct ColumnMap {
     segment_or_coord: usize,
     relative: bool,
     factor: f64,
+}
+
+/// `x` to 9 significant digits (for messages and headers: 200 Hz, not
+/// 200.00000000000006 Hz).
+pub fn round9(x: f64) -> f64 {
+    format!("{x:.8e}").parse().unwrap_or(x)
 }
 
 /// κ of a segment: −1 for up, +1 for down (κ·φ is counter-clockwise).
@@ -303,24 +309,29 @@ pub fn motion_coordinates(m: &Model, t: &Table) -> Result<(Vec<Vec<f64>>, f64), 
             min: filter::MIN_SAMPLES,
         });
     }
-    let h = (t.time[frames - 1] - t.time[0]) / (frames - 1) as f64;
+    // The reference step is the median step, so that a gap or a jump
+    // shows at its own row.
+    let mut steps: Vec<f64> = t.time.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
     for i in 1..frames {
         let step = t.time[i] - t.time[i - 1];
-        if (step - h).abs() > STEP_TOLERANCE * h {
+        if (step - median).abs() > STEP_TOLERANCE * median {
             return Err(IdError::Sampling {
                 file: t.file.clone(),
                 line: t.row_lines[i],
-                what: if step > 1.5 * h {
+                what: if step > 1.5 * median {
                     "a gap in the sampling"
                 } else {
                     "uneven sampling"
                 },
-                step,
-                mean: h,
+                step: round9(step),
+                mean: round9(median),
                 tol: STEP_TOLERANCE * 100.0,
             });
         }
     }
+    let h = (t.time[frames - 1] - t.time[0]) / (frames - 1) as f64;
     // Absolute coordinates, parents first (segments are listed parents first).
     let mut q = vec![vec![0.0; frames]; n];
     let mut relative = vec![false; n];
@@ -514,7 +525,7 @@ pub fn inverse_dynamics(
     let nseg = m.segments.len();
     let (mut q, h) = motion_coordinates(m, motion)?;
     let frames = motion.time.len();
-    let rate = 1.0 / h;
+    let rate = round9(1.0 / h);
     if let Some(fc) = opts.lowpass_hz {
         filter::check_cutoff(fc, rate).map_err(IdError::Filter)?;
         for qk in q.iter_mut() {

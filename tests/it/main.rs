@@ -6,6 +6,7 @@ mod eom;
 mod fresh;
 mod hostile_cli;
 mod mats;
+mod motion_cli;
 mod motion_id;
 mod motion_units;
 mod ne;
