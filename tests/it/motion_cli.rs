@@ -68,7 +68,7 @@ fn bad_motion_files_exit_2_name_the_place_and_write_nothing() {
         (
             "cells",
             format!("{GOOD_HEADER}{LABELS}{}0.04\t1\n", rows(&even(8))),
-            "cells.mot:13: row has 2 cells, the labels name 8 columns",
+            "cells.mot:14: row has 2 cells, the labels name 8 columns",
         ),
     ];
     for (name, text, want) in &cases {
