@@ -8,7 +8,10 @@
 //!   residual Jacobian, and a generic runtime composite-rigid-body +
 //!   Cholesky forward dynamics with nalgebra on the same model;
 //! - `optimize/*`: one landing optimization;
-//! - `paper_process`: the whole `touchdown paper` process, report written.
+//! - `paper_process`: the whole `touchdown paper` process, report written;
+//! - `id_process`: the whole `touchdown id` process on 1001 frames (5 s at
+//!   200 Hz) of the five-rod model with one measured load: both files read,
+//!   the spline fit, the inverse dynamics and the `.sto` written.
 
 use divan::black_box;
 use touchdown::models::gymnast;
@@ -297,6 +300,70 @@ fn paper_process() {
         .arg("paper")
         .arg("--out")
         .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// The motion and loads files of `id_process` (written once).
+fn id_inputs() -> &'static std::path::Path {
+    static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        use std::fmt::Write;
+        let dir = std::env::temp_dir().join(format!("touchdown-bench-id-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let frames = 1001;
+        let (mut m, mut l) = (String::new(), String::new());
+        let _ = write!(m, "Coordinates\nversion=1\nnRows={frames}\nnColumns=8\ninDegrees=yes\nendheader\ntime\tphi1\tX_H\tY_H\tshoulder_angle\thip_angle\tknee_angle\tankle_angle\n");
+        let _ = write!(l, "ExternalLoads\nversion=1\nnRows={frames}\nnColumns=10\ninDegrees=no\nendheader\ntime\tground_force_vx\tground_force_vy\tground_force_vz\tground_force_px\tground_force_py\tground_force_pz\tground_torque_x\tground_torque_y\tground_torque_z\n");
+        for i in 0..frames {
+            let t = i as f64 / 200.0;
+            let w = 2.0 * std::f64::consts::PI * t;
+            let _ = writeln!(
+                m,
+                "{t:.8}\t{:.8}\t{:.8}\t{:.8}\t{:.8}\t{:.8}\t{:.8}\t{:.8}",
+                10.0 + 5.0 * w.sin(),
+                0.1 * t,
+                0.9 - 0.05 * w.cos(),
+                150.0 + 20.0 * w.sin(),
+                30.0 + 20.0 * (1.3 * w).sin(),
+                -40.0 + 15.0 * (1.1 * w).sin(),
+                110.0 + 5.0 * w.cos()
+            );
+            let _ = writeln!(
+                l,
+                "{t:.8}\t{:.8}\t{:.8}\t0\t{:.8}\t0\t0\t0\t0\t{:.8}",
+                20.0 * w.sin(),
+                780.0 + 100.0 * w.cos(),
+                0.1 * t + 0.05,
+                0.5 * w.sin()
+            );
+        }
+        std::fs::write(dir.join("motion.mot"), m).unwrap();
+        std::fs::write(dir.join("loads.mot"), l).unwrap();
+        dir
+    })
+}
+
+#[divan::bench(sample_count = 30, sample_size = 1)]
+fn id_process() {
+    let dir = id_inputs();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args([
+            "id",
+            "--model",
+            "gymnast",
+            "--motion",
+            "motion.mot",
+            "--loads",
+            "loads.mot",
+            "--apply",
+            "foot=ground",
+            "--out",
+            "out.sto",
+        ])
+        .current_dir(dir)
         .stdout(std::process::Stdio::null())
         .status()
         .unwrap();

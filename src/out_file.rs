@@ -3,9 +3,11 @@
 //! previous run of the same command wrote, recognised by its marker line
 //! among its first [`MARKER_LINES`] lines. Never through a symbolic link,
 //! never over a directory or any other file; the parent must exist. The
-//! text goes into a fresh temporary sibling (created with `create_new`),
-//! is synced, and is renamed over the target: a reader sees the old file
-//! or the new one, never a part.
+//! text goes into a fresh temporary sibling (created with `create_new`)
+//! and is renamed over the target: a reader sees the old file or the new
+//! one, never a part. (No fsync: like the report directory, the write is
+//! atomic for readers, not made durable against a power cut; an fsync costs
+//! 10–20 ms on this machine, more than the whole computation.)
 
 use std::fs;
 use std::io::{self, BufRead, Write};
@@ -153,7 +155,6 @@ pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Resul
     };
     let result = f
         .write_all(bytes)
-        .and_then(|_| f.sync_all())
         .map_err(io_err("writing", &tmp_path))
         .and_then(|_| {
             drop(f);
