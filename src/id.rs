@@ -342,8 +342,8 @@ pub fn motion_coordinates(m: &Model, t: &Table) -> Result<(Vec<Vec<f64>>, f64), 
             *dst = src * map.factor;
         }
     }
-    for k in 0..nseg {
-        if relative[k] {
+    for (k, _) in relative.iter().enumerate().take(nseg).filter(|r| *r.1) {
+        {
             let p = m.parent[k].unwrap_or(0);
             let s = m.direction[k] * m.direction[p];
             let (lo, hi) = q.split_at_mut(k);

@@ -675,7 +675,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
         let mass = cx.numbers(b, "mass", 1)?.map(|v| v[0]).unwrap_or(0.0);
         let com = cx.numbers(b, "mass_center", 3)?.unwrap_or(vec![0.0; 3]);
         let inertia = cx.numbers(b, "inertia", 6)?.unwrap_or(vec![0.0; 6]);
-        if !(mass > 0.0) {
+        if mass.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(cx.unsupported(
                 b,
                 format!("body {bname}: mass {mass} kg (a spec segment needs a positive mass)"),
@@ -913,7 +913,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
                 (far.signum(), far.abs())
             }
         };
-        if !(l > 0.0) {
+        if l.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(cx.structure(format!("body {}: no point along its y axis gives it a length (add a marker {}_distal at its distal end)", body.name, body.name)));
         }
         for (what, p) in &pts {

@@ -388,3 +388,54 @@ fn import_says_what_it_cannot_represent() {
         assert!(!dir.join("bad.toml").exists());
     }
 }
+
+#[test]
+fn a_csv_motion_in_radians_gives_what_the_mot_in_degrees_gives() {
+    let dir = scratch("csv");
+    let rec = simulate(40);
+    write_mot(&rec, &dir.join("m.mot"), None);
+    // The same motion as CSV: absolute angles φ (rad) for the arms and the
+    // foot, the OpenSim (counter-clockwise) form for the root, ψ for the rest.
+    let mut csv = String::from("time [s],phi1_ccw [rad],X_H [m],Y_H (m),phi2,hip_angle [deg],knee_angle [rad],phi5 [rad]\n");
+    for (t, q) in rec.t.iter().zip(&rec.q) {
+        let p = crate::motion_id::psi(q);
+        csv.push_str(&format!(
+            "{t},{},{},{},{},{},{},{}\n",
+            -q[0],
+            q[5],
+            q[6],
+            q[1],
+            p[1].to_degrees(),
+            p[2],
+            q[4]
+        ));
+    }
+    std::fs::write(dir.join("m.csv"), csv).unwrap();
+    let get = |file: &str| {
+        let (code, out, err) = run(
+            &["id", "--model", "gymnast", "--motion", file, "--json"],
+            &dir,
+        );
+        assert_eq!(code, 0, "{file}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["columns"].as_array().unwrap().clone()
+    };
+    let (a, b) = (get("m.mot"), get("m.csv"));
+    for (ca, cb) in a.iter().zip(&b) {
+        assert_eq!(ca["name"], cb["name"]);
+        for (x, y) in ca["values"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(cb["values"].as_array().unwrap())
+        {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            // The .mot holds 12 decimals: 5e-13 m, ×16/h² in q̈, ×80 kg ≈ 3e-5 N.
+            assert!(
+                (x - y).abs() < 1e-4 + 1e-6 * x.abs(),
+                "{}: {x} vs {y}",
+                ca["name"]
+            );
+        }
+    }
+}
