@@ -153,6 +153,9 @@ pub struct IdArgs {
     /// Measured loads in OpenSim's external-loads layout (.mot/.sto/.csv, SI: N, m, N·m, ground frame).
     #[arg(long)]
     loads: Option<PathBuf>,
+    /// OpenSim's ExternalLoads setup (.xml): its datafile and its ExternalForces (applied_to_body, identifiers; expressed in the ground), instead of --loads.
+    #[arg(long, conflicts_with = "loads")]
+    external_loads: Option<PathBuf>,
     /// SEG=PREFIX: the load PREFIX_force_v{x,y}, PREFIX_force_p{x,y}, PREFIX_torque_z acts on segment SEG (repeatable).
     #[arg(long, value_parser = apply_arg)]
     apply: Vec<crate::id::Apply>,
@@ -178,10 +181,9 @@ pub struct IdArgs {
 
 fn apply_arg(s: &str) -> Result<crate::id::Apply, String> {
     match s.split_once('=') {
-        Some((seg, prefix)) if !seg.is_empty() && !prefix.is_empty() => Ok(crate::id::Apply {
-            segment: seg.into(),
-            prefix: prefix.into(),
-        }),
+        Some((seg, prefix)) if !seg.is_empty() && !prefix.is_empty() => {
+            Ok(crate::id::Apply::prefix(seg, prefix))
+        }
         _ => Err(format!("`{s}`: expected SEG=PREFIX, e.g. foot=ground")),
     }
 }
@@ -838,7 +840,16 @@ fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         })?;
     }
     let motion = crate::motion::read_table(&a.motion).map_err(id::IdError::from)?;
-    let loads = match &a.loads {
+    let mut apply = a.apply.clone();
+    let loads_file = match &a.external_loads {
+        Some(x) => {
+            let (data, forces) = id::read_external_loads(x)?;
+            apply.extend(forces);
+            Some(data)
+        }
+        None => a.loads.clone(),
+    };
+    let loads = match &loads_file {
         Some(p) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
         None => None,
     };
@@ -846,7 +857,7 @@ fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         lowpass_hz: (a.lowpass >= 0.0).then_some(a.lowpass),
         convention: a.convention,
         per_kg: a.per_kg,
-        apply: a.apply.clone(),
+        apply,
     };
     let res = id::inverse_dynamics(m, &motion, loads.as_ref(), &opts)?;
     let sto = res.to_sto();

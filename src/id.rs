@@ -55,11 +55,96 @@ pub enum Convention {
     Spec,
 }
 
-/// A measured load applied to a segment: `--apply SEG=PREFIX`.
+/// A measured load applied to a segment: `--apply SEG=PREFIX` or an
+/// `<ExternalForce>` of OpenSim's ExternalLoads file.
 #[derive(Clone, Debug)]
 pub struct Apply {
     pub segment: String,
+    /// How the load is named in messages (`PREFIX`, or the ExternalForce's name).
     pub prefix: String,
+    /// The column stems: force `…x`, `…y`; point `…x`, `…y`; torque `…z`.
+    pub force_id: String,
+    pub point_id: String,
+    pub torque_id: String,
+}
+
+impl Apply {
+    /// `--apply SEG=PREFIX`: `PREFIX_force_v?`, `PREFIX_force_p?`, `PREFIX_torque_?`.
+    pub fn prefix(segment: &str, prefix: &str) -> Apply {
+        Apply {
+            segment: segment.into(),
+            prefix: prefix.into(),
+            force_id: format!("{prefix}_force_v"),
+            point_id: format!("{prefix}_force_p"),
+            torque_id: format!("{prefix}_torque_"),
+        }
+    }
+}
+
+/// Reads OpenSim's ExternalLoads setup (`<ExternalLoads><objects>
+/// <ExternalForce>` with `applied_to_body`, `force_expressed_in_body`,
+/// `point_expressed_in_body`, `force_identifier`, `point_identifier`,
+/// `torque_identifier`, and `<datafile>`): the data file (relative to the
+/// setup's directory) and the loads. Forces and points must be expressed in
+/// the ground.
+pub fn read_external_loads(
+    path: &std::path::Path,
+) -> Result<(std::path::PathBuf, Vec<Apply>), IdError> {
+    let file = path.display().to_string();
+    let text = crate::motion::read_text(path)?;
+    let bad = |line: u32, what: String| IdError::ExternalLoads {
+        file: file.clone(),
+        line,
+        what,
+    };
+    let doc =
+        roxmltree::Document::parse(&text).map_err(|e| bad(e.pos().row, format!("not XML: {e}")))?;
+    let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    let el = doc
+        .descendants()
+        .find(|n| n.has_tag_name("ExternalLoads"))
+        .ok_or_else(|| bad(1, "no <ExternalLoads> element".into()))?;
+    let text_of = |n: roxmltree::Node, tag: &str| {
+        n.children()
+            .find(|c| c.has_tag_name(tag))
+            .map(|c| c.text().unwrap_or("").trim().to_string())
+    };
+    let data = text_of(el, "datafile")
+        .filter(|d| !d.is_empty())
+        .ok_or_else(|| bad(line(el), "no <datafile>".into()))?;
+    let data = path
+        .parent()
+        .unwrap_or(std::path::Path::new("."))
+        .join(data);
+    let mut applies = Vec::new();
+    for f in el.descendants().filter(|n| n.has_tag_name("ExternalForce")) {
+        let name = f.attribute("name").unwrap_or("").to_string();
+        if text_of(f, "isDisabled").is_some_and(|t| t == "true") {
+            continue;
+        }
+        let get = |tag: &str| {
+            text_of(f, tag)
+                .filter(|t| !t.is_empty())
+                .ok_or_else(|| bad(line(f), format!("ExternalForce {name}: no <{tag}>")))
+        };
+        for tag in ["force_expressed_in_body", "point_expressed_in_body"] {
+            let frame = text_of(f, tag).unwrap_or_else(|| "ground".into());
+            if frame != "ground" {
+                return Err(bad(line(f), format!("ExternalForce {name}: <{tag}> is {frame}; only loads expressed in the ground are read")));
+            }
+        }
+        applies.push(Apply {
+            segment: get("applied_to_body")?,
+            prefix: name.clone(),
+            force_id: get("force_identifier")?,
+            point_id: get("point_identifier")?,
+            torque_id: text_of(f, "torque_identifier").unwrap_or_default(),
+        });
+    }
+    if applies.is_empty() {
+        return Err(bad(line(el), "no <ExternalForce>".into()));
+    }
+    Ok((data, applies))
 }
 
 /// Options of `touchdown id`.
@@ -129,11 +214,17 @@ pub enum IdError {
     Filter(#[source] FilterError),
     #[error("--apply {arg}: {reason}")]
     Apply { arg: String, reason: String },
+    #[error("{file}:{line}: {what}")]
+    ExternalLoads {
+        file: String,
+        line: u32,
+        what: String,
+    },
     #[error("--apply needs --loads FILE")]
     ApplyWithoutLoads,
     #[error("--loads given without any --apply SEG=PREFIX")]
     LoadsWithoutApply,
-    #[error("{file}:{line}: missing column(s) {missing} of the load `{prefix}` (OpenSim's layout: PREFIX_force_vx, PREFIX_force_vy, PREFIX_force_px, PREFIX_force_py, PREFIX_torque_z)")]
+    #[error("{file}:{line}: missing column(s) {missing} of the load `{prefix}` (OpenSim's layout: PREFIX_force_vx, PREFIX_force_vy, PREFIX_force_px, PREFIX_force_py, PREFIX_torque_z; an ExternalForce's identifiers + x, y, z)")]
     LoadColumns {
         file: String,
         line: usize,
@@ -437,17 +528,19 @@ fn resolve_loads(m: &Model, loads: &Table, apply: &[Apply]) -> Result<Vec<Load>,
             ),
         })?;
         let want = [
-            format!("{}_force_vx", a.prefix),
-            format!("{}_force_vy", a.prefix),
-            format!("{}_force_px", a.prefix),
-            format!("{}_force_py", a.prefix),
-            format!("{}_torque_z", a.prefix),
+            format!("{}x", a.force_id),
+            format!("{}y", a.force_id),
+            format!("{}x", a.point_id),
+            format!("{}y", a.point_id),
+            format!("{}z", a.torque_id),
         ];
-        let mut columns = [0usize; 5];
+        let mut columns = [usize::MAX; 5];
         let mut missing = Vec::new();
         for (i, w) in want.iter().enumerate() {
             match loads.names.iter().position(|n| n == w) {
                 Some(c) => columns[i] = c,
+                // An ExternalForce without a torque identifier has no free torque.
+                None if i == 4 && a.torque_id.is_empty() => {}
                 None => missing.push(w.clone()),
             }
         }
@@ -562,7 +655,11 @@ pub fn inverse_dynamics(
         for r in &resolved {
             let mut cols: [Vec<f64>; 5] = Default::default();
             for (i, &c) in r.columns.iter().enumerate() {
-                interpolate(l, c, &motion.time, &mut cols[i]);
+                if c == usize::MAX {
+                    cols[i] = vec![0.0; motion.time.len()];
+                } else {
+                    interpolate(l, c, &motion.time, &mut cols[i]);
+                }
             }
             lv.push(cols);
         }

@@ -439,3 +439,114 @@ fn a_csv_motion_in_radians_gives_what_the_mot_in_degrees_gives() {
         }
     }
 }
+
+/// OpenSim 4's ExternalLoads setup, as its GUI saves it.
+const EXTERNAL_LOADS: &str = r#"<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+	<ExternalLoads name="externalloads">
+		<objects>
+			<ExternalForce name="heel_plate">
+				<isDisabled>false</isDisabled>
+				<applied_to_body>foot</applied_to_body>
+				<force_expressed_in_body>ground</force_expressed_in_body>
+				<point_expressed_in_body>ground</point_expressed_in_body>
+				<force_identifier>ground_force_v</force_identifier>
+				<point_identifier>ground_force_p</point_identifier>
+				<torque_identifier>ground_torque_</torque_identifier>
+				<data_source_name>Unassigned</data_source_name>
+			</ExternalForce>
+			<ExternalForce name="toe_plate">
+				<isDisabled>false</isDisabled>
+				<applied_to_body>foot</applied_to_body>
+				<force_expressed_in_body>ground</force_expressed_in_body>
+				<point_expressed_in_body>ground</point_expressed_in_body>
+				<force_identifier>1_ground_force_v</force_identifier>
+				<point_identifier>1_ground_force_p</point_identifier>
+				<torque_identifier>1_ground_torque_</torque_identifier>
+				<data_source_name>Unassigned</data_source_name>
+			</ExternalForce>
+			<ExternalForce name="unused">
+				<isDisabled>true</isDisabled>
+				<applied_to_body>torso</applied_to_body>
+				<force_identifier>9_ground_force_v</force_identifier>
+				<point_identifier>9_ground_force_p</point_identifier>
+			</ExternalForce>
+		</objects>
+		<groups />
+		<datafile>loads.mot</datafile>
+		<external_loads_model_kinematics_file />
+		<lowpass_cutoff_frequency_for_load_kinematics>-1</lowpass_cutoff_frequency_for_load_kinematics>
+	</ExternalLoads>
+</OpenSimDocument>
+"#;
+
+#[test]
+fn opensim_external_loads_setup_gives_what_the_flags_give() {
+    let dir = scratch("extloads");
+    let rec = simulate(30);
+    write_mot(&rec, &dir.join("m.mot"), None);
+    std::fs::create_dir_all(dir.join("grf")).unwrap();
+    write_loads(&rec, &dir.join("grf/loads.mot"));
+    std::fs::write(dir.join("grf/external_loads.xml"), EXTERNAL_LOADS).unwrap();
+    let a = run(
+        &[
+            "id",
+            "--model",
+            "gymnast",
+            "--motion",
+            "m.mot",
+            "--external-loads",
+            "grf/external_loads.xml",
+        ],
+        &dir,
+    );
+    let b = run(
+        &[
+            "id",
+            "--model",
+            "gymnast",
+            "--motion",
+            "m.mot",
+            "--loads",
+            "grf/loads.mot",
+            "--apply",
+            "foot=ground",
+            "--apply",
+            "foot=1_ground",
+        ],
+        &dir,
+    );
+    assert_eq!(a.0, 0, "{}", a.2);
+    assert_eq!(b.0, 0, "{}", b.2);
+    let rows = |s: &str| {
+        s.lines()
+            .skip_while(|l| *l != "endheader")
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(rows(&a.1), rows(&b.1));
+    // A force expressed in a body frame is refused at its line.
+    let xml = EXTERNAL_LOADS.replacen(
+        "<force_expressed_in_body>ground",
+        "<force_expressed_in_body>foot",
+        1,
+    );
+    std::fs::write(dir.join("grf/body.xml"), xml).unwrap();
+    let (code, _, err) = run(
+        &[
+            "id",
+            "--model",
+            "gymnast",
+            "--motion",
+            "m.mot",
+            "--external-loads",
+            "grf/body.xml",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("grf/body.xml:5: ExternalForce heel_plate: <force_expressed_in_body> is foot"),
+        "{err}"
+    );
+}
