@@ -550,3 +550,46 @@ fn opensim_external_loads_setup_gives_what_the_flags_give() {
         "{err}"
     );
 }
+
+#[test]
+fn a_free_root_joint_locked_to_the_plane_imports_as_the_planar_one() {
+    let dir = scratch("freejoint");
+    let (code, osim, err) = run(&["export", "--model", "gymnast", "--format", "osim"], &dir);
+    assert_eq!(code, 0, "{err}");
+    let locked = |n: &str| {
+        format!("<Coordinate name=\"{n}\">\n              <default_value>0</default_value>\n              <locked>true</locked>\n            </Coordinate>\n            ")
+    };
+    let free = osim
+        .replacen("<PlanarJoint name=\"base\">", "<FreeJoint name=\"base\">", 1)
+        .replacen("</PlanarJoint>", "</FreeJoint>", 1)
+        .replacen(
+            "<Coordinate name=\"phi1_ccw\">",
+            &format!("{}{}<Coordinate name=\"phi1_ccw\">", locked("rx"), locked("ry")),
+            1,
+        )
+        .replacen(
+            "</coordinates>\n          <frames>\n            <PhysicalOffsetFrame name=\"ground_offset\">",
+            &format!("  {}</coordinates>\n          <frames>\n            <PhysicalOffsetFrame name=\"ground_offset\">", locked("tz").trim_end()),
+            1,
+        );
+    assert_ne!(free, osim);
+    std::fs::write(dir.join("planar.osim"), &osim).unwrap();
+    std::fs::write(dir.join("free.osim"), &free).unwrap();
+    let (c1, a, e1) = run(&["import", "planar.osim"], &dir);
+    let (c2, b, e2) = run(&["import", "free.osim"], &dir);
+    assert_eq!((c1, c2), (0, 0), "{e1}{e2}");
+    // Equal but for the lines that name the file.
+    let body = |s: &str| {
+        s.lines()
+            .filter(|l| !l.contains(".osim"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(body(&a), body(&b));
+    // Unlocked, it is not planar.
+    let unlocked = free.replacen("<locked>true</locked>", "<locked>false</locked>", 1);
+    std::fs::write(dir.join("unlocked.osim"), unlocked).unwrap();
+    let (code, _, err) = run(&["import", "unlocked.osim"], &dir);
+    assert_eq!(code, 2);
+    assert!(err.contains("unlocked.osim:") && err.contains("FreeJoint base: only a free joint whose rx, ry and tz coordinates are locked at 0 is planar"), "{err}");
+}
