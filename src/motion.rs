@@ -12,7 +12,7 @@
 use std::path::Path;
 
 /// The largest table file read, in bytes.
-pub const TABLE_CAP: u64 = 256 << 20;
+pub const TABLE_CAP: u64 = 64 << 20;
 
 /// A unit written in a CSV label.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,7 +56,7 @@ pub enum TableError {
     },
     #[error("{file}: is a directory, not a table file")]
     Directory { file: String },
-    #[error("{file}: is larger than {TABLE_CAP} bytes (256 MiB), the limit of a table file")]
+    #[error("{file}: is larger than {TABLE_CAP} bytes (64 MiB), the limit of a table file")]
     TooLarge { file: String },
     #[error("{file}:{line}: is not UTF-8 text")]
     NotUtf8 { file: String, line: usize },
