@@ -755,7 +755,7 @@ pub fn inverse_dynamics(
         "lowpass_hz".into(),
         match opts.lowpass_hz {
             None => "-1 (none)".into(),
-            Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 3·fs/fc samples by odd reflection about a local least-squares cubic)"),
+            Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 3*fs/fc samples by odd reflection about a local least-squares cubic)"),
         },
     ));
     header.push(("derivatives".into(), derivative_method()));
@@ -768,7 +768,8 @@ pub fn inverse_dynamics(
     ));
     header.push((
         "units".into(),
-        format!("time s; *_moment N·m{per}; *_force N{per}"),
+        // ASCII: every .sto reader takes it.
+        format!("time s; *_moment N*m{per}; *_force N{per}"),
     ));
     Ok(IdOut {
         model: m.name,
