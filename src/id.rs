@@ -433,14 +433,14 @@ pub fn motion_coordinates(m: &Model, t: &Table) -> Result<(Vec<Vec<f64>>, f64), 
             *dst = src * map.factor;
         }
     }
-    for (k, _) in relative.iter().enumerate().take(nseg).filter(|r| *r.1) {
-        {
-            let p = m.parent[k].unwrap_or(0);
-            let s = m.direction[k] * m.direction[p];
-            let (lo, hi) = q.split_at_mut(k);
-            for (qk, qp) in hi[0].iter_mut().zip(&lo[p]) {
-                *qk += s * qp;
-            }
+    // φ_k = ψ_k + σ_k σ_parent φ_parent, parents first.
+    let joints = relative.iter().enumerate().take(nseg).filter(|r| *r.1);
+    for (k, _) in joints {
+        let p = m.parent[k].unwrap_or(0);
+        let s = m.direction[k] * m.direction[p];
+        let (lo, hi) = q.split_at_mut(k);
+        for (qk, qp) in hi[0].iter_mut().zip(&lo[p]) {
+            *qk += s * qp;
         }
     }
     Ok((q, h))

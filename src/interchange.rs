@@ -412,7 +412,6 @@ fn export_mjcf(m: &Model) -> String {
 
 fn export_urdf(m: &Model) -> String {
     let nseg = m.segments.len();
-    let root = root_of(m);
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\" ?>\n");
     s.push_str(XML_MARKER);
@@ -452,7 +451,6 @@ fn export_urdf(m: &Model) -> String {
             xz(origin),
             hinge_axis(m, k)
         );
-        let _ = k == root;
     }
     let frame = |s: &mut String, name: &str, seg: usize, at: f64| {
         let _ = writeln!(
