@@ -162,6 +162,9 @@ pub struct IdArgs {
     /// Low-pass cut-off (Hz) of the coordinates before differentiation: a fourth-order zero-lag Butterworth; -1: none (OpenSim's default).
     #[arg(long, allow_negative_numbers = true, default_value_t = -1.0)]
     lowpass: f64,
+    /// `gcv`: q̇, q̈ from the quintic smoothing spline with the smoothing chosen by generalized cross-validation per coordinate (GCVSPL's mode), instead of the interpolating spline.
+    #[arg(long, value_parser = ["gcv"])]
+    smooth: Option<String>,
     /// The joint convention of the output.
     #[arg(long, value_enum, default_value = "opensim")]
     convention: crate::id::Convention,
@@ -855,6 +858,7 @@ fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
     };
     let opts = id::Options {
         lowpass_hz: (a.lowpass >= 0.0).then_some(a.lowpass),
+        smooth_gcv: a.smooth.is_some(),
         convention: a.convention,
         per_kg: a.per_kg,
         apply,

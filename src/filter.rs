@@ -353,3 +353,287 @@ pub fn lowpass(y: &[f64], cutoff_hz: f64, rate_hz: f64) -> Result<Vec<f64>, Filt
     rev.extend_from_slice(&x[p..p + n]);
     Ok(rev)
 }
+
+/// How the smoothing spline chooses its smoothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Smoothing {
+    /// Generalized cross-validation per signal (as GCVSPL's mode 2).
+    Gcv,
+    /// A fixed effective number of degrees of freedom, tr(H) (between 3 and the number of samples).
+    Dof(f64),
+}
+
+/// The centred quintic B-spline B5 and its first three derivatives at x.
+fn b5(x: f64) -> [f64; 4] {
+    const C: [f64; 7] = [1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0];
+    let mut v = [0.0; 4];
+    for (k, c) in C.iter().enumerate() {
+        let u = x + 3.0 - k as f64;
+        if u > 0.0 {
+            v[0] += c * u.powi(5) / 120.0;
+            v[1] += c * u.powi(4) / 24.0;
+            v[2] += c * u.powi(3) / 6.0;
+            v[3] += c * u * u / 2.0;
+        }
+    }
+    v
+}
+
+/// The banded symmetric matrix BᵀB and the penalty Ω = ∫ B''' B''' over the
+/// data range, for n samples at the integer knots (x in samples), as bands
+/// `[row][offset 0..=P]` of the upper triangle.
+const P: usize = 5;
+
+fn gram(n: usize) -> (Vec<[f64; P + 1]>, Vec<[f64; P + 1]>) {
+    let m = n + 4;
+    let mut btb = vec![[0.0; P + 1]; m];
+    let mut om = vec![[0.0; P + 1]; m];
+    let val = [
+        1.0 / 120.0,
+        26.0 / 120.0,
+        66.0 / 120.0,
+        26.0 / 120.0,
+        1.0 / 120.0,
+    ];
+    for i in 0..n {
+        // Sample i touches unknowns i … i+4 (c_{i-2} … c_{i+2}).
+        for a in 0..5 {
+            for b in a..5 {
+                btb[i + a][b - a] += val[a] * val[b];
+            }
+        }
+    }
+    // Gauss–Legendre, 3 points: exact for the quartic products.
+    let g = [
+        (0.5 - 0.5 * (0.6f64).sqrt(), 5.0 / 18.0),
+        (0.5, 8.0 / 18.0),
+        (0.5 + 0.5 * (0.6f64).sqrt(), 5.0 / 18.0),
+    ];
+    for a in 0..n.saturating_sub(1) {
+        // Unknown index u = j + 2 for B5(x − j), j ∈ [a−2, a+3].
+        for &(xi, w) in &g {
+            let x = a as f64 + xi;
+            let mut d3 = [0.0; 6];
+            for (s, d) in d3.iter_mut().enumerate() {
+                let j = a as f64 - 2.0 + s as f64;
+                *d = b5(x - j)[3];
+            }
+            for s in 0..6 {
+                for t in s..6 {
+                    om[a + s][t - s] += w * d3[s] * d3[t];
+                }
+            }
+        }
+    }
+    (btb, om)
+}
+
+/// LDLᵀ of the banded SPD matrix `a` (upper bands); returns (L as lower
+/// bands `l[row][k]` = L[row][row−k], D), or `None` if not positive definite.
+#[allow(clippy::type_complexity)]
+fn ldl(a: &[[f64; P + 1]]) -> Option<(Vec<[f64; P + 1]>, Vec<f64>)> {
+    let m = a.len();
+    let mut l = vec![[0.0; P + 1]; m];
+    let mut d = vec![0.0; m];
+    let get = |i: usize, j: usize| -> f64 {
+        // A[i][j], |i − j| ≤ P.
+        let (r, c) = if i <= j { (i, j) } else { (j, i) };
+        if c - r > P {
+            0.0
+        } else {
+            a[r][c - r]
+        }
+    };
+    for j in 0..m {
+        let mut dj = get(j, j);
+        for k in j.saturating_sub(P)..j {
+            dj -= l[j][j - k] * l[j][j - k] * d[k];
+        }
+        if dj.is_nan() || dj <= 0.0 || dj.is_infinite() {
+            return None;
+        }
+        d[j] = dj;
+        for i in j + 1..(j + P + 1).min(m) {
+            let mut s = get(i, j);
+            for k in i.saturating_sub(P)..j {
+                if j - k <= P {
+                    s -= l[i][i - k] * l[j][j - k] * d[k];
+                }
+            }
+            l[i][i - j] = s / dj;
+        }
+    }
+    Some((l, d))
+}
+
+/// One smoothing spline fit: coefficients, residual sum of squares and
+/// tr(H), for the penalty weight `lambda` (per-sample units).
+fn smooth_fit(
+    y: &[f64],
+    btb: &[[f64; P + 1]],
+    om: &[[f64; P + 1]],
+    lambda: f64,
+) -> Option<(Vec<f64>, f64, f64)> {
+    let n = y.len();
+    let m = n + 4;
+    let a: Vec<[f64; P + 1]> = (0..m)
+        .map(|r| {
+            let mut row = [0.0; P + 1];
+            for k in 0..=P {
+                row[k] = btb[r][k] + lambda * om[r][k];
+            }
+            row
+        })
+        .collect();
+    let (l, d) = ldl(&a)?;
+    let val = [
+        1.0 / 120.0,
+        26.0 / 120.0,
+        66.0 / 120.0,
+        26.0 / 120.0,
+        1.0 / 120.0,
+    ];
+    let mut c = vec![0.0; m];
+    for (i, yi) in y.iter().enumerate() {
+        for (k, v) in val.iter().enumerate() {
+            c[i + k] += v * yi;
+        }
+    }
+    for i in 0..m {
+        for k in 1..=P.min(i) {
+            c[i] -= l[i][k] * c[i - k];
+        }
+    }
+    for i in 0..m {
+        c[i] /= d[i];
+    }
+    for i in (0..m).rev() {
+        for k in 1..=P {
+            if i + k < m {
+                c[i] -= l[i + k][k] * c[i + k];
+            }
+        }
+    }
+    let mut rss = 0.0;
+    for (i, yi) in y.iter().enumerate() {
+        let f: f64 = (0..5).map(|k| val[k] * c[i + k]).sum();
+        rss += (yi - f) * (yi - f);
+    }
+    // Takahashi: the band of Z = A⁻¹, Z_ij = δ_ij/D_i − Σ_{k>i} L_ki Z_kj.
+    let mut z = vec![[0.0; P + 1]; m];
+    let zget = |z: &[[f64; P + 1]], i: usize, j: usize| -> f64 {
+        let (r, c) = if i <= j { (i, j) } else { (j, i) };
+        if c - r > P {
+            0.0
+        } else {
+            z[r][c - r]
+        }
+    };
+    for i in (0..m).rev() {
+        for off in (0..=P).rev() {
+            let j = i + off;
+            if j >= m {
+                continue;
+            }
+            let mut s = if off == 0 { 1.0 / d[i] } else { 0.0 };
+            for k in i + 1..(i + P + 1).min(m) {
+                s -= l[k][k - i] * zget(&z, k, j);
+            }
+            z[i][off] = s;
+        }
+    }
+    let mut tr = 0.0;
+    for r in 0..m {
+        for k in 0..=P {
+            if r + k < m {
+                let t = z[r][k] * btb[r][k];
+                tr += if k == 0 { t } else { 2.0 * t };
+            }
+        }
+    }
+    Some((c, rss, tr))
+}
+
+/// First and second derivatives at every sample of the quintic smoothing
+/// spline (the natural quintic spline minimising Σ(y − f)² + λ∫(f''')²,
+/// as GCVSPL with m = 3), λ chosen per signal by `smoothing`; returns
+/// (ẏ, ÿ, effective degrees of freedom per signal).
+#[allow(clippy::type_complexity)]
+pub fn smoothing_spline_derivatives(
+    ys: &[Vec<f64>],
+    h: f64,
+    smoothing: Smoothing,
+) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>), FilterError> {
+    let n = ys.first().map_or(0, Vec::len);
+    if n < MIN_SAMPLES {
+        return Err(FilterError::TooShort { n });
+    }
+    if !(h.is_finite() && h > 0.0) {
+        return Err(FilterError::Step(h));
+    }
+    let (btb, om) = gram(n);
+    let mut d1 = Vec::with_capacity(ys.len());
+    let mut d2 = Vec::with_capacity(ys.len());
+    let mut dofs = Vec::with_capacity(ys.len());
+    for y in ys {
+        let fit = |lg: f64| smooth_fit(y, &btb, &om, 10f64.powf(lg));
+        // Scale of the data: λ is searched over log10 λ ∈ [−4, 16].
+        let score = |lg: f64| -> f64 {
+            match fit(lg) {
+                Some((_, rss, tr)) => match smoothing {
+                    Smoothing::Gcv => n as f64 * rss / ((n as f64 - tr).powi(2)).max(1e-300),
+                    Smoothing::Dof(k) => (tr - k).abs(),
+                },
+                None => f64::INFINITY,
+            }
+        };
+        let mut best = (-4.0, f64::INFINITY);
+        let mut lg = -4.0;
+        while lg <= 16.0 {
+            let s = score(lg);
+            if s < best.1 {
+                best = (lg, s);
+            }
+            lg += 0.5;
+        }
+        // Golden-section refinement within ±0.5 decade.
+        let (mut a, mut b) = (best.0 - 0.5, best.0 + 0.5);
+        let gr = (5f64.sqrt() - 1.0) / 2.0;
+        let (mut x1, mut x2) = (b - gr * (b - a), a + gr * (b - a));
+        let (mut f1, mut f2) = (score(x1), score(x2));
+        for _ in 0..30 {
+            if f1 < f2 {
+                b = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = b - gr * (b - a);
+                f1 = score(x1);
+            } else {
+                a = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = a + gr * (b - a);
+                f2 = score(x2);
+            }
+        }
+        let lg = if f1 < best.1.min(f2) {
+            x1
+        } else if f2 < best.1 {
+            x2
+        } else {
+            best.0
+        };
+        let (c, _, tr) = fit(lg).ok_or(FilterError::Step(h))?;
+        let mut v1 = vec![0.0; n];
+        let mut v2 = vec![0.0; n];
+        for i in 0..n {
+            let (a, bb, cc, d, e) = (c[i], c[i + 1], c[i + 2], c[i + 3], c[i + 4]);
+            v1[i] = (-a - 10.0 * bb + 10.0 * d + e) / (24.0 * h);
+            v2[i] = (a + 2.0 * bb - 6.0 * cc + 2.0 * d + e) / (6.0 * h * h);
+        }
+        d1.push(v1);
+        d2.push(v2);
+        dofs.push(tr);
+    }
+    Ok((d1, d2, dofs))
+}

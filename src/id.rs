@@ -152,6 +152,9 @@ pub fn read_external_loads(
 pub struct Options {
     /// Low-pass cut-off (Hz); `None`: no filtering.
     pub lowpass_hz: Option<f64>,
+    /// Derivatives of the quintic smoothing spline with λ by GCV instead of
+    /// the interpolating spline.
+    pub smooth_gcv: bool,
     pub convention: Convention,
     pub per_kg: bool,
     pub apply: Vec<Apply>,
@@ -625,7 +628,18 @@ pub fn inverse_dynamics(
             *qk = filter::lowpass(qk, fc, rate).map_err(IdError::Filter)?;
         }
     }
-    let (qd, qdd) = filter::spline_derivatives(&q, h).map_err(IdError::Filter)?;
+    let (qd, qdd, derivatives) = if opts.smooth_gcv {
+        let (qd, qdd, dofs) = filter::smoothing_spline_derivatives(&q, h, filter::Smoothing::Gcv)
+            .map_err(IdError::Filter)?;
+        let mut s = String::from("quintic smoothing spline (natural: minimises the squared residuals + lambda * integral of the squared third derivative, as GCVSPL with m = 3), lambda by generalized cross-validation per coordinate; effective degrees of freedom");
+        for (k, d) in dofs.iter().enumerate() {
+            let _ = write!(s, " {} {:.1}", m.coordinates[k], d);
+        }
+        (qd, qdd, s)
+    } else {
+        let (qd, qdd) = filter::spline_derivatives(&q, h).map_err(IdError::Filter)?;
+        (qd, qdd, derivative_method())
+    };
     let resolved = match (loads, opts.apply.is_empty()) {
         (Some(_), true) => return Err(IdError::LoadsWithoutApply),
         (None, false) => return Err(IdError::ApplyWithoutLoads),
@@ -758,7 +772,7 @@ pub fn inverse_dynamics(
             Some(fc) => format!("{fc} (fourth-order zero-lag Butterworth: a second-order section forward and backward, gain 1/2 at the cut-off; ends padded with 3*fs/fc samples by odd reflection about a local least-squares cubic)"),
         },
     ));
-    header.push(("derivatives".into(), derivative_method()));
+    header.push(("derivatives".into(), derivatives.clone()));
     header.push((
         "convention".into(),
         match opts.convention {
@@ -776,7 +790,7 @@ pub fn inverse_dynamics(
         frames,
         sampling_hz: rate,
         lowpass_hz,
-        derivatives: derivative_method(),
+        derivatives,
         convention: opts.convention,
         per_kg: opts.per_kg,
         time_s: motion.time.clone(),

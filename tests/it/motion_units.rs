@@ -260,3 +260,79 @@ fn contact_position(m: &models::Model, q: &[f64], c: usize) -> [f64; 2] {
         _ => unreachable!(),
     }
 }
+
+#[test]
+fn smoothing_spline_keeps_quadratics_and_gcv_smooths_noise() {
+    let h = 0.005;
+    // A quadratic lies in the penalty's null space: reproduced at any smoothing.
+    let y: Vec<f64> = (0..60)
+        .map(|i| {
+            let t = i as f64 * h;
+            1.0 + 2.0 * t - 3.0 * t * t
+        })
+        .collect();
+    for s in [
+        filter::Smoothing::Gcv,
+        filter::Smoothing::Dof(3.5),
+        filter::Smoothing::Dof(20.0),
+    ] {
+        let (d1, d2, _) =
+            filter::smoothing_spline_derivatives(std::slice::from_ref(&y), h, s).unwrap();
+        for i in 0..60 {
+            let t = i as f64 * h;
+            assert!(
+                (d1[0][i] - (2.0 - 6.0 * t)).abs() < 1e-6,
+                "{s:?} frame {i}: {}",
+                d1[0][i]
+            );
+            assert!(
+                (d2[0][i] + 6.0).abs() < 1e-4,
+                "{s:?} frame {i}: {}",
+                d2[0][i]
+            );
+        }
+    }
+    // A fixed number of degrees of freedom is met.
+    let w = 2.0 * PI * 1.5;
+    let sine: Vec<f64> = (0..200).map(|i| (w * i as f64 * h).sin()).collect();
+    let (_, _, dof) = filter::smoothing_spline_derivatives(
+        std::slice::from_ref(&sine),
+        h,
+        filter::Smoothing::Dof(30.0),
+    )
+    .unwrap();
+    assert!((dof[0] - 30.0).abs() < 0.1, "dof {}", dof[0]);
+    // GCV on a noisy sine (σ = 0.002): q̈ in the middle within 2 % of the
+    // amplitude w², far below what interpolating the noise gives.
+    let mut rng = crate::ne::Rng(11);
+    let noisy: Vec<f64> = sine
+        .iter()
+        .map(|v| {
+            let (a, b) = (rng.next().max(1e-300), rng.next());
+            v + 0.002 * (-2.0 * a.ln()).sqrt() * (2.0 * PI * b).cos()
+        })
+        .collect();
+    let (_, d2, dof) =
+        filter::smoothing_spline_derivatives(&[noisy.clone()], h, filter::Smoothing::Gcv).unwrap();
+    let (_, raw) = filter::spline_derivatives(&[noisy], h).unwrap();
+    let rms = |d: &[f64]| {
+        ((50..150)
+            .map(|i| (d[i] + w * w * (w * i as f64 * h).sin()).powi(2))
+            .sum::<f64>()
+            / 100.0)
+            .sqrt()
+    };
+    assert!(dof[0] > 4.0 && dof[0] < 60.0, "dof {}", dof[0]);
+    assert!(
+        rms(&d2[0]) < 0.02 * w * w,
+        "GCV: {} vs w² {}",
+        rms(&d2[0]),
+        w * w
+    );
+    assert!(
+        rms(&raw[0]) > 10.0 * rms(&d2[0]),
+        "interpolated {} vs GCV {}",
+        rms(&raw[0]),
+        rms(&d2[0])
+    );
+}
