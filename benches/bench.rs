@@ -311,7 +311,8 @@ fn id_inputs() -> &'static std::path::Path {
     static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
         use std::fmt::Write;
-        let dir = std::env::temp_dir().join(format!("touchdown-bench-id-{}", std::process::id()));
+        // One fixed directory, rewritten by every run (nothing piles up).
+        let dir = std::env::temp_dir().join("touchdown-bench-id");
         std::fs::create_dir_all(&dir).unwrap();
         let frames = 1001;
         let (mut m, mut l) = (String::new(), String::new());
