@@ -152,6 +152,157 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Inverse dynamics of a recorded motion (OpenSim's Inverse Dynamics
+    /// tool): joint moments and base residuals per frame, in OpenSim's .sto
+    /// layout.
+    Id(IdArgs),
+    /// Write a model as OpenSim .osim, MuJoCo MJCF or URDF.
+    Export {
+        /// A generated model (see `touchdown models`).
+        #[arg(long)]
+        model: String,
+        #[arg(long, value_enum)]
+        format: crate::interchange::Format,
+        /// A new file, or one a previous `touchdown export` wrote (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print JSON on stdout: {"model", "format", "out", "text"} (`out`: the file written, or null).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Read a planar OpenSim model (.osim) into a spec (TOML for model-spec/).
+    Import {
+        /// The .osim file.
+        file: PathBuf,
+        /// A new file, or one a previous `touchdown import` wrote (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print JSON on stdout: {"file", "out", "spec"} (`spec`: the TOML text; `out`: the file written, or null).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate a landing: the body falls from a height onto a surface, its joint moments from
+    /// torque generators within human strength driven by an activation plan.
+    Simulate {
+        /// A generated model with strength data (strength-spec/MODEL.toml).
+        #[arg(long)]
+        model: String,
+        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
+        #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
+        height: f64,
+        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
+        #[arg(long)]
+        surface: String,
+        /// A plan (JSON: {"posture", "nodes", "activation", "target", "gains"}, as `predict --json`
+        /// prints under "plan"); default: the plan a short `predict` finds.
+        #[arg(long)]
+        plan: Option<PathBuf>,
+        /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The optimal landing: the activation plan that minimises the peak vertical ground reaction
+    /// on a surface, within human strength (CMA-ES over touchdown posture, target angles, gains).
+    Predict {
+        /// A generated model with strength data (strength-spec/MODEL.toml).
+        #[arg(long)]
+        model: String,
+        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
+        #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
+        height: f64,
+        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
+        #[arg(long)]
+        surface: String,
+        /// What to minimise: the peak vertical ground reaction.
+        #[arg(long, value_enum, default_value = "peak-grf")]
+        objective: Objective,
+        /// Independent CMA-ES starts, in [1, 8].
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=8))]
+        starts: u8,
+        /// Function evaluations per start, in [50, 20000].
+        #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(50..=20000))]
+        evaluations: u32,
+        /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
+        /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
+        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README).
+        ///
+        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// What `predict` minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Objective {
+    /// The peak vertical ground reaction.
+    PeakGrf,
+}
+
+fn drop_height(s: &str) -> Result<f64, RangeError> {
+    in_range(
+        s,
+        crate::predict::HEIGHT_RANGE.0,
+        crate::predict::HEIGHT_RANGE.1,
+        false,
+        "m",
+    )
+}
+
+/// The arguments of `touchdown id`.
+#[derive(clap::Args, Debug)]
+pub struct IdArgs {
+    /// A generated model (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// The motion: OpenSim .mot/.sto (header with inDegrees, endheader, a time column) or .csv.
+    #[arg(long)]
+    motion: PathBuf,
+    /// Measured loads in OpenSim's external-loads layout (.mot/.sto/.csv, SI: N, m, N·m, ground frame).
+    #[arg(long)]
+    loads: Option<PathBuf>,
+    /// OpenSim's ExternalLoads setup (.xml): its datafile and its ExternalForces (applied_to_body, identifiers; expressed in the ground), instead of --loads.
+    #[arg(long, conflicts_with = "loads")]
+    external_loads: Option<PathBuf>,
+    /// SEG=PREFIX: the load PREFIX_force_v{x,y}, PREFIX_force_p{x,y}, PREFIX_torque_z acts on segment SEG (repeatable).
+    #[arg(long, value_parser = apply_arg)]
+    apply: Vec<crate::id::Apply>,
+    /// Low-pass cut-off (Hz) of the coordinates before differentiation: a fourth-order zero-lag Butterworth; -1: none (OpenSim's default).
+    #[arg(long, allow_negative_numbers = true, default_value_t = -1.0)]
+    lowpass: f64,
+    /// `gcv`: q̇, q̈ from the quintic smoothing spline with the smoothing chosen by generalized cross-validation per coordinate (GCVSPL's mode), instead of the interpolating spline.
+    #[arg(long, value_parser = ["gcv"])]
+    smooth: Option<String>,
+    /// The joint convention of the output.
+    #[arg(long, value_enum, default_value = "opensim")]
+    convention: crate::id::Convention,
+    /// Divide every moment and force by the total mass (N·m/kg, N/kg).
+    #[arg(long)]
+    per_kg: bool,
+    /// A new .sto file, or one a previous `touchdown id` wrote (default: the table on standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// SVG plots of the moments and residuals over time, into a new report directory (or a previous one).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print JSON {model, frames, sampling_hz, lowpass_hz, derivatives, convention, per_kg, time_s, columns [{name, unit, values}]}.
+    #[arg(long)]
+    json: bool,
+}
+
+fn apply_arg(s: &str) -> Result<crate::id::Apply, String> {
+    match s.split_once('=') {
+        Some((seg, prefix)) if !seg.is_empty() && !prefix.is_empty() => {
+            Ok(crate::id::Apply::prefix(seg, prefix))
+        }
+        _ => Err(format!("`{s}`: expected SEG=PREFIX, e.g. foot=ground")),
+    }
 }
 
 /// A command-line number outside its admissible range (clap shows it with
@@ -227,8 +378,20 @@ pub enum CliError {
     },
     #[error("{inputs}: the result {result} is not a finite number; these inputs are outside what the model can compute, nothing was printed or written")]
     NonFinite { inputs: String, result: NonFinite },
+    #[error("{0}")]
+    Landing(#[from] crate::predict::LandingError),
     #[error("--state {file}: the mass matrix of model {model} is not positive definite in this configuration (a singular configuration), so q̈ is not determined")]
     Singular { file: String, model: &'static str },
+    #[error(transparent)]
+    Id(#[from] crate::id::IdError),
+    #[error("--out {arg}: {error}")]
+    OutFile {
+        arg: String,
+        #[source]
+        error: crate::out_file::FileError,
+    },
+    #[error(transparent)]
+    Interchange(#[from] crate::interchange::InterchangeError),
 }
 
 impl CliError {
@@ -236,6 +399,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Out { error, .. } => error.exit_code(),
+            CliError::OutFile { error, .. } => error.exit_code(),
             _ => 2,
         }
     }
@@ -379,7 +543,12 @@ impl Cli {
             | Cmd::Inverse { json, .. }
             | Cmd::Forward { json, .. }
             | Cmd::Energy { json, .. }
+            | Cmd::Export { json, .. }
+            | Cmd::Import { json, .. }
+            | Cmd::Simulate { json, .. }
+            | Cmd::Predict { json, .. }
             | Cmd::Models { json } => *json,
+            Cmd::Id(a) => a.json,
         }
     }
 }
@@ -767,8 +936,287 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             }
             Ok(())
         }
+        Cmd::Id(args) => run_id(args, o),
+        Cmd::Export {
+            model: name,
+            format,
+            out,
+            json,
+        } => {
+            let m = model(&name)?;
+            let text = crate::interchange::export(m, format);
+            if json {
+                let mut sink = String::new();
+                if let Some(path) = out.as_deref() {
+                    write_or_print(
+                        &mut sink,
+                        Some(path),
+                        &text,
+                        format.marker(),
+                        "touchdown export",
+                    )?;
+                }
+                push_json(
+                    o,
+                    &serde_json::json!({
+                        "model": m.name,
+                        "format": format!("{format:?}").to_lowercase(),
+                        "out": out.as_ref().map(|p| p.display().to_string()),
+                        "text": text,
+                    }),
+                );
+                Ok(())
+            } else {
+                write_or_print(
+                    o,
+                    out.as_deref(),
+                    &text,
+                    format.marker(),
+                    "touchdown export",
+                )
+            }
+        }
+        Cmd::Import { file, out, json } => {
+            let text = crate::interchange::import_file(&file)?;
+            if json {
+                let mut sink = String::new();
+                if let Some(path) = out.as_deref() {
+                    write_or_print(
+                        &mut sink,
+                        Some(path),
+                        &text,
+                        crate::interchange::TOML_MARKER,
+                        "touchdown import",
+                    )?;
+                }
+                push_json(
+                    o,
+                    &serde_json::json!({
+                        "file": file.display().to_string(),
+                        "out": out.as_ref().map(|p| p.display().to_string()),
+                        "spec": text,
+                    }),
+                );
+                Ok(())
+            } else {
+                write_or_print(
+                    o,
+                    out.as_deref(),
+                    &text,
+                    crate::interchange::TOML_MARKER,
+                    "touchdown import",
+                )
+            }
+        }
+        Cmd::Simulate {
+            model: name,
+            height,
+            surface,
+            plan,
+            json,
+        } => {
+            let m = model(&name)?;
+            let inputs =
+                format!("touchdown simulate --model {name} --height {height} --surface {surface}");
+            let out = crate::predict::simulate_command(m, height, &surface, plan.as_deref())?;
+            finite(&out, || inputs.clone())?;
+            landing_text(o, &out, json);
+            Ok(())
+        }
+        Cmd::Predict {
+            model: name,
+            height,
+            surface,
+            objective: _,
+            starts,
+            evaluations,
+            json,
+        } => {
+            let m = model(&name)?;
+            let inputs =
+                format!("touchdown predict --model {name} --height {height} --surface {surface}");
+            let out = crate::predict::predict_command(
+                m,
+                height,
+                &surface,
+                starts as usize,
+                evaluations as usize,
+            )?;
+            finite(&out, || inputs.clone())?;
+            landing_text(o, &out, json);
+            Ok(())
+        }
     };
     result.map(|()| buf)
+}
+
+/// The text or JSON of a simulated or predicted landing.
+fn landing_text(o: &mut String, out: &crate::predict::LandingOut, json: bool) {
+    if json {
+        push_json(o, out);
+        return;
+    }
+    let bw = out.peak_vertical_grf_bw;
+    say!(
+        o,
+        "model {}, drop height {} m, surface {} ({})",
+        out.model,
+        out.height_m,
+        out.surface,
+        out.surface_source
+    );
+    say!(o, "strength: {}", out.strength_source);
+    say!(
+        o,
+        "{}: peak vertical ground reaction {:.3} kN = {:.2} BW at {:.1} ms",
+        if out.feasible {
+            "feasible"
+        } else {
+            "NOT feasible"
+        },
+        out.peak_vertical_grf_n / 1e3,
+        bw,
+        out.time_to_peak_s * 1e3
+    );
+    if !out.feasible {
+        say!(
+            o,
+            "  violations: {:.4} (joint range beyond by {:.3} rad, final kinetic energy {:.1} J, completed {})",
+            out.violation,
+            out.range_violation_rad,
+            out.final_kinetic_j,
+            out.completed
+        );
+        if let Some(f) = out.strength_needed_factor {
+            say!(o, "  a feasible landing needs {f}× the spec's strength");
+        }
+    }
+    say!(
+        o,
+        "largest mat compression {:.1} mm; strength used at most {:.0} %",
+        out.max_mat_compression_m * 1e3,
+        out.strength_utilization_max * 100.0
+    );
+    for (j, v) in &out.peak_joint_moments_nm_per_kg {
+        say!(o, "  peak {j} moment {v:.2} N·m/kg");
+    }
+    if let Some(s) = out.starts_agreeing {
+        say!(
+            o,
+            "starts agree within {:.2} % ({} starts feasible)",
+            s * 100.0,
+            out.start_peaks_bw.len()
+        );
+    }
+    say!(
+        o,
+        "{} evaluations, {:.2} s",
+        out.evaluations,
+        out.solve_time_s
+    );
+}
+
+/// Writes `text` to `--out FILE` (see `out_file`) or into the output.
+fn write_or_print(
+    o: &mut String,
+    out: Option<&std::path::Path>,
+    text: &str,
+    marker: &str,
+    by: &'static str,
+) -> Result<(), CliError> {
+    match out {
+        None => o.push_str(text),
+        Some(p) => {
+            crate::out_file::write(p, text.as_bytes(), marker, by).map_err(|error| {
+                CliError::OutFile {
+                    arg: p.display().to_string(),
+                    error,
+                }
+            })?;
+            say!(o, "wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown id`: checks every output path first, then reads, computes
+/// and writes.
+fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
+    use crate::id;
+    let m = model(&a.model)?;
+    let out_err = |p: &std::path::Path| {
+        let arg = p.display().to_string();
+        move |error: crate::out_file::FileError| CliError::OutFile { arg, error }
+    };
+    if let Some(p) = &a.out {
+        crate::out_file::check(p, id::MARKER, "touchdown id").map_err(|e| out_err(p)(e.into()))?;
+    }
+    if let Some(p) = &a.plot {
+        out_dir::check(p).map_err(|e| CliError::Out {
+            arg: p.display().to_string(),
+            error: e.into(),
+        })?;
+    }
+    let motion = crate::motion::read_table(&a.motion).map_err(id::IdError::from)?;
+    let mut apply = a.apply.clone();
+    let loads_file = match &a.external_loads {
+        Some(x) => {
+            let (data, forces) = id::read_external_loads(x)?;
+            apply.extend(forces);
+            Some(data)
+        }
+        None => a.loads.clone(),
+    };
+    let loads = match &loads_file {
+        Some(p) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
+        None => None,
+    };
+    let opts = id::Options {
+        lowpass_hz: (a.lowpass >= 0.0).then_some(a.lowpass),
+        smooth_gcv: a.smooth.is_some(),
+        convention: a.convention,
+        per_kg: a.per_kg,
+        apply,
+    };
+    let res = id::inverse_dynamics(m, &motion, loads.as_ref(), &opts)?;
+    let sto = res.to_sto();
+    if let Some(p) = &a.plot {
+        let files = id::plots(&res);
+        let refs: Vec<(&str, &[u8])> = files
+            .iter()
+            .map(|(n, t)| (n.as_str(), t.as_bytes()))
+            .collect();
+        let dir = out_dir::check(p).map_err(|e| CliError::Out {
+            arg: p.display().to_string(),
+            error: e.into(),
+        })?;
+        dir.write(&refs).map_err(|error| CliError::Out {
+            arg: p.display().to_string(),
+            error,
+        })?;
+    }
+    if let Some(p) = &a.out {
+        crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
+            .map_err(out_err(p))?;
+    }
+    if a.json {
+        push_json(o, &res);
+    } else if a.out.is_none() {
+        o.push_str(&sto);
+    } else {
+        say!(
+            o,
+            "{} frames at {} Hz, {} columns: wrote {}",
+            res.frames,
+            res.sampling_hz,
+            res.columns.len(),
+            a.out
+                .as_deref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
 }
 
 /// q, q̇, q̈ in the model's coordinate order.

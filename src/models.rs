@@ -30,6 +30,8 @@ pub struct Model {
     pub length: &'static [f64],
     pub com: &'static [f64],
     pub mass: &'static [f64],
+    /// Moments of inertia about the centres of mass (kg·m²).
+    pub inertia: &'static [f64],
     pub direction: &'static [f64],
     pub angle_min: &'static [f64],
     pub angle_max: &'static [f64],
@@ -52,6 +54,8 @@ pub struct Model {
     pub contacts: &'static [&'static str],
     /// The segment of each contact.
     pub contact_segments: &'static [usize],
+    /// Each contact point's distance along its segment (m).
+    pub contact_points_at: &'static [f64],
     /// Whether each contact is a load contact (a force element).
     pub contact_is_load: &'static [bool],
     /// (first index, count) of each contact's loads in [`Model::loads`].
@@ -323,6 +327,7 @@ macro_rules! registry {
             length: &$m::LENGTH,
             com: &$m::COM,
             mass: &$m::MASS,
+            inertia: &$m::INERTIA,
             direction: &$m::DIRECTION,
             angle_min: &$m::ANGLE_MIN,
             angle_max: &$m::ANGLE_MAX,
@@ -339,6 +344,7 @@ macro_rules! registry {
             load_units: &$m::LOAD_UNITS,
             contacts: &$m::CONTACTS,
             contact_segments: &$m::CONTACT_SEGMENTS,
+            contact_points_at: &$m::CONTACT_POINTS_AT,
             contact_is_load: &$m::CONTACT_IS_LOAD,
             contact_load_ranges: &$m::CONTACT_LOAD_RANGES,
             inverse_outputs: &$m::INVERSE_OUTPUTS,

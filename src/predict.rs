@@ -32,6 +32,8 @@ pub struct Problem<'a> {
     pub model: &'static Model,
     pub surface: &'a Surface,
     pub strength: &'a [JointStrength],
+    /// The range of each joint's flexion angle at touchdown (rad).
+    pub touchdown: Vec<(f64, f64)>,
     pub height: f64,
     /// The CMA-ES budget per start (function evaluations).
     pub evaluations: usize,
@@ -66,90 +68,76 @@ pub struct Prediction {
 }
 
 impl Problem<'_> {
-    /// Segments whose touchdown angle the plan chooses.
-    fn free_segments(&self) -> Vec<usize> {
-        (0..self.model.segments.len()).collect()
-    }
-
-    /// The dimension of the search space.
+    /// The dimension of the search space: the root's angle, each joint's
+    /// flexion at touchdown, and per joint the target flexion at the nodes
+    /// and two gains.
     pub fn dimension(&self) -> usize {
-        self.free_segments().len() + self.strength.len() * (NODES.len() + 2)
+        1 + self.strength.len() * (1 + NODES.len() + 2)
     }
 
     /// The plan of a point of the search space (every coordinate mapped
     /// smoothly into its bounds).
     pub fn plan(&self, x: &[f64]) -> Plan {
         let m = self.model;
-        let mut posture: Vec<f64> = (0..m.segments.len())
-            .map(|s| {
-                let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
-                if lo.is_finite() && hi.is_finite() {
-                    0.0f64.clamp(lo, hi)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let free = self.free_segments();
-        let mut k = 0;
-        for &s in &free {
+        let squash = |v: f64, (lo, hi): (f64, f64)| lo + (hi - lo) * 0.5 * (1.0 + v.tanh());
+        let ns = m.segments.len();
+        let root = (0..ns).find(|&s| m.parent[s].is_none()).unwrap_or(0);
+        let bounds = |s: usize| {
             let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
-            let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+            if lo.is_finite() && hi.is_finite() {
                 (lo, hi)
             } else {
                 (-core::f64::consts::PI, core::f64::consts::PI)
-            };
-            posture[s] = lo + (hi - lo) * 0.5 * (1.0 + x[k].tanh());
-            k += 1;
+            }
+        };
+        let mut posture = vec![0.0; ns];
+        posture[root] = squash(x[0], bounds(root));
+        let nj = self.strength.len();
+        // φ_child = ψ + κ_child κ_parent φ_parent, parents first.
+        for (j, &seg) in m.joint_segments.iter().enumerate() {
+            let g = &self.strength[j];
+            let theta = squash(x[1 + j], self.touchdown[j]);
+            let psi = (theta - g.offset) / g.sign;
+            let p = m.parent[seg].unwrap_or(root);
+            let kk = m.direction[seg] * m.direction[p];
+            posture[seg] = psi + kk * posture[p];
         }
-        // Per joint: the target flexion at the nodes (within the range),
-        // then k_p in (0, 20) /rad and k_d in (0, 2) s/rad.
+        let mut k = 1 + nj;
         let mut target = Vec::new();
         let mut gains = Vec::new();
-        for s in self.strength {
-            let (lo, hi) = s.range;
+        for g in self.strength {
             target.push(
                 (0..NODES.len())
                     .map(|_| {
-                        let v = lo + (hi - lo) * 0.5 * (1.0 + x[k].tanh());
+                        let v = squash(x[k], g.range);
                         k += 1;
                         v
                     })
                     .collect(),
             );
-            let kp = 10.0 * (1.0 + x[k].tanh());
-            let kd = 1.0 * (1.0 + x[k + 1].tanh());
+            let kp = squash(x[k], (0.0, 20.0));
+            let kd = squash(x[k + 1], (0.0, 2.0));
             k += 2;
             gains.push([kp, kd]);
         }
         Plan {
             posture,
             nodes: NODES.to_vec(),
-            activation: vec![vec![0.0; NODES.len()]; self.strength.len()],
+            activation: vec![vec![0.0; NODES.len()]; nj],
             target,
             gains,
         }
     }
 
-    /// The point of the search space of the plan's initial guess: upright,
-    /// the posture in the middle of no range but at φ = 0 where allowed,
-    /// extensors half on.
+    /// The start of the search: the root in the middle of its range, the
+    /// joints a third into their touchdown ranges, targets a third into
+    /// the ranges, moderate gains.
     fn start(&self) -> Vec<f64> {
-        let m = self.model;
-        let mut x = Vec::new();
-        for s in self.free_segments() {
-            let (lo, hi) = (m.angle_min[s], m.angle_max[s]);
-            let x0 = if lo.is_finite() && hi.is_finite() && hi > lo {
-                let u = ((0.0f64.clamp(lo, hi) - lo) / (hi - lo)).clamp(0.02, 0.98);
-                (2.0 * u - 1.0).atanh()
-            } else {
-                0.0
-            };
-            x.push(x0);
-        }
+        let third = (-1.0f64 / 3.0).atanh();
+        let mut x = vec![0.0];
+        x.extend(std::iter::repeat_n(third, self.strength.len()));
         for _ in self.strength {
-            // Targets a third into the range, moderate gains.
-            x.extend(std::iter::repeat_n((-1.0f64 / 3.0).atanh(), NODES.len()));
+            x.extend(std::iter::repeat_n(third, NODES.len()));
             x.extend([0.0, 0.0]);
         }
         x
@@ -368,7 +356,8 @@ impl LandingOut {
         let mut history = Vec::new();
         let mut next = 0.0;
         for x in &sim.samples {
-            if x.t_s + 1e-12 < next && x.t_s > 0.02 {
+            let at_peak = x.t_s == sim.time_to_peak_s;
+            if x.t_s + 1e-12 < next && x.t_s > 0.02 && !at_peak {
                 continue;
             }
             next = x.t_s + 1e-3;
@@ -411,9 +400,10 @@ impl LandingOut {
             strength_utilization_max: util,
             // Compression-only columns under the contact points: the centre of
             // pressure lies between them whenever the surface pushes.
-            cop_within_foot: sim.samples.iter().all(|x| {
-                x.grf_y_n.iter().all(|&f| f >= 0.0)
-            }),
+            cop_within_foot: sim
+                .samples
+                .iter()
+                .all(|x| x.grf_y_n.iter().all(|&f| f >= 0.0)),
             max_mat_compression_m: sim.max_compression_m,
             range_violation_rad: sim.range_violation_rad,
             final_kinetic_j: sim.final_kinetic_j,
@@ -429,11 +419,76 @@ impl LandingOut {
     }
 }
 
-/// The joints' strength of a model, and their names.
-pub fn strength_of(m: &'static Model) -> Result<(Vec<JointStrength>, Vec<(f64, f64)>), LandingError> {
+/// `touchdown predict`: the optimal landing.
+pub fn predict_command(
+    m: &'static Model,
+    height: f64,
+    surface: &str,
+    starts: usize,
+    evaluations: usize,
+) -> Result<LandingOut, LandingError> {
+    let surface = crate::surface::find(surface)?;
     let joints = crate::strength::spec::for_model(m)?;
-    Ok((
-        joints.iter().map(|j| j.strength).collect(),
-        joints.iter().map(|j| j.touchdown).collect(),
-    ))
+    let strength: Vec<JointStrength> = joints.iter().map(|j| j.strength).collect();
+    let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+    let t0 = std::time::Instant::now();
+    let p = Problem {
+        model: m,
+        surface: &surface,
+        strength: &strength,
+        touchdown: joints.iter().map(|j| j.touchdown).collect(),
+        height,
+        evaluations,
+        starts,
+    };
+    let r = p.solve()?;
+    let mut out = LandingOut::new(m, &surface, height, &r.best, &names);
+    out.start_peaks_bw = r.start_peaks_bw;
+    out.starts_agreeing = r.starts_spread;
+    out.strength_needed_factor = r.strength_needed;
+    out.evaluations = r.evaluations;
+    out.solve_time_s = t0.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// `touchdown simulate`: a landing with a given plan (default: a short
+/// `predict`'s).
+pub fn simulate_command(
+    m: &'static Model,
+    height: f64,
+    surface: &str,
+    plan: Option<&std::path::Path>,
+) -> Result<LandingOut, LandingError> {
+    let Some(path) = plan else {
+        return predict_command(m, height, surface, 1, 300);
+    };
+    let surface = crate::surface::find(surface)?;
+    let joints = crate::strength::spec::for_model(m)?;
+    let strength: Vec<JointStrength> = joints.iter().map(|j| j.strength).collect();
+    let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+    let file = path.display().to_string();
+    let plan_err = |message: String| LandingError::Plan {
+        file: file.clone(),
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| plan_err(e.to_string()))?;
+    if !meta.is_file() || meta.len() > 1 << 20 {
+        return Err(plan_err("must be a regular file of at most 1 MiB".into()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| plan_err(e.to_string()))?;
+    let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
+    let t0 = std::time::Instant::now();
+    let p = Problem {
+        model: m,
+        surface: &surface,
+        strength: &strength,
+        touchdown: joints.iter().map(|j| j.touchdown).collect(),
+        height,
+        evaluations: 1,
+        starts: 1,
+    };
+    let s = p.score(plan, 1.0)?;
+    let mut out = LandingOut::new(m, &surface, height, &s, &names);
+    out.solve_time_s = t0.elapsed().as_secs_f64();
+    Ok(out)
 }

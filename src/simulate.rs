@@ -462,7 +462,12 @@ impl Landing<'_> {
                 want: nj,
             });
         }
-        if p.nodes.is_empty() || p.nodes[0] != 0.0 || p.nodes.windows(2).any(|w| !(w[1] > w[0])) {
+        if p.nodes.is_empty()
+            || p.nodes[0] != 0.0
+            || p.nodes
+                .windows(2)
+                .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(SimulateError::PlanNodes { model });
         }
         for a in &p.activation {

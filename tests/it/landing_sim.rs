@@ -104,3 +104,104 @@ fn a_rigid_rod_on_the_paper_mats_reproduces_table_1() {
         );
     }
 }
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn bad_landing_input_exits_2_and_names_it() {
+    for (args, named) in [
+        (
+            "predict --model gymnast --height 0.5 --surface trampoline",
+            "trampoline",
+        ),
+        (
+            "predict --model gymnast_rich --height 0.5 --surface rigid",
+            "neck",
+        ),
+        (
+            "predict --model single_rod --height 0.5 --surface rigid",
+            "strength-spec/single_rod.toml",
+        ),
+        (
+            "predict --model gymnast --height 20 --surface rigid",
+            "--height",
+        ),
+        (
+            "simulate --model gymnast --height NaN --surface rigid",
+            "--height",
+        ),
+        (
+            "predict --model gymnast --height 0.5 --surface rigid --starts 0",
+            "--starts",
+        ),
+        (
+            "simulate --model gymnast --height 0.5 --surface rigid --plan /dev/null/none.json",
+            "--plan",
+        ),
+    ] {
+        let a: Vec<&str> = args.split(' ').collect();
+        let (code, out, err) = run(&a);
+        assert_eq!(code, 2, "{args}: {err}");
+        assert!(out.is_empty(), "{args}: printed {out}");
+        assert!(err.contains(named), "{args}: {err}");
+    }
+}
+
+#[test]
+fn a_plan_file_is_simulated_and_its_numbers_are_consistent() {
+    // A plan of the shape `predict --json` prints: upright, extensors half on,
+    // stiffness towards a little flexion.
+    let dir = std::env::temp_dir().join(format!("touchdown-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("plan.json");
+    std::fs::write(
+        &plan,
+        r#"{"posture": [0.1, 0.5, 0.2, -0.2, 1.4], "nodes": [0, 0.1, 0.3],
+            "activation": [[0,0,0],[0.3,0.3,0.3],[0.3,0.3,0.3],[0.3,0.3,0.3]],
+            "target": [[2,2,2],[0.3,0.6,0.6],[0.3,0.8,0.8],[0.1,0.3,0.3]],
+            "gains": [[5,0.5],[10,0.5],[10,0.5],[10,0.5]]}"#,
+    )
+    .unwrap();
+    let (code, out, err) = run(&[
+        "simulate",
+        "--model",
+        "gymnast",
+        "--height",
+        "0.3",
+        "--surface",
+        "competition",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peak = v["peak_vertical_grf_n"].as_f64().unwrap();
+    let bw = v["peak_vertical_grf_bw"].as_f64().unwrap();
+    let m = models::find("gymnast").unwrap();
+    assert!((peak / (m.total_mass * m.gravity) - bw).abs() < 1e-9);
+    // The largest sampled force of the history is the peak.
+    let hist_max = v["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["grf_y_n"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        (hist_max - peak).abs() <= 1e-9 * peak,
+        "{hist_max} vs {peak}"
+    );
+    // Strength holds by construction: no moment above its generator's.
+    assert!(v["strength_utilization_max"].as_f64().unwrap() <= 1.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
