@@ -41,6 +41,7 @@ pub mod interchange;
 pub mod motion;
 #[cfg(feature = "std")]
 pub mod out_dir;
+#[cfg(feature = "std")]
 pub mod out_file;
 #[cfg(feature = "std")]
 pub mod predict;

@@ -47,7 +47,7 @@ impl Generator {
     #[inline]
     pub fn angle_factor(&self, theta: f64) -> f64 {
         let x = (theta - self.angle_at_peak) / self.width;
-        (-(x * x) * core::f64::consts::LN_2).exp()
+        libm::exp(-(x * x) * core::f64::consts::LN_2)
     }
     /// f_v at shortening velocity `v` (rad/s; negative: lengthening).
     #[inline]
@@ -62,7 +62,7 @@ impl Generator {
                 return 1.0;
             }
             let sigma = (1.0 + 1.0 / k) / (r - 1.0);
-            r - (r - 1.0) * (sigma * x).exp()
+            r - (r - 1.0) * libm::exp(sigma * x)
         }
     }
     /// τ_max (N·m) at flexion angle `theta` and shortening velocity `v`.
