@@ -161,6 +161,7 @@ enum Cmd {
         /// A generated model (see `touchdown models`).
         #[arg(long)]
         model: String,
+        /// The file format: osim (OpenSim 4), mjcf (MuJoCo), urdf.
         #[arg(long, value_enum)]
         format: crate::interchange::Format,
         /// A new file, or one a previous `touchdown export` wrote (default: standard output).
@@ -291,7 +292,10 @@ pub struct IdArgs {
     /// SVG plots of the moments and residuals over time, into a new report directory (or a previous one).
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Print JSON {model, frames, sampling_hz, lowpass_hz, derivatives, convention, per_kg, time_s, columns [{name, unit, values}]}.
+    /// Print JSON on stdout: {model, frames, sampling_hz, lowpass_hz, derivatives, convention, per_kg, time_s,
+    /// columns [{name, residual, unit, values}]}.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
     #[arg(long)]
     json: bool,
 }

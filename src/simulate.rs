@@ -31,9 +31,9 @@ pub struct Plan {
     pub posture: Vec<f64>,
     /// Node times (s after touchdown), increasing, from 0.
     pub nodes: Vec<f64>,
-    /// Feed-forward activation[joint][node], joints in the model's joint order.
+    /// Feed-forward activations, one row per joint (the model's joint order), one value per node.
     pub activation: Vec<Vec<f64>>,
-    /// Target flexion angle θ*[joint][node] (rad); empty: no feedback.
+    /// Target flexion angles θ* (rad), one row per joint, one value per node; empty: no feedback.
     #[serde(default)]
     pub target: Vec<Vec<f64>>,
     /// (k_p (1/rad), k_d (s/rad)) per joint; empty: no feedback.

@@ -132,12 +132,7 @@ impl Emitter<'_> {
             "{doc}\n\n Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
             stats.ops, stats.muls, stats.trig_calls
         );
-        let types: &[Float] = if self.large {
-            &[Float::F64]
-        } else {
-            &[Float::F64, Float::F32]
-        };
-        for &ty in types {
+        for &ty in float_types(self.large) {
             let t = ty_tokens(ty);
             let name = fname(base, ty);
             let (stmts, res) = f.parts(ty);
@@ -159,6 +154,16 @@ impl Emitter<'_> {
             });
         }
         stats
+    }
+}
+
+/// The float types a function is emitted for: both, or f64 alone for a
+/// model beyond the expanded form's size.
+fn float_types(large: bool) -> &'static [Float] {
+    if large {
+        &[Float::F64]
+    } else {
+        &[Float::F64, Float::F32]
     }
 }
 
@@ -377,12 +382,8 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; 2]),
         flat,
     );
-    let types: Vec<Float> = if large {
-        vec![Float::F64]
-    } else {
-        vec![Float::F64, Float::F32]
-    };
-    for &ty in &types {
+    let types = float_types(large);
+    for &ty in types {
         let t = ty_tokens(ty);
         let name = fname("angular_momentum", ty);
         let mom = fname("momentum", ty);
@@ -413,7 +414,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
             });
         }
     }
-    for &ty in &types {
+    for &ty in types {
         let t = ty_tokens(ty);
         let name = fname("joint_angles", ty);
         let angles = &angles;
@@ -620,12 +621,7 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
          No allocation, no panics.",
         ord, stats.ops, stats.muls, stats.trig_calls
     );
-    let types: &[Float] = if e.large {
-        &[Float::F64]
-    } else {
-        &[Float::F64, Float::F32]
-    };
-    for &ty in types {
+    for &ty in float_types(e.large) {
         let t = ty_tokens(ty);
         let name = fname("forward_dynamics", ty);
         let (stmts, _) = f.parts(ty);
@@ -668,12 +664,7 @@ fn forward_dynamics_looped(e: &mut Emitter, _upper: &[(usize, usize)]) -> CodeSt
          or a non-finite input).\n\n Cost of the solve: about {} operations. No allocation, no panics.",
         stats.ops
     );
-    let types: &[Float] = if e.large {
-        &[Float::F64]
-    } else {
-        &[Float::F64, Float::F32]
-    };
-    for &ty in types {
+    for &ty in float_types(e.large) {
         let t = ty_tokens(ty);
         let name = fname("forward_dynamics", ty);
         let mb = fname("mass_matrix_and_bias", ty);
