@@ -190,12 +190,19 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         })
         .collect();
 
-    let point = |name: String, segment: usize, position: [Poly; 2]| {
+    // Beyond the expanded form's size the Jacobians of the residual and of
+    // the centres of mass are not derived (their code grows as N³).
+    let large = model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
+    let point = |name: String, segment: usize, position: [Poly; 2], jacobian: bool| {
         let velocity = [position[0].dt(), position[1].dt()];
-        let jacobian = [
-            (0..nq).map(|j| position[0].diff_coord(j)).collect(),
-            (0..nq).map(|j| position[1].diff_coord(j)).collect(),
-        ];
+        let jacobian = if jacobian {
+            [
+                (0..nq).map(|j| position[0].diff_coord(j)).collect(),
+                (0..nq).map(|j| position[1].diff_coord(j)).collect(),
+            ]
+        } else {
+            [Vec::new(), Vec::new()]
+        };
         Point {
             name,
             segment,
@@ -213,7 +220,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
                 .name
                 .clone()
                 .unwrap_or_else(|| model.segments[c.segment].name.clone());
-            point(name, c.segment, p.clone())
+            point(name, c.segment, p.clone(), true)
         })
         .collect();
     let centres: Vec<Point> = model
@@ -221,7 +228,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         .iter()
         .zip(&eq.kinematics)
         .enumerate()
-        .map(|(i, (s, k))| point(s.name.clone(), i, k.cm.clone()))
+        .map(|(i, (s, k))| point(s.name.clone(), i, k.cm.clone(), !large))
         .collect();
 
     let param = |name: String| {
@@ -270,14 +277,14 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
     );
 
     // r = E − B·u.
-    let residual: Vec<Poly> = eq
-        .lagrange
-        .iter()
-        .map(|l| l.lhs.sub(&l.force).sub(&l.load_force))
-        .collect();
-    // Beyond the expanded form's size the Jacobians of the residual and of
-    // the centres of mass are not derived (their code grows as N³).
-    let large = model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
+    let residual: Vec<Poly> = if large {
+        Vec::new()
+    } else {
+        eq.lagrange
+            .iter()
+            .map(|l| l.lhs.sub(&l.force).sub(&l.load_force))
+            .collect()
+    };
     let mut residual_jacobian = Vec::new();
     for (i, r) in residual.iter().enumerate().filter(|_| !large) {
         let mut row: Vec<(usize, Poly)> = Vec::new();
@@ -426,7 +433,7 @@ fn check_dimensions(eq: &Equations, d: &Dynamics) -> Result<Vec<(String, Dim)>, 
                 &p.velocity[k],
                 Dim::LENGTH.div(Dim::TIME),
             )?;
-            for j in 0..nq {
+            for j in 0..p.jacobian[k].len() {
                 check(
                     format!("∂{axis}/∂{} of point {}", coord(j).name, p.name),
                     &p.jacobian[k][j],

@@ -644,7 +644,10 @@ fn more_parameters_than_the_core_indexes_are_an_error_not_a_panic() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("the model has 900 segments; at most 500 are supported"),
+        e.contains(&format!(
+            "the model has 900 segments; at most {} are supported",
+            touchdown_derive::MAX_SEGMENTS
+        )),
         "{e}"
     );
     assert!(e.contains("chain.toml:"), "{e}");
