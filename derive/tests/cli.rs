@@ -131,7 +131,9 @@ fn a_spec_beyond_the_segment_limit_exits_2_with_its_position() {
     assert!(out.is_empty());
     assert!(
         err.contains(&format!(
-            "chain.toml:5008:1: the model has {n} segments; at most {} are supported",
+            // Ten lines a segment after an eight-line head (the bench chain).
+            "chain.toml:{}:1: the model has {n} segments; at most {} are supported",
+            10 * (n - 1) + 8,
             n - 1
         )),
         "{err}"
