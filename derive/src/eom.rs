@@ -257,21 +257,20 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         )
     };
     let mass_moment = [weighted(0), weighted(1)];
-    let linear_momentum = [mass_moment[0].dt(), mass_moment[1].dt()];
+    // Noether: translating the body along x (y) changes only X (Y), so the
+    // linear momentum is (∂T/∂Ẋ, ∂T/∂Ẏ); rotating it about the origin by δθ
+    // changes every φ_k by κ_k·δθ and the base point by (−Y, X)·δθ, so
+    // H_O = Σ_k κ_k ∂T/∂φ̇_k + X ∂T/∂Ẏ − Y ∂T/∂Ẋ (O(N²) terms, where the
+    // sum of m·r×v over the segments would take O(N³)).
+    let p = |q: usize| &eq.lagrange[q].momentum;
+    let linear_momentum = [p(n).clone(), p(n + 1).clone()];
     let angular_momentum = Poly::sum(
-        centres
-            .iter()
-            .zip(&masses)
-            .enumerate()
-            .flat_map(|(i, (c, m))| {
-                let r = &c.position;
-                let v = &c.velocity;
-                let orbital = m.mul(&r[0].mul(&v[1]).sub(&r[1].mul(&v[0])));
-                let spin = param(format!("I_{}", model.segments[i].name))
-                    .mul_var(Var::vel(i))
-                    .scale(Rational::int(kappa(model.segments[i].direction)));
-                [orbital, spin]
-            })
+        (0..n)
+            .map(|k| p(k).scale(Rational::int(kappa(model.segments[k].direction))))
+            .chain([
+                p(n + 1).mul_var(Var::coord(n)),
+                p(n).mul_var(Var::coord(n + 1)).scale(-Rational::ONE),
+            ])
             .collect::<Vec<_>>()
             .iter(),
     );

@@ -524,10 +524,10 @@ const KEYWORDS: &[&str] = &[
 ];
 
 /// The largest model: a serial chain of this many segments derives, with
-/// its code (the equations of motion included) and audit, in about 26 s of
-/// CPU and 3.8 GB (README, "Speed");
+/// its code (the equations of motion included) and audit, in about 46 s of
+/// CPU and 3.9 GB (README, "Speed");
 /// the symbol count stays within the algebra's 13-bit variable indices.
-pub const MAX_SEGMENTS: usize = 250;
+pub const MAX_SEGMENTS: usize = 500;
 
 /// Names the generated functions use themselves: their arguments, the
 /// constants of the module, and (checked by [`reserved`]) the prefixes of

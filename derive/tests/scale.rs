@@ -84,7 +84,7 @@ fn a_spec_beyond_the_segment_limit_is_refused_with_its_position() {
 
 /// The chain at the limit derives and generates: run with
 /// `cargo test --release -p touchdown-derive --test scale -- --ignored`
-/// (about 26 s of CPU and 3.8 GB; too slow for the debug build of `cargo test`).
+/// (about 46 s of CPU and 3.9 GB; too slow for the debug build of `cargo test`).
 #[test]
 #[ignore]
 fn the_chain_at_the_segment_limit_derives() {
