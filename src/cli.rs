@@ -1118,6 +1118,9 @@ fn landing_text(o: &mut String, out: &crate::predict::LandingOut, json: bool) {
         out.evaluations,
         out.solve_time_s
     );
+    for w in &out.warnings {
+        say!(o, "warning: {w}");
+    }
 }
 
 /// Writes `text` to `--out FILE` (see `out_file`) or into the output.

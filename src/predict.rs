@@ -324,6 +324,9 @@ pub struct LandingOut {
     pub evaluations: usize,
     pub solve_time_s: f64,
     pub plan: Plan,
+    /// What a reader must know before believing the numbers: results
+    /// outside measured human landings are flagged here, never silently.
+    pub warnings: Vec<String>,
     pub history: Vec<HistoryOut>,
 }
 
@@ -414,6 +417,7 @@ impl LandingOut {
             evaluations: 1,
             solve_time_s: 0.0,
             plan: s.plan.clone(),
+            warnings: plausibility(s.peak_bw, height),
             history,
         }
     }
@@ -491,4 +495,18 @@ pub fn simulate_command(
     let mut out = LandingOut::new(m, &surface, height, &s, &names);
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// Flags a peak outside measured landings: gymnasts' drop landings from
+/// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
+fn plausibility(peak_bw: f64, height: f64) -> Vec<String> {
+    let mut w = vec![
+        "the predictive landing is a first version: short search, small plan family, an assumed foot contact; its optimum is not yet reliable (README, \"Landing on a mat\")".to_string(),
+    ];
+    if peak_bw > 11.0 && height <= 1.5 {
+        w.push(format!(
+            "the peak of {peak_bw:.1} BW lies above the 3.9–11 BW measured in gymnasts' drop landings from 0.32–1.28 m (McNitt-Gray 1993): treat it as a limit of this model, not as a human landing"
+        ));
+    }
+    w
 }
