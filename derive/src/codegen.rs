@@ -980,10 +980,7 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         .contacts
         .iter()
         .map(|c| {
-            let k = [&c.force_x, &c.force_y, &c.moment]
-                .iter()
-                .filter(|x| x.is_some())
-                .count();
+            let k = c.components();
             let (a, b) = (
                 Literal::usize_unsuffixed(next),
                 Literal::usize_unsuffixed(k),

@@ -111,12 +111,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         .contacts
         .iter()
         .filter(|c| !c.load)
-        .map(|c| {
-            [&c.force_x, &c.force_y, &c.moment]
-                .iter()
-                .filter(|s| s.is_some())
-                .count()
-        })
+        .map(|c| c.components())
         .sum();
     let unknown = |k: usize| Input {
         var: Var::unknown(k),
@@ -127,11 +122,7 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
     let joint_count = inputs.len();
     let (mut u, mut l) = (0, 0);
     for c in &model.contacts {
-        let k = [&c.force_x, &c.force_y, &c.moment]
-            .iter()
-            .filter(|s| s.is_some())
-            .count();
-        for _ in 0..k {
+        for _ in 0..c.components() {
             if c.load {
                 inputs.push(Input {
                     var: Var::load(l),

@@ -608,12 +608,7 @@ fn count_unknowns(model: &Model, sy: &Symbols) -> Result<(), DeriveError> {
         .contacts
         .iter()
         .filter(|c| !c.load)
-        .map(|c| {
-            [&c.force_x, &c.force_y, &c.moment]
-                .iter()
-                .filter(|s| s.is_some())
-                .count()
-        })
+        .map(|c| c.components())
         .sum();
     if nu > nq {
         return Err(DeriveError::Underdetermined {

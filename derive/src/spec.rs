@@ -185,6 +185,17 @@ pub struct Contact {
     pub spans: ContactSpans,
 }
 
+impl Contact {
+    /// How many of force x, force y and moment the contact names: its
+    /// unknowns (a reaction contact) or its loads (a load contact).
+    pub fn components(&self) -> usize {
+        [&self.force_x, &self.force_y, &self.moment]
+            .iter()
+            .filter(|s| s.is_some())
+            .count()
+    }
+}
+
 /// A published value to set beside a derived mass coefficient.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
