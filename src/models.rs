@@ -369,20 +369,8 @@ macro_rules! registry {
             },
             residuals: slice_fn!($m::residuals, $m::N),
             eom: [
-                |inputs, out| {
-                    let [q] = inputs else { return None };
-                    let q = (*q).try_into().ok()?;
-                    let (m, _) = $m::mass_matrix_and_bias(q, &[0.0; $m::N]);
-                    out.get_mut(..$m::N * $m::N)?.copy_from_slice(m.as_flattened());
-                    Some(true)
-                },
-                |inputs, out| {
-                    let [q, qd] = inputs else { return None };
-                    let (q, qd) = ((*q).try_into().ok()?, (*qd).try_into().ok()?);
-                    let (_, h) = $m::mass_matrix_and_bias(q, qd);
-                    out.get_mut(..$m::N)?.copy_from_slice(&h);
-                    Some(true)
-                },
+                eom_fn!($m::mass_matrix; q),
+                eom_fn!($m::bias; q, qd),
                 eom_fn!($m::forward_dynamics; q, qd, tau, loads; option),
                 eom_fn!($m::inverse_dynamics_with_loads; q, qd, qdd, loads),
                 eom_fn!($m::residual_jacobian; q, qd, qdd, tau, loads),

@@ -68,13 +68,6 @@ pub struct Prediction {
 }
 
 impl Problem<'_> {
-    /// The dimension of the search space: the root's angle, each joint's
-    /// flexion at touchdown, and per joint the target flexion at the nodes
-    /// and two gains.
-    pub fn dimension(&self) -> usize {
-        1 + self.strength.len() * (1 + NODES.len() + 2)
-    }
-
     /// The plan of a point of the search space (every coordinate mapped
     /// smoothly into its bounds).
     pub fn plan(&self, x: &[f64]) -> Plan {
@@ -423,6 +416,48 @@ impl LandingOut {
     }
 }
 
+/// What both commands load: the surface and the strength of every joint.
+struct Inputs {
+    surface: Surface,
+    strength: Vec<JointStrength>,
+    touchdown: Vec<(f64, f64)>,
+    names: Vec<String>,
+}
+
+impl Inputs {
+    fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
+        let surface = crate::surface::find(surface)?;
+        let joints = crate::strength::spec::for_model(m)?;
+        Ok(Inputs {
+            surface,
+            strength: joints.iter().map(|j| j.strength).collect(),
+            touchdown: joints.iter().map(|j| j.touchdown).collect(),
+            names: joints.into_iter().map(|j| j.name).collect(),
+        })
+    }
+    fn problem(
+        &self,
+        m: &'static Model,
+        height: f64,
+        evaluations: usize,
+        starts: usize,
+    ) -> Problem<'_> {
+        Problem {
+            model: m,
+            surface: &self.surface,
+            strength: &self.strength,
+            touchdown: self.touchdown.clone(),
+            height,
+            evaluations,
+            starts,
+        }
+    }
+    fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
+        let names: Vec<&str> = self.names.iter().map(String::as_str).collect();
+        LandingOut::new(m, &self.surface, height, s, &names)
+    }
+}
+
 /// `touchdown predict`: the optimal landing.
 pub fn predict_command(
     m: &'static Model,
@@ -431,22 +466,10 @@ pub fn predict_command(
     starts: usize,
     evaluations: usize,
 ) -> Result<LandingOut, LandingError> {
-    let surface = crate::surface::find(surface)?;
-    let joints = crate::strength::spec::for_model(m)?;
-    let strength: Vec<JointStrength> = joints.iter().map(|j| j.strength).collect();
-    let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+    let inputs = Inputs::load(m, surface)?;
     let t0 = std::time::Instant::now();
-    let p = Problem {
-        model: m,
-        surface: &surface,
-        strength: &strength,
-        touchdown: joints.iter().map(|j| j.touchdown).collect(),
-        height,
-        evaluations,
-        starts,
-    };
-    let r = p.solve()?;
-    let mut out = LandingOut::new(m, &surface, height, &r.best, &names);
+    let r = inputs.problem(m, height, evaluations, starts).solve()?;
+    let mut out = inputs.out(m, height, &r.best);
     out.start_peaks_bw = r.start_peaks_bw;
     out.starts_agreeing = r.starts_spread;
     out.strength_needed_factor = r.strength_needed;
@@ -466,10 +489,7 @@ pub fn simulate_command(
     let Some(path) = plan else {
         return predict_command(m, height, surface, 1, 300);
     };
-    let surface = crate::surface::find(surface)?;
-    let joints = crate::strength::spec::for_model(m)?;
-    let strength: Vec<JointStrength> = joints.iter().map(|j| j.strength).collect();
-    let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+    let inputs = Inputs::load(m, surface)?;
     let file = path.display().to_string();
     let plan_err = |message: String| LandingError::Plan {
         file: file.clone(),
@@ -482,17 +502,8 @@ pub fn simulate_command(
     let text = std::fs::read_to_string(path).map_err(|e| plan_err(e.to_string()))?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
     let t0 = std::time::Instant::now();
-    let p = Problem {
-        model: m,
-        surface: &surface,
-        strength: &strength,
-        touchdown: joints.iter().map(|j| j.touchdown).collect(),
-        height,
-        evaluations: 1,
-        starts: 1,
-    };
-    let s = p.score(plan, 1.0)?;
-    let mut out = LandingOut::new(m, &surface, height, &s, &names);
+    let s = inputs.problem(m, height, 1, 1).score(plan, 1.0)?;
+    let mut out = inputs.out(m, height, &s);
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
 }

@@ -380,7 +380,8 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
             bottomed_beyond: scratch.bottomed_beyond,
         };
         drop(scratch);
-        if !self.body.resistance.get().is_finite() {
+        // Only a bed not yet flowing needs the crossing of its elastic limit.
+        if self.body.l.surface.bed.is_some() && !self.body.resistance.get().is_finite() {
             let m = self.body.l.model;
             let n = m.n();
             let mut p = [0.0; 3];

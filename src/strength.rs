@@ -123,19 +123,6 @@ impl JointStrength {
         };
         self.sign * (-PASSIVE_STIFFNESS * over - PASSIVE_DAMPING * omega * over.abs() / 0.1)
     }
-
-    /// The strongest moment available (N·m, ≥ 0) against a moment `tau` at
-    /// (ψ, ψ̇): the extensors' or the flexors', by the sign of `tau`.
-    #[inline]
-    pub fn available(&self, tau: f64, psi: f64, psi_rate: f64) -> f64 {
-        let (theta, omega) = self.flexion(psi, psi_rate);
-        // tau in the flexion sense: positive flexes.
-        if self.sign * tau >= 0.0 {
-            self.flexors.max_moment(theta, omega)
-        } else {
-            self.extensors.max_moment(theta, -omega)
-        }
-    }
 }
 
 #[cfg(test)]

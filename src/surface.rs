@@ -213,26 +213,26 @@ pub fn parse(file: &'static str, src: &str) -> Result<Vec<Surface>, SurfaceError
     Ok(out)
 }
 
-/// The compiled-in surfaces.
-pub fn surfaces() -> Vec<Surface> {
-    // The file is part of the build and checked by a test.
-    parse(SURFACES_FILE, SURFACES_TOML).unwrap_or_default()
+/// The compiled-in surfaces (an error in the file is reported, not
+/// hidden behind an empty list).
+pub fn surfaces() -> Result<Vec<Surface>, SurfaceError> {
+    parse(SURFACES_FILE, SURFACES_TOML)
 }
 
 /// The surface of this name.
 pub fn find(name: &str) -> Result<Surface, SurfaceError> {
-    let all = surfaces();
-    all.iter()
-        .find(|s| s.name == name)
-        .cloned()
-        .ok_or_else(|| SurfaceError::Unknown {
+    let mut all = surfaces()?;
+    match all.iter().position(|s| s.name == name) {
+        Some(i) => Ok(all.swap_remove(i)),
+        None => Err(SurfaceError::Unknown {
             name: name.into(),
             known: all
                 .iter()
                 .map(|s| s.name.as_str())
                 .collect::<Vec<_>>()
                 .join(", "),
-        })
+        }),
+    }
 }
 
 /// The state of one contact column that the force needs.

@@ -91,10 +91,6 @@ impl Dynamics {
     pub fn n(&self) -> usize {
         self.bias.len()
     }
-    /// The index of a variable in the input vector u.
-    pub fn input_index(&self, v: Var) -> Option<usize> {
-        self.inputs.iter().position(|i| i.var == v)
-    }
 }
 
 /// Derives the equations of motion.

@@ -7,7 +7,7 @@
 //! expression graph per function (folded constants, Horner, CSE as for
 //! the inverse dynamics).
 
-use super::{fold, ident, rewrite, CodeStats, Dag, Float, Function, Signed};
+use super::{fold, rewrite, CodeStats, Dag, Float, Function, Signed};
 use crate::algebra::{Poly, Var};
 use crate::eom::Dynamics;
 use crate::mechanics::Equations;
@@ -61,11 +61,6 @@ fn values(eq: &Equations, d: &Dynamics, polys: &[Poly]) -> Function {
         result,
         slots: slots(d),
     }
-}
-
-/// Scales every coefficient by an exact rational.
-fn scaled(p: &Poly, c: Rational) -> Poly {
-    p.scale(c)
 }
 
 /// The generated functions of the equations of motion, with their
@@ -183,7 +178,6 @@ fn chunks(res: Vec<TokenStream>, inner: usize) -> Vec<TokenStream> {
 
 pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     let n = d.n();
-    let nj = d.joint_count;
     let large = eq.model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
     let mut e = Emitter {
         eq,
@@ -234,6 +228,22 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; N]),
         flat,
     );
+    } else {
+        // A large model's M and h come from the one pass that computes both.
+        e.out.push(quote! {
+            /// The mass matrix M(q) of M(q)·q̈ + h(q, q̇) = Q, from [`mass_matrix_and_bias`].
+            #[inline]
+            #[must_use]
+            pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
+                mass_matrix_and_bias(q, &[0.0; N]).0
+            }
+            /// The bias h(q, q̇) of M(q)·q̈ + h(q, q̇) = Q, from [`mass_matrix_and_bias`].
+            #[inline]
+            #[must_use]
+            pub fn bias(q: &[f64; N], qd: &[f64; N]) -> [f64; N] {
+                mass_matrix_and_bias(q, qd).1
+            }
+        });
     }
     let mut polys = mass_polys.clone();
     polys.extend(d.bias.iter().cloned());
@@ -352,7 +362,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
 
     // Centre of mass, momenta, energy.
     let inv_m = total_mass_inverse(eq);
-    let com: Vec<Poly> = d.mass_moment.iter().map(|p| scaled(p, inv_m)).collect();
+    let com: Vec<Poly> = d.mass_moment.iter().map(|p| p.scale(inv_m)).collect();
     let f = values(eq, d, &com);
     e.both(
         "centre_of_mass",
@@ -429,7 +439,6 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
             }
         });
     }
-    let _ = nj;
     let tokens = e.out.into_iter().collect();
     EomCode {
         tokens,
@@ -459,7 +468,7 @@ const UNROLLED_MAX: usize = 24;
 #[allow(clippy::needless_range_loop)]
 fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     if e.d.n() > UNROLLED_MAX {
-        return forward_dynamics_looped(e, upper);
+        return forward_dynamics_looped(e);
     }
     let (eq, d) = (e.eq, e.d);
     let n = d.n();
@@ -648,7 +657,7 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
 
 /// Forward dynamics of a large model: M and Q − h from one graph into
 /// arrays, then a dense LDLᵀ in the elimination order by loops.
-fn forward_dynamics_looped(e: &mut Emitter, _upper: &[(usize, usize)]) -> CodeStats {
+fn forward_dynamics_looped(e: &mut Emitter) -> CodeStats {
     let d = e.d;
     let n = d.n();
     let mut stats = CodeStats::default();
@@ -774,7 +783,6 @@ fn inverse_with_loads(e: &mut Emitter) {
         result,
         slots: slots(d),
     };
-    let _ = ident;
     e.both(
         "inverse_dynamics_with_loads",
         " Inverse dynamics with known external loads (OpenSim's convention): given q, q̇, q̈ and the contact loads \
