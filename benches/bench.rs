@@ -9,6 +9,12 @@
 //!   Cholesky forward dynamics with nalgebra on the same model;
 //! - `optimize/*`: one landing optimization;
 //! - `paper_process`: the whole `touchdown paper` process, report written;
+//! - `landing/simulate`: one simulated landing of the five-rod model on the
+//!   rigid floor from 0.5 m, 1 s after touchdown, with the search's nominal
+//!   plan (the Dormand–Prince integration with the generated forward
+//!   dynamics, the surface columns and the torque generators);
+//! - `landing/predict_process`: the whole `touchdown predict` process at
+//!   its default budget (0.5 m, rigid floor);
 //! - `id_process`: the whole `touchdown id` process on 1001 frames (5 s at
 //!   200 Hz) of the five-rod model with one measured load: both files read,
 //!   the spline fit, the inverse dynamics and the `.sto` written.
@@ -371,6 +377,50 @@ fn id_process() {
         .status()
         .unwrap();
     assert!(status.success());
+}
+
+mod landing {
+    use touchdown::predict::Problem;
+    use touchdown::{models, strength, surface};
+
+    #[divan::bench(sample_count = 50, sample_size = 1)]
+    fn simulate(bencher: divan::Bencher) {
+        let m = models::find("gymnast").unwrap();
+        let s = surface::find("rigid").unwrap();
+        let joints = strength::spec::for_model(m).unwrap();
+        let st: Vec<_> = joints.iter().map(|j| j.strength).collect();
+        let p = Problem {
+            model: m,
+            surface: &s,
+            strength: &st,
+            touchdown: joints.iter().map(|j| j.touchdown).collect(),
+            squat: joints.iter().map(|j| j.squat).collect(),
+            rates: joints.iter().map(|j| j.touchdown_rate).collect(),
+            height: 0.5,
+            evaluations: 1,
+            starts: 1,
+        };
+        let plan = p.nominal();
+        bencher.bench_local(|| p.score(divan::black_box(plan.clone()), 1.0, false).unwrap());
+    }
+
+    #[divan::bench(sample_count = 3, sample_size = 1)]
+    fn predict_process() {
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+            .args([
+                "predict",
+                "--model",
+                "gymnast",
+                "--height",
+                "0.5",
+                "--surface",
+                "rigid",
+            ])
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
 }
 
 mod trig {

@@ -209,29 +209,43 @@ enum Cmd {
         json: bool,
     },
     /// The optimal landing: the activation plan that minimises the peak vertical ground reaction
-    /// on a surface, within human strength (CMA-ES over touchdown posture, target angles, gains).
+    /// on a surface, within human strength (CMA-ES over the touchdown posture and rates, target
+    /// angles, gains and their time course); with --sweep, over every height and surface.
     Predict {
         /// A generated model with strength data (strength-spec/MODEL.toml).
         #[arg(long)]
         model: String,
-        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
-        #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
-        height: f64,
-        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
+        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
+        #[arg(long, value_parser = drop_height, allow_negative_numbers = true, required_unless_present = "sweep", conflicts_with = "sweep")]
+        height: Option<f64>,
+        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition);
+        /// not with --sweep.
+        #[arg(long, required_unless_present = "sweep", conflicts_with = "sweep")]
+        surface: Option<String>,
+        /// Sweep h = 0.32, 0.72, 1.28, 2, 3, 4, 5 m on every surface (warm-started from the
+        /// height below): the table, the highest height within strength per surface, the
+        /// measured landings beside them.
         #[arg(long)]
-        surface: String,
+        sweep: bool,
+        /// With --sweep: a report folder for sweep.md, sweep.json and the plots: a new directory
+        /// (its parent must exist) or a previous sweep report, replaced atomically.
+        #[arg(long, requires = "sweep")]
+        out: Option<PathBuf>,
         /// What to minimise: the peak vertical ground reaction.
         #[arg(long, value_enum, default_value = "peak-grf")]
         objective: Objective,
-        /// Independent CMA-ES starts, in [1, 8].
-        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=8))]
-        starts: u8,
-        /// Function evaluations per start, in [50, 20000].
-        #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(50..=20000))]
+        /// Independent CMA-ES starts, in [1, 8] (default 2; 1 with --sweep).
+        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+        starts: Option<u8>,
+        /// Function evaluations per start, in [50, 20000] (with --sweep: at the lowest height;
+        /// half as many above it).
+        #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
         /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
-        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README).
+        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README);
+        /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
+        /// measured, differences, warnings, solve_time_s.
         ///
         /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
@@ -396,6 +410,8 @@ pub enum CliError {
     },
     #[error(transparent)]
     Interchange(#[from] crate::interchange::InterchangeError),
+    #[error("predict: --height and --surface are required without --sweep")]
+    PredictArgs,
 }
 
 impl CliError {
@@ -1031,19 +1047,66 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             model: name,
             height,
             surface,
+            sweep,
+            out,
             objective: _,
             starts,
             evaluations,
             json,
         } => {
             let m = model(&name)?;
+            if sweep {
+                let out_err = |p: &PathBuf| {
+                    let arg = p.display().to_string();
+                    move |error: OutError| CliError::Out { arg, error }
+                };
+                if let Some(p) = &out {
+                    out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
+                }
+                let r = crate::sweep::sweep(
+                    m,
+                    &crate::sweep::HEIGHTS,
+                    &crate::sweep::SURFACES,
+                    starts.unwrap_or(1) as usize,
+                    evaluations as usize,
+                    &mut |line| {
+                        if !json {
+                            eprintln!("{line}");
+                        }
+                    },
+                )?;
+                finite(&r, || format!("touchdown predict --model {name} --sweep"))?;
+                if let Some(p) = &out {
+                    let files = r.files(m);
+                    let refs: Vec<(&str, &[u8])> = files
+                        .iter()
+                        .map(|(n, t)| (n.as_str(), t.as_bytes()))
+                        .collect();
+                    out_dir::check(p)
+                        .map_err(|e| out_err(p)(e.into()))?
+                        .write(&refs)
+                        .map_err(out_err(p))?;
+                }
+                if json {
+                    push_json(o, &r);
+                } else {
+                    o.push_str(&r.text(false));
+                    if let Some(p) = &out {
+                        say!(o, "sweep report written to {}/sweep.md", p.display());
+                    }
+                }
+                return Ok(buf);
+            }
+            let (Some(height), Some(surface)) = (height, surface) else {
+                return Err(CliError::PredictArgs);
+            };
             let inputs =
                 format!("touchdown predict --model {name} --height {height} --surface {surface}");
             let out = crate::predict::predict_command(
                 m,
                 height,
                 &surface,
-                starts as usize,
+                starts.unwrap_or(2) as usize,
                 evaluations as usize,
             )?;
             finite(&out, || inputs.clone())?;

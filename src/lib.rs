@@ -54,3 +54,5 @@ pub mod strength;
 pub mod surface;
 #[cfg(feature = "std")]
 mod svg;
+#[cfg(feature = "std")]
+pub mod sweep;

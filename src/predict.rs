@@ -21,6 +21,11 @@ use crate::strength::JointStrength;
 use crate::surface::Surface;
 use cmaes::{CMAESOptions, DVector};
 
+/// The strength scales tried when no landing is feasible at the spec's
+/// strength.
+pub const STRENGTH_SCALES: [f64; 5] = [1.25, 1.5, 2.0, 3.0, 4.0];
+/// The cost added to an infeasible plan (BW): more than any plausible peak.
+pub const INFEASIBLE_COST: f64 = 100.0;
 /// Node times of the activation plans (s after touchdown).
 pub const NODES: [f64; 5] = [0.0, 0.05, 0.12, 0.25, 0.5];
 /// Simulated time after touchdown (s).
@@ -34,6 +39,10 @@ pub struct Problem<'a> {
     pub strength: &'a [JointStrength],
     /// The range of each joint's flexion angle at touchdown (rad).
     pub touchdown: Vec<(f64, f64)>,
+    /// Each joint's flexion in the balanced squat the search starts towards (rad).
+    pub squat: Vec<f64>,
+    /// The range of each joint's flexion rate at touchdown (rad/s).
+    pub rates: Vec<(f64, f64)>,
     pub height: f64,
     /// The CMA-ES budget per start (function evaluations).
     pub evaluations: usize,
@@ -57,6 +66,8 @@ pub struct Scored {
 #[derive(Clone, Debug)]
 pub struct Prediction {
     pub best: Scored,
+    /// The search point of the best plan (a warm start for a neighbour).
+    pub x: Vec<f64>,
     /// The best peak (BW) of each start that found a feasible plan.
     pub start_peaks_bw: Vec<f64>,
     /// (max − min)/min of those peaks; `None` with fewer than two.
@@ -84,18 +95,25 @@ impl Problem<'_> {
             }
         };
         let mut posture = vec![0.0; ns];
+        let mut rates = vec![0.0; ns];
         posture[root] = squash(x[0], bounds(root));
         let nj = self.strength.len();
         // φ_child = ψ + κ_child κ_parent φ_parent, parents first.
         for (j, &seg) in m.joint_segments.iter().enumerate() {
             let g = &self.strength[j];
             let theta = squash(x[1 + j], self.touchdown[j]);
-            let psi = (theta - g.offset) / g.sign;
+            let (lo, hi) = self.rates[j];
+            let theta_rate = if hi > lo {
+                squash(x[1 + nj + j], (lo, hi))
+            } else {
+                lo
+            };
             let p = m.parent[seg].unwrap_or(root);
             let kk = m.direction[seg] * m.direction[p];
-            posture[seg] = psi + kk * posture[p];
+            posture[seg] = (theta - g.offset) / g.sign + kk * posture[p];
+            rates[seg] = theta_rate / g.sign + kk * rates[p];
         }
-        let mut k = 1 + nj;
+        let mut k = 1 + 2 * nj;
         let mut target = Vec::new();
         let mut gains = Vec::new();
         for g in self.strength {
@@ -113,31 +131,73 @@ impl Problem<'_> {
             k += 2;
             gains.push([kp, kd]);
         }
+        let gain_scale = (0..NODES.len())
+            .map(|i| squash(x[k + i], (0.0, 1.0)))
+            .collect();
         Plan {
             posture,
+            rates,
             nodes: NODES.to_vec(),
             activation: vec![vec![0.0; NODES.len()]; nj],
             target,
             gains,
+            gain_scale,
         }
     }
 
-    /// The start of the search: the root in the middle of its range, the
-    /// joints a third into their touchdown ranges, targets a third into
-    /// the ranges, moderate gains.
-    fn start(&self) -> Vec<f64> {
-        let third = (-1.0f64 / 3.0).atanh();
+    /// The start of the search, a nominal landing: the joints in the middle
+    /// of their touchdown ranges, the targets moving from there to the
+    /// strength file's balanced squat by 0.12 s, moderate gains relaxed at
+    /// impact, and the root angle that puts the centre of mass above the
+    /// surface contacts at touchdown.
+    pub fn start(&self) -> Vec<f64> {
+        let unsquash = |v: f64, (lo, hi): (f64, f64)| {
+            (2.0 * (v - lo) / (hi - lo) - 1.0)
+                .clamp(-0.95, 0.95)
+                .atanh()
+        };
         let mut x = vec![0.0];
-        x.extend(std::iter::repeat_n(third, self.strength.len()));
-        for _ in self.strength {
-            x.extend(std::iter::repeat_n(third, NODES.len()));
-            x.extend([0.0, 0.0]);
+        x.extend(std::iter::repeat_n(0.0, 2 * self.strength.len()));
+        for (j, g) in self.strength.iter().enumerate() {
+            let (lo, hi) = self.touchdown[j];
+            let td = 0.5 * (lo + hi);
+            for &t in &NODES {
+                let w = (t / 0.12).min(1.0);
+                x.push(unsquash(td + w * (self.squat[j] - td), g.range));
+            }
+            x.extend([unsquash(4.0, (0.0, 20.0)), unsquash(0.3, (0.0, 2.0))]);
         }
+        for s in [0.3, 0.6, 1.0, 1.0, 1.0] {
+            x.push(unsquash(s, (0.0, 1.0)));
+        }
+        let m = self.model;
+        let mut best = (f64::INFINITY, 0.0);
+        for k in 0..=60 {
+            x[0] = -2.5 + 5.0 * f64::from(k) / 60.0;
+            let mut q = self.plan(&x).posture;
+            q.resize(m.n(), 0.0);
+            let (mut c, mut p) = ([0.0; 2], vec![0.0; 2 * m.contacts.len()]);
+            if m.centre_of_mass(&q, &mut c).is_err() || m.contact_positions(&q, &mut p).is_err() {
+                continue;
+            }
+            let xs: Vec<f64> = surface_points(m).map(|c| p[2 * c]).collect();
+            let mid = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
+            if (c[0] - mid).abs() < best.0 {
+                best = ((c[0] - mid).abs(), x[0]);
+            }
+        }
+        x[0] = best.1;
         x
     }
 
-    /// Simulates and scores one plan at a strength scale.
-    pub fn score(&self, plan: Plan, scale: f64) -> Result<Scored, SimulateError> {
+    /// The plan the search starts from (see [`Problem::start`]).
+    pub fn nominal(&self) -> Plan {
+        self.plan(&self.start())
+    }
+
+    /// Simulates and scores one plan at a strength scale, keeping every
+    /// step's sample when `record` (the search keeps only the summary).
+    pub fn score(&self, plan: Plan, scale: f64, record: bool) -> Result<Scored, SimulateError> {
         let sim = Landing {
             model: self.model,
             surface: self.surface,
@@ -146,6 +206,7 @@ impl Problem<'_> {
             plan: &plan,
             height: self.height,
             duration: DURATION,
+            record,
         }
         .simulate()?;
         let m = self.model;
@@ -175,61 +236,93 @@ impl Problem<'_> {
         })
     }
 
+    /// The search's cost: the peak (BW) of a feasible plan; above every
+    /// feasible plan of a plausible peak, an infeasible one by its
+    /// violation (so that the search never trades feasibility for force).
     fn cost(&self, x: &[f64], scale: f64) -> f64 {
-        match self.score(self.plan(x), scale) {
-            Ok(s) if s.peak_bw.is_finite() => s.peak_bw + 100.0 * s.violation,
+        match self.score(self.plan(x), scale, false) {
+            Ok(s) if s.peak_bw.is_finite() => {
+                if s.feasible {
+                    s.peak_bw
+                } else {
+                    INFEASIBLE_COST + 100.0 * s.violation + s.peak_bw
+                }
+            }
             _ => 1e6,
         }
     }
 
-    /// One CMA-ES run from the start point with a seed.
-    fn run(&self, seed: u64, scale: f64, evaluations: usize) -> (Vec<f64>, usize) {
-        let x0 = self.start();
+    /// One CMA-ES run from `x0` with step size `sigma` and a seed: the best
+    /// point and the evaluations spent.
+    fn run(
+        &self,
+        x0: &[f64],
+        sigma: f64,
+        seed: u64,
+        scale: f64,
+        evaluations: usize,
+    ) -> (Vec<f64>, usize) {
         let f = |x: &DVector<f64>| self.cost(x.as_slice(), scale);
-        let Ok(mut cma) = CMAESOptions::new(x0.clone(), 0.5)
+        let Ok(mut cma) = CMAESOptions::new(x0.to_vec(), sigma)
             .seed(seed)
             .max_function_evals(evaluations)
             .tol_fun(1e-6)
             .build(f)
         else {
-            return (x0, 0);
+            return (x0.to_vec(), 0);
         };
         let result = cma.run_parallel();
         let evals = cma.function_evals();
         let best = result
             .overall_best
             .map(|b| b.point.as_slice().to_vec())
-            .unwrap_or(x0);
+            .unwrap_or_else(|| x0.to_vec());
         (best, evals)
     }
 
-    /// Finds the optimal landing.
+    /// Finds the optimal landing from the nominal start.
     pub fn solve(&self) -> Result<Prediction, SimulateError> {
+        self.solve_from(None)
+    }
+
+    /// Finds the optimal landing: [`Problem::starts`] CMA-ES runs from
+    /// `warm` (a neighbouring problem's optimum, searched with a smaller
+    /// step) or from the nominal start, each with its own seed; the best of
+    /// them is then polished by a short run with a small step.
+    pub fn solve_from(&self, warm: Option<&[f64]>) -> Result<Prediction, SimulateError> {
+        let x0 = warm.map_or_else(|| self.start(), <[f64]>::to_vec);
+        let sigma = if warm.is_some() { 0.15 } else { 0.3 };
         let mut evaluations = 0;
-        let mut best: Option<Scored> = None;
+        let mut best: Option<(Scored, Vec<f64>)> = None;
         let mut peaks = Vec::new();
+        let rank = |s: &Scored| {
+            (
+                s.feasible,
+                -s.peak_bw - if s.feasible { 0.0 } else { 100.0 * s.violation },
+            )
+        };
         for seed in 0..self.starts as u64 {
-            let (x, e) = self.run(seed + 1, 1.0, self.evaluations);
+            let (x, e) = self.run(&x0, sigma, seed + 1, 1.0, self.evaluations);
             evaluations += e;
-            let s = self.score(self.plan(&x), 1.0)?;
+            let s = self.score(self.plan(&x), 1.0, false)?;
             if s.feasible {
                 peaks.push(s.peak_bw);
             }
-            let better = match &best {
-                None => true,
-                Some(b) => {
-                    (s.feasible, -s.peak_bw - 100.0 * s.violation)
-                        > (b.feasible, -b.peak_bw - 100.0 * b.violation)
-                }
-            };
-            if better {
-                best = Some(s);
+            if best.as_ref().is_none_or(|b| rank(&s) > rank(&b.0)) {
+                best = Some((s, x));
             }
         }
-        let best = match best {
-            Some(b) => b,
-            None => self.score(self.plan(&self.start()), 1.0)?,
-        };
+        let (mut top, mut x) = best.map_or_else(|| (None, x0.clone()), |(s, x)| (Some(s), x));
+        let (xp, e) = self.run(&x, 0.05, 1000, 1.0, (self.evaluations / 3).max(50));
+        evaluations += e;
+        let polished = self.score(self.plan(&xp), 1.0, false)?;
+        if top.as_ref().is_none_or(|t| rank(&polished) > rank(t)) {
+            top = Some(polished);
+            x = xp;
+        }
+        let plan = top.map_or_else(|| self.plan(&x), |t| t.plan);
+        // The best plan again, with every step's sample for the output.
+        let best = self.score(plan, 1.0, true)?;
         let spread = (peaks.len() >= 2).then(|| {
             let lo = peaks.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = peaks.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -237,10 +330,15 @@ impl Problem<'_> {
         });
         let mut strength_needed = None;
         if !best.feasible {
-            for scale in [1.25, 1.5, 2.0, 3.0, 4.0] {
-                let (x, e) = self.run(101, scale, self.evaluations / 2);
-                evaluations += e;
-                if self.score(self.plan(&x), scale)?.feasible {
+            // The best plan at each scale first, then a short search from it.
+            for scale in STRENGTH_SCALES {
+                if self.score(self.plan(&x), scale, false)?.feasible {
+                    strength_needed = Some(scale);
+                    break;
+                }
+                let (xs, e) = self.run(&x, 0.15, 101, scale, (self.evaluations / 8).max(50));
+                evaluations += e + 1;
+                if self.score(self.plan(&xs), scale, false)?.feasible {
                     strength_needed = Some(scale);
                     break;
                 }
@@ -248,12 +346,20 @@ impl Problem<'_> {
         }
         Ok(Prediction {
             best,
+            x,
             start_peaks_bw: peaks,
             starts_spread: spread,
             strength_needed,
             evaluations,
         })
     }
+}
+
+/// The indices of the contacts that meet the surface (as the simulation
+/// takes them: the load contacts, or the reaction contacts if none).
+fn surface_points(m: &'static Model) -> impl Iterator<Item = usize> {
+    let has_load = m.contact_is_load.iter().any(|&l| l);
+    (0..m.contacts.len()).filter(move |&c| !has_load || m.contact_is_load[c])
 }
 
 /// The drop heights the predictive landing admits (m): the simulation
@@ -417,25 +523,29 @@ impl LandingOut {
 }
 
 /// What both commands load: the surface and the strength of every joint.
-struct Inputs {
+pub(crate) struct Inputs {
     surface: Surface,
     strength: Vec<JointStrength>,
     touchdown: Vec<(f64, f64)>,
+    squat: Vec<f64>,
+    rates: Vec<(f64, f64)>,
     names: Vec<String>,
 }
 
 impl Inputs {
-    fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
+    pub(crate) fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
         let surface = crate::surface::find(surface)?;
         let joints = crate::strength::spec::for_model(m)?;
         Ok(Inputs {
             surface,
             strength: joints.iter().map(|j| j.strength).collect(),
             touchdown: joints.iter().map(|j| j.touchdown).collect(),
+            squat: joints.iter().map(|j| j.squat).collect(),
+            rates: joints.iter().map(|j| j.touchdown_rate).collect(),
             names: joints.into_iter().map(|j| j.name).collect(),
         })
     }
-    fn problem(
+    pub(crate) fn problem(
         &self,
         m: &'static Model,
         height: f64,
@@ -447,12 +557,14 @@ impl Inputs {
             surface: &self.surface,
             strength: &self.strength,
             touchdown: self.touchdown.clone(),
+            squat: self.squat.clone(),
+            rates: self.rates.clone(),
             height,
             evaluations,
             starts,
         }
     }
-    fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
+    pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
         let names: Vec<&str> = self.names.iter().map(String::as_str).collect();
         LandingOut::new(m, &self.surface, height, s, &names)
     }
@@ -502,7 +614,7 @@ pub fn simulate_command(
     let text = std::fs::read_to_string(path).map_err(|e| plan_err(e.to_string()))?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
     let t0 = std::time::Instant::now();
-    let s = inputs.problem(m, height, 1, 1).score(plan, 1.0)?;
+    let s = inputs.problem(m, height, 1, 1).score(plan, 1.0, true)?;
     let mut out = inputs.out(m, height, &s);
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)

@@ -19,7 +19,7 @@ use std::cell::Cell;
 /// activation a ∈ [−1, 1] (extensors > 0, flexors < 0): a feed-forward part
 /// plus a stiffness-and-damping part towards a target flexion angle,
 ///
-/// a = clamp(a_ff(t) + k_p·(θ − θ*(t)) + k_d·θ̇, −1, 1),
+/// a = clamp(a_ff(t) + s(t)·(k_p·(θ − θ*(t)) + k_d·θ̇), −1, 1),
 ///
 /// the time functions linear between the nodes and held after the last
 /// (the muscles' own stiffness and short-latency reflexes, in the simplest
@@ -29,6 +29,12 @@ pub struct Plan {
     /// Segment angles φ at touchdown (rad), in segment order (a foot at
     /// φ = 90° lands flat, heel and toe at once; below, toe first).
     pub posture: Vec<f64>,
+    /// Segment angular rates φ̇ at touchdown (rad/s), in segment order: the
+    /// joints already flexing as the feet meet the surface; the base moves
+    /// so that the centre of mass falls at √(2gh) with no horizontal speed.
+    /// Empty: none (the body translates, as in the paper).
+    #[serde(default)]
+    pub rates: Vec<f64>,
     /// Node times (s after touchdown), increasing, from 0.
     pub nodes: Vec<f64>,
     /// Feed-forward activations, one row per joint (the model's joint order), one value per node.
@@ -39,6 +45,11 @@ pub struct Plan {
     /// (k_p (1/rad), k_d (s/rad)) per joint; empty: no feedback.
     #[serde(default)]
     pub gains: Vec<[f64; 2]>,
+    /// A factor s(t) ≥ 0 on every joint's gains, one value per node: the
+    /// body's stiffness over time (relaxed at impact, stiff at rest);
+    /// empty: 1.
+    #[serde(default)]
+    pub gain_scale: Vec<f64>,
 }
 
 impl Plan {
@@ -48,7 +59,12 @@ impl Plan {
     pub fn activation(&self, j: usize, t: f64, theta: f64, omega: f64) -> f64 {
         let mut a = self.at(&self.activation[j], t);
         if let (Some(target), Some(&[kp, kd])) = (self.target.get(j), self.gains.get(j)) {
-            a += kp * (theta - self.at(target, t)) + kd * omega;
+            let s = if self.gain_scale.is_empty() {
+                1.0
+            } else {
+                self.at(&self.gain_scale, t)
+            };
+            a += s * (kp * (theta - self.at(target, t)) + kd * omega);
         }
         a.clamp(-1.0, 1.0)
     }
@@ -84,6 +100,9 @@ pub struct Landing<'a> {
     pub height: f64,
     /// Simulated time after touchdown (s).
     pub duration: f64,
+    /// Keep every accepted step's [`Sample`]; without, only the summary
+    /// (peak, compression, range, rest) is kept: the optimiser's scoring.
+    pub record: bool,
 }
 
 /// One sample of a simulated landing.
@@ -103,6 +122,9 @@ pub struct Sample {
     pub moments_nm: Vec<f64>,
     /// |moment| / available strength per joint (the activation's size).
     pub utilization: Vec<f64>,
+    /// The strength available to the acting muscle group per joint (N·m):
+    /// the envelope the active moment stays within.
+    pub strength_nm: Vec<f64>,
     /// Flexion angle of each joint (rad).
     pub flexion_rad: Vec<f64>,
 }
@@ -149,7 +171,7 @@ pub enum SimulateError {
     },
     #[error("model {model}: the plan's node times must start at 0 s and increase")]
     PlanNodes { model: &'static str },
-    #[error("model {model}: the plan holds a value that is not finite, or an activation outside [-1, 1]")]
+    #[error("model {model}: the plan holds a value that is not finite, an activation outside [-1, 1], a negative gain scale or a rate beyond 50 rad/s")]
     PlanValue { model: &'static str },
     #[error("model {model}: {joints} joints but strength data for {strength}")]
     Strength {
@@ -180,6 +202,18 @@ fn surface_contacts(m: &'static Model) -> Result<Vec<(usize, usize)>, SimulateEr
     Ok(out)
 }
 
+/// Dormand–Prince tolerances (relative, absolute): the peak force moves by
+/// under 1e-5 of itself against 1e-7 and 1e-9 (measured on the five-rod
+/// landing), and the step is capped at [`H_MAX`] so that no contact onset is
+/// stepped over.
+pub const RTOL: f64 = 1e-5;
+/// See [`RTOL`].
+pub const ATOL: f64 = 1e-7;
+/// The largest segment rate a plan may give at touchdown (rad/s).
+pub const MAX_RATE: f64 = 50.0;
+/// The largest step (s).
+pub const H_MAX: f64 = 2e-3;
+
 struct Body<'a> {
     l: &'a Landing<'a>,
     contacts: Vec<(usize, usize)>,
@@ -207,9 +241,12 @@ struct Scratch {
     fy: Vec<f64>,
     fx: Vec<f64>,
     act: Vec<f64>,
+    avail: Vec<f64>,
     compression: f64,
     cop: Option<f64>,
     bottomed_beyond: f64,
+    /// The point (t, y) of the last successful evaluation (NaN: none).
+    at: Vec<f64>,
 }
 
 impl Scratch {
@@ -228,6 +265,8 @@ impl Scratch {
             fy: vec![0.0; contacts],
             fx: vec![0.0; contacts],
             act: vec![0.0; nj],
+            avail: vec![0.0; nj],
+            at: vec![f64::NAN; 1 + 2 * m.n() + contacts],
             ..Scratch::default()
         }
     }
@@ -303,12 +342,25 @@ impl Body<'_> {
             let (theta, omega) = g.flexion(s.psi[j], s.psid[j]);
             let a = self.l.plan.activation(j, t, theta, omega);
             s.act[j] = a;
+            s.avail[j] = self.l.strength_scale * g.available(a, s.psi[j], s.psid[j]);
             s.tau[j] = self.l.strength_scale * g.moment(a, s.psi[j], s.psid[j])
                 + g.passive(s.psi[j], s.psid[j]);
         }
         m.forward_dynamics(q, qd, &s.tau, &s.loads, &mut s.qdd)
             .ok()?;
+        s.at[0] = t;
+        s.at[1..].copy_from_slice(y);
         Some(())
+    }
+
+    /// As [`Body::eval`], but reusing the last evaluation when it was at
+    /// the same point (Dormand–Prince's last stage is the accepted point).
+    fn eval_at(&self, t: f64, y: &[f64], s: &mut Scratch) -> Option<()> {
+        if s.at[0] == t && s.at[1..] == *y {
+            return Some(());
+        }
+        s.at[0] = f64::NAN;
+        self.eval(t, y, s)
     }
 
     /// The sample of an evaluated state.
@@ -322,6 +374,7 @@ impl Body<'_> {
             compression_m: s.compression.max(0.0),
             moments_nm: s.tau.clone(),
             utilization: s.act.iter().map(|a| a.abs().min(1.0)).collect(),
+            strength_nm: s.avail.clone(),
             flexion_rad: (0..s.tau.len())
                 .map(|j| self.l.strength[j].flexion(s.psi[j], s.psid[j]).0)
                 .collect(),
@@ -329,17 +382,40 @@ impl Body<'_> {
     }
 }
 
-struct Recorded {
-    sample: Sample,
-    bottomed_beyond: f64,
-}
-
 /// What the integration records, kept outside the solver.
 struct Record {
+    /// Every accepted step's sample, when the landing asks for them.
     samples: Vec<Sample>,
+    keep: bool,
     failed: Cell<bool>,
     range_violation: f64,
     bottoming: f64,
+    /// The largest total vertical force (N) and its time (s).
+    peak: (f64, f64),
+    compression: f64,
+    /// Whether the surface pushed at the last accepted step.
+    in_contact: bool,
+}
+
+impl Record {
+    /// Takes the evaluated state at `t` into the summary (and the samples).
+    fn take(&mut self, body: &Body, t: f64, q: &[f64], s: &Scratch) {
+        let f: f64 = s.fy.iter().sum();
+        if f > self.peak.0 {
+            self.peak = (f, t);
+        }
+        self.compression = self.compression.max(s.compression.max(0.0));
+        self.in_contact = s.fy.iter().any(|&f| f > 0.0);
+        for (j, g) in body.l.strength.iter().enumerate() {
+            let th = g.flexion(s.psi[j], s.psid[j]).0;
+            let out = (g.range.0 - th).max(th - g.range.1).max(0.0);
+            self.range_violation = self.range_violation.max(out);
+        }
+        self.bottoming = self.bottoming.max(s.bottomed_beyond);
+        if self.keep {
+            self.samples.push(body.sample(t, q, s));
+        }
+    }
 }
 
 struct Ode<'a, 'r> {
@@ -352,7 +428,7 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
     fn system(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
         let n = self.body.l.model.n();
         let mut s = self.scratch.borrow_mut();
-        match self.body.eval(t, y.as_slice(), &mut s) {
+        match self.body.eval_at(t, y.as_slice(), &mut s) {
             Some(()) => {
                 for i in 0..n {
                     dy[i] = y[n + i];
@@ -370,20 +446,16 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
     }
     fn solout(&mut self, t: f64, y: &DVector<f64>, _dy: &DVector<f64>) -> bool {
         let mut scratch = self.scratch.borrow_mut();
-        if self.body.eval(t, y.as_slice(), &mut scratch).is_none() {
+        if self.body.eval_at(t, y.as_slice(), &mut scratch).is_none() {
             self.rec.failed.set(true);
             return true;
         }
         let n = self.body.l.model.n();
-        let e = Recorded {
-            sample: self.body.sample(t, &y.as_slice()[..n], &scratch),
-            bottomed_beyond: scratch.bottomed_beyond,
-        };
+        self.rec.take(self.body, t, &y.as_slice()[..n], &scratch);
         drop(scratch);
         // Only a bed not yet flowing needs the crossing of its elastic limit.
         if self.body.l.surface.bed.is_some() && !self.body.resistance.get().is_finite() {
             let m = self.body.l.model;
-            let n = m.n();
             let mut p = [0.0; 3];
             let mut pos = vec![0.0; 2 * m.contacts.len()];
             let (q, qd) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
@@ -398,22 +470,14 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
                 self.body.before.set((e, p[1] / self.body.mass));
             }
         }
-        let r = &mut *self.rec;
-        for (j, s) in self.body.l.strength.iter().enumerate() {
-            let th = e.sample.flexion_rad[j];
-            let out = (s.range.0 - th).max(th - s.range.1).max(0.0);
-            r.range_violation = r.range_violation.max(out);
-        }
-        r.bottoming = r.bottoming.max(e.bottomed_beyond);
-        r.samples.push(e.sample);
         // A body folded far beyond its range has collapsed: stop there.
-        r.failed.get() || r.range_violation > 0.5
+        self.rec.failed.get() || self.rec.range_violation > 0.5
     }
 }
 
 impl Landing<'_> {
-    /// The touchdown state: the plan's posture, the lowest surface contact
-    /// on the surface, every point falling at √(2gh).
+    /// The touchdown state: the plan's posture and rates, the lowest
+    /// surface contact on the surface, the centre of mass falling at √(2gh).
     pub fn touchdown(&self) -> Result<Vec<f64>, SimulateError> {
         let m = self.model;
         let n = m.n();
@@ -439,7 +503,21 @@ impl Landing<'_> {
         q[ns + 1] = -low;
         let mut y = vec![0.0; 2 * n + contacts.len()];
         y[..n].copy_from_slice(&q);
-        y[n + ns + 1] = -(2.0 * m.gravity * self.height).sqrt();
+        if self.plan.rates.len() == ns {
+            y[n..n + ns].copy_from_slice(&self.plan.rates);
+        } else if !self.plan.rates.is_empty() {
+            return Err(SimulateError::PlanShape {
+                model,
+                what: "rates",
+                got: self.plan.rates.len(),
+                want: ns,
+            });
+        }
+        // The momentum of the rotations alone, cancelled by the base.
+        let mut p = [0.0; 3];
+        let _ = m.momentum(&q, &y[n..2 * n], &mut p);
+        y[n + ns] = -p[0] / m.total_mass;
+        y[n + ns + 1] = -(2.0 * m.gravity * self.height).sqrt() - p[1] / m.total_mass;
         Ok(y)
     }
 
@@ -491,6 +569,14 @@ impl Landing<'_> {
                 });
             }
         }
+        if !p.gain_scale.is_empty() && p.gain_scale.len() != p.nodes.len() {
+            return Err(SimulateError::PlanShape {
+                model,
+                what: "gain_scale",
+                got: p.gain_scale.len(),
+                want: p.nodes.len(),
+            });
+        }
         if p.target.iter().any(|r| r.len() != p.nodes.len()) {
             return Err(SimulateError::PlanShape {
                 model,
@@ -505,11 +591,13 @@ impl Landing<'_> {
             });
         }
         let ok = p.posture.iter().chain(&p.nodes).all(|x| x.is_finite())
+            && p.rates.iter().all(|r| r.is_finite() && r.abs() <= MAX_RATE)
             && p.target
                 .iter()
                 .flatten()
                 .chain(p.gains.iter().flatten())
                 .all(|x| x.is_finite())
+            && p.gain_scale.iter().all(|s| s.is_finite() && *s >= 0.0)
             && p.activation
                 .iter()
                 .flatten()
@@ -541,33 +629,36 @@ impl Landing<'_> {
         };
         let mut rec = Record {
             samples: Vec::new(),
+            keep: self.record,
             failed: Cell::new(false),
             range_violation: 0.0,
             bottoming: 0.0,
+            peak: (0.0, 0.0),
+            compression: 0.0,
+            in_contact: false,
         };
         let mut scratch = Scratch::new(m, body.contacts.len());
         if body.eval(0.0, &y0, &mut scratch).is_some() {
-            rec.samples.push(body.sample(0.0, &y0[..m.n()], &scratch));
+            rec.take(&body, 0.0, &y0[..m.n()], &scratch);
         }
         let ode = Ode {
             body: &body,
             rec: &mut rec,
             scratch: std::cell::RefCell::new(scratch),
         };
-        let h_max = 2e-3;
         let mut solver = Dopri5::from_param(
             ode,
             0.0,
             self.duration,
             0.0,
             DVector::from_vec(y0),
-            1e-6,
-            1e-8,
+            RTOL,
+            ATOL,
             0.9,
             0.04,
             0.2,
             10.0,
-            h_max,
+            H_MAX,
             1e-5,
             200_000,
             1000,
@@ -584,21 +675,12 @@ impl Landing<'_> {
         drop(solver);
         let ode = rec;
         let completed = stats.is_ok() && !ode.failed.get() && last_t >= self.duration - 1e-9;
-        let (mut peak, mut t_peak, mut comp) = (0.0f64, 0.0, 0.0f64);
-        for s in &ode.samples {
-            let f: f64 = s.grf_y_n.iter().sum();
-            if f > peak {
-                peak = f;
-                t_peak = s.t_s;
-            }
-            comp = comp.max(s.compression_m);
-        }
-        let (kinetic, balance) = final_state(m, &last_y, &ode.samples);
+        let (kinetic, balance) = final_state(m, &last_y, ode.in_contact);
         Ok(Simulation {
             contacts: names,
-            peak_vertical_grf_n: peak,
-            time_to_peak_s: t_peak,
-            max_compression_m: comp,
+            peak_vertical_grf_n: ode.peak.0,
+            time_to_peak_s: ode.peak.1,
+            max_compression_m: ode.compression,
             range_violation_rad: ode.range_violation,
             bottoming_m: ode.bottoming.max(0.0),
             final_kinetic_j: kinetic,
@@ -613,7 +695,7 @@ impl Landing<'_> {
 
 /// Kinetic energy and the centre of mass's distance outside the support at
 /// the end of a simulation.
-fn final_state(m: &'static Model, y: &[f64], samples: &[Sample]) -> (f64, f64) {
+fn final_state(m: &'static Model, y: &[f64], in_contact: bool) -> (f64, f64) {
     let n = m.n();
     if y.len() < 2 * n {
         return (f64::INFINITY, f64::INFINITY);
@@ -626,10 +708,6 @@ fn final_state(m: &'static Model, y: &[f64], samples: &[Sample]) -> (f64, f64) {
     }
     let mut pos = vec![0.0; 2 * m.contacts.len()];
     let _ = m.contact_positions(q, &mut pos);
-    let in_contact = samples
-        .last()
-        .map(|s| s.grf_y_n.iter().any(|&f| f > 0.0))
-        .unwrap_or(false);
     let xs: Vec<f64> = (0..m.contacts.len()).map(|c| pos[2 * c]).collect();
     let (lo, hi) = xs
         .iter()

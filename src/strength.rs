@@ -107,6 +107,17 @@ impl JointStrength {
         };
         self.sign * m_theta
     }
+    /// The strength available (N·m, ≥ 0) to an activation of the sign of
+    /// `a` at (ψ, ψ̇): τ_max of the extensors for a ≥ 0, of the flexors below.
+    #[inline]
+    pub fn available(&self, a: f64, psi: f64, psi_rate: f64) -> f64 {
+        let (theta, omega) = self.flexion(psi, psi_rate);
+        if a >= 0.0 {
+            self.extensors.max_moment(theta, -omega)
+        } else {
+            self.flexors.max_moment(theta, omega)
+        }
+    }
     /// The passive moment of the joint's range of motion (N·m, the spec's
     /// convention): zero inside the range, a stiff spring-damper beyond it
     /// (ligaments and bony stops), [`PASSIVE_STIFFNESS`] and
@@ -198,6 +209,10 @@ pub mod spec {
         flexion: RawFlexion,
         range: RawRange,
         touchdown: RawRange,
+        #[serde(default)]
+        squat: Option<Spanned<String>>,
+        #[serde(default)]
+        touchdown_rate: Option<RawRange>,
         extensors: RawGenerator,
         flexors: RawGenerator,
     }
@@ -234,6 +249,13 @@ pub mod spec {
         pub strength: JointStrength,
         /// The range of the flexion angle at touchdown (rad).
         pub touchdown: (f64, f64),
+        /// The flexion of the balanced squat the predictive landing's
+        /// search starts towards (rad; default: the middle of the range).
+        pub squat: f64,
+        /// The range of the flexion rate at touchdown the predictive
+        /// landing may choose from (rad/s; default 0: no rotation, as the
+        /// paper's touchdown).
+        pub touchdown_rate: (f64, f64),
     }
 
     struct Cx<'a> {
@@ -334,6 +356,30 @@ pub mod spec {
                     what("touchdown must lie within the range"),
                 ));
             }
+            let squat = match &r.squat {
+                None => 0.5 * (range.0 + range.1),
+                Some(v) => {
+                    let x = cx.value(v, ANGLE, &what("squat"))?;
+                    if x < range.0 || x > range.1 {
+                        return Err(cx.err(v.span(), what("squat must lie within the range")));
+                    }
+                    x
+                }
+            };
+            let touchdown_rate = match &r.touchdown_rate {
+                None => (0.0, 0.0),
+                Some(g) => {
+                    let lo = cx.value(&g.min, &[("rad/s", 1.0)], &what("touchdown_rate min"))?;
+                    let hi = cx.value(&g.max, &[("rad/s", 1.0)], &what("touchdown_rate max"))?;
+                    if lo > hi || lo.abs().max(hi.abs()) > 20.0 {
+                        return Err(cx.err(
+                            g.min.span(),
+                            what("touchdown_rate: min must not exceed max, both within ±20 rad/s"),
+                        ));
+                    }
+                    (lo, hi)
+                }
+            };
             let generator = |g: &RawGenerator, name: &str| -> Result<Generator, StrengthError> {
                 let w = |f: &str| what(&format!("{name} {f}"));
                 let peak = cx.value(&g.peak, &[("N*m", 1.0), ("N·m", 1.0)], &w("peak"))?;
@@ -379,6 +425,8 @@ pub mod spec {
                     range,
                 },
                 touchdown,
+                squat,
+                touchdown_rate,
             });
         }
         Ok(out)

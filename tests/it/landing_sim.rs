@@ -11,10 +11,12 @@ fn rod_on(surface: &Surface, height: f64) -> touchdown::simulate::Simulation {
     let m = models::find("single_rod").unwrap();
     let plan = Plan {
         posture: vec![0.0],
+        rates: vec![],
         nodes: vec![0.0],
         activation: vec![],
         target: vec![],
         gains: vec![],
+        gain_scale: vec![],
     };
     Landing {
         model: m,
@@ -24,6 +26,7 @@ fn rod_on(surface: &Surface, height: f64) -> touchdown::simulate::Simulation {
         plan: &plan,
         height,
         duration: 0.6,
+        record: true,
     }
     .simulate()
     .unwrap()
@@ -204,4 +207,46 @@ fn a_plan_file_is_simulated_and_its_numbers_are_consistent() {
     // Strength holds by construction: no moment above its generator's.
     assert!(v["strength_utilization_max"].as_f64().unwrap() <= 1.0);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The competition mat against its calibration (surface-spec/surfaces.toml,
+/// "competition"): a 24 kg impactor dropped from 1.5 m (the file's assumed
+/// drop height) compresses it 0.088–0.118 m, as Pain, Mills & Yeadon (2005)
+/// measured. The impactor is integrated here by its own fixed-step RK4 on
+/// the surface's column law, apart from the landing simulation.
+#[test]
+fn the_competition_mat_meets_the_impactor_drop() {
+    let s = surface::find("competition").unwrap();
+    let (m, g) = (24.0, 9.81);
+    let force = |x: f64, v: f64| {
+        s.column(
+            1.0,
+            surface::Column {
+                depth: x,
+                depth_rate: v,
+                set: 0.0,
+                resistance: f64::INFINITY,
+            },
+        )
+        .normal
+    };
+    let acc = |x: f64, v: f64| g - force(x, v) / m;
+    let (mut x, mut v) = (0.0, (2.0 * g * 1.5f64).sqrt());
+    let h = 1e-5;
+    let mut deepest: f64 = 0.0;
+    while v > 0.0 {
+        let (k1x, k1v) = (v, acc(x, v));
+        let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+        let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+        let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
+        x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+        v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        deepest = deepest.max(x);
+    }
+    eprintln!("competition mat: a 24 kg impactor from 1.5 m compresses it {deepest:.4} m");
+    assert!(
+        (0.088..=0.118).contains(&deepest),
+        "compression {deepest} m outside the measured 0.088–0.118 m"
+    );
+    assert!(deepest < s.thickness().unwrap(), "the impactor bottoms out");
 }
