@@ -124,6 +124,21 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
 pub const OPERATIONS: usize = 153;
+/// Indices in [`UNKNOWNS`] of the reaction contact's force_x, force_y and moment (`None`: not an unknown).
+pub const REACTION_UNKNOWNS: [Option<usize>; 3] = [Some(0), Some(1), Some(2)];
+/// Index in [`UNKNOWNS`] of each joint's moment, in [`JOINT_SEGMENTS`] order (`None` without the closed form).
+pub const JOINT_UNKNOWNS: [Option<usize>; JOINT_COUNT] = [
+    Some(3),
+    Some(4),
+    Some(5),
+    Some(6),
+];
+/// The roles of the paper's five-rod landing (its φ1..φ5, eqs 8–14), in this order.
+pub const LANDING_ROLES: [&str; 5] = ["torso", "arms", "thigh", "shank", "foot"];
+/// The segment playing each of [`LANDING_ROLES`] (the spec's `[landing]` section); `None` without the section.
+pub const LANDING_SEGMENTS: Option<[usize; 5]> = Some([0, 1, 2, 3, 4]);
+/// For each segment, the role (index into [`LANDING_ROLES`]) whose angle it follows in the landing: its own, or the one it is locked to; `None` without `[landing]`.
+pub const LANDING_ROLE_OF: Option<[usize; SEGMENT_COUNT]> = Some([0, 1, 2, 3, 4]);
 /// Number of joints (segments with a parent segment).
 pub const JOINT_COUNT: usize = 4;
 /// Number of contact loads (inputs of the equations of motion besides the joint moments).

@@ -732,14 +732,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                         mo.rx_kn,
                         mo.ry_kn
                     );
+                    let (wj, ws) = mo.name_widths();
                     for j in &mo.joints {
+                        let per_side = j
+                            .per_side_knm
+                            .map_or(String::new(), |v| format!(" (per side {v:.4} kN·m)"));
                         say!(
                             o,
-                            "  {:<9}{:<4}{:>10.4} kN·m (per side {:.4} kN·m)",
+                            "  {:<wj$}{:<ws$}{:>10.4} kN·m{per_side}",
                             j.joint,
                             j.symbol,
-                            j.total_knm,
-                            j.per_side_knm
+                            j.total_knm
                         );
                     }
                 }
@@ -1552,7 +1555,8 @@ fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f
         paper: (&oi).into(),
         physical: (&oii).into(),
         lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
-        moments: m.map(|m| {
+        moments: m.and_then(|m| {
+            // `m` has passed `body_from_model`, so its landing and closed form exist.
             report::moments(
                 m,
                 &oii.landing,
@@ -1560,6 +1564,7 @@ fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f
                 "physical optimum (formulation ii)",
                 height,
             )
+            .ok()
         }),
     }
 }

@@ -83,8 +83,9 @@ pub struct Body {
     pub limits: [(f64, f64); 5],
 }
 
-/// Segment names of the paper's five-rod model, in the order of φ1..φ5.
-pub const PAPER_SEGMENTS: [&str; 5] = ["torso", "arms", "thigh", "shank", "foot"];
+/// The roles of the paper's five-rod model, in the order of φ1..φ5; a
+/// spec's `[landing]` section names the segment of each.
+pub const ROLES: [&str; 5] = ["torso", "arms", "thigh", "shank", "foot"];
 
 impl Body {
     /// K = M + (M_thigh + M_shank)/(2 L_S), the leg-corrected mass of eq. (19),

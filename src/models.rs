@@ -66,9 +66,29 @@ pub struct Model {
     /// The sparsity of [`Model::residual_jacobian`].
     pub residual_jacobian_rows: &'static [usize],
     pub residual_jacobian_cols: &'static [usize],
+    /// Indices in [`Model::unknowns`] of the reaction contact's force_x,
+    /// force_y and moment (`REACTION_UNKNOWNS`).
+    pub reaction_unknowns: [Option<usize>; 3],
+    /// Index in [`Model::unknowns`] of each joint's moment, in
+    /// [`Model::joint_segments`] order (`JOINT_UNKNOWNS`).
+    pub joint_unknowns: &'static [Option<usize>],
+    /// The paper's landing (eqs 8–14) on this body: the spec's `[landing]`
+    /// section (`LANDING_SEGMENTS`, `LANDING_ROLE_OF`), `None` without it.
+    pub landing: Option<LandingMap>,
     inverse: Option<Evaluator>,
     residuals: Evaluator,
     eom: [EomEvaluator; EOM_FUNCTIONS],
+}
+
+/// Which segments play the paper's five roles (`LANDING_ROLES`: torso,
+/// arms, thigh, shank, foot, its φ1..φ5), and the role every segment
+/// follows (a segment locked to a role has the role's absolute angle).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LandingMap {
+    /// The segment of each role.
+    pub roles: [usize; 5],
+    /// For every segment, the role whose angle it follows.
+    pub role_of: &'static [usize],
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
@@ -351,6 +371,15 @@ macro_rules! registry {
             inverse_output_units: &$m::INVERSE_OUTPUT_UNITS,
             residual_jacobian_rows: &$m::RESIDUAL_JACOBIAN_ROWS,
             residual_jacobian_cols: &$m::RESIDUAL_JACOBIAN_COLS,
+            reaction_unknowns: $m::REACTION_UNKNOWNS,
+            joint_unknowns: &$m::JOINT_UNKNOWNS,
+            landing: match (&$m::LANDING_SEGMENTS, &$m::LANDING_ROLE_OF) {
+                (Some(roles), Some(role_of)) => Some(LandingMap {
+                    roles: *roles,
+                    role_of,
+                }),
+                _ => None,
+            },
             inverse: match $m::CLOSED_FORM {
                 Some(_) => Some((|q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]| {
                     let (Some(f), Ok(q), Ok(qd), Ok(qdd), Some(out)) = (

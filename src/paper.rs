@@ -29,6 +29,10 @@ pub const PRINTED_MOMENTS_KNM: [(&str, &str, f64); 4] = [
     ("knee", "m3", 11.56),
     ("ankle", "m4", -14.09),
 ];
+/// The role (index into [`crate::landing::ROLES`]) whose proximal joint
+/// carries each of [`PRINTED_MOMENTS_KNM`]: the hip drives the thigh, the
+/// shoulder the arms, the knee the shank, the ankle the foot.
+pub const PRINTED_MOMENT_ROLES: [usize; 4] = [2, 1, 3, 4];
 
 /// One printed row of Table 1.
 #[derive(Clone, Copy, Debug, PartialEq)]

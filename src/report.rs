@@ -2,12 +2,14 @@
 //! discrepancy table with its evidence, and a report folder (Markdown and
 //! SVG plots). The numbers are computed in [`compute`]; rendering is pure.
 
-use crate::landing::{Body, Landing, PAPER_SEGMENTS};
+use crate::landing::{Body, Landing, ROLES};
 use crate::mat::{touchdown, Fall, Mat, MatResponse};
-use crate::models::Model;
+use crate::models::{LandingMap, Model};
 use crate::optimize::{lower_bound, solve, Formulation, Optimum, Problem};
 use crate::out_dir::{self, OutError, Written};
-use crate::paper::{self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_OPTIMUM, TABLE1};
+use crate::paper::{
+    self, C_BAR, PRINTED_MOMENTS_KNM, PRINTED_MOMENT_ROLES, PRINTED_OPTIMUM, TABLE1,
+};
 use crate::svg::{
     line_plot, stick_figures, Frame, GroundForce, Markers, Plot, Reference, Series, Stroke,
 };
@@ -26,11 +28,11 @@ pub use printed_dims::{EQ20_PRINTED, EQ23_CORRECTED_TERM, EQ23_PRINTED_TERM};
 /// Why a model cannot stand beside the paper.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ModelError {
-    /// The paper's landing needs its five segments, found by name.
-    #[error("model \"{model}\" has no segment \"{segment}\"; the paper's landing needs the segments {}", PAPER_SEGMENTS.join(", "))]
-    MissingSegment {
+    /// The paper's landing needs the spec's `[landing]` section.
+    #[error("model \"{model}\" ({spec}) has no [landing] section: the paper's landing needs the segment of each of its roles {} (see docs/spec-format.md, \"The paper's landing\")", ROLES.join(", "))]
+    NoLanding {
         model: &'static str,
-        segment: &'static str,
+        spec: &'static str,
     },
     /// No reaction contact: no closed-form inverse dynamics.
     #[error("the spec has no reaction contact, so its closed-form inverse dynamics is not offered (see the audit); use `touchdown forward`")]
@@ -50,34 +52,49 @@ pub enum ReportError {
     },
 }
 
-/// A body for the landing from a generated model with the paper's five
-/// segments (found by name).
+/// The model's `[landing]` map, or the error naming what is missing.
+pub fn landing_map(m: &Model) -> Result<LandingMap, ModelError> {
+    m.landing.ok_or(ModelError::NoLanding {
+        model: m.name,
+        spec: m.spec,
+    })
+}
+
+/// A body for the landing from a generated model with a `[landing]`
+/// section. A segment locked to a role has the role's angle, so its
+/// d²(cos φ)/dt² is the role's and its mass coefficient adds to the
+/// role's M_i in R_y = M(g + Ÿ_H) + Σ M_i d²(cos φ_i)/dt² (eq. 14).
 pub fn body_from_model(m: &Model) -> Result<Body, ModelError> {
-    let mut idx = [0usize; 5];
-    for (k, name) in PAPER_SEGMENTS.iter().enumerate() {
-        idx[k] = m.segment(name).ok_or(ModelError::MissingSegment {
-            model: m.name,
-            segment: PAPER_SEGMENTS[k],
-        })?;
+    let map = landing_map(m)?;
+    let idx = map.roles;
+    let mut coefficients = idx.map(|i| m.mass_coefficients[i]);
+    for (i, &r) in map.role_of.iter().enumerate() {
+        if idx[r] != i {
+            coefficients[r] += m.mass_coefficients[i];
+        }
     }
     Ok(Body {
         mass: m.total_mass,
         gravity: m.gravity,
-        coefficients: idx.map(|i| m.mass_coefficients[i]),
+        coefficients,
         thigh: m.length[idx[2]],
         shank: m.length[idx[3]],
         limits: idx.map(|i| (m.angle_min[i], m.angle_max[i])),
     })
 }
 
-/// The model's state vector for a landing state (paper order φ1..φ5, X_H, Y_H).
-fn model_state(m: &Model, s: &crate::landing::State) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+/// The model's state vector for a landing state (paper order φ1..φ5, X_H,
+/// Y_H): every segment at the angle of its role.
+pub fn model_state(
+    m: &Model,
+    map: &LandingMap,
+    s: &crate::landing::State,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = m.segments.len();
     let mut q = vec![0.0; m.n()];
     let mut qd = q.clone();
     let mut qdd = q.clone();
-    for (k, name) in PAPER_SEGMENTS.iter().enumerate() {
-        let i = m.segment(name).expect("checked by body_from_model");
+    for (i, &k) in map.role_of.iter().enumerate() {
         q[i] = s.q[k];
         qd[i] = s.qd[k];
         qdd[i] = s.qdd[k];
@@ -88,12 +105,6 @@ fn model_state(m: &Model, s: &crate::landing::State) -> (Vec<f64>, Vec<f64>, Vec
         qdd[j] = s.qdd[k];
     }
     (q, qd, qdd)
-}
-
-/// Index of the joint moment of segment `k` among the model's unknowns.
-fn moment_index(m: &Model, k: usize) -> usize {
-    let joints = m.joints.iter().filter(|j| !j.is_empty()).count();
-    m.n() - joints + m.joints[..k].iter().filter(|j| !j.is_empty()).count()
 }
 
 #[derive(Serialize, Clone)]
@@ -188,7 +199,9 @@ pub struct JointMoment {
     pub joint: String,
     pub symbol: String,
     pub total_knm: f64,
-    pub per_side_knm: f64,
+    /// Half the total for a joint of the limbs (the spec combines both
+    /// sides); `None` for a joint of the torso's role (neck), which is single.
+    pub per_side_knm: Option<f64>,
     pub printed_knm: Option<f64>,
 }
 
@@ -253,6 +266,11 @@ pub struct PaperReport {
     pub discrepancies: Vec<Discrepancy>,
     #[serde(skip)]
     plots: Vec<(String, String)>,
+    /// The model's name and spec (`model-spec/NAME.toml`), for the text.
+    #[serde(skip)]
+    model: &'static str,
+    #[serde(skip)]
+    spec: &'static str,
 }
 
 /// Solves a Table 1 row.
@@ -291,38 +309,61 @@ pub fn table1_row(r: &paper::Table1Row) -> Result<(MatResponse, Table1Out), crat
 }
 
 /// R_x, R_y, the ground moment and the joint moments of `model` at time `t`
-/// of `landing` (whose body must be the model's geometry).
+/// of `landing` (whose body must be the model's geometry, see
+/// [`body_from_model`]), from the generated closed-form inverse dynamics:
+/// first the joints of the paper's printed m1..m4 (hip, shoulder, knee,
+/// ankle), then those of the segments locked to a role (neck, elbow, wrist
+/// of gymnast-rich.toml), in the model's joint order.
 pub fn moments(
     model: &Model,
     landing: &Landing,
     t: f64,
     solution: &str,
     height: f64,
-) -> MomentsOut {
+) -> Result<MomentsOut, ModelError> {
+    let map = landing_map(model)?;
     let s = landing.state(t);
-    let (q, qd, qdd) = model_state(model, &s);
+    let (q, qd, qdd) = model_state(model, &map, &s);
     let mut u = vec![0.0; model.n()];
     model
         .inverse_dynamics(&q, &qd, &qdd, &mut u)
-        .expect("state has the model's length");
-    let at = |name: &str| model.unknown(name).map_or(f64::NAN, |i| u[i]);
-    let joint_of = ["hip", "shoulder", "knee", "ankle"];
-    let seg_of = ["thigh", "arms", "shank", "foot"];
+        .map_err(|_| ModelError::NoClosedForm)?;
+    let value = |k: Option<usize>| k.map_or(f64::NAN, |i| u[i]);
+    let [rx, ry, mg] = model.reaction_unknowns.map(value);
+    let joint = |j: usize, printed: Option<f64>| {
+        let seg = model.joint_segments[j];
+        let raw = value(model.joint_unknowns[j]);
+        JointMoment {
+            joint: model.joints[seg].into(),
+            symbol: model.joint_unknowns[j]
+                .map_or("", |i| model.unknowns[i])
+                .into(),
+            total_knm: raw / 1e3,
+            per_side_knm: (map.role_of[seg] != 0).then_some(raw / 2e3),
+            printed_knm: printed,
+        }
+    };
+    let joint_of_role = |r: usize| {
+        model
+            .joint_segments
+            .iter()
+            .position(|&seg| seg == map.roles[r])
+    };
     let mut joints = Vec::new();
-    let mut vals = [0.0; 4];
-    for k in 0..4 {
-        let i = model.segment(seg_of[k]).expect("five-rod model");
-        let ui = moment_index(model, i);
-        vals[k] = u[ui] / 1e3;
-        joints.push(JointMoment {
-            joint: joint_of[k].into(),
-            symbol: model.unknowns[ui].into(),
-            total_knm: u[ui] / 1e3,
-            per_side_knm: u[ui] / 2e3,
-            printed_knm: Some(PRINTED_MOMENTS_KNM[k].2),
-        });
+    let mut vals = [f64::NAN; 4];
+    for (k, &r) in PRINTED_MOMENT_ROLES.iter().enumerate() {
+        if let Some(j) = joint_of_role(r) {
+            let jm = joint(j, Some(PRINTED_MOMENTS_KNM[k].2));
+            vals[k] = jm.total_knm;
+            joints.push(jm);
+        }
     }
-    MomentsOut {
+    for (j, &seg) in model.joint_segments.iter().enumerate() {
+        if !map.roles.contains(&seg) {
+            joints.push(joint(j, None));
+        }
+    }
+    Ok(MomentsOut {
         model: model.name.into(),
         solution: solution.into(),
         height_m: height,
@@ -330,22 +371,23 @@ pub fn moments(
         squat_depth_m: landing.harmonic.y2,
         c1: landing.c[0],
         c2: landing.c[1],
-        rx_kn: at("R_x") / 1e3,
-        ry_kn: at("R_y") / 1e3,
-        ground_moment_knm: at("M_g") / 1e3,
-        centre_of_pressure_m: at("M_g") / at("R_y"),
-        foot_length_m: model.segment("foot").map_or(f64::NAN, |i| model.length[i]),
+        rx_kn: rx / 1e3,
+        ry_kn: ry / 1e3,
+        ground_moment_knm: mg / 1e3,
+        centre_of_pressure_m: mg / ry,
+        foot_length_m: model.length[map.roles[4]],
         printed_rx_kn: paper::PRINTED_RX_KN,
         joints,
         m1: vals[0],
         m2: vals[1],
         m3: vals[2],
         m4: vals[3],
-    }
+    })
 }
 
 /// Computes the whole reproduction. `model` must have the paper's five segments.
 pub fn compute(model: &Model) -> Result<PaperReport, ReportError> {
+    let map = landing_map(model)?;
     let mb = body_from_model(model)?;
     let (pb, fit) = paper::fitted_body(mb.limits);
     let pmax = pb.max_squat();
@@ -417,7 +459,7 @@ pub fn compute(model: &Model) -> Result<PaperReport, ReportError> {
         lp.harmonic.t2,
         "paper's optimum (Y2*, C = −C̄), h = 5 m",
         h5,
-    );
+    )?;
     let mii5 = model_physical
         .iter()
         .find(|o| o.0 == h5)
@@ -429,19 +471,19 @@ pub fn compute(model: &Model) -> Result<PaperReport, ReportError> {
         mii5.t_peak,
         "physical optimum (formulation ii) of the model, h = 5 m",
         h5,
-    );
+    )?;
 
     let mass_coefficients = (0..4)
         .map(|i| MassCoefficientOut {
             name: format!("M{}", i + 1),
-            segment: PAPER_SEGMENTS[i].into(),
+            segment: ROLES[i].into(),
             printed_technical: paper::PRINTED_M[i],
             printed_kg_m: paper::PRINTED_M[i] * paper::GRAVITY,
             model_kg_m: mb.coefficients[i].abs(),
         })
         .collect();
 
-    let discrepancies = discrepancies(&pb, &mb, &fit, &table1, &optimum, &moments_knm);
+    let discrepancies = discrepancies(&pb, &mb, &fit, &table1, &optimum, &moments_knm, model.spec);
     let mut rep = PaperReport {
         table1,
         leg_fit: LegFitOut {
@@ -455,8 +497,10 @@ pub fn compute(model: &Model) -> Result<PaperReport, ReportError> {
         moments_physical_knm,
         discrepancies,
         plots: Vec::new(),
+        model: model.name,
+        spec: model.spec,
     };
-    rep.plots = plots(model, &pb, &mb, pmax, &mats, &landings, &mii5);
+    rep.plots = plots(model, &map, &pb, &mb, pmax, &mats, &landings, &mii5);
     Ok(rep)
 }
 
@@ -467,6 +511,7 @@ fn discrepancies(
     t1: &[Table1Out],
     opt: &[HeightOut],
     mo: &MomentsOut,
+    spec: &str,
 ) -> Vec<Discrepancy> {
     let h = 5.0;
     let ys = paper::stationary_y2(pb, h);
@@ -566,6 +611,7 @@ fn discrepancies(
     let mom: Vec<String> = mo
         .joints
         .iter()
+        .filter(|j| j.printed_knm.is_some())
         .map(|j| {
             format!(
                 "{} {:.3} kN·m (printed {:.3})",
@@ -580,7 +626,7 @@ fn discrepancies(
         "m1..m4, R_x",
         "R_x = 0.86 kN, m1 = −11.77, m2 = −1.195, m3 = 11.56, m4 = −14.09 kN·m".into(),
         format!("R_x = {:.3} kN; {}", mo.rx_kn, mom.join(", ")),
-        "the printed moments are 10–50 times the few hundred N·m that human hips, knees and ankles can produce; ours come from the generated inverse dynamics at t2 with the geometry of model-spec/gymnast.toml".into(),
+        format!("the printed moments are 10–50 times the few hundred N·m that human hips, knees and ankles can produce; ours come from the generated inverse dynamics at t2 with the geometry of {spec}"),
     );
     let o5 = &opt[0];
     add(
@@ -621,6 +667,7 @@ fn discrepancies(
 #[allow(clippy::too_many_arguments)]
 fn plots(
     model: &Model,
+    map: &LandingMap,
     pb: &Body,
     mb: &Body,
     pmax: f64,
@@ -809,7 +856,7 @@ fn plots(
         .map(|k| {
             let t = l.harmonic.t2 * k as f64 / 4.0;
             let s = l.state(t.max(1e-9));
-            let (q, qd, qdd) = model_state(model, &s);
+            let (q, qd, qdd) = model_state(model, &map, &s);
             let lines = segment_lines(model, &q);
             Frame {
                 caption: format!("t = {:.3} s", t),
@@ -844,11 +891,8 @@ fn ground_force(
 ) -> Option<GroundForce> {
     let mut u = vec![0.0; m.n()];
     m.inverse_dynamics(q, qd, qdd, &mut u).ok()?;
-    let (rx, ry, mg) = (
-        u[m.unknown("R_x")?],
-        u[m.unknown("R_y")?],
-        u[m.unknown("M_g")?],
-    );
+    let [rx, ry, mg] = m.reaction_unknowns.map(|k| k.map(|i| u[i]));
+    let (rx, ry, mg) = (rx?, ry?, mg?);
     let seg = lines.get(m.contact_segment)?;
     let len = m.length[m.contact_segment];
     let f = if len > 0.0 { m.contact_at / len } else { 0.0 };
@@ -890,7 +934,34 @@ pub fn segment_lines(m: &Model, q: &[f64]) -> Vec<[(f64, f64); 2]> {
     lines
 }
 
+/// `text` right-aligned in `width` columns, with at least one space before it.
+fn column(text: &str, width: usize) -> String {
+    if text.chars().count() < width {
+        format!("{text:>width$}")
+    } else {
+        format!(" {text}")
+    }
+}
+
+impl MomentsOut {
+    /// Widths of the joint and symbol columns of the text: 9 and 4 (the
+    /// five-rod model's), or wider for longer names.
+    pub fn name_widths(&self) -> (usize, usize) {
+        let w = |f: fn(&JointMoment) -> &str, min: usize| {
+            self.joints
+                .iter()
+                .map(|j| f(j).chars().count() + 1)
+                .fold(min, usize::max)
+        };
+        (w(|j| &j.joint, 9), w(|j| &j.symbol, 4))
+    }
+}
+
 impl PaperReport {
+    /// The spec's file name (`gymnast.toml`).
+    fn spec_file(&self) -> &'static str {
+        self.spec.rsplit('/').next().unwrap_or(self.spec)
+    }
     /// The plain-text tables printed by `touchdown paper`.
     pub fn text(&self) -> String {
         let mut o = String::new();
@@ -919,8 +990,12 @@ impl PaperReport {
         writeln!(w, "\nMass coefficients [kg·m] (printed in kgf·s², ×g)").unwrap();
         writeln!(
             w,
-            "{:<4}{:<8}{:>12}{:>14}{:>14}",
-            "", "segment", "printed", "printed ×g", "gymnast.toml"
+            "{:<4}{:<8}{:>12}{:>14}{}",
+            "",
+            "segment",
+            "printed",
+            "printed ×g",
+            column(self.spec_file(), 14)
         )
         .unwrap();
         for m in &self.mass_coefficients {
@@ -978,15 +1053,20 @@ impl PaperReport {
                 mo.rx_kn, mo.printed_rx_kn, mo.ry_kn, mo.ground_moment_knm, mo.centre_of_pressure_m, mo.foot_length_m
             )
             .unwrap();
+            let (wj, ws) = mo.name_widths();
             for j in &mo.joints {
+                let per_side = j
+                    .per_side_knm
+                    .map_or(format!("{:>9}     ", "(single)"), |v| {
+                        format!("{v:>9.4} kN·m")
+                    });
+                let printed = j
+                    .printed_knm
+                    .map_or("not printed".into(), |v| format!("printed {v:>8.3} kN·m"));
                 writeln!(
                     w,
-                    "  {:<9}{:<4}{:>10.4} kN·m  per side {:>9.4} kN·m  printed {:>8.3} kN·m",
-                    j.joint,
-                    j.symbol,
-                    j.total_knm,
-                    j.per_side_knm,
-                    j.printed_knm.unwrap_or(f64::NAN)
+                    "  {:<wj$}{:<ws$}{:>10.4} kN·m  per side {per_side}  {printed}",
+                    j.joint, j.symbol, j.total_knm,
                 )
                 .unwrap();
             }
@@ -1037,7 +1117,7 @@ impl PaperReport {
             "\n![reaction](mats_reaction.svg)\n\n![compression](mats_compression.svg)\n"
         )
         .unwrap();
-        writeln!(w, "## Mass coefficients\n\n| | segment | printed | printed ×g [kg·m] | gymnast.toml [kg·m] |\n|---|---|---|---|---|").unwrap();
+        writeln!(w, "## Mass coefficients\n\n| | segment | printed | printed ×g [kg·m] | {} [kg·m] |\n|---|---|---|---|---|", self.spec_file()).unwrap();
         for m in &self.mass_coefficients {
             writeln!(
                 w,
@@ -1046,10 +1126,10 @@ impl PaperReport {
             )
             .unwrap();
         }
-        writeln!(w, "\nThe paper's L_S is not stated; fitted to the three printed optimum reactions through the corrected (23): L_S = {:.4} m, residuals {:+.3} %, {:+.3} %, {:+.3} % at h = 5, 2, 0.5 m. Ȳ2 = {:.4} m from the leg limits of model-spec/gymnast.toml.\n", self.leg_fit.leg_length_m, self.leg_fit.residuals_percent[0], self.leg_fit.residuals_percent[1], self.leg_fit.residuals_percent[2], self.max_squat_m).unwrap();
+        writeln!(w, "\nThe paper's L_S is not stated; fitted to the three printed optimum reactions through the corrected (23): L_S = {:.4} m, residuals {:+.3} %, {:+.3} %, {:+.3} % at h = 5, 2, 0.5 m. Ȳ2 = {:.4} m from the leg limits of {}.\n", self.leg_fit.leg_length_m, self.leg_fit.residuals_percent[0], self.leg_fit.residuals_percent[1], self.leg_fit.residuals_percent[2], self.max_squat_m, self.spec).unwrap();
         writeln!(w, "## Optimal touchdown on a rigid floor\n").unwrap();
         writeln!(w, "Formulation (i) is the paper's min–max over U0 with the corrected (14). Formulation (ii) adds: the centre of mass arrives at −V1 (non-impulsive contact, the fall's momentum is kept), R_Y ≥ 0 throughout, torso and arm angles within the spec's limits. The bound is Mg(1 + h/d) for the stopping distance d of (ii).\n").unwrap();
-        writeln!(w, "| h [m] | printed | corrected (23) | Y2* [m] | (i) numeric | (i) CM speed at contact [m/s] | (ii) | (ii) Y2 [m] | (ii) C1, C2 | bound | gymnast (i) | gymnast (ii) |\n|---|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
+        writeln!(w, "| h [m] | printed | corrected (23) | Y2* [m] | (i) numeric | (i) CM speed at contact [m/s] | (ii) | (ii) Y2 [m] | (ii) C1, C2 | bound | {0} (i) | {0} (ii) |\n|---|---|---|---|---|---|---|---|---|---|---|---|", self.model).unwrap();
         for r in &self.optimum {
             writeln!(w, "| {} | {:.2} | {:.3} | {:.4} | {:.4} | {:.3} | {:.3} | {:.4} | {:.4}, {:.4} | {:.3} | {:.4} | {:.3} |", r.height_m, r.paper_printed_reaction_kn, r.paper_stationary_reaction_kn, r.paper_stationary_squat_m, r.paper_optimum_reaction_kn, (r.paper_optimum.cm_velocity_at_contact_m_per_s * 1e3).round() / 1e3 + 0.0, r.optimum_reaction_kn, r.squat_depth_m, r.c1, r.c2, r.lower_bound_kn, r.model.paper_optimum_reaction_kn, r.model.optimum_reaction_kn).unwrap();
         }
@@ -1067,18 +1147,19 @@ impl PaperReport {
             for j in &mo.joints {
                 writeln!(
                     w,
-                    "| {} | {} | {:.4} | {:.4} | {} |",
+                    "| {} | {} | {:.4} | {} | {} |",
                     j.joint,
                     j.symbol,
                     j.total_knm,
-                    j.per_side_knm,
+                    j.per_side_knm
+                        .map_or("– (single)".into(), |v| format!("{v:.4}")),
                     j.printed_knm.map_or("–".into(), |p| p.to_string())
                 )
                 .unwrap();
             }
             writeln!(w).unwrap();
         }
-        writeln!(w, "Moment convention: the moment the parent segment exerts on the child, positive in the sense of increasing φ of the child (see generated/gymnast.md). At the paper's optimum the torso and arms (C < 0) pass the vertical at t2 with zero angular acceleration, so the hip and shoulder moments vanish there; all the load is in the knee and ankle.\n").unwrap();
+        writeln!(w, "Moment convention: the moment the parent segment exerts on the child, positive in the sense of increasing φ of the child (see generated/{}.md). At the paper's optimum the torso and arms (C < 0) pass the vertical at t2 with zero angular acceleration, so the hip and shoulder moments vanish there; all the load is in the knee and ankle.\n", self.model).unwrap();
         writeln!(w, "## Discrepancies with the paper\n\n| equation | printed | ours | evidence |\n|---|---|---|---|").unwrap();
         for d in &self.discrepancies {
             writeln!(

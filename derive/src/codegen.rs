@@ -1052,6 +1052,38 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
     let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical)));
     let mcoef_x = f64_array(eq.mass.iter().map(|c| eq.value(&c.horizontal)));
     let ops = Literal::usize_unsuffixed(stats.ops);
+    // The paper's landing (the spec's `[landing]`) and where the reaction
+    // and the joint moments sit among the unknowns.
+    let usizes = |v: &[usize]| {
+        let v = v.iter().map(|&i| Literal::usize_unsuffixed(i));
+        quote!([#(#v),*])
+    };
+    let opt = |v: Option<TokenStream>| match v {
+        Some(v) => quote!(Some(#v)),
+        None => quote!(None),
+    };
+    let landing_roles = crate::spec::LANDING_ROLES;
+    let landing_segments = opt(m.landing.as_ref().map(|l| usizes(&l.roles)));
+    let landing_role_of = opt(m.landing.as_ref().map(|l| usizes(&l.role_of)));
+    let unknown_at = |name: Option<&String>| {
+        opt(name
+            .and_then(|n| unknowns.iter().position(|u| *u == n.as_str()))
+            .map(|i| {
+                let i = Literal::usize_unsuffixed(i);
+                quote!(#i)
+            }))
+    };
+    let reaction_unknowns = [
+        unknown_at(contact.force_x.as_ref()),
+        unknown_at(contact.force_y.as_ref()),
+        unknown_at(contact.moment.as_ref()),
+    ];
+    let joint_unknowns: Vec<TokenStream> = m
+        .segments
+        .iter()
+        .filter_map(|s| s.joint.as_ref())
+        .map(|j| unknown_at(Some(&j.moment)))
+        .collect();
 
     let doc_inv = format!(
         " The unknowns [{}] of the Lagrange equations (2) of `{name}` from the state (q, q̇, q̈),\n \
@@ -1140,6 +1172,16 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = #mcoef_x;
         /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
         pub const OPERATIONS: usize = #ops;
+        /// Indices in [`UNKNOWNS`] of the reaction contact's force_x, force_y and moment (`None`: not an unknown).
+        pub const REACTION_UNKNOWNS: [Option<usize>; 3] = [#(#reaction_unknowns),*];
+        /// Index in [`UNKNOWNS`] of each joint's moment, in [`JOINT_SEGMENTS`] order (`None` without the closed form).
+        pub const JOINT_UNKNOWNS: [Option<usize>; JOINT_COUNT] = [#(#joint_unknowns),*];
+        /// The roles of the paper's five-rod landing (its φ1..φ5, eqs 8–14), in this order.
+        pub const LANDING_ROLES: [&str; 5] = [#(#landing_roles),*];
+        /// The segment playing each of [`LANDING_ROLES`] (the spec's `[landing]` section); `None` without the section.
+        pub const LANDING_SEGMENTS: Option<[usize; 5]> = #landing_segments;
+        /// For each segment, the role (index into [`LANDING_ROLES`]) whose angle it follows in the landing: its own, or the one it is locked to; `None` without `[landing]`.
+        pub const LANDING_ROLE_OF: Option<[usize; SEGMENT_COUNT]> = #landing_role_of;
         /// Number of joints (segments with a parent segment).
         pub const JOINT_COUNT: usize = #njl;
         /// Number of contact loads (inputs of the equations of motion besides the joint moments).

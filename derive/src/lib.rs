@@ -45,7 +45,8 @@ pub use mechanics::{
 };
 pub use rational::Rational;
 pub use spec::{
-    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Model, ModelSpans,
-    Segment, SegmentSpans, Span, SpecError, SpecErrors, MAX_SEGMENTS, MAX_SPEC_BYTES,
+    decode, parse, parse_bytes, Contact, ContactSpans, Direction, Joint, Landing, Model,
+    ModelSpans, Segment, SegmentSpans, Span, SpecError, SpecErrors, LANDING_ROLES, MAX_SEGMENTS,
+    MAX_SPEC_BYTES,
 };
 pub use units::{parse_quantity, Dim, Quantity, MAX_EXPONENT, MAX_NESTING};

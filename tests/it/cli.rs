@@ -86,9 +86,151 @@ fn bad_models_and_squats_exit_2() {
         err.contains("--max-squat") && err.contains("admissible range"),
         "{err}"
     );
-    let (code, _, err) = run(&["optimize", "--model", "gymnast_rich", "--height", "2"]);
+    // A spec without a [landing] section: the section and the roles named,
+    // as JSON on stderr under --json.
+    let (code, out, err) = run(&[
+        "optimize",
+        "--model",
+        "single_rod",
+        "--height",
+        "2",
+        "--json",
+    ]);
     assert_eq!(code, 2);
-    assert!(err.contains("no segment \"torso\""), "{err}");
+    assert!(out.is_empty(), "{out}");
+    let e: serde_json::Value =
+        serde_json::from_str(err.trim()).unwrap_or_else(|e| panic!("{e}: {err}"));
+    assert_eq!(e["exit_code"], 2);
+    let msg = e["error"].as_str().unwrap();
+    assert!(
+        msg.contains("--model single_rod")
+            && msg.contains("model-spec/single-rod.toml")
+            && msg.contains("no [landing] section")
+            && msg.contains("torso, arms, thigh, shank, foot"),
+        "{msg}"
+    );
+    let (code, _, err) = run(&[
+        "paper",
+        "--model",
+        "single_rod",
+        "--out",
+        "target/no-such-report",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no [landing] section"), "{err}");
+    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target/no-such-report")
+        .exists());
+}
+
+/// gymnast-rich.toml with the head locked to the trunk and forearm and hand
+/// to the upper arm is gymnast.toml's body: gymnast.toml's torso and arms are
+/// made of the same parts (trunk + head; upper arm + forearm + hand), lumped
+/// by the spec's parts. So the rich model's optimal peaks must be the
+/// five-rod model's, and its extra moments (neck, elbow, wrist) must be what
+/// an independent Newton–Euler of the rich spec gives in the locked state.
+#[test]
+fn optimize_on_the_rich_model_is_the_five_rod_landing_plus_neck_elbow_and_wrist() {
+    use touchdown::landing::Landing;
+    let rich_model = touchdown::models::find("gymnast_rich").unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rich_model.spec);
+    let spec =
+        touchdown_derive::parse(rich_model.spec, &std::fs::read_to_string(path).unwrap()).unwrap();
+    let ne = crate::ne::Body::from_spec(&spec);
+    // The role (φ1..φ5, then X_H, Y_H of the landing state) of every
+    // coordinate of the rich spec, written here from the spec's [landing].
+    let role = |c: &str| match c {
+        "phi_trunk" | "phi_head" => 0,
+        "phi_upper_arm" | "phi_forearm" | "phi_hand" => 1,
+        "phi_thigh" => 2,
+        "phi_shank" => 3,
+        "phi_foot" => 4,
+        "X_H" => 5,
+        "Y_H" => 6,
+        other => panic!("unexpected coordinate {other}"),
+    };
+    for h in ["0.5", "2", "5"] {
+        let rich = json(&[
+            "optimize",
+            "--model",
+            "gymnast_rich",
+            "--height",
+            h,
+            "--json",
+        ]);
+        let five = json(&["optimize", "--model", "gymnast", "--height", h, "--json"]);
+        let num = |v: &serde_json::Value, path: &[&str]| {
+            let mut x = v;
+            for k in path {
+                x = &x[*k];
+            }
+            x.as_f64().unwrap_or_else(|| panic!("{path:?}: {x}"))
+        };
+        for (path, tol) in [
+            (&["max_squat_m"][..], 1e-12),
+            (&["lower_bound_kn"][..], 1e-9),
+            (&["physical", "reaction_kn"][..], 1e-9),
+            (&["physical", "squat_depth_m"][..], 1e-12),
+            (&["paper", "reaction_kn"][..], 1e-6),
+        ] {
+            let (a, b) = (num(&rich, path), num(&five, path));
+            assert!(
+                (a - b).abs() <= tol * b.abs(),
+                "h = {h} m, {path:?}: rich {a}, five-rod {b}"
+            );
+        }
+        let joints = rich["moments"]["joints"].as_array().unwrap();
+        let names: Vec<&str> = joints
+            .iter()
+            .map(|j| j["joint"].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            names,
+            ["hip", "shoulder", "knee", "ankle", "neck", "elbow", "wrist"],
+            "h = {h} m"
+        );
+        for j in &joints[..4] {
+            assert!(j["printed_knm"].is_f64(), "{j}");
+        }
+        for j in &joints[4..] {
+            assert!(j["printed_knm"].is_null(), "{j}");
+        }
+        assert!(joints[4]["per_side_knm"].is_null(), "the neck is single");
+        // The locked state at the reported instant, and Newton–Euler there.
+        let mo = &rich["moments"];
+        let body = touchdown::report::body_from_model(rich_model).unwrap();
+        let l = Landing::new(
+            body,
+            h.parse().unwrap(),
+            num(mo, &["squat_depth_m"]),
+            num(mo, &["c1"]),
+            num(mo, &["c2"]),
+        );
+        let s = l.state(num(mo, &["time_s"]));
+        let pick = |v: &[f64; 7]| -> Vec<f64> {
+            rich_model.coordinates.iter().map(|c| v[role(c)]).collect()
+        };
+        let u = ne.inverse(&pick(&s.q), &pick(&s.qd), &pick(&s.qdd));
+        let want = |name: &str| u[rich_model.unknown(name).unwrap()] / 1e3;
+        let close = |got: f64, want: f64, what: &str| {
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1e-3),
+                "h = {h} m, {what}: reported {got}, Newton–Euler {want}"
+            );
+        };
+        for j in joints {
+            let symbol = j["symbol"].as_str().unwrap();
+            close(num(j, &["total_knm"]), want(symbol), symbol);
+        }
+        close(num(mo, &["ry_kn"]), want("R_y"), "R_y");
+        close(num(mo, &["rx_kn"]), want("R_x"), "R_x");
+        // The wrist carries the hand: its moment is not zero in a landing.
+        assert!(
+            want("m_wrist").abs() > 1e-4,
+            "m_wrist = {} kN·m",
+            want("m_wrist")
+        );
+    }
 }
 
 #[test]

@@ -162,7 +162,7 @@ fn generated_reaction_along_the_landing_is_the_landing_reaction() {
     let l = Landing::new(b, 5.0, 0.5, 0.3, 0.2);
     for k in 1..=20 {
         let t = l.harmonic.t2 * k as f64 / 20.0;
-        let mo = touchdown::report::moments(m, &l, t, "test", 5.0);
+        let mo = touchdown::report::moments(m, &l, t, "test", 5.0).unwrap();
         let r = l.reaction_y(t) / 1e3;
         assert!(
             (mo.ry_kn - r).abs() < 1e-9 * r.abs().max(1.0),
@@ -170,4 +170,55 @@ fn generated_reaction_along_the_landing_is_the_landing_reaction() {
             mo.ry_kn
         );
     }
+}
+
+/// The same landing on gymnast-rich.toml, its extra segments locked (head to
+/// the trunk, forearm and hand to the upper arm), and on gymnast.toml, whose
+/// torso and arms are those parts lumped: the generated inverse dynamics of
+/// the two specs must give the same reaction and the same moments at hip,
+/// shoulder, knee and ankle along the whole landing, and the two bodies the
+/// same mass coefficients of eq. (14).
+#[test]
+fn the_rich_model_locked_is_the_five_rod_model() {
+    let five = touchdown::models::find("gymnast").unwrap();
+    let rich = touchdown::models::find("gymnast_rich").unwrap();
+    let (b5, br) = (model_body(), body_from_model(rich).unwrap());
+    for i in 0..5 {
+        let (a, b) = (br.coefficients[i], b5.coefficients[i]);
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "M_{}: {a} vs {b}", i + 1);
+    }
+    assert_eq!((br.mass, br.thigh, br.shank), (b5.mass, b5.thigh, b5.shank));
+    // One landing (gymnast.toml's angle limits) for both.
+    let l = Landing::new(b5, 5.0, 0.5, 0.3, 0.2);
+    for k in 1..=20 {
+        let t = l.harmonic.t2 * k as f64 / 20.0;
+        let a = touchdown::report::moments(rich, &l, t, "test", 5.0).unwrap();
+        let b = touchdown::report::moments(five, &l, t, "test", 5.0).unwrap();
+        let close = |x: f64, y: f64, what: &str| {
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs().max(1e-3),
+                "t = {t}: {what}: rich {x}, five-rod {y}"
+            );
+        };
+        close(a.rx_kn, b.rx_kn, "R_x");
+        close(a.ry_kn, b.ry_kn, "R_y");
+        close(a.ground_moment_knm, b.ground_moment_knm, "M_g");
+        assert_eq!(b.joints.len(), 4);
+        for (ja, jb) in a.joints.iter().zip(&b.joints) {
+            assert_eq!(ja.joint, jb.joint);
+            close(ja.total_knm, jb.total_knm, &ja.joint);
+        }
+        let extra: Vec<&str> = a.joints[4..].iter().map(|j| j.joint.as_str()).collect();
+        assert_eq!(extra, ["neck", "elbow", "wrist"]);
+    }
+}
+
+#[test]
+fn a_model_without_a_landing_section_is_refused_by_name() {
+    let m = touchdown::models::find("single_rod").unwrap();
+    let e = body_from_model(m).unwrap_err().to_string();
+    assert!(
+        e.contains("single_rod") && e.contains("[landing]") && e.contains("torso, arms"),
+        "{e}"
+    );
 }
