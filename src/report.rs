@@ -856,7 +856,7 @@ fn plots(
         .map(|k| {
             let t = l.harmonic.t2 * k as f64 / 4.0;
             let s = l.state(t.max(1e-9));
-            let (q, qd, qdd) = model_state(model, &map, &s);
+            let (q, qd, qdd) = model_state(model, map, &s);
             let lines = segment_lines(model, &q);
             Frame {
                 caption: format!("t = {:.3} s", t),
