@@ -266,7 +266,7 @@ mod optimize {
     use touchdown::paper;
 
     fn problem(paper_body: bool, f: Formulation) -> Problem {
-        let mb = touchdown::report::body_from_model(touchdown::models::find("gymnast").unwrap())
+        let mb = touchdown::analysis::body_from_model(touchdown::models::find("gymnast").unwrap())
             .unwrap();
         let body = if paper_body {
             paper::fitted_body(mb.limits).0

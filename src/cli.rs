@@ -2,6 +2,7 @@
 //! `models`; every command takes `--json`. Bad input exits with code 2
 //! and a message naming the argument and its admissible range.
 
+use crate::analysis::{self, body_from_model, MomentsOut, SolutionOut};
 use crate::finite::{first_non_finite, NonFinite};
 use crate::landing::Body;
 use crate::mat::{touchdown, Fall, Mat};
@@ -9,7 +10,7 @@ use crate::models::{self, Model};
 use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
 use crate::out_dir::{self, OutError};
 use crate::paper;
-use crate::report::{self, body_from_model, MomentsOut, SolutionOut};
+use crate::report::{self, Render};
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -356,13 +357,13 @@ pub enum CliError {
     Model {
         name: String,
         #[source]
-        error: report::ModelError,
+        error: analysis::ModelError,
     },
     #[error("--model {name}: {error}")]
     Report {
         name: String,
         #[source]
-        error: report::ReportError,
+        error: analysis::ReportError,
     },
     #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (the upper end is the deepest squat the legs allow)")]
     Squat { value: f64, lo: f64, hi: f64 },
@@ -581,7 +582,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             // Refuse a bad --out before the work, and again when writing.
             out_dir::check(&out).map_err(|e| out_err(e.into()))?;
             let m = model(&name)?;
-            let rep = report::compute(m).map_err(|error| CliError::Report {
+            let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
                 name: name.clone(),
                 error,
             })?;
@@ -594,7 +595,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 );
             }
             if json {
-                push_json(o, &rep);
+                push_json(o, &report::json(&rep));
             } else {
                 o.push_str(&rep.text());
                 say!(o, "\nreport written to {}/report.md", out.display());
@@ -765,7 +766,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             if !m.has_closed_form() {
                 return Err(CliError::Model {
                     name,
-                    error: report::ModelError::NoClosedForm,
+                    error: analysis::ModelError::NoClosedForm,
                 });
             }
             let mut u = vec![0.0; m.n()];
@@ -1557,7 +1558,7 @@ fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f
         lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
         moments: m.and_then(|m| {
             // `m` has passed `body_from_model`, so its landing and closed form exist.
-            report::moments(
+            analysis::moments(
                 m,
                 &oii.landing,
                 oii.t_peak,

@@ -28,6 +28,8 @@ pub mod optimize;
 pub mod paper;
 
 #[cfg(feature = "std")]
+pub mod analysis;
+#[cfg(feature = "std")]
 pub mod cli;
 #[cfg(feature = "std")]
 pub mod filter;

@@ -18,6 +18,27 @@ pub const MASS: f64 = 79.5;
 pub const PRINTED_M: [f64; 4] = [1.68, 0.264, 0.939, 0.122];
 /// Printed bounds C̄1, C̄2.
 pub const C_BAR: [f64; 2] = [0.5, 1.5];
+/// The printed ranges of φ1 and φ2 from which C̄1, C̄2 are derived.
+pub const PRINTED_ANGLE_RANGES: [&str; 2] = ["0 → π/3", "0 → 4π/3"];
+/// The printed range of φ1 (rad): 0 to π/3.
+pub const PRINTED_PHI1_RANGE_RAD: (f64, f64) = (0.0, core::f64::consts::FRAC_PI_3);
+
+/// Eqs (10) and (14) as printed: the leg cosines and the leg term of A0.
+pub const PRINTED_EQ10_14: &str =
+    "cos φ3 = −cos φ4 = −(A1/L_S)(sin α − sin(ωt+α)); leg term −(M3 + M4)A1/L_S";
+/// The right side of eq. (20) as printed.
+pub const PRINTED_EQ20: &str = "Y2 = h S / (g[hK − S])";
+/// Eq. (22) as printed.
+pub const PRINTED_EQ22: &str = "∂²R/∂Y2² = −4gh S/v⁴";
+/// Eq. (23) as printed.
+pub const PRINTED_EQ23: &str = "R = Mg + hg[M − (M3+M4)/2L_S]/(2S) + gS/(2h)";
+/// What the paper draws from (17)–(18).
+pub const PRINTED_EQ19_CLAIM: &str =
+    "the maximum over t is at t2 (from (17)–(18)), so (19) is max_t R_Y";
+/// The paper's initial condition of (8)–(13).
+pub const PRINTED_MOMENTUM_CLAIM: &str = "the motion starts from the fall: Ẏ(0) = V1";
+/// The paper's conditions (9)–(10) at contact.
+pub const PRINTED_STRAIGHT_LEGS_CLAIM: &str = "Y(0) = 0 with straight legs and Ẏ(0) = V1";
 /// Printed optimum reactions: (h (m), R_Y^0 (kN)).
 pub const PRINTED_OPTIMUM: [(f64, f64); 3] = [(5.0, 9.48), (2.0, 4.28), (0.5, 1.77)];
 /// Printed horizontal reaction at the optimum (kN) (h = 5 m).

@@ -198,7 +198,7 @@ fn optimize_on_the_rich_model_is_the_five_rod_landing_plus_neck_elbow_and_wrist(
         assert!(joints[4]["per_side_knm"].is_null(), "the neck is single");
         // The locked state at the reported instant, and Newton–Euler there.
         let mo = &rich["moments"];
-        let body = touchdown::report::body_from_model(rich_model).unwrap();
+        let body = touchdown::analysis::body_from_model(rich_model).unwrap();
         let l = Landing::new(
             body,
             h.parse().unwrap(),

@@ -2,7 +2,8 @@
 //! build.rs, since the runtime does no symbolic work) against the
 //! dimension algebra of touchdown-derive.
 
-use touchdown::report::{self, EQ20_PRINTED, EQ23_CORRECTED_TERM, EQ23_PRINTED_TERM};
+use touchdown::analysis::{EQ20_PRINTED, EQ23_CORRECTED_TERM, EQ23_PRINTED_TERM};
+use touchdown::report;
 use touchdown_derive::Dim;
 
 #[test]
@@ -25,9 +26,10 @@ fn the_printed_formulas_have_the_dimensions_the_report_states() {
 #[test]
 fn the_discrepancy_table_states_them() {
     let m = touchdown::models::find("gymnast").expect("gymnast model");
-    let rep = report::compute(m).expect("the paper's reproduction");
+    let rep = touchdown::analysis::reproduce(m).expect("the paper's reproduction");
+    let table = report::discrepancies(&rep);
     let find = |id: &str| {
-        rep.discrepancies
+        table
             .iter()
             .find(|d| d.id == id)
             .unwrap_or_else(|| panic!("no discrepancy {id}"))

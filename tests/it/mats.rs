@@ -1,9 +1,9 @@
 //! Table 1 and the mat solution, against the paper and against an
 //! independent numerical integration of eq. (3).
 
+use touchdown::analysis::table1_row;
 use touchdown::mat::{touchdown, Fall, Mat, MatError};
 use touchdown::paper::TABLE1;
-use touchdown::report::table1_row;
 
 #[test]
 fn table1_rows_match_the_paper() {

@@ -2,10 +2,10 @@
 //! (23), the numeric solutions against the closed forms where these apply,
 //! and the constraints of the physical formulation.
 
+use touchdown::analysis::body_from_model;
 use touchdown::landing::{extremum, Body, Landing};
 use touchdown::optimize::{solve, Formulation, Problem};
 use touchdown::paper::{self, C_BAR, PRINTED_OPTIMUM};
-use touchdown::report::body_from_model;
 
 fn model_body() -> Body {
     body_from_model(touchdown::models::find("gymnast").unwrap()).unwrap()
@@ -162,7 +162,7 @@ fn generated_reaction_along_the_landing_is_the_landing_reaction() {
     let l = Landing::new(b, 5.0, 0.5, 0.3, 0.2);
     for k in 1..=20 {
         let t = l.harmonic.t2 * k as f64 / 20.0;
-        let mo = touchdown::report::moments(m, &l, t, "test", 5.0).unwrap();
+        let mo = touchdown::analysis::moments(m, &l, t, "test", 5.0).unwrap();
         let r = l.reaction_y(t) / 1e3;
         assert!(
             (mo.ry_kn - r).abs() < 1e-9 * r.abs().max(1.0),
@@ -192,8 +192,8 @@ fn the_rich_model_locked_is_the_five_rod_model() {
     let l = Landing::new(b5, 5.0, 0.5, 0.3, 0.2);
     for k in 1..=20 {
         let t = l.harmonic.t2 * k as f64 / 20.0;
-        let a = touchdown::report::moments(rich, &l, t, "test", 5.0).unwrap();
-        let b = touchdown::report::moments(five, &l, t, "test", 5.0).unwrap();
+        let a = touchdown::analysis::moments(rich, &l, t, "test", 5.0).unwrap();
+        let b = touchdown::analysis::moments(five, &l, t, "test", 5.0).unwrap();
         let close = |x: f64, y: f64, what: &str| {
             assert!(
                 (x - y).abs() <= 1e-9 * y.abs().max(1e-3),
