@@ -2072,3 +2072,25 @@ pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
 pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
     [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
 }
+/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (torso, arms, thigh, shank, foot), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[5], q[6]). No allocation, no panics.
+#[inline]
+#[must_use]
+pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (x0, y0) = (q[5], q[6]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (x1, y1) = (x0 + 0.6033 * s0, y0 + 0.6033 * c0);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (x2, y2) = (x0 + 0.0 * s0, y0 + 0.0 * c0);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (x3, y3) = (x2 + 0.4222 * s2, y2 + -0.4222 * c2);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (x4, y4) = (x3 + 0.434 * s3, y3 + -0.434 * c3);
+    [
+        [x0, y0, x0 + 0.8462 * s0, y0 + 0.8462 * c0],
+        [x1, y1, x1 + 0.6368 * s1, y1 + 0.6368 * c1],
+        [x2, y2, x2 + 0.4222 * s2, y2 + -0.4222 * c2],
+        [x3, y3, x3 + 0.434 * s3, y3 + -0.434 * c3],
+        [x4, y4, x4 + 0.2581 * s4, y4 + -0.2581 * c4],
+    ]
+}

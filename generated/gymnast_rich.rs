@@ -3275,3 +3275,34 @@ pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
         q[7] - q[5],
     ]
 }
+/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (trunk, head, upper_arm, thigh, forearm, shank, hand, foot), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[8], q[9]). No allocation, no panics.
+#[inline]
+#[must_use]
+pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (x0, y0) = (q[8], q[9]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (x1, y1) = (x0 + 0.6033 * s0, y0 + 0.6033 * c0);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (x2, y2) = (x0 + 0.6033 * s0, y0 + 0.6033 * c0);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (x3, y3) = (x0 + 0.0 * s0, y0 + 0.0 * c0);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (x4, y4) = (x2 + 0.2817 * s2, y2 + 0.2817 * c2);
+    let (s5, c5) = libm::sincos(q[5]);
+    let (x5, y5) = (x3 + 0.4222 * s3, y3 + -0.4222 * c3);
+    let (s6, c6) = libm::sincos(q[6]);
+    let (x6, y6) = (x4 + 0.2689 * s4, y4 + 0.2689 * c4);
+    let (s7, c7) = libm::sincos(q[7]);
+    let (x7, y7) = (x5 + 0.434 * s5, y5 + -0.434 * c5);
+    [
+        [x0, y0, x0 + 0.6033 * s0, y0 + 0.6033 * c0],
+        [x1, y1, x1 + 0.2429 * s1, y1 + 0.2429 * c1],
+        [x2, y2, x2 + 0.2817 * s2, y2 + 0.2817 * c2],
+        [x3, y3, x3 + 0.4222 * s3, y3 + -0.4222 * c3],
+        [x4, y4, x4 + 0.2689 * s4, y4 + 0.2689 * c4],
+        [x5, y5, x5 + 0.434 * s5, y5 + -0.434 * c5],
+        [x6, y6, x6 + 0.0862 * s6, y6 + 0.0862 * c6],
+        [x7, y7, x7 + 0.2581 * s7, y7 + -0.2581 * c7],
+    ]
+}

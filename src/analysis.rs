@@ -888,26 +888,14 @@ fn ground_force(
     )
 }
 
-/// Segment end points of a model at configuration `q` (m).
+/// Segment end points of a model at configuration `q` (m), from the
+/// generated `segment_ends`.
 pub fn segment_lines(m: &Model, q: &[f64]) -> Vec<[(f64, f64); 2]> {
-    let n = m.segments.len();
-    let mut prox = vec![(0.0, 0.0); n];
-    let mut lines = Vec::with_capacity(n);
-    for i in 0..n {
-        let u = |k: usize| (libm::sin(q[k]), m.direction[k] * libm::cos(q[k]));
-        let p = match m.parent[i] {
-            None => (q[n], q[n + 1]),
-            Some(par) => {
-                let up = u(par);
-                (
-                    prox[par].0 + m.attach[i] * up.0,
-                    prox[par].1 + m.attach[i] * up.1,
-                )
-            }
-        };
-        prox[i] = p;
-        let ui = u(i);
-        lines.push([p, (p.0 + m.length[i] * ui.0, p.1 + m.length[i] * ui.1)]);
+    let mut ends = vec![0.0; 4 * m.segments.len()];
+    if m.segment_ends(q, &mut ends).is_err() {
+        return Vec::new();
     }
-    lines
+    ends.chunks_exact(4)
+        .map(|e| [(e[0], e[1]), (e[2], e[3])])
+        .collect()
 }

@@ -92,7 +92,7 @@ pub struct LandingMap {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 11;
+const EOM_FUNCTIONS: usize = 12;
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -104,6 +104,7 @@ const CENTRE_OF_MASS: usize = 7;
 const CONTACT_POSITIONS: usize = 8;
 const CONTACT_VELOCITIES: usize = 9;
 const JOINT_ANGLES: usize = 10;
+const SEGMENT_ENDS: usize = 11;
 
 /// Why an evaluation of the equations of motion failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -216,6 +217,13 @@ impl Model {
     #[inline]
     pub fn joint_angles_of(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         self.eom(JOINT_ANGLES, &[q], out)
+    }
+    /// The end points [x, y proximal, x, y distal] (m) of every segment at
+    /// q, flattened in [`Model::segments`] order (the generated
+    /// `segment_ends`), for drawing.
+    #[inline]
+    pub fn segment_ends(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(SEGMENT_ENDS, &[q], out)
     }
     /// The unknowns (see [`Model::unknowns`]) from q, q̇, q̈ into `out`.
     #[inline]
@@ -409,6 +417,7 @@ macro_rules! registry {
                 eom_fn!($m::contact_positions; q),
                 eom_fn!($m::contact_velocities; q, qd),
                 eom_fn!($m::joint_angles; q),
+                eom_fn!($m::segment_ends; q),
             ],
         },)*];
     };

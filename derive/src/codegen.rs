@@ -841,6 +841,60 @@ fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
     quote!([#(#v),*])
 }
 
+/// `segment_ends`: the proximal and distal end of every segment, for
+/// drawing: the root's proximal end is the base point (q[n], q[n + 1]), a
+/// child's is its parent's proximal end plus `attach`·u_parent, and the
+/// distal end is the proximal one plus `length`·u, with u = (sin φ, σ cos φ)
+/// (docs/spec-format.md, "Conventions"). One `sincos` per segment, the
+/// spec's numbers folded into the constants.
+fn segment_ends_function(m: &crate::spec::Model) -> TokenStream {
+    let n = m.segments.len();
+    let (xb, yb) = (
+        Literal::usize_unsuffixed(n),
+        Literal::usize_unsuffixed(n + 1),
+    );
+    let mut stmts = Vec::new();
+    let mut rows = Vec::new();
+    for (i, seg) in m.segments.iter().enumerate() {
+        let il = Literal::usize_unsuffixed(i);
+        let (si, ci) = (format_ident!("s{}", i), format_ident!("c{}", i));
+        let (xi, yi) = (format_ident!("x{}", i), format_ident!("y{}", i));
+        stmts.push(quote!(let (#si, #ci) = libm::sincos(q[#il]);));
+        match seg.parent {
+            None => stmts.push(quote!(let (#xi, #yi) = (q[#xb], q[#yb]);)),
+            Some(p) => {
+                let a = seg.attach.unwrap_or(m.segments[p].length).to_f64();
+                let (xp, yp) = (format_ident!("x{}", p), format_ident!("y{}", p));
+                let (sp, cp) = (format_ident!("s{}", p), format_ident!("c{}", p));
+                let ax = f64_lit(a);
+                let ay = f64_lit(a * m.segments[p].direction.sign() as f64);
+                stmts.push(quote!(let (#xi, #yi) = (#xp + #ax * #sp, #yp + #ay * #cp);));
+            }
+        }
+        let lx = f64_lit(seg.length.to_f64());
+        let ly = f64_lit(seg.length.to_f64() * seg.direction.sign() as f64);
+        rows.push(quote!([#xi, #yi, #xi + #lx * #si, #yi + #ly * #ci]));
+    }
+    let doc = format!(
+        " The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] ({}), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[{n}], q[{}]). No allocation, no panics.",
+        m.segments
+            .iter()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        n + 1
+    );
+    quote! {
+        #[doc = #doc]
+        #[inline]
+        #[must_use]
+        pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {
+            #(#stmts)*
+            [#(#rows),*]
+        }
+    }
+}
+
 /// The operation counts of the generated inverse dynamics: the whole
 /// code-generation pipeline up to and including CSE, without emitting text.
 pub fn code_stats(eq: &Equations) -> CodeStats {
@@ -1272,6 +1326,7 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         }
     }));
     body.push_str(&unparse(eom_tokens));
+    body.push_str(&unparse(segment_ends_function(m)));
     let title = m.title.replace('\n', " ");
     let source = m.source.replace('\n', " ");
     let header = format!(

@@ -644,6 +644,7 @@ const GENERATED_NAMES: &[&str] = &[
     "LANDING_ROLE_OF",
     "REACTION_UNKNOWNS",
     "JOINT_UNKNOWNS",
+    "segment_ends",
 ];
 
 /// Why an unknown (a moment or reaction, which the generated functions bind

@@ -255,3 +255,54 @@ fn a_wrong_state_length_is_an_error_not_a_panic() {
         Err(touchdown::models::LengthMismatch { expected: 7 })
     );
 }
+
+/// The generated `segment_ends` (the kinematics the report draws) against
+/// the Newton–Euler kinematics written in tests/ne.rs from the spec's
+/// numbers: every proximal joint, every distal end (the proximal joint plus
+/// the length along the segment's unit vector), and the generated contact
+/// positions on their segments.
+#[test]
+fn segment_ends_match_the_independent_kinematics() {
+    for m in MODELS {
+        let body = spec_body(m);
+        let n = m.segments.len();
+        let mut rng = Rng(0xD1B5_4A32_D192_ED03 ^ m.n() as u64);
+        let mut w = crate::ne::Workspace::new(n);
+        for _ in 0..200 {
+            let (q, qd, qdd) = rng.state(n);
+            body.kinematics(&mut w, &q, &qd, &qdd);
+            let mut ends = vec![0.0; 4 * n];
+            m.segment_ends(&q, &mut ends).unwrap();
+            for i in 0..n {
+                let p = w.prox[i][0];
+                let d = p + w.units[i][0] * body.length[i];
+                let want = [p.x, p.y, d.x, d.y];
+                for k in 0..4 {
+                    assert!(
+                        (ends[4 * i + k] - want[k]).abs() < 1e-12,
+                        "{}: segment {} end {k}: {} vs {}",
+                        m.name,
+                        m.segments[i],
+                        ends[4 * i + k],
+                        want[k]
+                    );
+                }
+            }
+            let mut cp = vec![0.0; 2 * m.contacts.len()];
+            m.contact_positions(&q, &mut cp).unwrap();
+            for (c, (&seg, &at)) in m
+                .contact_segments
+                .iter()
+                .zip(m.contact_points_at)
+                .enumerate()
+            {
+                let f = at / m.length[seg];
+                let e = &ends[4 * seg..4 * seg + 4];
+                for k in 0..2 {
+                    let x = e[k] + f * (e[k + 2] - e[k]);
+                    assert!((cp[2 * c + k] - x).abs() < 1e-12, "{}: contact {c}", m.name);
+                }
+            }
+        }
+    }
+}
