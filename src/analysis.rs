@@ -374,6 +374,53 @@ pub fn moments(
     })
 }
 
+/// `touchdown optimize`: the optimal touchdown on a rigid floor in both
+/// formulations of (15)–(16), the bound Mg(1 + h/d), and the reaction and
+/// moments at the physical optimum (for a generated model).
+#[derive(Serialize)]
+pub struct OptimizeOut {
+    pub model: String,
+    pub height_m: f64,
+    pub touchdown_speed_m_per_s: f64,
+    pub max_squat_m: f64,
+    pub paper: SolutionOut,
+    pub physical: SolutionOut,
+    pub lower_bound_kn: f64,
+    pub moments: Option<MomentsOut>,
+}
+
+/// Solves both formulations for `body` falling from `height` with the
+/// deepest squat `squat`; `m` (the model whose geometry `body` is) adds the
+/// moments at the physical optimum.
+pub fn optimize(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
+    let p = |f| Problem {
+        max_squat: squat,
+        ..Problem::new(body, height, f)
+    };
+    let oi = solve(&p(Formulation::Paper));
+    let oii = solve(&p(Formulation::Physical));
+    OptimizeOut {
+        model: name.into(),
+        height_m: height,
+        touchdown_speed_m_per_s: oii.landing.harmonic.v1,
+        max_squat_m: squat,
+        paper: (&oi).into(),
+        physical: (&oii).into(),
+        lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
+        moments: m.and_then(|m| {
+            // `m` has passed `body_from_model`, so its landing and closed form exist.
+            moments(
+                m,
+                &oii.landing,
+                oii.t_peak,
+                "physical optimum (formulation ii)",
+                height,
+            )
+            .ok()
+        }),
+    }
+}
+
 /// The evidence of each discrepancy with the paper, at the first printed
 /// height (h = 5 m); the rest of it (Table 1, the fit, the moments, the
 /// optima) is in [`Reproduction`] itself.

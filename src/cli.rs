@@ -2,12 +2,11 @@
 //! `models`; every command takes `--json`. Bad input exits with code 2
 //! and a message naming the argument and its admissible range.
 
-use crate::analysis::{self, body_from_model, MomentsOut, SolutionOut};
+use crate::analysis::{self, body_from_model};
 use crate::finite::{first_non_finite, NonFinite};
-use crate::landing::Body;
 use crate::mat::{touchdown, Fall, Mat};
 use crate::models::{self, Model};
-use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
+use crate::optimize::MIN_SQUAT;
 use crate::out_dir::{self, OutError};
 use crate::paper;
 use crate::report::{self, Render};
@@ -696,7 +695,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 Some(v) => v,
                 None => hi,
             };
-            let out = optimize_out(&name, m, body, height, squat);
+            let out = analysis::optimize(&name, m, body, height, squat);
             finite(&out, || {
                 format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
             })?;
@@ -1526,46 +1525,5 @@ impl MatOut {
                 })
                 .collect(),
         }
-    }
-}
-
-#[derive(Serialize)]
-struct OptimizeOut {
-    model: String,
-    height_m: f64,
-    touchdown_speed_m_per_s: f64,
-    max_squat_m: f64,
-    paper: SolutionOut,
-    physical: SolutionOut,
-    lower_bound_kn: f64,
-    moments: Option<MomentsOut>,
-}
-
-fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
-    let p = |f| Problem {
-        max_squat: squat,
-        ..Problem::new(body, height, f)
-    };
-    let oi = solve(&p(Formulation::Paper));
-    let oii = solve(&p(Formulation::Physical));
-    OptimizeOut {
-        model: name.into(),
-        height_m: height,
-        touchdown_speed_m_per_s: oii.landing.harmonic.v1,
-        max_squat_m: squat,
-        paper: (&oi).into(),
-        physical: (&oii).into(),
-        lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
-        moments: m.and_then(|m| {
-            // `m` has passed `body_from_model`, so its landing and closed form exist.
-            analysis::moments(
-                m,
-                &oii.landing,
-                oii.t_peak,
-                "physical optimum (formulation ii)",
-                height,
-            )
-            .ok()
-        }),
     }
 }

@@ -222,3 +222,14 @@ fn a_model_without_a_landing_section_is_refused_by_name() {
         "{e}"
     );
 }
+
+/// The roles the derive crate checks, the generated modules carry and the
+/// landing computes with are one list, in the order of φ1..φ5.
+#[test]
+fn the_roles_are_one_list() {
+    let runtime = touchdown::landing::ROLES;
+    assert_eq!(touchdown_derive::LANDING_ROLES, runtime);
+    assert_eq!(touchdown::models::gymnast::LANDING_ROLES, runtime);
+    assert_eq!(touchdown::models::gymnast_rich::LANDING_ROLES, runtime);
+    assert_eq!(runtime, ["torso", "arms", "thigh", "shank", "foot"]);
+}
