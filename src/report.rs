@@ -380,7 +380,7 @@ pub fn svgs(rep: &Reproduction) -> Vec<(String, String)> {
                 "{}: physical optimum, h = 5 m (Y2 = {:.3} m)",
                 rep.model, p.stick.squat_depth_m
             ),
-            &p.stick.segments,
+            p.stick.segments,
             &frames,
         ),
     ));
