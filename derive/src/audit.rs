@@ -577,6 +577,10 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
         .unwrap();
     }
 
+    if let Some(l) = &m.landing {
+        landing(w, eq, l);
+    }
+
     equations_of_motion(w, eq);
 
     writeln!(w, "\n## Generated code\n").unwrap();
@@ -732,4 +736,43 @@ fn equations_of_motion(w: &mut String, eq: &Equations) {
         .map(|&j| sy.coords[j].name.as_str())
         .collect();
     writeln!(w, "\nForward dynamics factors M = LDLᵀ in the order {} (children before parents, the base point last), unrolled over the {} structurally non-zero entries of L; the residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) has {} non-zero entries.\n", order.join(", "), d.factor_pattern.iter().enumerate().map(|(i, r)| r[..i].iter().filter(|&&x| x).count()).sum::<usize>(), d.residual_jacobian.len()).unwrap();
+}
+
+/// The spec's `[landing]` map: each of the paper's roles, its segment, the
+/// segments locked to it, and the role's mass coefficient of eq. (14) (the
+/// sum over them: a locked segment has the role's angle).
+fn landing(w: &mut String, eq: &Equations, l: &crate::spec::Landing) {
+    let m = &eq.model;
+    writeln!(w, "\n### The paper's landing (eqs 8–14)\n").unwrap();
+    writeln!(w, "The spec's `[landing]` section: the segment of each of the paper's five rods (φ1..φ5), the segments locked to it (they keep its absolute angle, so they move rigidly with it), and its mass coefficient in eq. (14), the sum of theirs.\n").unwrap();
+    writeln!(
+        w,
+        "| role | segment | locked to it | M_i [kg·m] |\n|---|---|---|---|"
+    )
+    .unwrap();
+    for (r, &seg) in l.roles.iter().enumerate() {
+        let locked: Vec<&str> = (0..m.segments.len())
+            .filter(|&i| l.role_of[i] == r && i != seg)
+            .map(|i| m.segments[i].name.as_str())
+            .collect();
+        let total: f64 = eq
+            .mass
+            .iter()
+            .filter(|c| l.role_of[c.segment] == r)
+            .map(|c| eq.value(&c.vertical))
+            .sum();
+        writeln!(
+            w,
+            "| {} | {} | {} | {} |",
+            crate::spec::LANDING_ROLES[r],
+            m.segments[seg].name,
+            if locked.is_empty() {
+                "–".to_string()
+            } else {
+                locked.join(", ")
+            },
+            num(total)
+        )
+        .unwrap();
+    }
 }
