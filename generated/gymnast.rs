@@ -2072,7 +2072,7 @@ pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
 pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
     [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
 }
-/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (torso, arms, thigh, shank, foot), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[5], q[6]). No allocation, no panics.
+/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (torso, arms, thigh, shank, foot), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (`q[5]`, `q[6]`). No allocation, no panics.
 #[inline]
 #[must_use]
 pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {

@@ -677,7 +677,7 @@ pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
 pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
     []
 }
-/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (body), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[1], q[2]). No allocation, no panics.
+/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (body), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (`q[1]`, `q[2]`). No allocation, no panics.
 #[inline]
 #[must_use]
 pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {

@@ -876,7 +876,7 @@ fn segment_ends_function(m: &crate::spec::Model) -> TokenStream {
         rows.push(quote!([#xi, #yi, #xi + #lx * #si, #yi + #ly * #ci]));
     }
     let doc = format!(
-        " The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] ({}), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (q[{n}], q[{}]). No allocation, no panics.",
+        " The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] ({}), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (`q[{n}]`, `q[{}]`). No allocation, no panics.",
         m.segments
             .iter()
             .map(|s| s.name.as_str())

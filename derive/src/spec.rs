@@ -222,7 +222,7 @@ pub struct Model {
     pub references: Vec<Reference>,
     pub spans: ModelSpans,
     /// The paper's landing (eqs 8–14) for this spec: its `[landing]`
-    /// section, checked by [`check_landing`]; `None` without the section.
+    /// section, checked at parse time (`check_landing`); `None` without the section.
     pub landing: Option<Landing>,
 }
 
