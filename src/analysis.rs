@@ -667,7 +667,7 @@ pub fn reproduce(model: &Model) -> Result<Reproduction, ReportError> {
         model,
         &lp,
         lp.harmonic.t2,
-        "paper's optimum (Y2*, C = −C̄), h = 5 m",
+        &format!("paper's optimum (Y2*, C = −C̄), h = {h5} m"),
         h5,
     )?;
     let mii5 = model_physical[0].1;
@@ -675,7 +675,7 @@ pub fn reproduce(model: &Model) -> Result<Reproduction, ReportError> {
         model,
         &mii5.landing,
         mii5.t_peak,
-        "physical optimum (formulation ii) of the model, h = 5 m",
+        &format!("physical optimum (formulation ii) of the model, h = {h5} m"),
         h5,
     )?;
 

@@ -54,6 +54,20 @@ pub fn json(rep: &Reproduction) -> PaperJson<'_> {
     }
 }
 
+/// The height of Table 1's falls (m), as printed.
+fn mats_height() -> f64 {
+    paper::TABLE1[0].height_m
+}
+
+/// The heights of the printed optimum reactions, "5, 2, 0.5".
+fn printed_heights() -> String {
+    let h: Vec<String> = paper::PRINTED_OPTIMUM
+        .iter()
+        .map(|p| p.0.to_string())
+        .collect();
+    h.join(", ")
+}
+
 /// A printed number as the paper's text shows it: a true minus sign.
 fn printed(x: f64) -> String {
     format!("{x}").replace('-', "−")
@@ -242,7 +256,10 @@ pub fn svgs(rep: &Reproduction) -> Vec<(String, String)> {
     out.push((
         "mats_reaction.svg".into(),
         line_plot(&Plot {
-            title: "Table 1: ground reaction on the mats, h = 5 m",
+            title: &format!(
+                "Table 1: ground reaction on the mats, h = {} m",
+                mats_height()
+            ),
             xlabel: "t [s]",
             ylabel: "R_Y [kN]",
             series: &react,
@@ -267,7 +284,7 @@ pub fn svgs(rep: &Reproduction) -> Vec<(String, String)> {
     out.push((
         "mats_compression.svg".into(),
         line_plot(&Plot {
-            title: "Table 1: mat compression, h = 5 m",
+            title: &format!("Table 1: mat compression, h = {} m", mats_height()),
             xlabel: "t [s]",
             ylabel: "Y [m]",
             series: &comp,
@@ -352,7 +369,7 @@ pub fn svgs(rep: &Reproduction) -> Vec<(String, String)> {
             ylabel: "max R_Y [kN]",
             series: &series,
             markers: &[Markers {
-                name: "paper's printed R_Y⁰ at h = 5, 2, 0.5 m".into(),
+                name: format!("paper's printed R_Y⁰ at h = {} m", printed_heights()),
                 points: pv.printed.clone(),
             }],
             references: &[weight_line(p.weight_kn)],
@@ -377,8 +394,8 @@ pub fn svgs(rep: &Reproduction) -> Vec<(String, String)> {
         "landing_stick.svg".into(),
         stick_figures(
             &format!(
-                "{}: physical optimum, h = 5 m (Y2 = {:.3} m)",
-                rep.model, p.stick.squat_depth_m
+                "{}: physical optimum, h = {} m (Y2 = {:.3} m)",
+                rep.model, rep.evidence.height_m, p.stick.squat_depth_m
             ),
             p.stick.segments,
             &frames,
@@ -432,7 +449,13 @@ impl Render for Reproduction {
     fn text(&self) -> String {
         let mut o = String::new();
         let w = &mut o;
-        writeln!(w, "Table 1: touchdown on mats (h = 5 m, weight 0.78 kN)").unwrap();
+        writeln!(
+            w,
+            "Table 1: touchdown on mats (h = {} m, weight {} kN)",
+            mats_height(),
+            paper::TABLE1[0].weight_kn
+        )
+        .unwrap();
         writeln!(
             w,
             "{:<4}{:>14}{:>14}{:>14}{:>14}{:>16}{:>10}",
@@ -591,7 +614,7 @@ impl Render for Reproduction {
             )
             .unwrap();
         }
-        writeln!(w, "\nThe paper's L_S is not stated; fitted to the three printed optimum reactions through the corrected (23): L_S = {:.4} m, residuals {:+.3} %, {:+.3} %, {:+.3} % at h = 5, 2, 0.5 m. Ȳ2 = {:.4} m from the leg limits of {}.\n", self.leg_fit.leg_length_m, self.leg_fit.residuals_percent[0], self.leg_fit.residuals_percent[1], self.leg_fit.residuals_percent[2], self.max_squat_m, self.spec).unwrap();
+        writeln!(w, "\nThe paper's L_S is not stated; fitted to the three printed optimum reactions through the corrected (23): L_S = {:.4} m, residuals {:+.3} %, {:+.3} %, {:+.3} % at h = {} m. Ȳ2 = {:.4} m from the leg limits of {}.\n", self.leg_fit.leg_length_m, self.leg_fit.residuals_percent[0], self.leg_fit.residuals_percent[1], self.leg_fit.residuals_percent[2], printed_heights(), self.max_squat_m, self.spec).unwrap();
         writeln!(w, "## Optimal touchdown on a rigid floor\n").unwrap();
         writeln!(w, "Formulation (i) is the paper's min–max over U0 with the corrected (14). Formulation (ii) adds: the centre of mass arrives at −V1 (non-impulsive contact, the fall's momentum is kept), R_Y ≥ 0 throughout, torso and arm angles within the spec's limits. The bound is Mg(1 + h/d) for the stopping distance d of (ii).\n").unwrap();
         writeln!(w, "| h [m] | printed | corrected (23) | Y2* [m] | (i) numeric | (i) CM speed at contact [m/s] | (ii) | (ii) Y2 [m] | (ii) C1, C2 | bound | {0} (i) | {0} (ii) |\n|---|---|---|---|---|---|---|---|---|---|---|---|", self.model).unwrap();
