@@ -608,3 +608,82 @@ fn errors_under_json_are_json_on_stderr_with_the_same_exit_code() {
         &["--height", "-1 is outside the admissible range (0, 100] m"],
     );
 }
+
+/// `touchdown paper --model gymnast_rich`: the rich body, locked, stands
+/// beside the paper as the five-rod body does (same optimal peaks of the
+/// model, same moments at the paper's optimum, where the landing is the
+/// same for both), and reports the neck, elbow and wrist besides.
+#[test]
+fn paper_on_the_rich_model_is_the_five_rod_report_plus_three_joints() {
+    let dir = std::env::temp_dir();
+    let out = |m: &str| {
+        dir.join(format!("touchdown-report-{m}-{}", std::process::id()))
+            .to_string_lossy()
+            .to_string()
+    };
+    let (o_rich, o_five) = (out("rich"), out("five"));
+    let rich = json(&[
+        "paper",
+        "--model",
+        "gymnast_rich",
+        "--out",
+        &o_rich,
+        "--json",
+    ]);
+    let five = json(&["paper", "--model", "gymnast", "--out", &o_five, "--json"]);
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    for (a, b) in rich["optimum"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(five["optimum"].as_array().unwrap())
+    {
+        for k in [
+            "optimum_reaction_kn",
+            "squat_depth_m",
+            "paper_stationary_reaction_kn",
+        ] {
+            let (x, y) = (f(&a["model"][k]), f(&b["model"][k]));
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs(),
+                "{k}: rich {x}, five-rod {y}"
+            );
+        }
+    }
+    // At the paper's optimum both bodies follow the same landing (Y2*, C = −C̄).
+    let (mr, m5) = (&rich["moments_knm"], &five["moments_knm"]);
+    for k in ["rx_kn", "ry_kn", "ground_moment_knm"] {
+        let (x, y) = (f(&mr[k]), f(&m5[k]));
+        assert!(
+            (x - y).abs() <= 1e-9 * y.abs().max(1e-3),
+            "{k}: rich {x}, five-rod {y}"
+        );
+    }
+    let joints = |m: &serde_json::Value| -> Vec<(String, f64)> {
+        m["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| (j["joint"].as_str().unwrap().to_string(), f(&j["total_knm"])))
+            .collect()
+    };
+    let (jr, j5) = (joints(mr), joints(m5));
+    assert_eq!(j5.len(), 4);
+    for ((na, x), (nb, y)) in jr.iter().zip(&j5) {
+        assert_eq!(na, nb);
+        assert!(
+            (x - y).abs() <= 1e-9 * y.abs().max(1e-3),
+            "{na}: rich {x}, five-rod {y}"
+        );
+    }
+    let extra: Vec<&str> = jr[4..].iter().map(|j| j.0.as_str()).collect();
+    assert_eq!(extra, ["neck", "elbow", "wrist"]);
+    let md = std::fs::read_to_string(std::path::Path::new(&o_rich).join("report.md")).unwrap();
+    assert!(
+        md.contains("| neck | m_neck |") && md.contains("gymnast-rich.toml"),
+        "{md}"
+    );
+    for o in [o_rich, o_five] {
+        std::fs::remove_dir_all(o).unwrap();
+    }
+}
