@@ -2,14 +2,14 @@
 //! `models`; every command takes `--json`. Bad input exits with code 2
 //! and a message naming the argument and its admissible range.
 
+use crate::analysis::{self, body_from_model};
 use crate::finite::{first_non_finite, NonFinite};
-use crate::landing::Body;
 use crate::mat::{touchdown, Fall, Mat};
 use crate::models::{self, Model};
-use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
+use crate::optimize::MIN_SQUAT;
 use crate::out_dir::{self, OutError};
 use crate::paper;
-use crate::report::{self, body_from_model, MomentsOut, SolutionOut};
+use crate::report::{self, Render};
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -370,13 +370,13 @@ pub enum CliError {
     Model {
         name: String,
         #[source]
-        error: report::ModelError,
+        error: analysis::ModelError,
     },
     #[error("--model {name}: {error}")]
     Report {
         name: String,
         #[source]
-        error: report::ReportError,
+        error: analysis::ReportError,
     },
     #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (the upper end is the deepest squat the legs allow)")]
     Squat { value: f64, lo: f64, hi: f64 },
@@ -597,7 +597,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             // Refuse a bad --out before the work, and again when writing.
             out_dir::check(&out).map_err(|e| out_err(e.into()))?;
             let m = model(&name)?;
-            let rep = report::compute(m).map_err(|error| CliError::Report {
+            let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
                 name: name.clone(),
                 error,
             })?;
@@ -610,7 +610,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 );
             }
             if json {
-                push_json(o, &rep);
+                push_json(o, &report::json(&rep));
             } else {
                 o.push_str(&rep.text());
                 say!(o, "\nreport written to {}/report.md", out.display());
@@ -711,7 +711,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 Some(v) => v,
                 None => hi,
             };
-            let out = optimize_out(&name, m, body, height, squat);
+            let out = analysis::optimize(&name, m, body, height, squat);
             finite(&out, || {
                 format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
             })?;
@@ -748,14 +748,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                         mo.rx_kn,
                         mo.ry_kn
                     );
+                    let (wj, ws) = mo.name_widths();
                     for j in &mo.joints {
+                        let per_side = j
+                            .per_side_knm
+                            .map_or(String::new(), |v| format!(" (per side {v:.4} kN·m)"));
                         say!(
                             o,
-                            "  {:<9}{:<4}{:>10.4} kN·m (per side {:.4} kN·m)",
+                            "  {:<wj$}{:<ws$}{:>10.4} kN·m{per_side}",
                             j.joint,
                             j.symbol,
-                            j.total_knm,
-                            j.per_side_knm
+                            j.total_knm
                         );
                     }
                 }
@@ -778,7 +781,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             if !m.has_closed_form() {
                 return Err(CliError::Model {
                     name,
-                    error: report::ModelError::NoClosedForm,
+                    error: analysis::ModelError::NoClosedForm,
                 });
             }
             let mut u = vec![0.0; m.n()];
@@ -1585,44 +1588,5 @@ impl MatOut {
                 })
                 .collect(),
         }
-    }
-}
-
-#[derive(Serialize)]
-struct OptimizeOut {
-    model: String,
-    height_m: f64,
-    touchdown_speed_m_per_s: f64,
-    max_squat_m: f64,
-    paper: SolutionOut,
-    physical: SolutionOut,
-    lower_bound_kn: f64,
-    moments: Option<MomentsOut>,
-}
-
-fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
-    let p = |f| Problem {
-        max_squat: squat,
-        ..Problem::new(body, height, f)
-    };
-    let oi = solve(&p(Formulation::Paper));
-    let oii = solve(&p(Formulation::Physical));
-    OptimizeOut {
-        model: name.into(),
-        height_m: height,
-        touchdown_speed_m_per_s: oii.landing.harmonic.v1,
-        max_squat_m: squat,
-        paper: (&oi).into(),
-        physical: (&oii).into(),
-        lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
-        moments: m.map(|m| {
-            report::moments(
-                m,
-                &oii.landing,
-                oii.t_peak,
-                "physical optimum (formulation ii)",
-                height,
-            )
-        }),
     }
 }

@@ -841,6 +841,60 @@ fn f64_array(xs: impl IntoIterator<Item = f64>) -> TokenStream {
     quote!([#(#v),*])
 }
 
+/// `segment_ends`: the proximal and distal end of every segment, for
+/// drawing: the root's proximal end is the base point (q[n], q[n + 1]), a
+/// child's is its parent's proximal end plus `attach`·u_parent, and the
+/// distal end is the proximal one plus `length`·u, with u = (sin φ, σ cos φ)
+/// (docs/spec-format.md, "Conventions"). One `sincos` per segment, the
+/// spec's numbers folded into the constants.
+fn segment_ends_function(m: &crate::spec::Model) -> TokenStream {
+    let n = m.segments.len();
+    let (xb, yb) = (
+        Literal::usize_unsuffixed(n),
+        Literal::usize_unsuffixed(n + 1),
+    );
+    let mut stmts = Vec::new();
+    let mut rows = Vec::new();
+    for (i, seg) in m.segments.iter().enumerate() {
+        let il = Literal::usize_unsuffixed(i);
+        let (si, ci) = (format_ident!("s{}", i), format_ident!("c{}", i));
+        let (xi, yi) = (format_ident!("x{}", i), format_ident!("y{}", i));
+        stmts.push(quote!(let (#si, #ci) = libm::sincos(q[#il]);));
+        match seg.parent {
+            None => stmts.push(quote!(let (#xi, #yi) = (q[#xb], q[#yb]);)),
+            Some(p) => {
+                let a = seg.attach.unwrap_or(m.segments[p].length).to_f64();
+                let (xp, yp) = (format_ident!("x{}", p), format_ident!("y{}", p));
+                let (sp, cp) = (format_ident!("s{}", p), format_ident!("c{}", p));
+                let ax = f64_lit(a);
+                let ay = f64_lit(a * m.segments[p].direction.sign() as f64);
+                stmts.push(quote!(let (#xi, #yi) = (#xp + #ax * #sp, #yp + #ay * #cp);));
+            }
+        }
+        let lx = f64_lit(seg.length.to_f64());
+        let ly = f64_lit(seg.length.to_f64() * seg.direction.sign() as f64);
+        rows.push(quote!([#xi, #yi, #xi + #lx * #si, #yi + #ly * #ci]));
+    }
+    let doc = format!(
+        " The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] ({}), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (`q[{n}]`, `q[{}]`). No allocation, no panics.",
+        m.segments
+            .iter()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        n + 1
+    );
+    quote! {
+        #[doc = #doc]
+        #[inline]
+        #[must_use]
+        pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {
+            #(#stmts)*
+            [#(#rows),*]
+        }
+    }
+}
+
 /// The operation counts of the generated inverse dynamics: the whole
 /// code-generation pipeline up to and including CSE, without emitting text.
 pub fn code_stats(eq: &Equations) -> CodeStats {
@@ -1052,6 +1106,38 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
     let mcoef = f64_array(eq.mass.iter().map(|c| eq.value(&c.vertical)));
     let mcoef_x = f64_array(eq.mass.iter().map(|c| eq.value(&c.horizontal)));
     let ops = Literal::usize_unsuffixed(stats.ops);
+    // The paper's landing (the spec's `[landing]`) and where the reaction
+    // and the joint moments sit among the unknowns.
+    let usizes = |v: &[usize]| {
+        let v = v.iter().map(|&i| Literal::usize_unsuffixed(i));
+        quote!([#(#v),*])
+    };
+    let opt = |v: Option<TokenStream>| match v {
+        Some(v) => quote!(Some(#v)),
+        None => quote!(None),
+    };
+    let landing_roles = crate::spec::LANDING_ROLES;
+    let landing_segments = opt(m.landing.as_ref().map(|l| usizes(&l.roles)));
+    let landing_role_of = opt(m.landing.as_ref().map(|l| usizes(&l.role_of)));
+    let unknown_at = |name: Option<&String>| {
+        opt(name
+            .and_then(|n| unknowns.iter().position(|u| *u == n.as_str()))
+            .map(|i| {
+                let i = Literal::usize_unsuffixed(i);
+                quote!(#i)
+            }))
+    };
+    let reaction_unknowns = [
+        unknown_at(contact.force_x.as_ref()),
+        unknown_at(contact.force_y.as_ref()),
+        unknown_at(contact.moment.as_ref()),
+    ];
+    let joint_unknowns: Vec<TokenStream> = m
+        .segments
+        .iter()
+        .filter_map(|s| s.joint.as_ref())
+        .map(|j| unknown_at(Some(&j.moment)))
+        .collect();
 
     let doc_inv = format!(
         " The unknowns [{}] of the Lagrange equations (2) of `{name}` from the state (q, q̇, q̈),\n \
@@ -1140,6 +1226,16 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = #mcoef_x;
         /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
         pub const OPERATIONS: usize = #ops;
+        /// Indices in [`UNKNOWNS`] of the reaction contact's force_x, force_y and moment (`None`: not an unknown).
+        pub const REACTION_UNKNOWNS: [Option<usize>; 3] = [#(#reaction_unknowns),*];
+        /// Index in [`UNKNOWNS`] of each joint's moment, in [`JOINT_SEGMENTS`] order (`None` without the closed form).
+        pub const JOINT_UNKNOWNS: [Option<usize>; JOINT_COUNT] = [#(#joint_unknowns),*];
+        /// The roles of the paper's five-rod landing (its φ1..φ5, eqs 8–14), in this order.
+        pub const LANDING_ROLES: [&str; 5] = [#(#landing_roles),*];
+        /// The segment playing each of [`LANDING_ROLES`] (the spec's `[landing]` section); `None` without the section.
+        pub const LANDING_SEGMENTS: Option<[usize; 5]> = #landing_segments;
+        /// For each segment, the role (index into [`LANDING_ROLES`]) whose angle it follows in the landing: its own, or the one it is locked to; `None` without `[landing]`.
+        pub const LANDING_ROLE_OF: Option<[usize; SEGMENT_COUNT]> = #landing_role_of;
         /// Number of joints (segments with a parent segment).
         pub const JOINT_COUNT: usize = #njl;
         /// Number of contact loads (inputs of the equations of motion besides the joint moments).
@@ -1230,6 +1326,7 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         }
     }));
     body.push_str(&unparse(eom_tokens));
+    body.push_str(&unparse(segment_ends_function(m)));
     let title = m.title.replace('\n', " ");
     let source = m.source.replace('\n', " ");
     let header = format!(
