@@ -444,7 +444,7 @@ fn filmstrip(m: &'static Model, sim: &Simulation, title: &str) -> String {
         .filter_map(|&t| sim.samples.iter().find(|s| s.t_s >= t))
         .map(|s| Frame {
             caption: format!("t = {:.3} s", s.t_s),
-            lines: crate::report::segment_lines(m, &s.q),
+            lines: crate::analysis::segment_lines(m, &s.q),
             force: s.cop_m.map(|x| GroundForce {
                 at: (x, 0.0),
                 fx: s.grf_x_n.iter().sum(),
