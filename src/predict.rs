@@ -134,6 +134,8 @@ impl Problem<'_> {
         let gain_scale = (0..NODES.len())
             .map(|i| squash(x[k + i], (0.0, 1.0)))
             .collect();
+        k += NODES.len();
+        let balance = vec![squash(x[k], (0.0, 4.0)), squash(x[k + 1], (0.0, 1.0))];
         Plan {
             posture,
             rates,
@@ -142,6 +144,7 @@ impl Problem<'_> {
             target,
             gains,
             gain_scale,
+            balance,
         }
     }
 
@@ -170,6 +173,7 @@ impl Problem<'_> {
         for s in [0.3, 0.6, 1.0, 1.0, 1.0] {
             x.push(unsquash(s, (0.0, 1.0)));
         }
+        x.extend([unsquash(2.0, (0.0, 4.0)), unsquash(0.3, (0.0, 1.0))]);
         let m = self.model;
         let mut best = (f64::INFINITY, 0.0);
         for k in 0..=60 {

@@ -19,11 +19,11 @@ use std::cell::Cell;
 /// activation a ∈ [−1, 1] (extensors > 0, flexors < 0): a feed-forward part
 /// plus a stiffness-and-damping part towards a target flexion angle,
 ///
-/// a = clamp(a_ff(t) + s(t)·(k_p·(θ − θ*(t)) + k_d·θ̇), −1, 1),
+/// a = clamp(a_ff(t) + s(t)·(k_p·(θ − θ*(t)) + k_d·θ̇) + b, −1, 1),
 ///
 /// the time functions linear between the nodes and held after the last
 /// (the muscles' own stiffness and short-latency reflexes, in the simplest
-/// form). The moment is then a·τ_max: within strength by construction.
+/// form), and b the balance feedback at the foot's joint ([`Plan::balance`]). The moment is then a·τ_max: within strength by construction.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Plan {
     /// Segment angles φ at touchdown (rad), in segment order (a foot at
@@ -50,14 +50,21 @@ pub struct Plan {
     /// empty: 1.
     #[serde(default)]
     pub gain_scale: Vec<f64>,
+    /// Balance feedback (k_x, k_v) on the extensors (plantarflexors) of the
+    /// joint of the segment that carries the surface contacts: an
+    /// activation k_x·d + k_v·ḋ, with d the centre of mass's horizontal
+    /// distance from the middle of those contacts towards the toe, in half
+    /// foot lengths (the ankle strategy of standing balance); empty: none.
+    #[serde(default)]
+    pub balance: Vec<f64>,
 }
 
 impl Plan {
     /// The activation of joint `j` at time `t`, flexion angle `theta` and
-    /// its rate `omega`.
+    /// its rate `omega`, with `extra` (the balance feedback) added.
     #[inline]
-    pub fn activation(&self, j: usize, t: f64, theta: f64, omega: f64) -> f64 {
-        let mut a = self.at(&self.activation[j], t);
+    pub fn activation(&self, j: usize, t: f64, theta: f64, omega: f64, extra: f64) -> f64 {
+        let mut a = self.at(&self.activation[j], t) + extra;
         if let (Some(target), Some(&[kp, kd])) = (self.target.get(j), self.gains.get(j)) {
             let s = if self.gain_scale.is_empty() {
                 1.0
@@ -211,6 +218,9 @@ pub const RTOL: f64 = 1e-5;
 pub const ATOL: f64 = 1e-7;
 /// The largest segment rate a plan may give at touchdown (rad/s).
 pub const MAX_RATE: f64 = 50.0;
+/// The most steps a landing may take: a plan that makes the body so stiff
+/// that the integration needs more is taken as a collapse (incomplete).
+pub const MAX_STEPS: u32 = 8_000;
 /// The largest step (s).
 pub const H_MAX: f64 = 2e-3;
 
@@ -225,6 +235,38 @@ struct Body<'a> {
     /// find the speed at the instant the elastic layer is exhausted.
     before: Cell<(f64, f64)>,
     mass: f64,
+    /// The foot's joint and its rearmost and foremost surface contacts
+    /// along the segment, with half their distance (m), for the balance
+    /// feedback.
+    foot: Option<Foot>,
+}
+
+#[derive(Clone, Copy)]
+struct Foot {
+    joint: usize,
+    heel: usize,
+    toe: usize,
+    half: f64,
+}
+
+/// The foot of the balance feedback: the segment carrying the surface
+/// contacts, if it has a joint and two contacts apart.
+fn foot(m: &'static Model, contacts: &[(usize, usize)]) -> Option<Foot> {
+    let seg = m.contact_segments[contacts.first()?.0];
+    if contacts.iter().any(|c| m.contact_segments[c.0] != seg) {
+        return None;
+    }
+    let joint = m.joint_segments.iter().position(|&s| s == seg)?;
+    let at = |c: &&(usize, usize)| m.contact_points_at[c.0];
+    let heel = contacts.iter().min_by(|a, b| at(a).total_cmp(&at(b)))?.0;
+    let toe = contacts.iter().max_by(|a, b| at(a).total_cmp(&at(b)))?.0;
+    let half = 0.5 * (m.contact_points_at[toe] - m.contact_points_at[heel]);
+    (half > 1e-3).then_some(Foot {
+        joint,
+        heel,
+        toe,
+        half,
+    })
 }
 
 /// Buffers of one evaluation, allocated once per simulation.
@@ -337,10 +379,24 @@ impl Body<'_> {
             fx_sum += f.normal * s.pos[2 * c];
         }
         s.cop = (fsum > 0.0).then(|| fx_sum / fsum);
+        let mut extra = (usize::MAX, 0.0);
+        if let (Some(f), [kx, kv]) = (self.foot, self.l.plan.balance.as_slice()) {
+            let mut c = [0.0; 2];
+            let mut p = [0.0; 3];
+            m.centre_of_mass(q, &mut c).ok()?;
+            m.momentum(q, qd, &mut p).ok()?;
+            let (xh, xt) = (s.pos[2 * f.heel], s.pos[2 * f.toe]);
+            let (vh, vt) = (s.vel[2 * f.heel], s.vel[2 * f.toe]);
+            let dir = (xt - xh).signum() / f.half;
+            let d = (c[0] - 0.5 * (xh + xt)) * dir;
+            let dd = (p[0] / self.mass - 0.5 * (vh + vt)) * dir;
+            extra = (f.joint, kx * d + kv * dd);
+        }
         for j in 0..s.tau.len() {
             let g = &self.l.strength[j];
             let (theta, omega) = g.flexion(s.psi[j], s.psid[j]);
-            let a = self.l.plan.activation(j, t, theta, omega);
+            let b = if j == extra.0 { extra.1 } else { 0.0 };
+            let a = self.l.plan.activation(j, t, theta, omega, b);
             s.act[j] = a;
             s.avail[j] = self.l.strength_scale * g.available(a, s.psi[j], s.psid[j]);
             s.tau[j] = self.l.strength_scale * g.moment(a, s.psi[j], s.psid[j])
@@ -569,6 +625,14 @@ impl Landing<'_> {
                 });
             }
         }
+        if !p.balance.is_empty() && p.balance.len() != 2 {
+            return Err(SimulateError::PlanShape {
+                model,
+                what: "balance",
+                got: p.balance.len(),
+                want: 2,
+            });
+        }
         if !p.gain_scale.is_empty() && p.gain_scale.len() != p.nodes.len() {
             return Err(SimulateError::PlanShape {
                 model,
@@ -598,6 +662,7 @@ impl Landing<'_> {
                 .chain(p.gains.iter().flatten())
                 .all(|x| x.is_finite())
             && p.gain_scale.iter().all(|s| s.is_finite() && *s >= 0.0)
+            && p.balance.iter().all(|k| k.is_finite())
             && p.activation
                 .iter()
                 .flatten()
@@ -621,6 +686,7 @@ impl Landing<'_> {
         let share = 1.0 / contacts.len() as f64;
         let body = Body {
             l: self,
+            foot: foot(m, &contacts),
             contacts,
             share,
             resistance: Cell::new(f64::INFINITY),
@@ -660,7 +726,7 @@ impl Landing<'_> {
             10.0,
             H_MAX,
             1e-5,
-            200_000,
+            MAX_STEPS,
             1000,
             OutputType::Sparse,
         );

@@ -17,6 +17,7 @@ fn rod_on(surface: &Surface, height: f64) -> touchdown::simulate::Simulation {
         target: vec![],
         gains: vec![],
         gain_scale: vec![],
+        balance: vec![],
     };
     Landing {
         model: m,
@@ -249,4 +250,88 @@ fn the_competition_mat_meets_the_impactor_drop() {
         "compression {deepest} m outside the measured 0.088–0.118 m"
     );
     assert!(deepest < s.thickness().unwrap(), "the impactor bottoms out");
+}
+
+/// With the joints flexing at touchdown (the plan's rates), the base moves
+/// so that the centre of mass falls at exactly √(2gh) with no horizontal
+/// speed: checked by central differences of the generated centre of mass
+/// along the touchdown velocity, apart from the momentum the simulation uses.
+#[test]
+fn a_flexing_touchdown_keeps_the_falls_centre_of_mass_speed() {
+    let m = models::find("gymnast").unwrap();
+    let s = surface::find("rigid").unwrap();
+    let plan = Plan {
+        posture: vec![0.2, 2.6, 0.3, -0.4, 1.3],
+        rates: vec![0.0, 1.0, 3.0, -5.0, 2.0],
+        nodes: vec![0.0],
+        activation: vec![vec![0.0]; 4],
+        target: vec![],
+        gains: vec![],
+        gain_scale: vec![],
+        balance: vec![],
+    };
+    let joints = touchdown::strength::spec::for_model(m).unwrap();
+    let st: Vec<_> = joints.iter().map(|j| j.strength).collect();
+    let l = Landing {
+        model: m,
+        surface: &s,
+        strength: &st,
+        strength_scale: 1.0,
+        plan: &plan,
+        height: 1.28,
+        duration: 0.1,
+        record: false,
+    };
+    let y = l.touchdown().unwrap();
+    let n = m.n();
+    let (q, qd) = (&y[..n], &y[n..2 * n]);
+    assert_eq!(&qd[..5], &plan.rates[..]);
+    let com = |e: f64| {
+        let p: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + e * b).collect();
+        let mut c = [0.0; 2];
+        m.centre_of_mass(&p, &mut c).unwrap();
+        c
+    };
+    let e = 1e-6;
+    let (a, b) = (com(e), com(-e));
+    let v = [(a[0] - b[0]) / (2.0 * e), (a[1] - b[1]) / (2.0 * e)];
+    let want = -(2.0 * m.gravity * 1.28f64).sqrt();
+    assert!(v[0].abs() < 1e-7, "horizontal speed {}", v[0]);
+    assert!(
+        (v[1] - want).abs() < 1e-7,
+        "vertical speed {} vs {want}",
+        v[1]
+    );
+    // The lowest surface contact starts on the surface.
+    let mut pos = vec![0.0; 2 * m.contacts.len()];
+    m.contact_positions(q, &mut pos).unwrap();
+    let low = (0..m.contacts.len())
+        .filter(|&c| m.contact_is_load[c])
+        .map(|c| pos[2 * c + 1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(low.abs() < 1e-12, "lowest contact at {low} m");
+}
+
+#[test]
+fn the_sweeps_arguments_are_checked() {
+    for (args, named) in [
+        ("predict --model gymnast --sweep --height 1", "--height"),
+        (
+            "predict --model gymnast --sweep --surface rigid",
+            "--surface",
+        ),
+        (
+            "predict --model gymnast --out /tmp/touchdown-sweep-x",
+            "--sweep",
+        ),
+        ("predict --model gymnast", "--height"),
+        ("predict --model nobody --sweep", "nobody"),
+    ] {
+        let a: Vec<&str> = args.split(' ').collect();
+        let (code, out, err) = run(&a);
+        assert_eq!(code, 2, "{args}: {err}");
+        assert!(out.is_empty(), "{args}: printed {out}");
+        assert!(err.contains(named), "{args}: {err}");
+    }
+    assert!(!std::path::Path::new("/tmp/touchdown-sweep-x").exists());
 }
