@@ -3,14 +3,30 @@
 //! [`parse`] turns TOML text into a checked [`Model`] or a list of
 //! [`SpecError`]s, each with the file, line and column of the offending
 //! value. The format is documented in `docs/spec-format.md`.
+//!
+//! serde reads the text into the raw form ([`raw`]); [`check`] then runs
+//! the passes, each a function of its own module that takes the raw parts
+//! and what earlier passes checked, returns its checked part and reports
+//! its errors into the one [`context::Ctx`]: [`header`], the [`tree`]
+//! (names, parents, the root, no cycles, the order), the [`segments`]
+//! (with their [`mass`], [`limits`] and [`joints`]), the [`contacts`] and
+//! the [`references`]. The errors are sorted by position at the end.
+
+mod contacts;
+mod context;
+mod header;
+mod joints;
+mod limits;
+mod mass;
+mod raw;
+mod references;
+mod segments;
+mod tree;
 
 use crate::rational::Rational;
-use crate::units::{parse_quantity, Dim, Quantity};
-use serde::Deserialize;
-use std::collections::BTreeMap;
+use context::{Ctx, Namespace};
+use raw::RawSpec;
 use std::fmt;
-use std::ops::Range;
-use toml::Spanned;
 
 /// A place in a spec: 1-based line and column (in characters).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -264,259 +280,6 @@ impl Model {
     }
 }
 
-// ----------------------------------------------------------------------------
-// Raw TOML form
-
-type S<T> = Spanned<T>;
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSpec {
-    model: S<RawModel>,
-    base: S<RawBase>,
-    #[serde(default)]
-    segment: Vec<S<RawSegment>>,
-    #[serde(default)]
-    contact: Vec<S<RawContact>>,
-    #[serde(default)]
-    reference: Vec<S<RawReference>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawModel {
-    name: S<String>,
-    #[serde(default)]
-    title: Option<S<String>>,
-    source: S<String>,
-    gravity: S<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawBase {
-    name: S<String>,
-    x: S<String>,
-    y: S<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSegment {
-    name: S<String>,
-    parent: S<String>,
-    #[serde(default)]
-    attach: Option<S<String>>,
-    direction: S<String>,
-    angle: S<String>,
-    #[serde(default)]
-    mass: Option<S<String>>,
-    length: S<String>,
-    #[serde(default)]
-    com: Option<S<String>>,
-    #[serde(default)]
-    inertia: Option<S<String>>,
-    #[serde(default)]
-    part: Vec<S<RawPart>>,
-    #[serde(default)]
-    limits: Option<S<RawLimits>>,
-    #[serde(default)]
-    joint: Option<S<RawJoint>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPart {
-    name: S<String>,
-    mass: S<String>,
-    com: S<String>,
-    inertia: S<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawLimits {
-    min: S<String>,
-    max: S<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawJoint {
-    name: S<String>,
-    moment: S<String>,
-    #[serde(default)]
-    angle: Option<S<String>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawContact {
-    #[serde(default)]
-    name: Option<S<String>>,
-    #[serde(default)]
-    load: Option<S<bool>>,
-    segment: S<String>,
-    at: S<String>,
-    #[serde(default)]
-    force_x: Option<S<String>>,
-    #[serde(default)]
-    force_y: Option<S<String>>,
-    #[serde(default)]
-    moment: Option<S<String>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawReference {
-    name: S<String>,
-    segment: S<String>,
-    value: S<String>,
-    #[serde(default)]
-    note: Option<S<String>>,
-}
-
-// ----------------------------------------------------------------------------
-
-struct Ctx<'a> {
-    file: &'a str,
-    src: &'a str,
-    errors: Vec<(usize, SpecError)>,
-    lines: LineIndex,
-}
-
-impl Ctx<'_> {
-    fn at(&self, span: Range<usize>) -> Span {
-        let (line, col) = self.lines.line_col(self.src, span.start);
-        Span { line, col }
-    }
-
-    fn err(&mut self, span: Range<usize>, message: impl Into<String>) {
-        let (line, col) = self.lines.line_col(self.src, span.start);
-        self.errors.push((
-            span.start,
-            SpecError {
-                file: self.file.to_string(),
-                line,
-                col,
-                message: message.into(),
-            },
-        ));
-    }
-
-    /// A quantity of the given dimension; `None` (with an error) otherwise.
-    fn quantity(&mut self, what: &str, s: &S<String>, dim: Dim) -> Option<Quantity> {
-        match parse_quantity(s.get_ref()) {
-            Err(e) => {
-                let want = if what.contains("limit") {
-                    "rad or deg".to_string()
-                } else {
-                    dim.unit_name()
-                };
-                self.err(
-                    s.span(),
-                    format!("{what}: {e} (expected a quantity in {want})"),
-                );
-                None
-            }
-            Ok(q) if q.dim != dim => {
-                self.err(
-                    s.span(),
-                    format!(
-                        "{what}: expected a quantity in {}, found {} (\"{}\")",
-                        dim.unit_name(),
-                        q.dim.unit_name(),
-                        s.get_ref()
-                    ),
-                );
-                None
-            }
-            Ok(q) if q.degrees && dim == Dim::NONE && !what.contains("limit") => {
-                self.err(
-                    s.span(),
-                    format!("{what}: degrees are only allowed for angle limits"),
-                );
-                None
-            }
-            Ok(q) if !q.value.is_zero() && q.value.abs() < f32_min_positive() => {
-                self.err(
-                    s.span(),
-                    format!(
-                        "{what}: {:e} is too small for the f32 code: a nonzero value must be at least {:e} (f32::MIN_POSITIVE) in magnitude",
-                        q.value.to_f64(),
-                        f32::MIN_POSITIVE
-                    ),
-                );
-                None
-            }
-            Ok(q) => Some(q),
-        }
-    }
-
-    fn ident(&mut self, what: &str, s: &S<String>) -> Option<String> {
-        let t = s.get_ref();
-        match check_ident(t) {
-            Ok(()) => Some(t.clone()),
-            Err(e) => {
-                self.err(s.span(), format!("{what} \"{t}\": {e}"));
-                None
-            }
-        }
-    }
-}
-
-/// `f32::MIN_POSITIVE` = 2^-126 exactly. The upper end of f32's range needs
-/// no check: every `i128` rational is below 2^127 < `f32::MAX`.
-fn f32_min_positive() -> Rational {
-    Rational::new(1, 1 << 126).unwrap_or(Rational::ZERO)
-}
-
-/// Line and column of byte offsets in O(log n) each (a spec has thousands
-/// of spans; scanning from the start for each would be quadratic).
-struct LineIndex {
-    /// Byte offset of the start of each line.
-    starts: Vec<usize>,
-    /// Characters before every `BLOCK`-th byte.
-    chars: Vec<usize>,
-}
-
-const BLOCK: usize = 256;
-
-impl LineIndex {
-    fn new(src: &str) -> LineIndex {
-        let b = src.as_bytes();
-        let starts = std::iter::once(0)
-            .chain(
-                b.iter()
-                    .enumerate()
-                    .filter(|e| *e.1 == b'\n')
-                    .map(|e| e.0 + 1),
-            )
-            .collect();
-        let mut chars = Vec::with_capacity(b.len() / BLOCK + 1);
-        let mut n = 0;
-        for block in b.chunks(BLOCK) {
-            chars.push(n);
-            n += block.iter().filter(|&&c| c & 0xC0 != 0x80).count();
-        }
-        chars.push(n);
-        LineIndex { starts, chars }
-    }
-    /// Characters before byte `x` (UTF-8 continuation bytes do not count).
-    fn chars_before(&self, src: &str, x: usize) -> usize {
-        let k = x / BLOCK;
-        let tail = &src.as_bytes()[k * BLOCK..x];
-        self.chars[k] + tail.iter().filter(|&&c| c & 0xC0 != 0x80).count()
-    }
-    fn line_col(&self, src: &str, offset: usize) -> (usize, usize) {
-        let offset = offset.min(src.len());
-        let line = self.starts.partition_point(|&s| s <= offset);
-        let start = self.starts[line - 1];
-        let col = self.chars_before(src, offset) - self.chars_before(src, start) + 1;
-        (line, col)
-    }
-}
-
 /// 1-based line and column (in characters) of a byte offset.
 pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(src.len());
@@ -688,539 +451,55 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<Model, SpecErrors> {
 
 /// Parses and checks a spec. `file` names it in errors and provenance.
 /// A text longer than [`MAX_SPEC_BYTES`] is refused unread.
+/// Parses and checks a spec. `file` names it in errors and provenance.
+/// A text longer than [`MAX_SPEC_BYTES`] is refused unread.
 pub fn parse(file: &str, src: &str) -> Result<Model, SpecErrors> {
     if src.len() > MAX_SPEC_BYTES {
         return Err(too_large(file, Some(src.len())));
     }
-    let mut cx = Ctx {
-        file,
-        src,
-        errors: Vec::new(),
-        lines: LineIndex::new(src),
-    };
+    let mut cx = Ctx::new(file, src);
     let raw: RawSpec = match toml::from_str(src) {
         Ok(r) => r,
         Err(e) => {
             let span = e.span().unwrap_or(0..0);
             cx.err(span, e.message().trim_end_matches('.').to_string());
-            return Err(finish(cx));
+            return Err(cx.finish());
         }
     };
     let model = check(&mut cx, raw);
     if cx.errors.is_empty() {
         Ok(model.expect("no errors means a model"))
     } else {
-        Err(finish(cx))
+        Err(cx.finish())
     }
 }
 
-fn finish(mut cx: Ctx) -> SpecErrors {
-    cx.errors.sort_by_key(|e| e.0);
-    SpecErrors(cx.errors.into_iter().map(|e| e.1).collect())
-}
-
+/// The passes, in the order their errors were always found in (errors at
+/// one position keep it); the model only when none reported an error.
 fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
-    let m = raw.model.into_inner();
-    let name = cx.ident("model name", &m.name);
-    let gravity = cx
-        .quantity("gravity", &m.gravity, Dim::ACCEL)
-        .map(|q| q.value);
-    if let Some(g) = gravity {
-        if g.is_negative() {
-            cx.err(
-                m.gravity.span(),
-                "gravity: must be ≥ 0 (it points along −y)",
-            );
-        }
-    }
-    let base_span = raw.base.span();
-    let b = raw.base.into_inner();
-    let model_spans = ModelSpans {
-        name: cx.at(m.name.span()),
-        gravity: cx.at(m.gravity.span()),
-        base: cx.at(base_span.clone()),
-        base_x: cx.at(b.x.span()),
-        base_y: cx.at(b.y.span()),
-    };
-    let base_name = b.name.get_ref().clone();
     // All symbols share one namespace: coordinates, moments, reactions.
-    let mut symbols: BTreeMap<String, Range<usize>> = BTreeMap::new();
-    // Unknowns (`local`) become local variables of the generated functions.
-    let mut symbol = |cx: &mut Ctx, what: &str, s: &S<String>, local: bool| -> Option<String> {
-        let id = cx.ident(what, s)?;
-        if let Some(why) = reserved(&id).filter(|_| local) {
-            cx.err(s.span(), format!("{what} \"{id}\": {why}"));
-            return None;
-        }
-        if symbols.insert(id.clone(), s.span()).is_some() {
-            cx.err(
-                s.span(),
-                format!("{what} \"{id}\": the symbol is already used"),
-            );
-            return None;
-        }
-        Some(id)
-    };
-    let base_x = symbol(cx, "base coordinate", &b.x, false);
-    let base_y = symbol(cx, "base coordinate", &b.y, false);
-
-    // Segment names, then parents.
-    let mut index: BTreeMap<String, usize> = BTreeMap::new();
-    for (i, s) in raw.segment.iter().enumerate() {
-        let s = s.get_ref();
-        if let Some(n) = cx.ident("segment name", &s.name) {
-            if n == base_name {
-                cx.err(
-                    s.name.span(),
-                    format!("segment \"{n}\": the name is taken by the base point"),
-                );
-            } else if index.contains_key(&n) {
-                cx.err(
-                    s.name.span(),
-                    format!("segment \"{n}\": duplicate segment name"),
-                );
-            } else {
-                index.insert(n.clone(), i);
-            }
-        }
-    }
-    if raw.segment.is_empty() {
-        cx.err(base_span.clone(), "the model has no [[segment]]");
-    }
-    if raw.segment.len() > MAX_SEGMENTS {
-        cx.err(
-            raw.segment[MAX_SEGMENTS].span(),
-            format!(
-                "the model has {} segments; at most {MAX_SEGMENTS} are supported",
-                raw.segment.len()
-            ),
-        );
-        return None;
-    }
-    let n = raw.segment.len();
-    let mut parent: Vec<Option<Option<usize>>> = vec![None; n];
-    for (i, s) in raw.segment.iter().enumerate() {
-        let s = s.get_ref();
-        let p = s.parent.get_ref();
-        if *p == base_name {
-            parent[i] = Some(None);
-        } else if let Some(&j) = index.get(p) {
-            if j == i {
-                cx.err(
-                    s.parent.span(),
-                    format!(
-                        "segment \"{}\": a segment cannot be its own parent",
-                        s.name.get_ref()
-                    ),
-                );
-            } else {
-                parent[i] = Some(Some(j));
-            }
-        } else {
-            cx.err(
-                s.parent.span(),
-                format!(
-                    "segment \"{}\": unknown parent \"{p}\" (not a segment, nor the base point \"{base_name}\")",
-                    s.name.get_ref()
-                ),
-            );
-        }
-    }
-    // Exactly one root; no cycles.
-    let roots: Vec<usize> = (0..n).filter(|&i| parent[i] == Some(None)).collect();
-    if n > 0 && roots.is_empty() && parent.iter().all(|p| p.is_some()) {
-        cx.err(
-            base_span.clone(),
-            format!("no segment has the base point \"{base_name}\" as parent"),
-        );
-    }
-    for &r in roots.iter().skip(1) {
-        cx.err(
-            raw.segment[r].get_ref().parent.span(),
-            format!(
-                "segment \"{}\": only one segment may hang on the base point (\"{}\" does); attach it to that segment with `attach`",
-                raw.segment[r].get_ref().name.get_ref(),
-                raw.segment[roots[0]].get_ref().name.get_ref()
-            ),
-        );
-    }
-    let mut order: Vec<usize> = Vec::new();
-    if parent.iter().all(|p| p.is_some()) {
-        // Topological order from the root; what is not reached is on a cycle.
-        let mut placed = vec![false; n];
-        let mut frontier: Vec<usize> = roots.clone();
-        while let Some(i) = frontier.first().copied() {
-            frontier.remove(0);
-            if placed[i] {
-                continue;
-            }
-            placed[i] = true;
-            order.push(i);
-            frontier.extend((0..n).filter(|&c| parent[c] == Some(Some(i))));
-        }
-        if let Some(i) = placed.iter().position(|p| !p) {
-            {
-                let s = raw.segment[i].get_ref();
-                cx.err(
-                    s.parent.span(),
-                    format!("segment \"{}\": the parent chain is a cycle and never reaches the base point", s.name.get_ref()),
-                );
-            }
-        }
-    }
-
-    // Segment data.
-    let mut segs: Vec<Option<Segment>> = Vec::new();
-    let mut lengths: Vec<Option<Rational>> = vec![None; n];
-    let mut attachments: Vec<(usize, usize, (Rational, Range<usize>))> = Vec::new();
-    for (i, s) in raw.segment.iter().enumerate() {
-        let sn = s.get_ref().name.get_ref().clone();
-        let what = |f: &str| format!("segment \"{sn}\": {f}");
-        let r = s.get_ref();
-        let length = cx
-            .quantity(&what("length"), &r.length, Dim::LENGTH)
-            .map(|q| q.value);
-        let length = length.filter(|&l| {
-            if l <= Rational::ZERO {
-                cx.err(r.length.span(), what("length must be > 0 m"));
-            }
-            l > Rational::ZERO
-        });
-        lengths[i] = length;
-        let direction = match r.direction.get_ref().as_str() {
-            "up" => Some(Direction::Up),
-            "down" => Some(Direction::Down),
-            d => {
-                cx.err(
-                    r.direction.span(),
-                    what(&format!("direction \"{d}\" must be \"up\" or \"down\"")),
-                );
-                None
-            }
-        };
-        let angle = symbol(cx, &what("angle"), &r.angle, false);
-        // Mass, com and inertia: given directly or combined from parts.
-        let (mass, com, inertia) = if r.part.is_empty() {
-            let need = |cx: &mut Ctx, f: &str, v: &Option<S<String>>, dim| match v {
-                Some(v) => cx.quantity(&what(f), v, dim).map(|q| (q.value, v.span())),
-                None => {
-                    cx.err(
-                        s.span(),
-                        what(&format!("missing field `{f}` (or give [[segment.part]]s)")),
-                    );
-                    None
-                }
-            };
-            (
-                need(cx, "mass", &r.mass, Dim::MASS),
-                need(cx, "com", &r.com, Dim::LENGTH),
-                need(cx, "inertia", &r.inertia, Dim::INERTIA),
-            )
-        } else {
-            for (f, v) in [("mass", &r.mass), ("com", &r.com), ("inertia", &r.inertia)] {
-                if let Some(v) = v {
-                    cx.err(
-                        v.span(),
-                        what(&format!(
-                            "`{f}` is computed from the parts; remove it or the parts"
-                        )),
-                    );
-                }
-            }
-            combine_parts(cx, &sn, &r.part)
-        };
-        if let Some((m, sp)) = &mass {
-            if *m <= Rational::ZERO {
-                cx.err(sp.clone(), what("mass must be > 0 kg"));
-            }
-        }
-        if let (Some((c, sp)), Some(l)) = (&com, length) {
-            if c.is_negative() || *c > l {
-                cx.err(
-                    sp.clone(),
-                    what(&format!(
-                        "centre of mass {} m lies outside the segment [0, {} m]",
-                        c.to_f64(),
-                        l.to_f64()
-                    )),
-                );
-            }
-        }
-        if let Some((j, sp)) = &inertia {
-            if j.is_negative() {
-                cx.err(sp.clone(), what("inertia must be ≥ 0 kg·m^2"));
-            }
-        }
-        let limits = r.limits.as_ref().and_then(|l| {
-            let lim = l.get_ref();
-            let lo = cx.quantity(&what("lower limit"), &lim.min, Dim::NONE);
-            let hi = cx.quantity(&what("upper limit"), &lim.max, Dim::NONE);
-            let (lo, hi) = (lo?.radians(), hi?.radians());
-            if lo > hi {
-                cx.err(
-                    l.span(),
-                    what(&format!("limits have min {lo:.4} rad > max {hi:.4} rad")),
-                );
-                return None;
-            }
-            Some((lo, hi))
-        });
-        let is_root = parent[i] == Some(None);
-        let joint = match (&r.joint, is_root) {
-            (Some(j), true) => {
-                cx.err(j.span(), what("the segment on the base point has no joint (the base is a point); remove `joint`"));
-                None
-            }
-            (None, false) if parent[i].is_some() => {
-                cx.err(
-                    s.span(),
-                    what("missing field `joint` (every segment but the root has a joint)"),
-                );
-                None
-            }
-            (Some(j), false) => {
-                let j = j.get_ref();
-                let jn = cx.ident(&what("joint name"), &j.name);
-                let mo = symbol(cx, &what("joint moment"), &j.moment, true);
-                let angle = j
-                    .angle
-                    .as_ref()
-                    .and_then(|a| symbol(cx, &what("joint angle"), a, true));
-                let span = cx.at(j.moment.span());
-                jn.zip(mo).map(|(name, moment)| Joint {
-                    name,
-                    moment,
-                    angle,
-                    span,
-                })
-            }
-            _ => None,
-        };
-        let attach = match (&r.attach, is_root) {
-            (Some(a), true) => {
-                cx.err(
-                    a.span(),
-                    what("the segment on the base point cannot have `attach`"),
-                );
-                None
-            }
-            (Some(a), false) => cx
-                .quantity(&what("attach"), a, Dim::LENGTH)
-                .map(|q| (q.value, a.span())),
-            _ => None,
-        };
-        let first_part = r.part.first().map(|p| p.span());
-        let value_span = |v: &Option<S<String>>| {
-            v.as_ref()
-                .map(|v| v.span())
-                .or(first_part.clone())
-                .unwrap_or_else(|| s.span())
-        };
-        let spans = SegmentSpans {
-            name: cx.at(r.name.span()),
-            angle: cx.at(r.angle.span()),
-            mass: cx.at(value_span(&r.mass)),
-            length: cx.at(r.length.span()),
-            com: cx.at(value_span(&r.com)),
-            inertia: cx.at(value_span(&r.inertia)),
-            attach: cx.at(r.attach.as_ref().map_or(r.name.span(), |a| a.span())),
-        };
-        segs.push(Some(Segment {
-            name: sn.clone(),
-            parent: parent[i].flatten(),
-            attach: attach.as_ref().map(|a| a.0),
-            direction: direction.unwrap_or(Direction::Up),
-            angle: angle.unwrap_or_default(),
-            mass: mass.map_or(Rational::ONE, |m| m.0),
-            length: length.unwrap_or(Rational::ONE),
-            com: com.map_or(Rational::ZERO, |c| c.0),
-            inertia: inertia.map_or(Rational::ZERO, |j| j.0),
-            limits,
-            joint,
-            spans,
-        }));
-        if let (Some(a), Some(Some(p))) = (attach, parent[i]) {
-            attachments.push((i, p, a));
-        }
-    }
-    // Attachment points against the parents' lengths, all known by now.
-    for (i, p, (a, sp)) in attachments {
-        if let Some(pl) = lengths[p] {
-            if a.is_negative() || a > pl {
-                let sn = raw.segment[i].get_ref().name.get_ref();
-                cx.err(
-                    sp,
-                    format!(
-                        "segment \"{sn}\": attach point {} m lies outside the parent [0, {} m]",
-                        a.to_f64(),
-                        pl.to_f64()
-                    ),
-                );
-            }
-        }
-    }
-
-    // Contacts.
-    if raw.contact.is_empty() {
-        cx.err(
-            base_span.clone(),
-            "the model has no [[contact]]: the ground reaction needs a contact",
-        );
-    }
-    let mut contacts = Vec::new();
-    let mut contact_names: BTreeMap<String, ()> = BTreeMap::new();
-    for c in &raw.contact {
-        let r = c.get_ref();
-        let load = r.load.as_ref().is_some_and(|l| *l.get_ref());
-        let name = r.name.as_ref().and_then(|n| {
-            let id = cx.ident("contact name", n)?;
-            if contact_names.insert(id.clone(), ()).is_some() {
-                cx.err(
-                    n.span(),
-                    format!("contact \"{id}\": duplicate contact name"),
-                );
-                return None;
-            }
-            Some(id)
-        });
-        if load && r.name.is_none() {
-            cx.err(
-                c.span(),
-                "contact: a load contact (`load = true`) needs a `name`",
-            );
-        }
-        let seg = match index.get(r.segment.get_ref()) {
-            Some(&i) => Some(i),
-            None => {
-                cx.err(
-                    r.segment.span(),
-                    format!("contact: unknown segment \"{}\"", r.segment.get_ref()),
-                );
-                None
-            }
-        };
-        let at = cx
-            .quantity("contact: at", &r.at, Dim::LENGTH)
-            .map(|q| q.value);
-        if let (Some(i), Some(a)) = (seg, at) {
-            if let Some(l) = lengths[i] {
-                if a.is_negative() || a > l {
-                    cx.err(
-                        r.at.span(),
-                        format!(
-                            "contact: point {} m lies outside segment \"{}\" [0, {} m]",
-                            a.to_f64(),
-                            r.segment.get_ref(),
-                            l.to_f64()
-                        ),
-                    );
-                }
-            }
-        }
-        // The names of the reactions (unknowns) or of the loads (inputs);
-        // a load contact's default names are NAME_fx, NAME_fy, NAME_m.
-        let mut component = |field: &Option<S<String>>, what: &str, suffix: &str| match field {
-            Some(s) => symbol(cx, &format!("contact {what}"), s, true),
-            None if load => {
-                let id = format!("{}_{suffix}", name.as_deref()?);
-                let sp = r.name.as_ref().map_or(c.span(), |n| n.span());
-                symbol(cx, &format!("contact {what}"), &S::new(sp, id), true)
-            }
-            None => None,
-        };
-        let fx = component(&r.force_x, "force_x", "fx");
-        let fy = component(&r.force_y, "force_y", "fy");
-        let mo = component(&r.moment, "moment", "m");
-        if !load && r.force_x.is_none() && r.force_y.is_none() && r.moment.is_none() {
-            cx.err(
-                c.span(),
-                "contact: names no unknown reaction (give force_x, force_y and/or moment, or make it a load contact with `load = true`)",
-            );
-        }
-        let name_at = |v: &Option<S<String>>| v.as_ref().map_or(r.segment.span(), |v| v.span());
-        let spans = ContactSpans {
-            segment: cx.at(r.segment.span()),
-            at: cx.at(r.at.span()),
-            force_x: cx.at(name_at(&r.force_x)),
-            force_y: cx.at(name_at(&r.force_y)),
-            moment: cx.at(name_at(&r.moment)),
-        };
-        if let (Some(segment), Some(at)) = (seg, at) {
-            // An unnamed contact's point is the derived parameter d_SEG: one
-            // per segment, so a second unnamed point inside the same segment
-            // needs a name (which makes it d_NAME).
-            let inner = |a: Rational| !a.is_zero() && Some(a) != lengths[segment];
-            if inner(at) && name.is_none() {
-                if let Some(first) = contacts.iter().find(|c: &&Contact| {
-                    c.segment == segment && c.name.is_none() && inner(c.at) && c.at != at
-                }) {
-                    cx.err(
-                        r.at.span(),
-                        format!(
-                            "contact: segment \"{}\" already has a contact at {} m ({}); the derived parameter d_{} can name only one point inside a segment (name the contact to give it its own, d_NAME)",
-                            r.segment.get_ref(),
-                            first.at.to_f64(),
-                            first.spans.at,
-                            r.segment.get_ref()
-                        ),
-                    );
-                }
-            }
-            if !load || (fx.is_some() && fy.is_some() && mo.is_some()) {
-                contacts.push(Contact {
-                    name,
-                    load,
-                    segment,
-                    at,
-                    force_x: fx,
-                    force_y: fy,
-                    moment: mo,
-                    spans,
-                });
-            }
-        }
-    }
-    let mut references = Vec::new();
-    for rf in &raw.reference {
-        let r = rf.get_ref();
-        let seg = index.get(r.segment.get_ref()).copied();
-        if seg.is_none() {
-            cx.err(
-                r.segment.span(),
-                format!("reference: unknown segment \"{}\"", r.segment.get_ref()),
-            );
-        }
-        let v = cx.quantity("reference value", &r.value, Dim::MASS_LENGTH);
-        if let (Some(segment), Some(v)) = (seg, v) {
-            references.push(Reference {
-                name: r.name.get_ref().clone(),
-                segment,
-                value: v.value,
-                note: r
-                    .note
-                    .as_ref()
-                    .map(|n| n.get_ref().clone())
-                    .unwrap_or_default(),
-            });
-        }
-    }
+    let mut ns = Namespace::default();
+    let h = header::header(cx, &mut ns, raw.model, raw.base);
+    let index = tree::names(cx, &raw.segment, &h.base_name, &h.base_span)?;
+    let parent = tree::parents(cx, &raw.segment, &index, &h.base_name);
+    let order = tree::order(cx, &raw.segment, &parent, &h.base_name, &h.base_span);
+    let segs = segments::segments(cx, &mut ns, &raw.segment, &parent);
+    segments::attachments(cx, &raw.segment, &segs.lengths, segs.attachments);
+    let mut contacts = contacts::contacts(
+        cx,
+        &mut ns,
+        &raw.contact,
+        &index,
+        &segs.lengths,
+        &h.base_span,
+    );
+    let mut references = references::references(cx, &raw.reference, &index);
 
     if !cx.errors.is_empty() {
         return None;
     }
     // Reorder segments topologically (parents first) and remap indices.
-    let mut new_of = vec![0; n];
-    for (k, &i) in order.iter().enumerate() {
-        new_of[i] = k;
-    }
-    let segments: Vec<Segment> = order
-        .iter()
-        .map(|&i| {
-            let mut s = segs[i].clone().unwrap();
-            s.parent = s.parent.map(|p| new_of[p]);
-            s
-        })
-        .collect();
+    let (segments, new_of) = tree::reorder(&order, &segs.segs);
     for c in &mut contacts {
         c.segment = new_of[c.segment];
     }
@@ -1228,77 +507,17 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         r.segment = new_of[r.segment];
     }
     Some(Model {
-        name: name?,
-        title: m.title.map(|t| t.into_inner()).unwrap_or_default(),
-        source: m.source.into_inner(),
+        name: h.name?,
+        title: h.title,
+        source: h.source,
         path: cx.file.to_string(),
-        gravity: gravity?,
-        base_name,
-        base_x: base_x?,
-        base_y: base_y?,
+        gravity: h.gravity?,
+        base_name: h.base_name,
+        base_x: h.base_x?,
+        base_y: h.base_y?,
         segments,
         contacts,
         references,
-        spans: model_spans,
+        spans: h.spans,
     })
-}
-
-type Located = Option<(Rational, Range<usize>)>;
-
-/// Mass, centre of mass and inertia of a segment made of parts
-/// (parallel-axis theorem, exact).
-fn combine_parts(cx: &mut Ctx, seg: &str, parts: &[S<RawPart>]) -> (Located, Located, Located) {
-    let mut ok = true;
-    let mut data = Vec::new();
-    for p in parts {
-        let r = p.get_ref();
-        let what = |f: &str| format!("segment \"{seg}\", part \"{}\": {f}", r.name.get_ref());
-        let m = cx.quantity(&what("mass"), &r.mass, Dim::MASS);
-        let c = cx.quantity(&what("com"), &r.com, Dim::LENGTH);
-        let j = cx.quantity(&what("inertia"), &r.inertia, Dim::INERTIA);
-        match (m, c, j) {
-            (Some(m), Some(c), Some(j)) => {
-                if m.value <= Rational::ZERO {
-                    cx.err(r.mass.span(), what("mass must be > 0 kg"));
-                    ok = false;
-                }
-                if j.value.is_negative() {
-                    cx.err(r.inertia.span(), what("inertia must be ≥ 0 kg·m^2"));
-                    ok = false;
-                }
-                data.push((m.value, c.value, j.value));
-            }
-            _ => ok = false,
-        }
-    }
-    if !ok {
-        return (None, None, None);
-    }
-    let span = parts[0].span();
-    // Σm, Σm·c / Σm and Σ(I + m(c − com)²), exactly; values too long to
-    // combine in i128 are an error, not a rounding.
-    let combined = (|| {
-        let mass = data
-            .iter()
-            .try_fold(Rational::ZERO, |a, d| a.checked_add(d.0))?;
-        let moment = data
-            .iter()
-            .try_fold(Rational::ZERO, |a, d| a.checked_add(d.0.checked_mul(d.1)?))?;
-        let com = moment.checked_div(mass)?;
-        let inertia = data.iter().try_fold(Rational::ZERO, |a, d| {
-            let off = d.1.checked_add(-com)?;
-            a.checked_add(d.2)?
-                .checked_add(d.0.checked_mul(off.checked_mul(off)?)?)
-        })?;
-        Some((mass, com, inertia))
-    })();
-    let Some((mass, com, inertia)) = combined else {
-        cx.err(span, format!("segment \"{seg}\": the parts' values are too long to combine exactly; shorten their decimals"));
-        return (None, None, None);
-    };
-    (
-        Some((mass, span.clone())),
-        Some((com, span.clone())),
-        Some((inertia, span)),
-    )
 }
