@@ -381,7 +381,8 @@ pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
         }
         Form::Aggregated => {
             let g = param(&sy, "g");
-            let st = subtree::aggregate(model, &mut sy, &kin.lever);
+            let (st, definitions) = subtree::aggregate(model, &sy, &kin.lever);
+            subtree::define(&mut sy, definitions);
             let (kinetic, potential) = energy::aggregated(model, &st, &kin.lever, &g);
             let mass = mass::aggregated(model, &st);
             (kinetic, potential, mass)
@@ -411,7 +412,7 @@ pub fn derive_in(model: &Model, form: Form) -> Result<Equations, DeriveError> {
     } else {
         eq.closed_form_note = Some(solve::no_closed_form(model));
     }
-    dimensions::check_dimensions(&mut eq)?;
+    eq.dimension_checks = dimensions::check_dimensions(&eq)?;
     eq.dynamics = crate::eom::dynamics(&eq)?;
     Ok(eq)
 }
@@ -450,7 +451,7 @@ mod tests {
             .position(|p| p.name == "I_body")
             .unwrap();
         eq.symbols.params[i].dim = Dim::MASS;
-        let err = check_dimensions(&mut eq).unwrap_err();
+        let err = check_dimensions(&eq).unwrap_err();
         let text = err.to_string();
         assert!(
             text.contains("dimension error in kinetic energy T"),

@@ -12,11 +12,11 @@ use crate::units::Dim;
 #[allow(unused_imports)]
 use core::ops::{Div, Mul};
 
-/// Checks every expression of `eq` and records the checks in
-/// [`Equations::dimension_checks`]; the first mismatch is the error, at
-/// the spec's model name (or at the unknown whose solution is wrong).
-pub(super) fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
-    let sy = eq.symbols.clone();
+/// Checks every expression of `eq`: the checks that passed, (what,
+/// dimension), for [`Equations::dimension_checks`], or the first mismatch,
+/// at the spec's model name (or at the unknown whose solution is wrong).
+pub(super) fn check_dimensions(eq: &Equations) -> Result<Vec<(String, Dim)>, DeriveError> {
+    let sy = &eq.symbols;
     let file = eq.model.path.clone();
     let at = eq.model.spans.name;
     let mut checks = Vec::new();
@@ -28,9 +28,9 @@ pub(super) fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
                 what,
                 detail: format!(
                     "the term {} is in {} but {} is in {}",
-                    Poly::from_terms(vec![(m.a, Rational::ONE)]).text(&sy),
+                    Poly::from_terms(vec![(m.a, Rational::ONE)]).text(sy),
                     m.a_dim,
-                    Poly::from_terms(vec![(m.b, Rational::ONE)]).text(&sy),
+                    Poly::from_terms(vec![(m.b, Rational::ONE)]).text(sy),
                     m.b_dim
                 ),
             }),
@@ -130,6 +130,5 @@ pub(super) fn check_dimensions(eq: &mut Equations) -> Result<(), DeriveError> {
             Dim::MASS_LENGTH,
         )?;
     }
-    eq.dimension_checks = checks;
-    Ok(())
+    Ok(checks)
 }
