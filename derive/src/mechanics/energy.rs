@@ -32,7 +32,7 @@ pub(super) fn expanded(model: &Model, sy: &Symbols, kin: &Kinematics) -> (Poly, 
     (kinetic, potential)
 }
 
-/// T and V in the subtree parameters (see [`Form::Aggregated`]):
+/// T and V in the subtree parameters (see [`super::Form::Aggregated`]):
 ///
 /// ```text
 /// T = ½ μ_root |Ṗ|² + Σ_k B_k φ̇_k Ṗ·u_k' + ½ Σ_k J_k φ̇_k²
