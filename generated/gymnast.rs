@@ -124,6 +124,21 @@ pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = [
 ];
 /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
 pub const OPERATIONS: usize = 153;
+/// Indices in [`UNKNOWNS`] of the reaction contact's force_x, force_y and moment (`None`: not an unknown).
+pub const REACTION_UNKNOWNS: [Option<usize>; 3] = [Some(0), Some(1), Some(2)];
+/// Index in [`UNKNOWNS`] of each joint's moment, in [`JOINT_SEGMENTS`] order (`None` without the closed form).
+pub const JOINT_UNKNOWNS: [Option<usize>; JOINT_COUNT] = [
+    Some(3),
+    Some(4),
+    Some(5),
+    Some(6),
+];
+/// The roles of the paper's five-rod landing (its φ1..φ5, eqs 8–14), in this order.
+pub const LANDING_ROLES: [&str; 5] = ["torso", "arms", "thigh", "shank", "foot"];
+/// The segment playing each of [`LANDING_ROLES`] (the spec's `[landing]` section); `None` without the section.
+pub const LANDING_SEGMENTS: Option<[usize; 5]> = Some([0, 1, 2, 3, 4]);
+/// For each segment, the role (index into [`LANDING_ROLES`]) whose angle it follows in the landing: its own, or the one it is locked to; `None` without `[landing]`.
+pub const LANDING_ROLE_OF: Option<[usize; SEGMENT_COUNT]> = Some([0, 1, 2, 3, 4]);
 /// Number of joints (segments with a parent segment).
 pub const JOINT_COUNT: usize = 4;
 /// Number of contact loads (inputs of the equations of motion besides the joint moments).
@@ -2056,4 +2071,26 @@ pub fn joint_angles(q: &[f64; N]) -> [f64; JOINT_COUNT] {
 #[allow(unused_variables)]
 pub fn joint_angles_f32(q: &[f32; N]) -> [f32; JOINT_COUNT] {
     [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
+}
+/// The end points [x, y of the proximal joint, x, y of the distal end] (m) of every segment at q, in the order of [`SEGMENTS`] (torso, arms, thigh, shank, foot), for drawing the body: u = (sin φ, σ cos φ) of each segment, the base point at (`q[5]`, `q[6]`). No allocation, no panics.
+#[inline]
+#[must_use]
+pub fn segment_ends(q: &[f64; N]) -> [[f64; 4]; SEGMENT_COUNT] {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (x0, y0) = (q[5], q[6]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (x1, y1) = (x0 + 0.6033 * s0, y0 + 0.6033 * c0);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (x2, y2) = (x0 + 0.0 * s0, y0 + 0.0 * c0);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (x3, y3) = (x2 + 0.4222 * s2, y2 + -0.4222 * c2);
+    let (s4, c4) = libm::sincos(q[4]);
+    let (x4, y4) = (x3 + 0.434 * s3, y3 + -0.434 * c3);
+    [
+        [x0, y0, x0 + 0.8462 * s0, y0 + 0.8462 * c0],
+        [x1, y1, x1 + 0.6368 * s1, y1 + 0.6368 * c1],
+        [x2, y2, x2 + 0.4222 * s2, y2 + -0.4222 * c2],
+        [x3, y3, x3 + 0.434 * s3, y3 + -0.434 * c3],
+        [x4, y4, x4 + 0.2581 * s4, y4 + -0.2581 * c4],
+    ]
 }

@@ -2,14 +2,14 @@
 //! `models`; every command takes `--json`. Bad input exits with code 2
 //! and a message naming the argument and its admissible range.
 
+use crate::analysis::{self, body_from_model};
 use crate::finite::{first_non_finite, NonFinite};
-use crate::landing::Body;
 use crate::mat::{touchdown, Fall, Mat};
 use crate::models::{self, Model};
-use crate::optimize::{lower_bound, solve, Formulation, Problem, MIN_SQUAT};
+use crate::optimize::MIN_SQUAT;
 use crate::out_dir::{self, OutError};
 use crate::paper;
-use crate::report::{self, body_from_model, MomentsOut, SolutionOut};
+use crate::report::{self, Render};
 use clap::{Parser, Subcommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -209,29 +209,43 @@ enum Cmd {
         json: bool,
     },
     /// The optimal landing: the activation plan that minimises the peak vertical ground reaction
-    /// on a surface, within human strength (CMA-ES over touchdown posture, target angles, gains).
+    /// on a surface, within human strength (CMA-ES over the touchdown posture and rates, target
+    /// angles, gains and their time course); with --sweep, over every height and surface.
     Predict {
         /// A generated model with strength data (strength-spec/MODEL.toml).
         #[arg(long)]
         model: String,
-        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
-        #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
-        height: f64,
-        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
+        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
+        #[arg(long, value_parser = drop_height, allow_negative_numbers = true, required_unless_present = "sweep", conflicts_with = "sweep")]
+        height: Option<f64>,
+        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition);
+        /// not with --sweep.
+        #[arg(long, required_unless_present = "sweep", conflicts_with = "sweep")]
+        surface: Option<String>,
+        /// Sweep h = 0.32, 0.72, 1.28, 2, 3, 4, 5 m on every surface (warm-started from the
+        /// height below): the table, the highest height within strength per surface, the
+        /// measured landings beside them.
         #[arg(long)]
-        surface: String,
+        sweep: bool,
+        /// With --sweep: a report folder for sweep.md, sweep.json and the plots: a new directory
+        /// (its parent must exist) or a previous sweep report, replaced atomically.
+        #[arg(long, requires = "sweep")]
+        out: Option<PathBuf>,
         /// What to minimise: the peak vertical ground reaction.
         #[arg(long, value_enum, default_value = "peak-grf")]
         objective: Objective,
-        /// Independent CMA-ES starts, in [1, 8].
-        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=8))]
-        starts: u8,
-        /// Function evaluations per start, in [50, 20000].
-        #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u32).range(50..=20000))]
+        /// Independent CMA-ES starts, in [1, 8] (default 2; 1 with --sweep).
+        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+        starts: Option<u8>,
+        /// Function evaluations per start, in [50, 20000] (with --sweep: at the lowest height;
+        /// half as many above it).
+        #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
         /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
-        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README).
+        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README);
+        /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
+        /// measured, differences, warnings, solve_time_s.
         ///
         /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
         #[arg(long)]
@@ -356,13 +370,13 @@ pub enum CliError {
     Model {
         name: String,
         #[source]
-        error: report::ModelError,
+        error: analysis::ModelError,
     },
     #[error("--model {name}: {error}")]
     Report {
         name: String,
         #[source]
-        error: report::ReportError,
+        error: analysis::ReportError,
     },
     #[error("--max-squat {value} m: outside the admissible range [{lo}, {hi:.4}] m (the upper end is the deepest squat the legs allow)")]
     Squat { value: f64, lo: f64, hi: f64 },
@@ -396,6 +410,8 @@ pub enum CliError {
     },
     #[error(transparent)]
     Interchange(#[from] crate::interchange::InterchangeError),
+    #[error("predict: --height and --surface are required without --sweep")]
+    PredictArgs,
 }
 
 impl CliError {
@@ -581,7 +597,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             // Refuse a bad --out before the work, and again when writing.
             out_dir::check(&out).map_err(|e| out_err(e.into()))?;
             let m = model(&name)?;
-            let rep = report::compute(m).map_err(|error| CliError::Report {
+            let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
                 name: name.clone(),
                 error,
             })?;
@@ -594,7 +610,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 );
             }
             if json {
-                push_json(o, &rep);
+                push_json(o, &report::json(&rep));
             } else {
                 o.push_str(&rep.text());
                 say!(o, "\nreport written to {}/report.md", out.display());
@@ -695,7 +711,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 Some(v) => v,
                 None => hi,
             };
-            let out = optimize_out(&name, m, body, height, squat);
+            let out = analysis::optimize(&name, m, body, height, squat);
             finite(&out, || {
                 format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
             })?;
@@ -732,14 +748,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                         mo.rx_kn,
                         mo.ry_kn
                     );
+                    let (wj, ws) = mo.name_widths();
                     for j in &mo.joints {
+                        let per_side = j
+                            .per_side_knm
+                            .map_or(String::new(), |v| format!(" (per side {v:.4} kN·m)"));
                         say!(
                             o,
-                            "  {:<9}{:<4}{:>10.4} kN·m (per side {:.4} kN·m)",
+                            "  {:<wj$}{:<ws$}{:>10.4} kN·m{per_side}",
                             j.joint,
                             j.symbol,
-                            j.total_knm,
-                            j.per_side_knm
+                            j.total_knm
                         );
                     }
                 }
@@ -762,7 +781,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             if !m.has_closed_form() {
                 return Err(CliError::Model {
                     name,
-                    error: report::ModelError::NoClosedForm,
+                    error: analysis::ModelError::NoClosedForm,
                 });
             }
             let mut u = vec![0.0; m.n()];
@@ -1031,19 +1050,66 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             model: name,
             height,
             surface,
+            sweep,
+            out,
             objective: _,
             starts,
             evaluations,
             json,
         } => {
             let m = model(&name)?;
+            if sweep {
+                let out_err = |p: &PathBuf| {
+                    let arg = p.display().to_string();
+                    move |error: OutError| CliError::Out { arg, error }
+                };
+                if let Some(p) = &out {
+                    out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
+                }
+                let r = crate::sweep::sweep(
+                    m,
+                    &crate::sweep::HEIGHTS,
+                    &crate::sweep::SURFACES,
+                    starts.unwrap_or(1) as usize,
+                    evaluations as usize,
+                    &mut |line| {
+                        if !json {
+                            eprintln!("{line}");
+                        }
+                    },
+                )?;
+                finite(&r, || format!("touchdown predict --model {name} --sweep"))?;
+                if let Some(p) = &out {
+                    let files = r.files(m);
+                    let refs: Vec<(&str, &[u8])> = files
+                        .iter()
+                        .map(|(n, t)| (n.as_str(), t.as_bytes()))
+                        .collect();
+                    out_dir::check(p)
+                        .map_err(|e| out_err(p)(e.into()))?
+                        .write(&refs)
+                        .map_err(out_err(p))?;
+                }
+                if json {
+                    push_json(o, &r);
+                } else {
+                    o.push_str(&r.text(false));
+                    if let Some(p) = &out {
+                        say!(o, "sweep report written to {}/sweep.md", p.display());
+                    }
+                }
+                return Ok(buf);
+            }
+            let (Some(height), Some(surface)) = (height, surface) else {
+                return Err(CliError::PredictArgs);
+            };
             let inputs =
                 format!("touchdown predict --model {name} --height {height} --surface {surface}");
             let out = crate::predict::predict_command(
                 m,
                 height,
                 &surface,
-                starts as usize,
+                starts.unwrap_or(2) as usize,
                 evaluations as usize,
             )?;
             finite(&out, || inputs.clone())?;
@@ -1522,44 +1588,5 @@ impl MatOut {
                 })
                 .collect(),
         }
-    }
-}
-
-#[derive(Serialize)]
-struct OptimizeOut {
-    model: String,
-    height_m: f64,
-    touchdown_speed_m_per_s: f64,
-    max_squat_m: f64,
-    paper: SolutionOut,
-    physical: SolutionOut,
-    lower_bound_kn: f64,
-    moments: Option<MomentsOut>,
-}
-
-fn optimize_out(name: &str, m: Option<&Model>, body: Body, height: f64, squat: f64) -> OptimizeOut {
-    let p = |f| Problem {
-        max_squat: squat,
-        ..Problem::new(body, height, f)
-    };
-    let oi = solve(&p(Formulation::Paper));
-    let oii = solve(&p(Formulation::Physical));
-    OptimizeOut {
-        model: name.into(),
-        height_m: height,
-        touchdown_speed_m_per_s: oii.landing.harmonic.v1,
-        max_squat_m: squat,
-        paper: (&oi).into(),
-        physical: (&oii).into(),
-        lower_bound_kn: lower_bound(&body, height, oii.y2) / 1e3,
-        moments: m.map(|m| {
-            report::moments(
-                m,
-                &oii.landing,
-                oii.t_peak,
-                "physical optimum (formulation ii)",
-                height,
-            )
-        }),
     }
 }

@@ -9,13 +9,15 @@
 //! and what earlier passes checked, returns its checked part and reports
 //! its errors into the one [`context::Ctx`]: [`header`], the [`tree`]
 //! (names, parents, the root, no cycles, the order), the [`segments`]
-//! (with their [`mass`], [`limits`] and [`joints`]), the [`contacts`] and
-//! the [`references`]. The errors are sorted by position at the end.
+//! (with their [`mass`], [`limits`] and [`joints`]), the [`contacts`], the
+//! [`references`] and, on the reordered segments, the [`landing`]. The
+//! errors are sorted by position at the end.
 
 mod contacts;
 mod context;
 mod header;
 mod joints;
+mod landing;
 mod limits;
 mod mass;
 mod raw;
@@ -237,6 +239,28 @@ pub struct Model {
     pub contacts: Vec<Contact>,
     pub references: Vec<Reference>,
     pub spans: ModelSpans,
+    /// The paper's landing (eqs 8–14) for this spec: its `[landing]`
+    /// section, checked at parse time (`check_landing`); `None` without the section.
+    pub landing: Option<Landing>,
+}
+
+/// The paper's five roles (its rods φ1..φ5 of eqs 8–14), in this order.
+pub const LANDING_ROLES: [&str; 5] = ["torso", "arms", "thigh", "shank", "foot"];
+
+/// A spec's `[landing]` section, checked: which segment plays each of the
+/// paper's roles ([`LANDING_ROLES`]), and the role every other segment is
+/// locked to (its absolute angle follows the role's, so it moves rigidly
+/// with the role's segment and its mass lumps into that role's M_i of
+/// eq. 14).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Landing {
+    /// The segment (index into [`Model::segments`]) of each role.
+    pub roles: [usize; 5],
+    /// For every segment, the role (index into [`LANDING_ROLES`]) whose
+    /// angle it follows: its own, or the one it is locked to.
+    pub role_of: Vec<usize>,
+    /// Where the section starts.
+    pub span: Span,
 }
 
 impl Model {
@@ -365,6 +389,12 @@ const GENERATED_NAMES: &[&str] = &[
     "EOM_OPERATIONS",
     "CLOSED_FORM",
     "LDL_ORDER",
+    "LANDING_ROLES",
+    "LANDING_SEGMENTS",
+    "LANDING_ROLE_OF",
+    "REACTION_UNKNOWNS",
+    "JOINT_UNKNOWNS",
+    "segment_ends",
 ];
 
 /// Why an unknown (a moment or reaction, which the generated functions bind
@@ -506,6 +536,13 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
     for r in &mut references {
         r.segment = new_of[r.segment];
     }
+    let landing = raw
+        .landing
+        .as_ref()
+        .and_then(|l| landing::check_landing(cx, l, &segments, &contacts));
+    if !cx.errors.is_empty() {
+        return None;
+    }
     Some(Model {
         name: h.name?,
         title: h.title,
@@ -519,5 +556,6 @@ fn check(cx: &mut Ctx, raw: RawSpec) -> Option<Model> {
         contacts,
         references,
         spans: h.spans,
+        landing,
     })
 }

@@ -2,6 +2,7 @@
 //! byte span, nothing checked yet (the passes of [`super::check`] do that).
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use toml::Spanned;
 
 pub(super) type S<T> = Spanned<T>;
@@ -17,6 +18,21 @@ pub(super) struct RawSpec {
     pub(super) contact: Vec<S<RawContact>>,
     #[serde(default)]
     pub(super) reference: Vec<S<RawReference>>,
+    #[serde(default)]
+    pub(super) landing: Option<S<RawLanding>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLanding {
+    pub(super) torso: S<String>,
+    pub(super) arms: S<String>,
+    pub(super) thigh: S<String>,
+    pub(super) shank: S<String>,
+    pub(super) foot: S<String>,
+    /// Segment name → the role it is locked to.
+    #[serde(default)]
+    pub(super) locked: BTreeMap<String, S<String>>,
 }
 
 #[derive(Deserialize)]
