@@ -198,8 +198,9 @@ enum Cmd {
         /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
         #[arg(long)]
         surface: String,
-        /// A plan (JSON: {"posture", "nodes", "activation", "target", "gains"}, as `predict --json`
-        /// prints under "plan"); default: the plan a short `predict` finds.
+        /// A plan (JSON: {"posture", "rates", "nodes", "activation", "target", "gains", "gain_scale",
+        /// "balance"}, as `predict --json` prints under "plan"; all but posture, nodes and activation
+        /// may be omitted); default: the plan a short `predict` finds.
         #[arg(long)]
         plan: Option<PathBuf>,
         /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).

@@ -628,7 +628,7 @@ pub fn simulate_command(
 /// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
 fn plausibility(peak_bw: f64, height: f64) -> Vec<String> {
     let mut w = vec![
-        "the predictive landing is a first version: short search, small plan family, an assumed foot contact; its optimum is not yet reliable (README, \"Landing on a mat\")".to_string(),
+        "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing), and the foot's contact under the rigid floor is an assumption (README, \"Landing on a mat within human strength\")".to_string(),
     ];
     if peak_bw > 11.0 && height <= 1.5 {
         w.push(format!(

@@ -589,7 +589,14 @@ fn inverse_function(eq: &Equations, residuals: Function) -> Function {
 impl Function {
     fn stats(&self) -> CodeStats {
         let mut live = vec![false; self.dag.nodes.len()];
-        let mut stack: Vec<usize> = self.result.clone();
+        // An unknown without a closed form (a spec with load contacts only)
+        // has no node.
+        let mut stack: Vec<usize> = self
+            .result
+            .iter()
+            .copied()
+            .filter(|&i| i < self.dag.nodes.len())
+            .collect();
         while let Some(i) = stack.pop() {
             if std::mem::replace(&mut live[i], true) {
                 continue;

@@ -163,3 +163,31 @@ fn a_file_beyond_1_mib_or_not_utf8_exits_2_naming_the_place() {
         "{err}"
     );
 }
+
+/// A spec whose contacts are all load contacts has no closed form; its code
+/// is still generated (the equations of motion), not a panic. Made from
+/// `gymnast-rich.toml` without its reaction contact and `[landing]`.
+#[test]
+fn a_spec_with_load_contacts_only_is_generated() {
+    let rich = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model-spec/gymnast-rich.toml"
+    ))
+    .unwrap();
+    let head = rich.find("[[contact]]").unwrap();
+    let next = head + 1 + rich[head + 1..].find("[[contact]]").unwrap();
+    let landing = rich.find("[landing]").unwrap();
+    let spec = format!("{}{}", &rich[..head], &rich[next..landing]);
+    assert!(!spec.contains("R_y") && spec.contains("heel"), "{spec}");
+    let dir = std::env::temp_dir().join(format!("touchdown-derive-loads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("loads-only.toml");
+    std::fs::write(&path, spec).unwrap();
+    let d = dir.join("out").to_string_lossy().to_string();
+    let (code, _, err) = run(&["generate", &path.to_string_lossy(), "--out", &d]);
+    assert_eq!(code, 0, "{err}");
+    let code_text = std::fs::read_to_string(dir.join("out/gymnast_rich.rs")).unwrap();
+    assert!(code_text.contains("CLOSED_FORM") && code_text.contains("= None;"));
+    assert!(code_text.contains("pub fn forward_dynamics"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
