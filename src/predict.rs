@@ -24,6 +24,11 @@ use cmaes::{CMAESOptions, DVector};
 /// The strength scales tried when no landing is feasible at the spec's
 /// strength.
 pub const STRENGTH_SCALES: [f64; 5] = [1.25, 1.5, 2.0, 3.0, 4.0];
+/// The ranges of a joint's gains: k_p (1/rad) and k_d (s/rad). The damping
+/// gain stays below what the muscles' force–velocity relation already
+/// gives (a = 0.3 at 1 rad/s): more makes the body numerically stiff
+/// without changing what it can do.
+pub const GAIN_RANGE: ((f64, f64), (f64, f64)) = ((0.0, 10.0), (0.0, 0.3));
 /// The cost added to an infeasible plan (BW): more than any plausible peak.
 pub const INFEASIBLE_COST: f64 = 100.0;
 /// Node times of the activation plans (s after touchdown).
@@ -126,8 +131,8 @@ impl Problem<'_> {
                     })
                     .collect(),
             );
-            let kp = squash(x[k], (0.0, 20.0));
-            let kd = squash(x[k + 1], (0.0, 2.0));
+            let kp = squash(x[k], GAIN_RANGE.0);
+            let kd = squash(x[k + 1], GAIN_RANGE.1);
             k += 2;
             gains.push([kp, kd]);
         }
@@ -168,7 +173,7 @@ impl Problem<'_> {
                 let w = (t / 0.12).min(1.0);
                 x.push(unsquash(td + w * (self.squat[j] - td), g.range));
             }
-            x.extend([unsquash(4.0, (0.0, 20.0)), unsquash(0.3, (0.0, 2.0))]);
+            x.extend([unsquash(4.0, GAIN_RANGE.0), unsquash(0.1, GAIN_RANGE.1)]);
         }
         for s in [0.3, 0.6, 1.0, 1.0, 1.0] {
             x.push(unsquash(s, (0.0, 1.0)));
@@ -520,7 +525,7 @@ impl LandingOut {
             evaluations: 1,
             solve_time_s: 0.0,
             plan: s.plan.clone(),
-            warnings: plausibility(s.peak_bw, height),
+            warnings: plausibility(s.peak_bw, height, s.feasible),
             history,
         }
     }
@@ -626,13 +631,20 @@ pub fn simulate_command(
 
 /// Flags a peak outside measured landings: gymnasts' drop landings from
 /// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
-fn plausibility(peak_bw: f64, height: f64) -> Vec<String> {
+fn plausibility(peak_bw: f64, height: f64, feasible: bool) -> Vec<String> {
     let mut w = vec![
         "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing), and the foot's contact under the rigid floor is an assumption (README, \"Landing on a mat within human strength\")".to_string(),
     ];
-    if peak_bw > 11.0 && height <= 1.5 {
+    if !feasible {
+        w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
+    }
+    if feasible && peak_bw > 11.0 && height <= 1.5 {
         w.push(format!(
             "the peak of {peak_bw:.1} BW lies above the 3.9–11 BW measured in gymnasts' drop landings from 0.32–1.28 m (McNitt-Gray 1993): treat it as a limit of this model, not as a human landing"
+        ));
+    } else if feasible && peak_bw > 11.0 {
+        w.push(format!(
+            "the peak of {peak_bw:.1} BW, from {height} m, lies above any drop landing measured in gymnasts (3.9–11 BW from 0.32–1.28 m, McNitt-Gray 1993): at such touchdown speeds the rigid segments and the Hunt–Crossley foot contact overstate the impact; treat it as a limit of this model"
         ));
     }
     w

@@ -220,7 +220,7 @@ pub const ATOL: f64 = 1e-7;
 pub const MAX_RATE: f64 = 50.0;
 /// The most steps a landing may take: a plan that makes the body so stiff
 /// that the integration needs more is taken as a collapse (incomplete).
-pub const MAX_STEPS: u32 = 8_000;
+pub const MAX_STEPS: u32 = 4_000;
 /// The largest step (s).
 pub const H_MAX: f64 = 2e-3;
 

@@ -18,18 +18,20 @@ pub const HEIGHTS: [f64; 7] = [0.32, 0.72, 1.28, 2.0, 3.0, 4.0, 5.0];
 /// The surfaces of the sweep, as `surface-spec/surfaces.toml` names them.
 pub const SURFACES: [&str; 5] = ["rigid", "paper-a", "paper-b", "paper-c", "competition"];
 
-/// One optimal landing of the sweep.
+/// One optimal landing of the sweep. The numbers of a landing are given
+/// only when it is feasible (`null` otherwise: no number beyond strength
+/// or range is reported as a landing).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Row {
     pub surface: String,
     pub height_m: f64,
     pub feasible: bool,
-    pub peak_vertical_grf_n: f64,
-    pub peak_vertical_grf_bw: f64,
-    pub time_to_peak_s: f64,
-    pub peak_joint_moments_nm_per_kg: BTreeMap<String, f64>,
-    pub strength_utilization_max: f64,
-    pub max_mat_compression_m: f64,
+    pub peak_vertical_grf_n: Option<f64>,
+    pub peak_vertical_grf_bw: Option<f64>,
+    pub time_to_peak_s: Option<f64>,
+    pub peak_joint_moments_nm_per_kg: Option<BTreeMap<String, f64>>,
+    pub strength_utilization_max: Option<f64>,
+    pub max_mat_compression_m: Option<f64>,
     /// When infeasible: the smallest strength scale tried that made it feasible.
     pub strength_needed_factor: Option<f64>,
     pub evaluations: usize,
@@ -149,16 +151,19 @@ pub fn sweep(
                 out.peak_vertical_grf_bw,
                 out.solve_time_s
             ));
+            let ok = |v| out.feasible.then_some(v);
             rows.push(Row {
                 surface: surface.into(),
                 height_m: h,
                 feasible: out.feasible,
-                peak_vertical_grf_n: out.peak_vertical_grf_n,
-                peak_vertical_grf_bw: out.peak_vertical_grf_bw,
-                time_to_peak_s: out.time_to_peak_s,
-                peak_joint_moments_nm_per_kg: out.peak_joint_moments_nm_per_kg.clone(),
-                strength_utilization_max: out.strength_utilization_max,
-                max_mat_compression_m: out.max_mat_compression_m,
+                peak_vertical_grf_n: ok(out.peak_vertical_grf_n),
+                peak_vertical_grf_bw: ok(out.peak_vertical_grf_bw),
+                time_to_peak_s: ok(out.time_to_peak_s),
+                peak_joint_moments_nm_per_kg: out
+                    .feasible
+                    .then(|| out.peak_joint_moments_nm_per_kg.clone()),
+                strength_utilization_max: ok(out.strength_utilization_max),
+                max_mat_compression_m: ok(out.max_mat_compression_m),
                 strength_needed_factor: out.strength_needed_factor,
                 evaluations: out.evaluations,
                 solve_time_s: out.solve_time_s,
@@ -217,16 +222,20 @@ impl SweepOut {
                         None => "no".into(),
                     }
                 },
-                format!("{:.2}", r.peak_vertical_grf_n / 1e3),
-                format!("{:.2}", r.peak_vertical_grf_bw),
-                format!("{:.1}", r.time_to_peak_s * 1e3),
+                opt(r.peak_vertical_grf_n, 1e-3, 2),
+                opt(r.peak_vertical_grf_bw, 1.0, 2),
+                opt(r.time_to_peak_s, 1e3, 1),
             ];
-            l.extend(
-                joints
-                    .iter()
-                    .map(|j| format!("{:.2}", r.peak_joint_moments_nm_per_kg[j])),
-            );
-            l.push(format!("{:.1}", r.max_mat_compression_m * 1e3));
+            l.extend(joints.iter().map(|j| {
+                opt(
+                    r.peak_joint_moments_nm_per_kg
+                        .as_ref()
+                        .and_then(|m| m.get(j).copied()),
+                    1.0,
+                    2,
+                )
+            }));
+            l.push(opt(r.max_mat_compression_m, 1e3, 1));
             lines.push(l);
         }
         let widths: Vec<usize> = (0..lines[0].len())
@@ -419,6 +428,11 @@ impl SweepOut {
         files.extend(self.plots(m));
         files
     }
+}
+
+/// A number scaled and rounded, or "—" when there is none.
+fn opt(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or_else(|| "—".into(), |v| format!("{:.digits$}", v * scale))
 }
 
 /// Every sample up to 10 ms, then one per millisecond.

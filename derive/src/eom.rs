@@ -359,31 +359,8 @@ fn check_dimensions(eq: &Equations, d: &Dynamics) -> Result<Vec<(String, Dim)>, 
     let sy = &eq.symbols;
     let nq = d.n();
     let mut checks = Vec::new();
-    let mut check = |what: String, p: &Poly, want: Dim| -> Result<(), DeriveError> {
-        match p.dim(|v| sy.dim(v)) {
-            Err(m) => Err(DeriveError::Dimension {
-                file: eq.model.path.clone(),
-                at: eq.model.spans.name,
-                what,
-                detail: format!(
-                    "the term {} is in {} but {} is in {}",
-                    Poly::from_terms(vec![(m.a, Rational::ONE)]).text(sy),
-                    m.a_dim,
-                    Poly::from_terms(vec![(m.b, Rational::ONE)]).text(sy),
-                    m.b_dim
-                ),
-            }),
-            Ok(Some(got)) if got != want => Err(DeriveError::Dimension {
-                file: eq.model.path.clone(),
-                at: eq.model.spans.name,
-                what,
-                detail: format!("expected {want}, found {got}"),
-            }),
-            _ => {
-                checks.push((what, want));
-                Ok(())
-            }
-        }
+    let mut check = |what: String, p: &Poly, want: Dim| {
+        crate::mechanics::check_one(eq, &mut checks, what, p, want)
     };
     let coord = |j: usize| &sy.coords[j];
     let acc = |j: usize| coord(j).dim.div(Dim::TIME.pow(2));

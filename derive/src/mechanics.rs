@@ -14,6 +14,7 @@
 //! [`dimensions`] checks; then the equations of motion ([`crate::eom`]).
 
 mod dimensions;
+pub(crate) use dimensions::check_one;
 mod energy;
 mod forces;
 mod kinematics;

@@ -12,40 +12,49 @@ use crate::units::Dim;
 #[allow(unused_imports)]
 use core::ops::{Div, Mul};
 
+/// Checks that `p` is in `want` throughout: on success (what, want) joins
+/// `checks`, else the mismatch is an error at the spec's model name.
+pub(crate) fn check_one(
+    eq: &Equations,
+    checks: &mut Vec<(String, Dim)>,
+    what: String,
+    p: &Poly,
+    want: Dim,
+) -> Result<(), DeriveError> {
+    let sy = &eq.symbols;
+    let err = |what, detail| DeriveError::Dimension {
+        file: eq.model.path.clone(),
+        at: eq.model.spans.name,
+        what,
+        detail,
+    };
+    match p.dim(|v| sy.dim(v)) {
+        Err(m) => Err(err(
+            what,
+            format!(
+                "the term {} is in {} but {} is in {}",
+                Poly::from_terms(vec![(m.a, Rational::ONE)]).text(sy),
+                m.a_dim,
+                Poly::from_terms(vec![(m.b, Rational::ONE)]).text(sy),
+                m.b_dim
+            ),
+        )),
+        Ok(Some(got)) if got != want => Err(err(what, format!("expected {want}, found {got}"))),
+        _ => {
+            checks.push((what, want));
+            Ok(())
+        }
+    }
+}
+
 /// Checks every expression of `eq`: the checks that passed, (what,
 /// dimension), for [`Equations::dimension_checks`], or the first mismatch,
 /// at the spec's model name (or at the unknown whose solution is wrong).
 pub(super) fn check_dimensions(eq: &Equations) -> Result<Vec<(String, Dim)>, DeriveError> {
     let sy = &eq.symbols;
     let file = eq.model.path.clone();
-    let at = eq.model.spans.name;
     let mut checks = Vec::new();
-    let mut check = |what: String, p: &Poly, want: Dim| -> Result<(), DeriveError> {
-        match p.dim(|v| sy.dim(v)) {
-            Err(m) => Err(DeriveError::Dimension {
-                file: file.clone(),
-                at,
-                what,
-                detail: format!(
-                    "the term {} is in {} but {} is in {}",
-                    Poly::from_terms(vec![(m.a, Rational::ONE)]).text(sy),
-                    m.a_dim,
-                    Poly::from_terms(vec![(m.b, Rational::ONE)]).text(sy),
-                    m.b_dim
-                ),
-            }),
-            Ok(Some(d)) if d != want => Err(DeriveError::Dimension {
-                file: file.clone(),
-                at,
-                what,
-                detail: format!("expected {want}, found {d}"),
-            }),
-            _ => {
-                checks.push((what, want));
-                Ok(())
-            }
-        }
-    };
+    let mut check = |what: String, p: &Poly, want: Dim| check_one(eq, &mut checks, what, p, want);
     for p in &sy.params {
         if let Some(def) = &p.definition {
             check(format!("definition of {}", p.name), def, p.dim)?;
