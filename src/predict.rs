@@ -2,10 +2,13 @@
 //! vertical ground reaction of a simulated landing ([`crate::simulate`])
 //! on a surface, within human strength.
 //!
-//! Shooting over a low-dimensional plan: the touchdown posture (the
-//! segment angles within the spec's limits) and, per joint, a net
-//! activation at a few nodes, searched by CMA-ES (the `cmaes` crate) from
-//! several seeds. Strength holds by construction: a joint moment is an
+//! Shooting over a plan of a few dozen numbers ([`Problem::plan`]): the
+//! root angle and each joint's flexion and flexion rate at touchdown within
+//! the strength file's ranges; per joint the target flexion at the nodes
+//! and the stiffness and damping gains; one gain time course; the balance
+//! gains at the foot. CMA-ES (the `cmaes` crate) searches it from the
+//! nominal landing ([`Problem::start`]) with several seeds, then polishes
+//! the best. Strength holds by construction: a joint moment is an
 //! activation |a| ≤ 1 of its torque generator. The other requirements are
 //! penalties, and a plan is *feasible* when all of them vanish:
 //! the joints stay within their anatomical ranges; the body ends at rest

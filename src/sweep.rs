@@ -2,7 +2,7 @@
 //! (`touchdown predict --sweep`): for every surface, the optimal landing
 //! ([`crate::predict`]) at each height, searched from the nominal start at
 //! the lowest height and warm-started from the previous height's optimum
-//! above it; the highest height each surface allows within strength; the
+//! above it (and afresh from the nominal start when that fails); the highest height each surface allows within strength; the
 //! values measured in gymnasts' landings beside them; and the plots.
 
 use crate::models::Model;
@@ -123,7 +123,17 @@ pub fn sweep(
                 evaluations
             };
             let p = inputs.problem(m, h, evals, starts);
-            let r = p.solve_from(warm.as_deref())?;
+            let mut r = p.solve_from(warm.as_deref())?;
+            if !r.best.feasible && warm.is_some() {
+                // The neighbour's optimum led nowhere: search afresh as well.
+                let fresh = inputs.problem(m, h, evaluations, starts).solve()?;
+                let evaluations = r.evaluations + fresh.evaluations;
+                let need = |n: Option<f64>| n.unwrap_or(f64::INFINITY);
+                if fresh.best.feasible || need(fresh.strength_needed) < need(r.strength_needed) {
+                    r = fresh;
+                }
+                r.evaluations = evaluations;
+            }
             let mut out = inputs.out(m, h, &r.best);
             out.evaluations = r.evaluations;
             out.solve_time_s = t.elapsed().as_secs_f64();

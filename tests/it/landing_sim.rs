@@ -326,6 +326,8 @@ fn the_sweeps_arguments_are_checked() {
         ),
         ("predict --model gymnast", "--height"),
         ("predict --model nobody --sweep", "nobody"),
+        // Refused before any work: the current directory is never replaced.
+        ("predict --model gymnast --sweep --out .", "--out"),
     ] {
         let a: Vec<&str> = args.split(' ').collect();
         let (code, out, err) = run(&a);
