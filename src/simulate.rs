@@ -398,9 +398,9 @@ impl Body<'_> {
             let b = if j == extra.0 { extra.1 } else { 0.0 };
             let a = self.l.plan.activation(j, t, theta, omega, b);
             s.act[j] = a;
+            // One evaluation of the acting generator for both.
             s.avail[j] = self.l.strength_scale * g.available(a, s.psi[j], s.psid[j]);
-            s.tau[j] = self.l.strength_scale * g.moment(a, s.psi[j], s.psid[j])
-                + g.passive(s.psi[j], s.psid[j]);
+            s.tau[j] = g.moment_of(a, s.avail[j]) + g.passive(s.psi[j], s.psid[j]);
         }
         m.forward_dynamics(q, qd, &s.tau, &s.loads, &mut s.qdd)
             .ok()?;

@@ -24,6 +24,19 @@ pub const PASSIVE_STIFFNESS: f64 = 300.0;
 /// Damping of the passive stop, per 0.1 rad beyond the range (N·m·s/rad).
 pub const PASSIVE_DAMPING: f64 = 20.0;
 
+/// e^x: the platform's with std (faster), libm's without.
+#[inline]
+fn exp(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.exp()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::exp(x)
+    }
+}
+
 /// One muscle group's torque generator (both sides of a lumped joint
 /// included).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +60,7 @@ impl Generator {
     #[inline]
     pub fn angle_factor(&self, theta: f64) -> f64 {
         let x = (theta - self.angle_at_peak) / self.width;
-        libm::exp(-(x * x) * core::f64::consts::LN_2)
+        exp(-(x * x) * core::f64::consts::LN_2)
     }
     /// f_v at shortening velocity `v` (rad/s; negative: lengthening).
     #[inline]
@@ -62,7 +75,7 @@ impl Generator {
                 return 1.0;
             }
             let sigma = (1.0 + 1.0 / k) / (r - 1.0);
-            r - (r - 1.0) * libm::exp(sigma * x)
+            r - (r - 1.0) * exp(sigma * x)
         }
     }
     /// τ_max (N·m) at flexion angle `theta` and shortening velocity `v`.
@@ -97,15 +110,15 @@ impl JointStrength {
     /// activation `a` ∈ [−1, 1] at (ψ, ψ̇).
     #[inline]
     pub fn moment(&self, a: f64, psi: f64, psi_rate: f64) -> f64 {
-        let (theta, omega) = self.flexion(psi, psi_rate);
         let a = a.clamp(-1.0, 1.0);
-        // Moment in the flexion sense.
-        let m_theta = if a >= 0.0 {
-            -a * self.extensors.max_moment(theta, -omega)
-        } else {
-            -a * self.flexors.max_moment(theta, omega)
-        };
-        self.sign * m_theta
+        self.moment_of(a, self.available(a, psi, psi_rate))
+    }
+    /// The joint moment of an activation `a` ∈ [−1, 1] given the strength
+    /// `available` to it ([`JointStrength::available`]): −a·τ_max in the
+    /// flexion sense (extensors decrease θ), in the spec's convention.
+    #[inline]
+    pub fn moment_of(&self, a: f64, available: f64) -> f64 {
+        self.sign * (-a * available)
     }
     /// The strength available (N·m, ≥ 0) to an activation of the sign of
     /// `a` at (ψ, ψ̇): τ_max of the extensors for a ≥ 0, of the flexors below.
