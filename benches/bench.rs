@@ -303,7 +303,8 @@ mod optimize {
 
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn paper_process() {
-    let dir = std::env::temp_dir().join(format!("touchdown-bench-report-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("bench-report-{}", std::process::id()));
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
         .arg("paper")
         .arg("--out")
@@ -319,8 +320,10 @@ fn id_inputs() -> &'static std::path::Path {
     static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
         use std::fmt::Write;
-        // One fixed directory, rewritten by every run (nothing piles up).
-        let dir = std::env::temp_dir().join("touchdown-bench-id");
+        // One directory in Cargo's own scratch space for benches (under
+        // target/), rewritten by every run (nothing piles up); never a shared
+        // /tmp path that another user could have planted a link in.
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-id");
         std::fs::create_dir_all(&dir).unwrap();
         let frames = 1001;
         let (mut m, mut l) = (String::new(), String::new());
@@ -380,26 +383,14 @@ fn id_process() {
 }
 
 mod landing {
-    use touchdown::predict::Problem;
-    use touchdown::{models, strength, surface};
+    use touchdown::models;
+    use touchdown::predict::Inputs;
 
     #[divan::bench(sample_count = 50, sample_size = 1)]
     fn simulate(bencher: divan::Bencher) {
         let m = models::find("gymnast").unwrap();
-        let s = surface::find("rigid").unwrap();
-        let joints = strength::spec::for_model(m).unwrap();
-        let st: Vec<_> = joints.iter().map(|j| j.strength).collect();
-        let p = Problem {
-            model: m,
-            surface: &s,
-            strength: &st,
-            touchdown: joints.iter().map(|j| j.touchdown).collect(),
-            squat: joints.iter().map(|j| j.squat).collect(),
-            rates: joints.iter().map(|j| j.touchdown_rate).collect(),
-            height: 0.5,
-            evaluations: 1,
-            starts: 1,
-        };
+        let inputs = Inputs::load(m, "rigid").unwrap();
+        let p = inputs.problem(m, 0.5, 1, 1);
         let plan = p.nominal();
         bencher.bench_local(|| p.score(divan::black_box(plan.clone()), 1.0, false).unwrap());
     }

@@ -827,7 +827,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
         }
     }
     // Markers.
-    let mut markers: Vec<(String, usize, [f64; 3], u32)> = Vec::new();
+    let mut markers: Vec<(String, usize, [f64; 3])> = Vec::new();
     if let Some(ms) = cx
         .child(model, "MarkerSet")
         .and_then(|b| cx.child(b, "objects"))
@@ -840,7 +840,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
                 .unwrap_or_default();
             let loc = cx.numbers(mk, "location", 3)?.unwrap_or(vec![0.0; 3]);
             if let Some(b) = body_index(&parent) {
-                markers.push((mname, b, [loc[0], loc[1], loc[2]], cx.line(mk)));
+                markers.push((mname, b, [loc[0], loc[1], loc[2]]));
             }
         }
     }
@@ -876,7 +876,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
         for j in joints.iter().filter(|j| j.parent == Some(b)) {
             pts.push((format!("joint {}", j.name), j.at));
         }
-        for (mn, mb, loc, _) in &markers {
+        for (mn, mb, loc) in &markers {
             if *mb == b
                 && (mn.starts_with("contact_")
                     || mn.starts_with("load_")
@@ -897,9 +897,9 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
         }
         let distal = markers
             .iter()
-            .find(|(mn, mb, _, _)| *mb == b && *mn == format!("{}_distal", body.name));
+            .find(|(mn, mb, _)| *mb == b && *mn == format!("{}_distal", body.name));
         let (s, l) = match distal {
-            Some((_, _, loc, _)) => (loc[1].signum(), loc[1].abs()),
+            Some((_, _, loc)) => (loc[1].signum(), loc[1].abs()),
             None => {
                 let far = pts.iter().map(|(_, p)| p[1]).fold(0.0f64, |a, y| {
                     if y.abs() > a.abs() {
@@ -1006,7 +1006,7 @@ pub fn import_osim(file: &str, text: &str) -> Result<String, InterchangeError> {
         }
     }
     for &b in &order {
-        for (mn, mb, loc, _) in &markers {
+        for (mn, mb, loc) in &markers {
             if *mb != b {
                 continue;
             }

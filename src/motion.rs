@@ -144,8 +144,6 @@ pub enum TableError {
         t: f64,
         prev: f64,
     },
-    #[error("{file}: has {n} frame(s); at least {min} are needed")]
-    TooFew { file: String, n: usize, min: usize },
 }
 
 /// Reads at most [`TABLE_CAP`] bytes of a file as UTF-8 text.

@@ -20,7 +20,7 @@
 
 use crate::models::Model;
 use crate::simulate::{Landing, Plan, SimulateError, Simulation};
-use crate::strength::JointStrength;
+use crate::strength::{spec::Joint, JointStrength};
 use crate::surface::Surface;
 use cmaes::{CMAESOptions, DVector};
 
@@ -44,13 +44,12 @@ pub const DURATION: f64 = 1.0;
 pub struct Problem<'a> {
     pub model: &'static Model,
     pub surface: &'a Surface,
+    /// Each joint's generators, in the model's joint order (the `strength`
+    /// of `joints`, contiguous as the simulation takes them).
     pub strength: &'a [JointStrength],
-    /// The range of each joint's flexion angle at touchdown (rad).
-    pub touchdown: Vec<(f64, f64)>,
-    /// Each joint's flexion in the balanced squat the search starts towards (rad).
-    pub squat: Vec<f64>,
-    /// The range of each joint's flexion rate at touchdown (rad/s).
-    pub rates: Vec<(f64, f64)>,
+    /// Each joint's strength-file entry: its touchdown ranges of angle and
+    /// rate and the squat the search starts towards.
+    pub joints: &'a [Joint],
     pub height: f64,
     /// The CMA-ES budget per start (function evaluations).
     pub evaluations: usize,
@@ -109,8 +108,8 @@ impl Problem<'_> {
         // φ_child = ψ + κ_child κ_parent φ_parent, parents first.
         for (j, &seg) in m.joint_segments.iter().enumerate() {
             let g = &self.strength[j];
-            let theta = squash(x[1 + j], self.touchdown[j]);
-            let (lo, hi) = self.rates[j];
+            let theta = squash(x[1 + j], self.joints[j].touchdown);
+            let (lo, hi) = self.joints[j].touchdown_rate;
             let theta_rate = if hi > lo {
                 squash(x[1 + nj + j], (lo, hi))
             } else {
@@ -170,11 +169,11 @@ impl Problem<'_> {
         let mut x = vec![0.0];
         x.extend(std::iter::repeat_n(0.0, 2 * self.strength.len()));
         for (j, g) in self.strength.iter().enumerate() {
-            let (lo, hi) = self.touchdown[j];
+            let (lo, hi) = self.joints[j].touchdown;
             let td = 0.5 * (lo + hi);
             for &t in &NODES {
                 let w = (t / 0.12).min(1.0);
-                x.push(unsquash(td + w * (self.squat[j] - td), g.range));
+                x.push(unsquash(td + w * (self.joints[j].squat - td), g.range));
             }
             x.extend([unsquash(4.0, GAIN_RANGE.0), unsquash(0.1, GAIN_RANGE.1)]);
         }
@@ -192,7 +191,9 @@ impl Problem<'_> {
             if m.centre_of_mass(&q, &mut c).is_err() || m.contact_positions(&q, &mut p).is_err() {
                 continue;
             }
-            let xs: Vec<f64> = surface_points(m).map(|c| p[2 * c]).collect();
+            let xs: Vec<f64> = crate::simulate::surface_points(m)
+                .map(|c| p[2 * c])
+                .collect();
             let mid = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
             if (c[0] - mid).abs() < best.0 {
                 best = ((c[0] - mid).abs(), x[0]);
@@ -367,13 +368,6 @@ impl Problem<'_> {
     }
 }
 
-/// The indices of the contacts that meet the surface (as the simulation
-/// takes them: the load contacts, or the reaction contacts if none).
-fn surface_points(m: &'static Model) -> impl Iterator<Item = usize> {
-    let has_load = m.contact_is_load.iter().any(|&l| l);
-    (0..m.contacts.len()).filter(move |&c| !has_load || m.contact_is_load[c])
-}
-
 /// The drop heights the predictive landing admits (m): the simulation
 /// starts at touchdown and neglects air resistance (eq. 1), as the paper.
 pub const HEIGHT_RANGE: (f64, f64) = (0.05, 10.0);
@@ -534,30 +528,28 @@ impl LandingOut {
     }
 }
 
-/// What both commands load: the surface and the strength of every joint.
-pub(crate) struct Inputs {
-    surface: Surface,
-    strength: Vec<JointStrength>,
-    touchdown: Vec<(f64, f64)>,
-    squat: Vec<f64>,
-    rates: Vec<(f64, f64)>,
-    names: Vec<String>,
+/// What `simulate`, `predict` and the sweep load: the surface and the
+/// strength file's entry of every joint.
+pub struct Inputs {
+    pub surface: Surface,
+    pub joints: Vec<Joint>,
+    /// The joints' generators, contiguous.
+    pub strength: Vec<JointStrength>,
 }
 
 impl Inputs {
-    pub(crate) fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
+    /// The surface named `surface` and the strength of every joint of `m`.
+    pub fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
         let surface = crate::surface::find(surface)?;
         let joints = crate::strength::spec::for_model(m)?;
         Ok(Inputs {
             surface,
             strength: joints.iter().map(|j| j.strength).collect(),
-            touchdown: joints.iter().map(|j| j.touchdown).collect(),
-            squat: joints.iter().map(|j| j.squat).collect(),
-            rates: joints.iter().map(|j| j.touchdown_rate).collect(),
-            names: joints.into_iter().map(|j| j.name).collect(),
+            joints,
         })
     }
-    pub(crate) fn problem(
+    /// The predictive landing from `height` with a search budget.
+    pub fn problem(
         &self,
         m: &'static Model,
         height: f64,
@@ -568,16 +560,14 @@ impl Inputs {
             model: m,
             surface: &self.surface,
             strength: &self.strength,
-            touchdown: self.touchdown.clone(),
-            squat: self.squat.clone(),
-            rates: self.rates.clone(),
+            joints: &self.joints,
             height,
             evaluations,
             starts,
         }
     }
     pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
-        let names: Vec<&str> = self.names.iter().map(String::as_str).collect();
+        let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
         LandingOut::new(m, &self.surface, height, s, &names)
     }
 }
@@ -641,14 +631,23 @@ fn plausibility(peak_bw: f64, height: f64, feasible: bool) -> Vec<String> {
     if !feasible {
         w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
     }
-    if feasible && peak_bw > 11.0 && height <= 1.5 {
-        w.push(format!(
-            "the peak of {peak_bw:.1} BW lies above the 3.9–11 BW measured in gymnasts' drop landings from 0.32–1.28 m (McNitt-Gray 1993): treat it as a limit of this model, not as a human landing"
-        ));
-    } else if feasible && peak_bw > 11.0 {
-        w.push(format!(
-            "the peak of {peak_bw:.1} BW, from {height} m, lies above any drop landing measured in gymnasts (3.9–11 BW from 0.32–1.28 m, McNitt-Gray 1993): at such touchdown speeds the rigid segments and the Hunt–Crossley foot contact overstate the impact; treat it as a limit of this model"
-        ));
-    }
+    w.extend(beyond_measured(peak_bw, height, feasible));
     w
+}
+
+/// The warning for a feasible peak above every measured gymnasts' drop
+/// landing (3.9–11 BW from 0.32–1.28 m, McNitt-Gray 1993), if it is one.
+pub fn beyond_measured(peak_bw: f64, height: f64, feasible: bool) -> Option<String> {
+    if !feasible || peak_bw <= 11.0 {
+        return None;
+    }
+    Some(if height <= 1.5 {
+        format!(
+            "the peak of {peak_bw:.1} BW lies above the 3.9–11 BW measured in gymnasts' drop landings from 0.32–1.28 m (McNitt-Gray 1993): treat it as a limit of this model, not as a human landing"
+        )
+    } else {
+        format!(
+            "the peak of {peak_bw:.1} BW, from {height} m, lies above any drop landing measured in gymnasts (3.9–11 BW from 0.32–1.28 m, McNitt-Gray 1993): at such touchdown speeds the rigid segments and the Hunt–Crossley foot contact overstate the impact; treat it as a limit of this model"
+        )
+    })
 }

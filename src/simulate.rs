@@ -191,22 +191,25 @@ pub enum SimulateError {
 /// The contacts that meet the surface: (index in the model's contacts,
 /// offset of its (fx, fy, m) loads).
 fn surface_contacts(m: &'static Model) -> Result<Vec<(usize, usize)>, SimulateError> {
-    let has_load = m.contact_is_load.iter().any(|&l| l);
     let mut out = Vec::new();
-    for (c, name) in m.contacts.iter().enumerate() {
-        if has_load && !m.contact_is_load[c] {
-            continue;
-        }
+    for c in surface_points(m) {
         let (start, count) = m.contact_load_ranges[c];
         if count != 3 {
             return Err(SimulateError::ContactInputs {
                 model: m.name,
-                contact: (*name).into(),
+                contact: m.contacts[c].into(),
             });
         }
         out.push((c, start));
     }
     Ok(out)
+}
+
+/// The indices of the contacts that meet the surface: the load contacts,
+/// or the reaction contacts if the spec has none (the single rod).
+pub(crate) fn surface_points(m: &'static Model) -> impl Iterator<Item = usize> {
+    let has_load = m.contact_is_load.iter().any(|&l| l);
+    (0..m.contacts.len()).filter(move |&c| !has_load || m.contact_is_load[c])
 }
 
 /// Dormand–Prince tolerances (relative, absolute): the peak force moves by
@@ -508,24 +511,25 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
         }
         let n = self.body.l.model.n();
         self.rec.take(self.body, t, &y.as_slice()[..n], &scratch);
-        drop(scratch);
-        // Only a bed not yet flowing needs the crossing of its elastic limit.
+        // Only a bed not yet flowing needs the crossing of its elastic limit:
+        // the compression above the bed at this accepted point (from this
+        // evaluation's contact positions) and the centre-of-mass speed.
         if self.body.l.surface.bed.is_some() && !self.body.resistance.get().is_finite() {
             let m = self.body.l.model;
             let mut p = [0.0; 3];
-            let mut pos = vec![0.0; 2 * m.contacts.len()];
             let (q, qd) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
-            if m.momentum(q, qd, &mut p).is_ok() && m.contact_positions(q, &mut pos).is_ok() {
+            if m.momentum(q, qd, &mut p).is_ok() {
                 let e = self
                     .body
                     .contacts
                     .iter()
                     .enumerate()
-                    .map(|(k, &(c, _))| -pos[2 * c + 1] - y[2 * n + k])
+                    .map(|(k, &(c, _))| -scratch.pos[2 * c + 1] - y[2 * n + k])
                     .fold(f64::NEG_INFINITY, f64::max);
                 self.body.before.set((e, p[1] / self.body.mass));
             }
         }
+        drop(scratch);
         // A body folded far beyond its range has collapsed: stop there.
         self.rec.failed.get() || self.rec.range_violation > 0.5
     }

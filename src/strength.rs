@@ -107,15 +107,9 @@ impl JointStrength {
         (self.sign * psi + self.offset, self.sign * psi_rate)
     }
     /// The joint moment (N·m, the spec's convention: conjugate to ψ) of an
-    /// activation `a` ∈ [−1, 1] at (ψ, ψ̇).
-    #[inline]
-    pub fn moment(&self, a: f64, psi: f64, psi_rate: f64) -> f64 {
-        let a = a.clamp(-1.0, 1.0);
-        self.moment_of(a, self.available(a, psi, psi_rate))
-    }
-    /// The joint moment of an activation `a` ∈ [−1, 1] given the strength
-    /// `available` to it ([`JointStrength::available`]): −a·τ_max in the
-    /// flexion sense (extensors decrease θ), in the spec's convention.
+    /// activation `a` ∈ [−1, 1] given the strength `available` to it
+    /// ([`JointStrength::available`]): −a·τ_max in the flexion sense
+    /// (extensors decrease θ).
     #[inline]
     pub fn moment_of(&self, a: f64, available: f64) -> f64 {
         self.sign * (-a * available)

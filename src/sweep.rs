@@ -6,7 +6,7 @@
 //! values measured in gymnasts' landings beside them; and the plots.
 
 use crate::models::Model;
-use crate::predict::{Inputs, LandingError, LandingOut};
+use crate::predict::{beyond_measured, Inputs, LandingError, LandingOut};
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
 use std::collections::BTreeMap;
@@ -91,7 +91,7 @@ pub const DIFFERENCES: [&str; 4] = [
     "the segments are rigid: the soft tissue and wobbling masses of a real body (which lower impact peaks) are lumped into the foot contact's stiffness and damping only",
     "the optimum minimises the peak force; gymnasts land to stick the landing, often stiffer, so measured peaks spread above the optimum",
     "the strength data are one elite gymnast's (RBDL GymnastWholeBody, 69.6 kg) doubled for the lumped sides; the optimum presses against them and against the joint ranges, so it depends on both",
-    "the heel-pad stiffness under the rigid floor and the competition mat's stiffness are assumptions of surface-spec/surfaces.toml, not measurements",
+    "the heel pad under the rigid floor (stiffness, damping) and the competition mat's damping (fitted to a 24 kg impactor from an assumed 1.5 m) are assumptions of surface-spec/surfaces.toml, not measurements",
 ];
 
 /// Runs the sweep: `evaluations` per CMA-ES start at the lowest height,
@@ -146,21 +146,20 @@ pub fn sweep(
             } else {
                 all_feasible = false;
             }
-            for w in &out.warnings {
-                if !warnings.contains(w) && w.contains("measured") {
-                    warnings.push(format!("{surface}, {h} m: {w}"));
-                }
+            if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
+                warnings.push(format!("{surface}, {h} m: {w}"));
             }
-            progress(&format!(
-                "{surface}, h = {h} m: {} {:.2} BW in {:.1} s",
-                if out.feasible {
-                    "feasible,"
-                } else {
-                    "NOT feasible,"
-                },
-                out.peak_vertical_grf_bw,
-                out.solve_time_s
-            ));
+            progress(&if out.feasible {
+                format!(
+                    "{surface}, h = {h} m: feasible, {:.2} BW, in {:.1} s",
+                    out.peak_vertical_grf_bw, out.solve_time_s
+                )
+            } else {
+                format!(
+                    "{surface}, h = {h} m: NOT feasible within strength, in {:.1} s",
+                    out.solve_time_s
+                )
+            });
             let ok = |v| out.feasible.then_some(v);
             rows.push(Row {
                 surface: surface.into(),
@@ -233,7 +232,12 @@ impl SweepOut {
                     }
                 },
                 opt(r.peak_vertical_grf_n, 1e-3, 2),
-                opt(r.peak_vertical_grf_bw, 1.0, 2),
+                match r.peak_vertical_grf_bw {
+                    Some(bw) if beyond_measured(bw, r.height_m, r.feasible).is_some() => {
+                        format!("{bw:.2} (!)")
+                    }
+                    bw => opt(bw, 1.0, 2),
+                },
                 opt(r.time_to_peak_s, 1e3, 1),
             ];
             l.extend(joints.iter().map(|j| {
@@ -288,6 +292,13 @@ impl SweepOut {
         )
         .unwrap();
         o.push_str(&self.table(md));
+        if !self.warnings.is_empty() {
+            writeln!(
+                o,
+                "\n(!): a peak above every measured gymnasts' drop landing, a limit of this model (see the warnings below)"
+            )
+            .unwrap();
+        }
         writeln!(
             o,
             "\n{h2}Highest height within strength (of the heights swept)"

@@ -591,7 +591,7 @@ pub fn emit_audit(eq: &Equations, stats: &CodeStats) -> String {
         writeln!(w, "- ✓ {what} [{d}]").unwrap();
     }
     let dy = &eq.dynamics.dimension_checks;
-    if m.segments.len() > EXPANDED_MAX_SEGMENTS {
+    if crate::mechanics::is_large(m) {
         writeln!(w, "- ✓ the equations of motion: {} checks passed (M, h, B, the contact points and centres of mass, the momenta; listed one by one up to {EXPANDED_MAX_SEGMENTS} segments)", dy.len()).unwrap();
     } else {
         for (what, d) in dy {

@@ -941,7 +941,9 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
     let eom_bad = eom_code.bad;
     let eom_tokens = eom_code.tokens;
     let bad = |f: &Function| f.dag.consts.values().any(|c| !c.emittable());
-    if bad(&inv) || bad(&res) || eom_bad {
+    // The inverse graph is built on the residuals' (a clone), so it holds
+    // every residual constant too.
+    if bad(&inv) || eom_bad {
         return Err(
             constant_error(eq).unwrap_or_else(|| DeriveError::ConstantRange {
                 file: m.path.clone(),

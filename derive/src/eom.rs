@@ -179,25 +179,25 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
 
     // Beyond the expanded form's size the Jacobians of the residual and of
     // the centres of mass are not derived (their code grows as N³).
-    let large = model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
-    let point = |name: String, segment: usize, position: [Poly; 2], jacobian: bool| {
-        let velocity = [position[0].dt(), position[1].dt()];
-        let jacobian = if jacobian {
-            [
-                (0..nq).map(|j| position[0].diff_coord(j)).collect(),
-                (0..nq).map(|j| position[1].diff_coord(j)).collect(),
-            ]
-        } else {
-            [Vec::new(), Vec::new()]
+    let large = crate::mechanics::is_large(model);
+    let point =
+        |name: String, segment: usize, position: [Poly; 2], velocity: [Poly; 2], jacobian: bool| {
+            let jacobian = if jacobian {
+                [
+                    (0..nq).map(|j| position[0].diff_coord(j)).collect(),
+                    (0..nq).map(|j| position[1].diff_coord(j)).collect(),
+                ]
+            } else {
+                [Vec::new(), Vec::new()]
+            };
+            Point {
+                name,
+                segment,
+                position,
+                velocity,
+                jacobian,
+            }
         };
-        Point {
-            name,
-            segment,
-            position,
-            velocity,
-            jacobian,
-        }
-    };
     let contacts: Vec<Point> = model
         .contacts
         .iter()
@@ -207,7 +207,8 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
                 .name
                 .clone()
                 .unwrap_or_else(|| model.segments[c.segment].name.clone());
-            point(name, c.segment, p.clone(), true)
+            let velocity = [p[0].dt(), p[1].dt()];
+            point(name, c.segment, p.clone(), velocity, true)
         })
         .collect();
     let centres: Vec<Point> = model
@@ -215,7 +216,16 @@ pub fn dynamics(eq: &Equations) -> Result<Dynamics, DeriveError> {
         .iter()
         .zip(&eq.kinematics)
         .enumerate()
-        .map(|(i, (s, k))| point(s.name.clone(), i, k.cm.clone(), !large))
+        // The centres' velocities are the kinematics pass's.
+        .map(|(i, (s, k))| {
+            point(
+                s.name.clone(),
+                i,
+                k.cm.clone(),
+                k.cm_velocity.clone(),
+                !large,
+            )
+        })
         .collect();
 
     let param = |name: String| {

@@ -352,10 +352,16 @@ fn param(sy: &Symbols, name: &str) -> Poly {
     Poly::var(sy.lookup(name).expect("derived parameter"))
 }
 
+/// Whether `model` is beyond [`EXPANDED_MAX_SEGMENTS`]: derived in
+/// [`Form::Aggregated`], its code and audit in their large forms.
+pub fn is_large(model: &Model) -> bool {
+    model.segments.len() > EXPANDED_MAX_SEGMENTS
+}
+
 /// Derives the equations of a checked model: in [`Form::Expanded`] up to
 /// [`EXPANDED_MAX_SEGMENTS`] segments, in [`Form::Aggregated`] beyond.
 pub fn derive(model: &Model) -> Result<Equations, DeriveError> {
-    let form = if model.segments.len() > EXPANDED_MAX_SEGMENTS {
+    let form = if is_large(model) {
         Form::Aggregated
     } else {
         Form::Expanded

@@ -427,12 +427,18 @@ fn simulated_motion_with_two_plates_is_recovered_to_1e_4() {
     }
 }
 
-#[test]
-fn noisy_motion_with_gcv_smoothing_is_within_the_stated_bound() {
-    // The same noise as below, --smooth gcv: over all 401 frames the RMS
-    // error of each joint moment within 8 % of its peak, of each residual
-    // force within 15 % of the weight. (Measured: 1.1–4.3 % and 3.8–7.0 %.)
-    let dir = scratch("noise-gcv");
+/// The noisy test motion (0.1 deg on every angle, 0.5 mm on the base point,
+/// Gaussian; 401 frames, 2 s) through `touchdown id` with `method` (the
+/// derivative options): the JSON output, and the RMS error of each joint
+/// moment over its peak and of each residual force over the weight, which
+/// must stay below `moment_bound` and `residual_bound`.
+fn noisy_case(
+    tag: &str,
+    method: &[&str],
+    moment_bound: f64,
+    residual_bound: f64,
+) -> serde_json::Value {
+    let dir = scratch(tag);
     let rec = simulate(401);
     write_mot(
         &rec,
@@ -440,33 +446,26 @@ fn noisy_motion_with_gcv_smoothing_is_within_the_stated_bound() {
         Some((7, 0.1 * PI / 180.0, 0.0005)),
     );
     write_loads(&rec, &dir.join("loads.mot"));
-    let (code, out, err) = run(
-        &[
-            "id",
-            "--model",
-            "gymnast",
-            "--motion",
-            "motion.mot",
-            "--loads",
-            "loads.mot",
-            "--apply",
-            "foot=ground",
-            "--apply",
-            "foot=1_ground",
-            "--json",
-            "--convention",
-            "spec",
-            "--smooth",
-            "gcv",
-        ],
-        &dir,
-    );
+    let mut args = vec![
+        "id",
+        "--model",
+        "gymnast",
+        "--motion",
+        "motion.mot",
+        "--loads",
+        "loads.mot",
+        "--apply",
+        "foot=ground",
+        "--apply",
+        "foot=1_ground",
+        "--json",
+        "--convention",
+        "spec",
+    ];
+    args.extend_from_slice(method);
+    let (code, out, err) = run(&args, &dir);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert!(v["derivatives"]
-        .as_str()
-        .unwrap()
-        .contains("generalized cross-validation"));
     let cols = columns(&v);
     let n = rec.t.len() as f64;
     for (j, name) in ["m2", "m1", "m3", "m4"].iter().enumerate() {
@@ -481,11 +480,11 @@ fn noisy_motion_with_gcv_smoothing_is_within_the_stated_bound() {
             / n)
             .sqrt();
         eprintln!(
-            "gcv {name}: rms {rms:.4} N·m, peak {peak:.2} N·m, {:.3} %",
+            "{tag} {name}: rms {rms:.4} N·m, peak {peak:.2} N·m, {:.3} %",
             100.0 * rms / peak
         );
         assert!(
-            rms < 0.08 * peak,
+            rms < moment_bound * peak,
             "{name}: RMS error {rms} N·m, peak {peak} N·m"
         );
     }
@@ -494,83 +493,36 @@ fn noisy_motion_with_gcv_smoothing_is_within_the_stated_bound() {
         let got = col(&cols, name);
         let rms = (got.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
         eprintln!(
-            "gcv {name}: rms {rms:.4} N, {:.3} % of the weight",
+            "{tag} {name}: rms {rms:.4} N, {:.3} % of the weight",
             100.0 * rms / weight
         );
-        assert!(rms < 0.15 * weight, "{name}: RMS residual {rms} N");
+        assert!(
+            rms < residual_bound * weight,
+            "{name}: RMS residual {rms} N"
+        );
     }
+    v
+}
+
+#[test]
+fn noisy_motion_with_gcv_smoothing_is_within_the_stated_bound() {
+    // --smooth gcv: over all 401 frames the RMS error of each joint moment
+    // within 8 % of its peak, of each residual force within 15 % of the
+    // weight. (Measured: 1.1–4.3 % and 3.8–7.0 %.)
+    let v = noisy_case("noise-gcv", &["--smooth", "gcv"], 0.08, 0.15);
+    assert!(v["derivatives"]
+        .as_str()
+        .unwrap()
+        .contains("generalized cross-validation"));
 }
 
 #[test]
 fn noisy_motion_with_lowpass_is_within_the_stated_bound() {
-    // Noise: 0.1 deg on every angle, 0.5 mm on the base point, Gaussian;
     // --lowpass 6 Hz. The stated bound: over all 401 frames (2 s), the RMS
     // error of each joint moment within 5 % of its peak, the RMS of each
     // residual force within 10 % of the weight. (Measured: 1.1–2.9 % and
     // 6.7–7.8 %; the frames within 1/(2·fc) of either end are estimated from
     // one side and carry 2–4 times the error of the middle.)
-    let dir = scratch("noise");
-    let rec = simulate(401);
-    write_mot(
-        &rec,
-        &dir.join("motion.mot"),
-        Some((7, 0.1 * PI / 180.0, 0.0005)),
-    );
-    write_loads(&rec, &dir.join("loads.mot"));
-    let (code, out, err) = run(
-        &[
-            "id",
-            "--model",
-            "gymnast",
-            "--motion",
-            "motion.mot",
-            "--loads",
-            "loads.mot",
-            "--apply",
-            "foot=ground",
-            "--apply",
-            "foot=1_ground",
-            "--json",
-            "--convention",
-            "spec",
-            "--lowpass",
-            "6",
-        ],
-        &dir,
-    );
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = noisy_case("noise", &["--lowpass", "6"], 0.05, 0.10);
     assert_eq!(v["lowpass_hz"], 6.0);
-    let cols = columns(&v);
-    let n = rec.t.len() as f64;
-    for (j, name) in ["m2", "m1", "m3", "m4"].iter().enumerate() {
-        let got = col(&cols, name);
-        let peak = rec.tau.iter().map(|t| t[j].abs()).fold(0.0, f64::max);
-        let rms = (rec
-            .tau
-            .iter()
-            .zip(got)
-            .map(|(t, v)| (v - t[j]).powi(2))
-            .sum::<f64>()
-            / n)
-            .sqrt();
-        eprintln!(
-            "{name}: rms {rms:.4} N·m, peak {peak:.2} N·m, {:.3} %",
-            100.0 * rms / peak
-        );
-        assert!(
-            rms < 0.05 * peak,
-            "{name}: RMS error {rms} N·m, peak {peak} N·m"
-        );
-    }
-    let weight = g::TOTAL_MASS * g::GRAVITY;
-    for name in ["X_H_force", "Y_H_force"] {
-        let got = col(&cols, name);
-        let rms = (got.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
-        eprintln!(
-            "{name}: rms {rms:.4} N, {:.3} % of the weight",
-            100.0 * rms / weight
-        );
-        assert!(rms < 0.10 * weight, "{name}: RMS residual {rms} N");
-    }
 }

@@ -178,7 +178,7 @@ fn chunks(res: Vec<TokenStream>, inner: usize) -> Vec<TokenStream> {
 
 pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     let n = d.n();
-    let large = eq.model.segments.len() > crate::mechanics::EXPANDED_MAX_SEGMENTS;
+    let large = crate::mechanics::is_large(&eq.model);
     let mut e = Emitter {
         eq,
         d,
