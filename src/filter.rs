@@ -38,6 +38,8 @@ pub enum FilterError {
     },
     #[error("sampling interval {0} s is not a positive finite number")]
     Step(f64),
+    #[error("the smoothing spline's system is not positive definite at λ = {lambda:e}: the samples must be finite")]
+    NoFit { lambda: f64 },
 }
 
 /// The coefficients (b0, b1, b2, a1, a2) of the second-order digital
@@ -623,7 +625,9 @@ pub fn smoothing_spline_derivatives(
         } else {
             best.0
         };
-        let (c, _, tr) = fit(lg).ok_or(FilterError::Step(h))?;
+        let (c, _, tr) = fit(lg).ok_or(FilterError::NoFit {
+            lambda: 10f64.powf(lg),
+        })?;
         let mut v1 = vec![0.0; n];
         let mut v2 = vec![0.0; n];
         for i in 0..n {

@@ -23,6 +23,7 @@ use crate::simulate::{Landing, Plan, SimulateError, Simulation};
 use crate::strength::{spec::Joint, JointStrength};
 use crate::surface::Surface;
 use cmaes::{CMAESOptions, DVector};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The strength scales tried when no landing is feasible at the spec's
 /// strength.
@@ -34,6 +35,10 @@ pub const STRENGTH_SCALES: [f64; 5] = [1.25, 1.5, 2.0, 3.0, 4.0];
 pub const GAIN_RANGE: ((f64, f64), (f64, f64)) = ((0.0, 10.0), (0.0, 0.3));
 /// The cost added to an infeasible plan (BW): more than any plausible peak.
 pub const INFEASIBLE_COST: f64 = 100.0;
+/// The search stops simulating a plan once its force passes this factor
+/// times the best feasible peak found so far: the rest of its landing
+/// cannot make it a candidate.
+pub const ABORT_FACTOR: f64 = 1.5;
 /// Node times of the activation plans (s after touchdown).
 pub const NODES: [f64; 5] = [0.0, 0.05, 0.12, 0.25, 0.5];
 /// Simulated time after touchdown (s).
@@ -211,6 +216,20 @@ impl Problem<'_> {
     /// Simulates and scores one plan at a strength scale, keeping every
     /// step's sample when `record` (the search keeps only the summary).
     pub fn score(&self, plan: Plan, scale: f64, record: bool) -> Result<Scored, SimulateError> {
+        self.score_below(plan, scale, record, f64::INFINITY)
+    }
+
+    /// As [`Problem::score`], the simulation stopped once the vertical
+    /// force passes `abort_bw` body weights.
+    fn score_below(
+        &self,
+        plan: Plan,
+        scale: f64,
+        record: bool,
+        abort_bw: f64,
+    ) -> Result<Scored, SimulateError> {
+        let m = self.model;
+        let weight = m.total_mass * m.gravity;
         let sim = Landing {
             model: self.model,
             surface: self.surface,
@@ -220,10 +239,9 @@ impl Problem<'_> {
             height: self.height,
             duration: DURATION,
             record,
+            abort_above_n: abort_bw * weight,
         }
         .simulate()?;
-        let m = self.model;
-        let weight = m.total_mass * m.gravity;
         let fall = (weight * self.height).max(1.0);
         let rest = (sim.final_kinetic_j - (0.01 * fall).max(1.0)).max(0.0) / fall;
         let violation = sim.range_violation_rad
@@ -252,8 +270,12 @@ impl Problem<'_> {
     /// The search's cost: the peak (BW) of a feasible plan; above every
     /// feasible plan of a plausible peak, an infeasible one by its
     /// violation (so that the search never trades feasibility for force).
-    fn cost(&self, x: &[f64], scale: f64) -> f64 {
-        match self.score(self.plan(x), scale, false) {
+    /// A plan whose force passes `abort_bw` is stopped there, worse than
+    /// the best by [`ABORT_FACTOR`] whether feasible or not: it costs as an
+    /// infeasible plan of no violation, with the force it had reached.
+    fn cost(&self, x: &[f64], scale: f64, abort_bw: f64) -> f64 {
+        match self.score_below(self.plan(x), scale, false, abort_bw) {
+            Ok(s) if s.simulation.aborted => INFEASIBLE_COST + s.peak_bw,
             Ok(s) if s.peak_bw.is_finite() => {
                 if s.feasible {
                     s.peak_bw
@@ -275,7 +297,14 @@ impl Problem<'_> {
         scale: f64,
         evaluations: usize,
     ) -> (Vec<f64>, usize) {
-        let f = |x: &DVector<f64>| self.cost(x.as_slice(), scale);
+        // The abort threshold (BW, as f64 bits), set between generations
+        // from the best feasible plan so far: every plan of a generation is
+        // scored against the same threshold, so the search is repeatable.
+        let abort = AtomicU64::new(f64::INFINITY.to_bits());
+        let f = |x: &DVector<f64>| {
+            let bw = f64::from_bits(abort.load(Ordering::Relaxed));
+            self.cost(x.as_slice(), scale, bw)
+        };
         let Ok(mut cma) = CMAESOptions::new(x0.to_vec(), sigma)
             .seed(seed)
             .max_function_evals(evaluations)
@@ -284,7 +313,16 @@ impl Problem<'_> {
         else {
             return (x0.to_vec(), 0);
         };
-        let result = cma.run_parallel();
+        let result = loop {
+            if let Some(done) = cma.next_parallel() {
+                break done;
+            }
+            if let Some(b) = cma.overall_best_individual() {
+                if b.value < INFEASIBLE_COST {
+                    abort.store((ABORT_FACTOR * b.value).to_bits(), Ordering::Relaxed);
+                }
+            }
+        };
         let evals = cma.function_evals();
         let best = result
             .overall_best
@@ -343,19 +381,30 @@ impl Problem<'_> {
         });
         let mut strength_needed = None;
         if !best.feasible {
-            // The best plan at each scale first, then a short search from it.
-            for scale in STRENGTH_SCALES {
-                if self.score(self.plan(&x), scale, false)?.feasible {
-                    strength_needed = Some(scale);
-                    break;
+            // Bisection over the scales (feasibility grows with strength):
+            // the best plan at a scale first, then a short search from it.
+            let (mut lo, mut hi) = (0, STRENGTH_SCALES.len());
+            // Invariant: no plan found below `lo`; one found at `hi` (if
+            // `hi` < len). Start at the strongest, so that a landing beyond
+            // every scale costs one search.
+            let mut at = STRENGTH_SCALES.len() - 1;
+            while lo < hi {
+                let scale = STRENGTH_SCALES[at];
+                let mut found = self.score(self.plan(&x), scale, false)?.feasible;
+                evaluations += 1;
+                if !found {
+                    let (xs, e) = self.run(&x, 0.15, 101, scale, (self.evaluations / 8).max(50));
+                    evaluations += e + 1;
+                    found = self.score(self.plan(&xs), scale, false)?.feasible;
                 }
-                let (xs, e) = self.run(&x, 0.15, 101, scale, (self.evaluations / 8).max(50));
-                evaluations += e + 1;
-                if self.score(self.plan(&xs), scale, false)?.feasible {
-                    strength_needed = Some(scale);
-                    break;
+                if found {
+                    hi = at;
+                } else {
+                    lo = at + 1;
                 }
+                at = lo + (hi - lo) / 2;
             }
+            strength_needed = STRENGTH_SCALES.get(hi).copied();
         }
         Ok(Prediction {
             best,

@@ -110,6 +110,10 @@ pub struct Landing<'a> {
     /// Keep every accepted step's [`Sample`]; without, only the summary
     /// (peak, compression, range, rest) is kept: the optimiser's scoring.
     pub record: bool,
+    /// Stop as soon as the total vertical force exceeds this (N): the
+    /// search's plans already worse than its best ([`Simulation::aborted`]);
+    /// `f64::INFINITY`: never.
+    pub abort_above_n: f64,
 }
 
 /// One sample of a simulated landing.
@@ -144,6 +148,9 @@ pub struct Simulation {
     pub contacts: Vec<String>,
     pub peak_vertical_grf_n: f64,
     pub time_to_peak_s: f64,
+    /// Stopped when the force passed [`Landing::abort_above_n`]: the peak is
+    /// then only a lower bound, and nothing after it was simulated.
+    pub aborted: bool,
     pub max_compression_m: f64,
     /// Largest excursion of a joint beyond its anatomical range (rad, ≥ 0).
     pub range_violation_rad: f64,
@@ -212,20 +219,23 @@ pub(crate) fn surface_points(m: &'static Model) -> impl Iterator<Item = usize> {
     (0..m.contacts.len()).filter(move |&c| !has_load || m.contact_is_load[c])
 }
 
-/// Dormand–Prince tolerances (relative, absolute): the peak force moves by
-/// under 1e-5 of itself against 1e-7 and 1e-9 (measured on the five-rod
-/// landing), and the step is capped at [`H_MAX`] so that no contact onset is
-/// stepped over.
-pub const RTOL: f64 = 1e-5;
+/// Dormand–Prince tolerances (relative, absolute), with the step capped at
+/// [`H_MAX`] so that no contact onset is stepped over. Measured on the
+/// five-rod nominal landing from 0.72 m against 1e-8/1e-10 (1 ms steps),
+/// with the peak refined between the steps ([`peak_between`]): the peak
+/// moves by −0.04 % on the rigid floor (12.2285 vs 12.2334 BW) and by
+/// −0.008 % on the competition mat, in 426 and 437 steps instead of 2218
+/// and 1916; at 1e-5/1e-7 the steps were 693 and 639 for the same peaks.
+pub const RTOL: f64 = 1e-4;
 /// See [`RTOL`].
-pub const ATOL: f64 = 1e-7;
+pub const ATOL: f64 = 1e-6;
 /// The largest segment rate a plan may give at touchdown (rad/s).
 pub const MAX_RATE: f64 = 50.0;
 /// The most steps a landing may take: a plan that makes the body so stiff
 /// that the integration needs more is taken as a collapse (incomplete).
 pub const MAX_STEPS: u32 = 4_000;
 /// The largest step (s).
-pub const H_MAX: f64 = 2e-3;
+pub const H_MAX: f64 = 5e-3;
 
 struct Body<'a> {
     l: &'a Landing<'a>,
@@ -449,11 +459,16 @@ struct Record {
     failed: Cell<bool>,
     range_violation: f64,
     bottoming: f64,
-    /// The largest total vertical force (N) and its time (s).
+    /// The largest total vertical force (N) and its time (s), refined
+    /// between the steps by [`peak_between`].
     peak: (f64, f64),
+    /// The total vertical force at the two accepted points before, (t, F).
+    before: [(f64, f64); 2],
     compression: f64,
     /// Whether the surface pushed at the last accepted step.
     in_contact: bool,
+    /// The force passed [`Landing::abort_above_n`].
+    aborted: bool,
 }
 
 impl Record {
@@ -463,6 +478,13 @@ impl Record {
         if f > self.peak.0 {
             self.peak = (f, t);
         }
+        let [a, b] = self.before;
+        if let Some(p) = peak_between(a, b, (t, f)) {
+            if p.1 > self.peak.0 {
+                self.peak = (p.1, p.0);
+            }
+        }
+        self.before = [b, (t, f)];
         self.compression = self.compression.max(s.compression.max(0.0));
         self.in_contact = s.fy.iter().any(|&f| f > 0.0);
         for (j, g) in body.l.strength.iter().enumerate() {
@@ -475,6 +497,30 @@ impl Record {
             self.samples.push(body.sample(t, q, s));
         }
     }
+}
+
+/// The maximum (t, F) of the parabola through three accepted points of the
+/// total vertical force when the middle one is a strict local maximum and the
+/// surface pushes at all three (no contact onset or lift-off among them):
+/// the force's peak between the steps, to O(h³), so that the peak does not
+/// depend on where the error control happened to place the steps.
+fn peak_between(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
+    let ((t0, f0), (t1, f1), (t2, f2)) = (a, b, c);
+    // Strictly a maximum: a force that saturates (a bed that starts to
+    // flow at its resistance) is flat after its kink, and a parabola
+    // through the kink would overshoot it.
+    if !(f0 > 0.0 && f2 > 0.0 && f1 > f0 && f1 > f2 && t0 < t1 && t1 < t2) {
+        return None;
+    }
+    let d1 = (f1 - f0) / (t1 - t0);
+    let d2 = (f2 - f1) / (t2 - t1);
+    let curve = (d2 - d1) / (t2 - t0);
+    if curve >= 0.0 {
+        return None;
+    }
+    // p(t) = f0 + d1 (t − t0) + curve (t − t0)(t − t1), p'(t*) = 0.
+    let t = (0.5 * (t0 + t1) - 0.5 * d1 / curve).clamp(t0, t2);
+    Some((t, f0 + d1 * (t - t0) + curve * (t - t0) * (t - t1)))
 }
 
 struct Ode<'a, 'r> {
@@ -531,7 +577,8 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
         }
         drop(scratch);
         // A body folded far beyond its range has collapsed: stop there.
-        self.rec.failed.get() || self.rec.range_violation > 0.5
+        self.rec.aborted = self.rec.peak.0 > self.body.l.abort_above_n;
+        self.rec.failed.get() || self.rec.range_violation > 0.5 || self.rec.aborted
     }
 }
 
@@ -704,8 +751,10 @@ impl Landing<'_> {
             range_violation: 0.0,
             bottoming: 0.0,
             peak: (0.0, 0.0),
+            before: [(f64::NAN, 0.0); 2],
             compression: 0.0,
             in_contact: false,
+            aborted: false,
         };
         let mut scratch = Scratch::new(m, body.contacts.len());
         if body.eval(0.0, &y0, &mut scratch).is_some() {
@@ -744,12 +793,14 @@ impl Landing<'_> {
             .unwrap_or_default();
         drop(solver);
         let ode = rec;
-        let completed = stats.is_ok() && !ode.failed.get() && last_t >= self.duration - 1e-9;
+        let completed =
+            stats.is_ok() && !ode.failed.get() && !ode.aborted && last_t >= self.duration - 1e-9;
         let (kinetic, balance) = final_state(m, &last_y, ode.in_contact);
         Ok(Simulation {
             contacts: names,
             peak_vertical_grf_n: ode.peak.0,
             time_to_peak_s: ode.peak.1,
+            aborted: ode.aborted,
             max_compression_m: ode.compression,
             range_violation_rad: ode.range_violation,
             bottoming_m: ode.bottoming.max(0.0),
@@ -790,4 +841,25 @@ fn final_state(m: &'static Model, y: &[f64], in_contact: bool) -> (f64, f64) {
         f64::INFINITY
     };
     (e[0], outside)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::peak_between;
+
+    #[test]
+    fn the_peak_between_steps_is_the_parabolas_vertex() {
+        // f(t) = 5 − 3 (t − 0.7)², sampled unevenly around its maximum.
+        let f = |t: f64| 5.0 - 3.0 * (t - 0.7) * (t - 0.7);
+        let (t, p) = peak_between((0.5, f(0.5)), (0.65, f(0.65)), (0.9, f(0.9))).unwrap();
+        assert!(
+            (t - 0.7).abs() < 1e-12 && (p - 5.0).abs() < 1e-12,
+            "{t} {p}"
+        );
+        // Not a maximum in the middle, a plateau after a kink, or a point
+        // off the surface: none.
+        assert!(peak_between((0.5, f(0.5)), (0.6, f(0.6)), (0.65, f(0.65))).is_none());
+        assert!(peak_between((0.5, 1.0), (0.6, 2.0), (0.7, 2.0)).is_none());
+        assert!(peak_between((0.5, 0.0), (0.65, f(0.65)), (0.9, f(0.9))).is_none());
+    }
 }

@@ -115,6 +115,7 @@ pub fn sweep(
         let mut warm: Option<Vec<f64>> = None;
         let mut top = None;
         let mut all_feasible = true;
+        let mut below_feasible = false;
         for &h in heights {
             let t = std::time::Instant::now();
             let evals = if warm.is_some() {
@@ -124,8 +125,11 @@ pub fn sweep(
             };
             let p = inputs.problem(m, h, evals, starts);
             let mut r = p.solve_from(warm.as_deref())?;
-            if !r.best.feasible && warm.is_some() {
-                // The neighbour's optimum led nowhere: search afresh as well.
+            if !r.best.feasible && warm.is_some() && below_feasible {
+                // The neighbour's optimum led nowhere: search afresh as well
+                // (once per surface's run of infeasible heights: above an
+                // infeasible height, the fresh search has already failed
+                // with less energy to absorb).
                 let fresh = inputs.problem(m, h, evaluations, starts).solve()?;
                 let evaluations = r.evaluations + fresh.evaluations;
                 let need = |n: Option<f64>| n.unwrap_or(f64::INFINITY);
@@ -138,6 +142,7 @@ pub fn sweep(
             out.evaluations = r.evaluations;
             out.solve_time_s = t.elapsed().as_secs_f64();
             out.strength_needed_factor = r.strength_needed;
+            below_feasible = r.best.feasible;
             if r.best.feasible {
                 warm = Some(r.x.clone());
                 if all_feasible {

@@ -111,7 +111,7 @@ fn constant_error(eq: &Equations) -> Option<DeriveError> {
         for (m, cof) in p.collect(|v| v.kind() != Kind::Param) {
             let c = match cof.eval_exact(|v| sy.param_value(v)) {
                 Some(r) => Coef::Exact(r),
-                None => Coef::Approx(cof.eval(|v| sy.params[v.index()].value.to_f64())),
+                None => Coef::Approx(cof.eval(|v| sy.param_f64(v))),
             };
             if c.emittable() {
                 continue;

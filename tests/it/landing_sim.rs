@@ -28,6 +28,7 @@ fn rod_on(surface: &Surface, height: f64) -> touchdown::simulate::Simulation {
         height,
         duration: 0.6,
         record: true,
+        abort_above_n: f64::INFINITY,
     }
     .simulate()
     .unwrap()
@@ -194,7 +195,10 @@ fn a_plan_file_is_simulated_and_its_numbers_are_consistent() {
     let bw = v["peak_vertical_grf_bw"].as_f64().unwrap();
     let m = models::find("gymnast").unwrap();
     assert!((peak / (m.total_mass * m.gravity) - bw).abs() < 1e-9);
-    // The largest sampled force of the history is the peak.
+    // The peak is the largest sampled force of the history, or the
+    // parabola's maximum between the samples around it: a little above the
+    // largest sample (at most the curvature over the longest step), never
+    // below it.
     let hist_max = v["history"]
         .as_array()
         .unwrap()
@@ -202,7 +206,7 @@ fn a_plan_file_is_simulated_and_its_numbers_are_consistent() {
         .map(|h| h["grf_y_n"].as_f64().unwrap())
         .fold(0.0, f64::max);
     assert!(
-        (hist_max - peak).abs() <= 1e-9 * peak,
+        peak >= hist_max && peak <= hist_max * (1.0 + 2e-3),
         "{hist_max} vs {peak}"
     );
     // Strength holds by construction: no moment above its generator's.
@@ -281,6 +285,7 @@ fn a_flexing_touchdown_keeps_the_falls_centre_of_mass_speed() {
         height: 1.28,
         duration: 0.1,
         record: false,
+        abort_above_n: f64::INFINITY,
     };
     let y = l.touchdown().unwrap();
     let n = m.n();
