@@ -492,6 +492,7 @@ impl LandingOut {
         height: f64,
         s: &Scored,
         joints: &[&str],
+        feet: f64,
     ) -> LandingOut {
         let sim = &s.simulation;
         let mut peak = std::collections::BTreeMap::new();
@@ -571,7 +572,7 @@ impl LandingOut {
             evaluations: 1,
             solve_time_s: 0.0,
             plan: s.plan.clone(),
-            warnings: plausibility(s.peak_bw, height, s.feasible),
+            warnings: plausibility(s.peak_bw, sim.peak_vertical_grf_n, feet, height, s.feasible),
             history,
         }
     }
@@ -617,7 +618,7 @@ impl Inputs {
     }
     pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
         let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
-        LandingOut::new(m, &self.surface, height, s, &names)
+        LandingOut::new(m, &self.surface, height, s, &names, feet(m, &self.joints))
     }
 }
 
@@ -673,7 +674,7 @@ pub fn simulate_command(
 
 /// Flags a peak outside measured landings: gymnasts' drop landings from
 /// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
-fn plausibility(peak_bw: f64, height: f64, feasible: bool) -> Vec<String> {
+fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: bool) -> Vec<String> {
     let mut w = vec![
         "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing), and the foot's contact under the rigid floor is an assumption (README, \"Landing on a mat within human strength\")".to_string(),
     ];
@@ -681,7 +682,43 @@ fn plausibility(peak_bw: f64, height: f64, feasible: bool) -> Vec<String> {
         w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
     }
     w.extend(beyond_measured(peak_bw, height, feasible));
+    w.extend(beyond_heel_tolerance(peak_n, feet, feasible));
     w
+}
+
+/// The force (N) at which one heel broke under a high-rate axial load:
+/// 5406 ± 780 N, the mean over six 50th-percentile male cadaver legs
+/// loaded at 4.7 m/s through the calcaneus with its pad removed (Virginia
+/// Tech, "Sex-based differences in calcaneal injury tolerances under
+/// high-rate loading", https://vtechworks.lib.vt.edu/items/11b03a52-314b-43b0-ab50-98920a631b2b).
+pub const HEEL_FRACTURE_N: (f64, f64) = (5406.0, 780.0);
+
+/// How many feet carry the surface contacts: the sides the strength file
+/// gives the joint of the segment that carries them (1 without one).
+pub fn feet(m: &'static Model, joints: &[Joint]) -> f64 {
+    let seg = crate::simulate::surface_points(m)
+        .next()
+        .map(|c| m.contact_segments[c]);
+    m.joint_segments
+        .iter()
+        .position(|&s| Some(s) == seg)
+        .and_then(|j| joints.get(j))
+        .map_or(1.0, |j| j.sides)
+}
+
+/// The warning for a feasible landing that puts more on each foot than a
+/// heel bears before it breaks ([`HEEL_FRACTURE_N`]), if it is one.
+pub fn beyond_heel_tolerance(peak_n: f64, feet: f64, feasible: bool) -> Option<String> {
+    let (mean, sd) = HEEL_FRACTURE_N;
+    let per_foot = peak_n / feet.max(1.0);
+    (feasible && per_foot > mean).then(|| {
+        format!(
+            "the peak puts {:.1} kN on each foot, above the {:.1} ± {:.1} kN at which 50th-percentile male heels broke under a high-rate axial load (Virginia Tech cadaver tests): within strength, but a landing that would likely fracture the calcaneus",
+            per_foot / 1e3,
+            mean / 1e3,
+            sd / 1e3
+        )
+    })
 }
 
 /// The warning for a feasible peak above every measured gymnasts' drop

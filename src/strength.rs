@@ -253,6 +253,9 @@ pub mod spec {
     #[derive(Clone, Debug, PartialEq)]
     pub struct Joint {
         pub name: String,
+        /// How many body sides the joint lumps (1 or 2): its generators'
+        /// peaks are already multiplied by it.
+        pub sides: f64,
         pub strength: JointStrength,
         /// The range of the flexion angle at touchdown (rad).
         pub touchdown: (f64, f64),
@@ -424,6 +427,7 @@ pub mod spec {
             };
             out.push(Joint {
                 name: r.name.clone(),
+                sides,
                 strength: JointStrength {
                     extensors: generator(&r.extensors, "extensors")?,
                     flexors: generator(&r.flexors, "flexors")?,

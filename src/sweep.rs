@@ -6,7 +6,9 @@
 //! values measured in gymnasts' landings beside them; and the plots.
 
 use crate::models::Model;
-use crate::predict::{beyond_measured, Inputs, LandingError, LandingOut};
+use crate::predict::{
+    beyond_heel_tolerance, beyond_measured, feet, Inputs, LandingError, LandingOut,
+};
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
 use std::collections::BTreeMap;
@@ -34,6 +36,9 @@ pub struct Row {
     pub max_mat_compression_m: Option<f64>,
     /// When infeasible: the smallest strength scale tried that made it feasible.
     pub strength_needed_factor: Option<f64>,
+    /// Feasible, but more on each foot than a heel bears before it breaks
+    /// ([`crate::predict::HEEL_FRACTURE_N`]).
+    pub beyond_heel_tolerance: bool,
     pub evaluations: usize,
     pub solve_time_s: f64,
 }
@@ -47,7 +52,7 @@ pub struct Measured {
 }
 
 /// The measured landings the sweep is compared with.
-pub const MEASURED: [Measured; 3] = [
+pub const MEASURED: [Measured; 4] = [
     Measured {
         what: "peak vertical ground reaction, gymnasts' drop landings from 0.32, 0.72 and 1.28 m",
         value: "3.9–11 BW",
@@ -62,6 +67,11 @@ pub const MEASURED: [Measured; 3] = [
         what: "simulated peak force of a gymnast landing on a competition mat",
         value: "8.6 kN",
         source: "Mills, Yeadon & Pain 2010",
+    },
+    Measured {
+        what: "force at which a heel (calcaneus) broke under a high-rate axial load, 50th-percentile male cadaver legs, per foot",
+        value: "5.4 ± 0.8 kN",
+        source: "Virginia Tech, Sex-based differences in calcaneal injury tolerances under high-rate loading (https://vtechworks.lib.vt.edu/items/11b03a52-314b-43b0-ab50-98920a631b2b)",
     },
 ];
 
@@ -112,6 +122,7 @@ pub fn sweep(
     let mut warnings = Vec::new();
     for &surface in surfaces {
         let inputs = Inputs::load(m, surface)?;
+        let feet = feet(m, &inputs.joints);
         let mut warm: Option<Vec<f64>> = None;
         let mut top = None;
         let mut all_feasible = true;
@@ -154,6 +165,10 @@ pub fn sweep(
             if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
                 warnings.push(format!("{surface}, {h} m: {w}"));
             }
+            let heel = beyond_heel_tolerance(out.peak_vertical_grf_n, feet, out.feasible);
+            if let Some(w) = &heel {
+                warnings.push(format!("{surface}, {h} m: {w}"));
+            }
             progress(&if out.feasible {
                 format!(
                     "{surface}, h = {h} m: feasible, {:.2} BW, in {:.1} s",
@@ -179,6 +194,7 @@ pub fn sweep(
                 strength_utilization_max: ok(out.strength_utilization_max),
                 max_mat_compression_m: ok(out.max_mat_compression_m),
                 strength_needed_factor: out.strength_needed_factor,
+                beyond_heel_tolerance: heel.is_some(),
                 evaluations: out.evaluations,
                 solve_time_s: out.solve_time_s,
             });
@@ -236,7 +252,10 @@ impl SweepOut {
                         None => "no".into(),
                     }
                 },
-                opt(r.peak_vertical_grf_n, 1e-3, 2),
+                match r.peak_vertical_grf_n {
+                    Some(n) if r.beyond_heel_tolerance => format!("{:.2} (×)", n * 1e-3),
+                    n => opt(n, 1e-3, 2),
+                },
                 match r.peak_vertical_grf_bw {
                     Some(bw) if beyond_measured(bw, r.height_m, r.feasible).is_some() => {
                         format!("{bw:.2} (!)")
@@ -297,10 +316,20 @@ impl SweepOut {
         )
         .unwrap();
         o.push_str(&self.table(md));
-        if !self.warnings.is_empty() {
+        if self.rows.iter().any(|r| {
+            r.peak_vertical_grf_bw
+                .is_some_and(|bw| beyond_measured(bw, r.height_m, r.feasible).is_some())
+        }) {
             writeln!(
                 o,
                 "\n(!): a peak above every measured gymnasts' drop landing, a limit of this model (see the warnings below)"
+            )
+            .unwrap();
+        }
+        if self.rows.iter().any(|r| r.beyond_heel_tolerance) {
+            writeln!(
+                o,
+                "(×): more on each foot than a heel bears before it breaks (5.4 ± 0.8 kN, cadaver tests): within strength, but a landing that would likely fracture the calcaneus"
             )
             .unwrap();
         }

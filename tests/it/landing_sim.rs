@@ -342,3 +342,19 @@ fn the_sweeps_arguments_are_checked() {
     }
     assert!(!std::path::Path::new("/tmp/touchdown-sweep-x").exists());
 }
+
+#[test]
+fn a_peak_beyond_a_heels_fracture_force_is_flagged_per_foot() {
+    use touchdown::predict::{beyond_heel_tolerance, feet, Inputs, HEEL_FRACTURE_N};
+    // The five-rod gymnast lumps both feet: its foot's joint (the ankle)
+    // has two sides in the strength file, so each heel takes half.
+    let m = models::find("gymnast").unwrap();
+    let inputs = Inputs::load(m, "rigid").unwrap();
+    assert_eq!(feet(m, &inputs.joints), 2.0);
+    let limit = HEEL_FRACTURE_N.0;
+    assert!(beyond_heel_tolerance(2.0 * limit * 1.01, 2.0, true).is_some());
+    assert!(beyond_heel_tolerance(2.0 * limit * 0.99, 2.0, true).is_none());
+    // One foot carries it all; an infeasible landing is no landing.
+    assert!(beyond_heel_tolerance(limit * 1.01, 1.0, true).is_some());
+    assert!(beyond_heel_tolerance(3.0 * limit, 2.0, false).is_none());
+}
