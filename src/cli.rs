@@ -497,22 +497,13 @@ pub enum StateError {
 /// Reads a state file: at most [`STATE_CAP`] bytes of UTF-8 text, from a
 /// regular file or anything else that can be read (a pipe, `/dev/stdin`).
 pub fn read_state(path: &std::path::Path) -> Result<String, StateError> {
-    use std::io::Read;
-    let meta = std::fs::metadata(path).map_err(StateError::Read)?;
-    if meta.is_dir() {
-        return Err(StateError::Directory);
-    }
-    if meta.is_file() && meta.len() > STATE_CAP {
-        return Err(StateError::TooLarge);
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(STATE_CAP + 1).read_to_end(&mut bytes))
-        .map_err(StateError::Read)?;
-    if bytes.len() as u64 > STATE_CAP {
-        return Err(StateError::TooLarge);
-    }
-    String::from_utf8(bytes).map_err(|e| StateError::NotUtf8(e.utf8_error().valid_up_to()))
+    use crate::input::{read_capped, ReadError};
+    read_capped(path, STATE_CAP).map_err(|e| match e {
+        ReadError::Io(e) => StateError::Read(e),
+        ReadError::Directory => StateError::Directory,
+        ReadError::TooLarge => StateError::TooLarge,
+        ReadError::NotUtf8 { offset, .. } => StateError::NotUtf8(offset),
+    })
 }
 
 /// `v` if every number in it is finite; otherwise an error naming the

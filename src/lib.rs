@@ -38,6 +38,8 @@ pub mod finite;
 #[cfg(feature = "std")]
 pub mod id;
 #[cfg(feature = "std")]
+pub mod input;
+#[cfg(feature = "std")]
 pub mod interchange;
 #[cfg(feature = "std")]
 pub mod motion;

@@ -148,32 +148,13 @@ pub enum TableError {
 
 /// Reads at most [`TABLE_CAP`] bytes of a file as UTF-8 text.
 pub fn read_text(path: &Path) -> Result<String, TableError> {
-    use std::io::Read;
+    use crate::input::{read_capped, ReadError};
     let file = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|source| TableError::Read {
-        file: file.clone(),
-        source,
-    })?;
-    if meta.is_dir() {
-        return Err(TableError::Directory { file });
-    }
-    if meta.is_file() && meta.len() > TABLE_CAP {
-        return Err(TableError::TooLarge { file });
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(TABLE_CAP + 1).read_to_end(&mut bytes))
-        .map_err(|source| TableError::Read {
-            file: file.clone(),
-            source,
-        })?;
-    if bytes.len() as u64 > TABLE_CAP {
-        return Err(TableError::TooLarge { file });
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
-        TableError::NotUtf8 { file, line }
+    read_capped(path, TABLE_CAP).map_err(|e| match e {
+        ReadError::Io(source) => TableError::Read { file, source },
+        ReadError::Directory => TableError::Directory { file },
+        ReadError::TooLarge => TableError::TooLarge { file },
+        ReadError::NotUtf8 { line, .. } => TableError::NotUtf8 { file, line },
     })
 }
 

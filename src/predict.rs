@@ -417,6 +417,9 @@ impl Problem<'_> {
     }
 }
 
+/// The largest plan file `simulate --plan` reads (bytes).
+pub const PLAN_CAP: u64 = 1 << 20;
+
 /// The drop heights the predictive landing admits (m): the simulation
 /// starts at touchdown and neglects air resistance (eq. 1), as the paper.
 pub const HEIGHT_RANGE: (f64, f64) = (0.05, 10.0);
@@ -659,11 +662,17 @@ pub fn simulate_command(
         file: file.clone(),
         message,
     };
-    let meta = std::fs::metadata(path).map_err(|e| plan_err(e.to_string()))?;
-    if !meta.is_file() || meta.len() > 1 << 20 {
-        return Err(plan_err("must be a regular file of at most 1 MiB".into()));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| plan_err(e.to_string()))?;
+    let text = crate::input::read_capped(path, PLAN_CAP).map_err(|e| {
+        use crate::input::ReadError;
+        plan_err(match e {
+            ReadError::Io(e) => e.to_string(),
+            ReadError::Directory => "is a directory, not a plan file".into(),
+            ReadError::TooLarge => {
+                format!("is larger than {PLAN_CAP} bytes (1 MiB), the limit of a plan file")
+            }
+            ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
+        })
+    })?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
     let t0 = std::time::Instant::now();
     let s = inputs.problem(m, height, 1, 1).score(plan, 1.0, true)?;

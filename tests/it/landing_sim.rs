@@ -153,6 +153,16 @@ fn bad_landing_input_exits_2_and_names_it() {
             "simulate --model gymnast --height 0.5 --surface rigid --plan /dev/null/none.json",
             "--plan",
         ),
+        // A directory, and a device that never ends: read no further than
+        // the cap, and say which limit.
+        (
+            "simulate --model gymnast --height 0.5 --surface rigid --plan /tmp",
+            "is a directory",
+        ),
+        (
+            "simulate --model gymnast --height 0.5 --surface rigid --plan /dev/zero",
+            "larger than 1048576 bytes",
+        ),
     ] {
         let a: Vec<&str> = args.split(' ').collect();
         let (code, out, err) = run(&a);
