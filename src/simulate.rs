@@ -12,7 +12,7 @@
 use crate::models::Model;
 use crate::strength::JointStrength;
 use crate::surface::{Column, Surface};
-use ode_solvers::{DVector, Dopri5, OutputType, System};
+use ode_solvers::{DVector, Dopri5, OutputType, SVector, System};
 use std::cell::Cell;
 
 /// An activation plan: the touchdown posture and, for every joint, a net
@@ -64,32 +64,53 @@ impl Plan {
     /// its rate `omega`, with `extra` (the balance feedback) added.
     #[inline]
     pub fn activation(&self, j: usize, t: f64, theta: f64, omega: f64, extra: f64) -> f64 {
-        let mut a = self.at(&self.activation[j], t) + extra;
+        self.activation_at(j, self.when(t), theta, omega, extra)
+    }
+
+    /// As [`Plan::activation`], at a time already located among the nodes
+    /// ([`Plan::when`]: once for every joint of an evaluation).
+    #[inline]
+    fn activation_at(&self, j: usize, w: When, theta: f64, omega: f64, extra: f64) -> f64 {
+        let mut a = w.of(&self.activation[j]) + extra;
         if let (Some(target), Some(&[kp, kd])) = (self.target.get(j), self.gains.get(j)) {
             let s = if self.gain_scale.is_empty() {
                 1.0
             } else {
-                self.at(&self.gain_scale, t)
+                w.of(&self.gain_scale)
             };
-            a += s * (kp * (theta - self.at(target, t)) + kd * omega);
+            a += s * (kp * (theta - w.of(target)) + kd * omega);
         }
         a.clamp(-1.0, 1.0)
     }
 
-    /// A node function at `t`.
+    /// Where `t` lies among the nodes.
     #[inline]
-    fn at(&self, a: &[f64], t: f64) -> f64 {
+    fn when(&self, t: f64) -> When {
         let n = &self.nodes;
-        if t <= n[0] {
-            return a[0];
+        match n.iter().position(|&x| t <= x) {
+            Some(0) | None if t <= n[0] => When::Node(0),
+            Some(k) => When::Between(k, (t - n[k - 1]) / (n[k] - n[k - 1])),
+            _ => When::Node(n.len() - 1),
         }
-        for k in 1..n.len() {
-            if t <= n[k] {
-                let s = (t - n[k - 1]) / (n[k] - n[k - 1]);
-                return a[k - 1] + s * (a[k] - a[k - 1]);
-            }
+    }
+}
+
+/// A time among a plan's nodes: at node k (before the first, after the
+/// last), or between nodes k − 1 and k at the fraction s.
+#[derive(Clone, Copy)]
+enum When {
+    Node(usize),
+    Between(usize, f64),
+}
+
+impl When {
+    /// A node function, linear between the nodes, held outside them.
+    #[inline]
+    fn of(self, a: &[f64]) -> f64 {
+        match self {
+            When::Node(k) => a[k],
+            When::Between(k, s) => a[k - 1] + s * (a[k] - a[k - 1]),
         }
-        a[a.len() - 1]
     }
 }
 
@@ -405,11 +426,12 @@ impl Body<'_> {
             let dd = (p[0] / self.mass - 0.5 * (vh + vt)) * dir;
             extra = (f.joint, kx * d + kv * dd);
         }
+        let when = self.l.plan.when(t);
         for j in 0..s.tau.len() {
             let g = &self.l.strength[j];
             let (theta, omega) = g.flexion(s.psi[j], s.psid[j]);
             let b = if j == extra.0 { extra.1 } else { 0.0 };
-            let a = self.l.plan.activation(j, t, theta, omega, b);
+            let a = self.l.plan.activation_at(j, when, theta, omega, b);
             s.act[j] = a;
             // One evaluation of the acting generator for both.
             s.avail[j] = self.l.strength_scale * g.available(a, s.psi[j], s.psid[j]);
@@ -529,19 +551,16 @@ struct Ode<'a, 'r> {
     scratch: std::cell::RefCell<Scratch>,
 }
 
-impl System<f64, DVector<f64>> for Ode<'_, '_> {
-    fn system(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+impl Ode<'_, '_> {
+    /// The state's derivative: q̇, q̈ and the beds' set rates.
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.body.l.model.n();
         let mut s = self.scratch.borrow_mut();
-        match self.body.eval_at(t, y.as_slice(), &mut s) {
+        match self.body.eval_at(t, y, &mut s) {
             Some(()) => {
-                for i in 0..n {
-                    dy[i] = y[n + i];
-                    dy[n + i] = s.qdd[i];
-                }
-                for (k, r) in s.set_rate.iter().enumerate() {
-                    dy[2 * n + k] = *r;
-                }
+                dy[..n].copy_from_slice(&y[n..2 * n]);
+                dy[n..2 * n].copy_from_slice(&s.qdd);
+                dy[2 * n..].copy_from_slice(&s.set_rate);
             }
             None => {
                 self.rec.failed.set(true);
@@ -549,21 +568,23 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
             }
         }
     }
-    fn solout(&mut self, t: f64, y: &DVector<f64>, _dy: &DVector<f64>) -> bool {
+
+    /// Takes an accepted step's state into the record; whether to stop.
+    fn accepted(&mut self, t: f64, y: &[f64]) -> bool {
         let mut scratch = self.scratch.borrow_mut();
-        if self.body.eval_at(t, y.as_slice(), &mut scratch).is_none() {
+        if self.body.eval_at(t, y, &mut scratch).is_none() {
             self.rec.failed.set(true);
             return true;
         }
         let n = self.body.l.model.n();
-        self.rec.take(self.body, t, &y.as_slice()[..n], &scratch);
+        self.rec.take(self.body, t, &y[..n], &scratch);
         // Only a bed not yet flowing needs the crossing of its elastic limit:
         // the compression above the bed at this accepted point (from this
         // evaluation's contact positions) and the centre-of-mass speed.
         if self.body.l.surface.bed.is_some() && !self.body.resistance.get().is_finite() {
             let m = self.body.l.model;
             let mut p = [0.0; 3];
-            let (q, qd) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
+            let (q, qd) = (&y[..n], &y[n..2 * n]);
             if m.momentum(q, qd, &mut p).is_ok() {
                 let e = self
                     .body
@@ -580,6 +601,61 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
         self.rec.aborted = self.rec.peak.0 > self.body.l.abort_above_n;
         self.rec.failed.get() || self.rec.range_violation > 0.5 || self.rec.aborted
     }
+}
+
+// The state on the stack for the models' sizes (no allocation per step),
+// on the heap for any other.
+impl System<f64, DVector<f64>> for Ode<'_, '_> {
+    fn system(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+        self.rhs(t, y.as_slice(), dy.as_mut_slice());
+    }
+    fn solout(&mut self, t: f64, y: &DVector<f64>, _dy: &DVector<f64>) -> bool {
+        self.accepted(t, y.as_slice())
+    }
+}
+
+impl<const N: usize> System<f64, SVector<f64, N>> for Ode<'_, '_> {
+    fn system(&self, t: f64, y: &SVector<f64, N>, dy: &mut SVector<f64, N>) {
+        self.rhs(t, y.as_slice(), dy.as_mut_slice());
+    }
+    fn solout(&mut self, t: f64, y: &SVector<f64, N>, _dy: &SVector<f64, N>) -> bool {
+        self.accepted(t, y.as_slice())
+    }
+}
+
+/// Integrates `$ode` from the state `$y0` (a `DVector` or an `SVector`)
+/// over `$duration`: (accepted steps, the solver's success, the last time,
+/// the last state).
+macro_rules! integrate {
+    ($ode:expr, $y0:expr, $duration:expr) => {{
+        let mut solver = Dopri5::from_param(
+            $ode,
+            0.0,
+            $duration,
+            0.0,
+            $y0,
+            RTOL,
+            ATOL,
+            0.9,
+            0.04,
+            0.2,
+            10.0,
+            H_MAX,
+            1e-5,
+            MAX_STEPS,
+            1000,
+            OutputType::Sparse,
+        );
+        let stats = solver.integrate();
+        let steps = stats.as_ref().map_or(0, |s| s.accepted_steps as usize);
+        let last_t = solver.x_out().last().copied().unwrap_or(0.0);
+        let last_y: Vec<f64> = solver
+            .y_out()
+            .last()
+            .map(|v| v.as_slice().to_vec())
+            .unwrap_or_default();
+        (steps, stats.is_ok(), last_t, last_y)
+    }};
 }
 
 impl Landing<'_> {
@@ -765,36 +841,15 @@ impl Landing<'_> {
             rec: &mut rec,
             scratch: std::cell::RefCell::new(scratch),
         };
-        let mut solver = Dopri5::from_param(
-            ode,
-            0.0,
-            self.duration,
-            0.0,
-            DVector::from_vec(y0),
-            RTOL,
-            ATOL,
-            0.9,
-            0.04,
-            0.2,
-            10.0,
-            H_MAX,
-            1e-5,
-            MAX_STEPS,
-            1000,
-            OutputType::Sparse,
-        );
-        let stats = solver.integrate();
-        let steps = stats.as_ref().map_or(0, |s| s.accepted_steps as usize);
-        let last_t = solver.x_out().last().copied().unwrap_or(0.0);
-        let last_y: Vec<f64> = solver
-            .y_out()
-            .last()
-            .map(|v| v.as_slice().to_vec())
-            .unwrap_or_default();
-        drop(solver);
+        let d = self.duration;
+        let (steps, ok, last_t, last_y) = match y0.len() {
+            7 => integrate!(ode, SVector::<f64, 7>::from_column_slice(&y0), d),
+            16 => integrate!(ode, SVector::<f64, 16>::from_column_slice(&y0), d),
+            22 => integrate!(ode, SVector::<f64, 22>::from_column_slice(&y0), d),
+            _ => integrate!(ode, DVector::from_vec(y0), d),
+        };
         let ode = rec;
-        let completed =
-            stats.is_ok() && !ode.failed.get() && !ode.aborted && last_t >= self.duration - 1e-9;
+        let completed = ok && !ode.failed.get() && !ode.aborted && last_t >= self.duration - 1e-9;
         let (kinetic, balance) = final_state(m, &last_y, ode.in_contact);
         Ok(Simulation {
             contacts: names,

@@ -107,100 +107,34 @@ pub const DIFFERENCES: [&str; 4] = [
 /// Runs the sweep: `evaluations` per CMA-ES start at the lowest height,
 /// half as many for the warm-started heights above; `progress` receives a
 /// line per landing solved.
+///
+/// The surfaces are independent: they run in parallel (each surface's
+/// landings in order, warm-started up its heights; every search is seeded,
+/// so the result does not depend on the threads).
 pub fn sweep(
     m: &'static Model,
     heights: &[f64],
     surfaces: &[&str],
     starts: usize,
     evaluations: usize,
-    progress: &mut dyn FnMut(&str),
+    progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SweepOut, LandingError> {
+    use rayon::prelude::*;
     let t0 = std::time::Instant::now();
+    let runs: Vec<Result<SurfaceRun, LandingError>> = surfaces
+        .par_iter()
+        .map(|&surface| surface_run(m, heights, surface, starts, evaluations, progress))
+        .collect();
     let mut rows = Vec::new();
     let mut landings = Vec::new();
     let mut highest = BTreeMap::new();
     let mut warnings = Vec::new();
-    for &surface in surfaces {
-        let inputs = Inputs::load(m, surface)?;
-        let feet = feet(m, &inputs.joints);
-        let mut warm: Option<Vec<f64>> = None;
-        let mut top = None;
-        let mut all_feasible = true;
-        let mut below_feasible = false;
-        for &h in heights {
-            let t = std::time::Instant::now();
-            let evals = if warm.is_some() {
-                (evaluations / 2).max(50)
-            } else {
-                evaluations
-            };
-            let p = inputs.problem(m, h, evals, starts);
-            let mut r = p.solve_from(warm.as_deref())?;
-            if !r.best.feasible && warm.is_some() && below_feasible {
-                // The neighbour's optimum led nowhere: search afresh as well
-                // (once per surface's run of infeasible heights: above an
-                // infeasible height, the fresh search has already failed
-                // with less energy to absorb).
-                let fresh = inputs.problem(m, h, evaluations, starts).solve()?;
-                let evaluations = r.evaluations + fresh.evaluations;
-                let need = |n: Option<f64>| n.unwrap_or(f64::INFINITY);
-                if fresh.best.feasible || need(fresh.strength_needed) < need(r.strength_needed) {
-                    r = fresh;
-                }
-                r.evaluations = evaluations;
-            }
-            let mut out = inputs.out(m, h, &r.best);
-            out.evaluations = r.evaluations;
-            out.solve_time_s = t.elapsed().as_secs_f64();
-            out.strength_needed_factor = r.strength_needed;
-            below_feasible = r.best.feasible;
-            if r.best.feasible {
-                warm = Some(r.x.clone());
-                if all_feasible {
-                    top = Some(h);
-                }
-            } else {
-                all_feasible = false;
-            }
-            if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
-                warnings.push(format!("{surface}, {h} m: {w}"));
-            }
-            let heel = beyond_heel_tolerance(out.peak_vertical_grf_n, feet, out.feasible);
-            if let Some(w) = &heel {
-                warnings.push(format!("{surface}, {h} m: {w}"));
-            }
-            progress(&if out.feasible {
-                format!(
-                    "{surface}, h = {h} m: feasible, {:.2} BW, in {:.1} s",
-                    out.peak_vertical_grf_bw, out.solve_time_s
-                )
-            } else {
-                format!(
-                    "{surface}, h = {h} m: NOT feasible within strength, in {:.1} s",
-                    out.solve_time_s
-                )
-            });
-            let ok = |v| out.feasible.then_some(v);
-            rows.push(Row {
-                surface: surface.into(),
-                height_m: h,
-                feasible: out.feasible,
-                peak_vertical_grf_n: ok(out.peak_vertical_grf_n),
-                peak_vertical_grf_bw: ok(out.peak_vertical_grf_bw),
-                time_to_peak_s: ok(out.time_to_peak_s),
-                peak_joint_moments_nm_per_kg: out
-                    .feasible
-                    .then(|| out.peak_joint_moments_nm_per_kg.clone()),
-                strength_utilization_max: ok(out.strength_utilization_max),
-                max_mat_compression_m: ok(out.max_mat_compression_m),
-                strength_needed_factor: out.strength_needed_factor,
-                beyond_heel_tolerance: heel.is_some(),
-                evaluations: out.evaluations,
-                solve_time_s: out.solve_time_s,
-            });
-            landings.push((out, r.best.simulation));
-        }
-        highest.insert(surface.to_string(), top);
+    for (run, &surface) in runs.into_iter().zip(surfaces) {
+        let run = run?;
+        rows.extend(run.rows);
+        landings.extend(run.landings);
+        warnings.extend(run.warnings);
+        highest.insert(surface.to_string(), run.top);
     }
     Ok(SweepOut {
         model: m.name.into(),
@@ -213,6 +147,113 @@ pub fn sweep(
         warnings,
         solve_time_s: t0.elapsed().as_secs_f64(),
         landings,
+    })
+}
+
+/// One surface's landings of the sweep, up its heights.
+struct SurfaceRun {
+    rows: Vec<Row>,
+    landings: Vec<(LandingOut, Simulation)>,
+    warnings: Vec<String>,
+    /// The highest height below which every landing was feasible.
+    top: Option<f64>,
+}
+
+fn surface_run(
+    m: &'static Model,
+    heights: &[f64],
+    surface: &str,
+    starts: usize,
+    evaluations: usize,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<SurfaceRun, LandingError> {
+    let mut rows = Vec::new();
+    let mut landings = Vec::new();
+    let mut warnings = Vec::new();
+    let inputs = Inputs::load(m, surface)?;
+    let feet = feet(m, &inputs.joints);
+    let mut warm: Option<Vec<f64>> = None;
+    let mut top = None;
+    let mut all_feasible = true;
+    let mut below_feasible = false;
+    for &h in heights {
+        let t = std::time::Instant::now();
+        let evals = if warm.is_some() {
+            (evaluations / 2).max(50)
+        } else {
+            evaluations
+        };
+        let p = inputs.problem(m, h, evals, starts);
+        let mut r = p.solve_from(warm.as_deref())?;
+        if !r.best.feasible && warm.is_some() && below_feasible {
+            // The neighbour's optimum led nowhere: search afresh as well
+            // (once per surface's run of infeasible heights: above an
+            // infeasible height, the fresh search has already failed
+            // with less energy to absorb).
+            let fresh = inputs.problem(m, h, evaluations, starts).solve()?;
+            let evaluations = r.evaluations + fresh.evaluations;
+            let need = |n: Option<f64>| n.unwrap_or(f64::INFINITY);
+            if fresh.best.feasible || need(fresh.strength_needed) < need(r.strength_needed) {
+                r = fresh;
+            }
+            r.evaluations = evaluations;
+        }
+        let mut out = inputs.out(m, h, &r.best);
+        out.evaluations = r.evaluations;
+        out.solve_time_s = t.elapsed().as_secs_f64();
+        out.strength_needed_factor = r.strength_needed;
+        below_feasible = r.best.feasible;
+        if r.best.feasible {
+            warm = Some(r.x.clone());
+            if all_feasible {
+                top = Some(h);
+            }
+        } else {
+            all_feasible = false;
+        }
+        if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
+            warnings.push(format!("{surface}, {h} m: {w}"));
+        }
+        let heel = beyond_heel_tolerance(out.peak_vertical_grf_n, feet, out.feasible);
+        if let Some(w) = &heel {
+            warnings.push(format!("{surface}, {h} m: {w}"));
+        }
+        progress(&if out.feasible {
+            format!(
+                "{surface}, h = {h} m: feasible, {:.2} BW, in {:.1} s",
+                out.peak_vertical_grf_bw, out.solve_time_s
+            )
+        } else {
+            format!(
+                "{surface}, h = {h} m: NOT feasible within strength, in {:.1} s",
+                out.solve_time_s
+            )
+        });
+        let ok = |v| out.feasible.then_some(v);
+        rows.push(Row {
+            surface: surface.into(),
+            height_m: h,
+            feasible: out.feasible,
+            peak_vertical_grf_n: ok(out.peak_vertical_grf_n),
+            peak_vertical_grf_bw: ok(out.peak_vertical_grf_bw),
+            time_to_peak_s: ok(out.time_to_peak_s),
+            peak_joint_moments_nm_per_kg: out
+                .feasible
+                .then(|| out.peak_joint_moments_nm_per_kg.clone()),
+            strength_utilization_max: ok(out.strength_utilization_max),
+            max_mat_compression_m: ok(out.max_mat_compression_m),
+            strength_needed_factor: out.strength_needed_factor,
+            beyond_heel_tolerance: heel.is_some(),
+            evaluations: out.evaluations,
+            solve_time_s: out.solve_time_s,
+        });
+        landings.push((out, r.best.simulation));
+    }
+    Ok(SurfaceRun {
+        rows,
+        landings,
+        warnings,
+        top,
     })
 }
 
