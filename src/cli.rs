@@ -1064,7 +1064,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     &crate::sweep::SURFACES,
                     starts.unwrap_or(1) as usize,
                     evaluations as usize,
-                    &mut |line| {
+                    &|line| {
                         if !json {
                             eprintln!("{line}");
                         }
