@@ -290,7 +290,11 @@ impl SweepOut {
                 } else {
                     match r.strength_needed_factor {
                         Some(f) => format!("no ({f}× strength)"),
-                        None => "no".into(),
+                        None => format!(
+                            "no (not found up to {}× strength)",
+                            crate::predict::STRENGTH_SCALES
+                                [crate::predict::STRENGTH_SCALES.len() - 1]
+                        ),
                     }
                 },
                 match r.peak_vertical_grf_n {
