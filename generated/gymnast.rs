@@ -1979,6 +1979,177 @@ pub fn momentum_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 3] {
                         + s1 * (2.3431034 * q[5] + s0 * 1.4135944) + 0.94676113)),
     ]
 }
+/// What [`landing_state`] gives in one pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandingState<T> {
+    /// (x, y) (m) of every contact point, in [`CONTACTS`] order.
+    pub contact_positions: [[T; 2]; CONTACT_COUNT],
+    /// (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+    pub contact_velocities: [[T; 2]; CONTACT_COUNT],
+    /// The whole-body centre of mass (x, y) (m).
+    pub centre_of_mass: [T; 2],
+    /// (p_x, p_y) (kg·m/s) and the angular momentum about the origin (kg·m²/s), as [`momentum`].
+    pub momentum: [T; 3],
+}
+/// In one pass (one set of sines and cosines): the contact points' positions and velocities, the whole-body centre of mass and the momentum, as [`contact_positions`], [`contact_velocities`], [`centre_of_mass`] and [`momentum`] give them.
+///
+/// Cost after CSE: 165 operations (89 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn landing_state(q: &[f64; N], qd: &[f64; N]) -> LandingState<f64> {
+    let (s0, c0) = libm::sincos(q[0]);
+    let (s1, c1) = libm::sincos(q[1]);
+    let (s2, c2) = libm::sincos(q[2]);
+    let (s3, c3) = libm::sincos(q[3]);
+    let (s4, c4) = libm::sincos(q[4]);
+    let t1: f64 = 0.4222 * s2;
+    let t2: f64 = 0.434 * s3;
+    let t3: f64 = q[5] + t1 + t2;
+    let t4: f64 = 0.4222 * c2;
+    let t5: f64 = 0.434 * c3;
+    let t6: f64 = q[6] - t4 - t5;
+    let t7: f64 = 0.2581 * s4;
+    let t8: f64 = 0.2581 * c4;
+    let t9: f64 = t4 * qd[2] + t5 * qd[3];
+    let t10: f64 = t9 + qd[5];
+    let t11: f64 = t1 * qd[2] + t2 * qd[3];
+    let t12: f64 = t11 + qd[6];
+    let t13: f64 = c0 * 18.871640744688;
+    let t14: f64 = c1 * 2.343103458024;
+    let t15: f64 = c2 * 7.71893347896;
+    let t16: f64 = c3 * 2.27771347482;
+    let t17: f64 = c4 * 0.248219790045;
+    let t18: f64 = s0 * 18.871640744688;
+    let t19: f64 = s1 * 2.343103458024;
+    let t20: f64 = s2 * 7.71893347896;
+    let t21: f64 = s3 * 2.27771347482;
+    let t22: f64 = s4 * 0.248219790045;
+    LandingState {
+        contact_positions: [[t3, t6], [t3, t6], [t3 + t7, t6 - t8]],
+        contact_velocities: [
+            [t10, t12],
+            [t10, t12],
+            [qd[5] + t9 + t8 * qd[4], qd[6] + t11 + t7 * qd[4]],
+        ],
+        centre_of_mass: [
+            q[5] + 0.237379128864 * s0 + 0.029472999472 * s1 + s2 * 0.09709350288
+                + s3 * 0.02865048396 + s4 * 0.00312226151,
+            q[6] + 0.237379128864 * c0 + 0.029472999472 * c1 - c2 * 0.09709350288
+                - c3 * 0.02865048396 - c4 * 0.00312226151,
+        ],
+        momentum: [
+            t13 * qd[0] + t14 * qd[1] + qd[2] * t15 + qd[3] * t16 + qd[4] * t17
+                + qd[5] * 79.5,
+            qd[2] * t20 - (qd[0] * t18 + qd[1] * t19) + qd[3] * t21 + qd[4] * t22
+                + qd[6] * 79.5,
+            qd[2]
+                * (c2
+                    * (c3 * 0.961650629069004 - q[6] * 7.71893347896
+                        + c4 * 0.104798395356999)
+                    + s2
+                        * (q[5] * 7.71893347896 + s3 * 0.961650629069004
+                            + s4 * 0.104798395356999) + 2.7228881620751095)
+                + qd[3]
+                    * (c3
+                        * (c2 * 0.961650629069004 - q[6] * 2.27771347482
+                            + c4 * 0.10772738887953)
+                        + s3
+                            * (q[5] * 2.27771347482 + s2 * 0.961650629069004
+                                + s4 * 0.10772738887953) + 0.7485307415748845)
+                + qd[4]
+                    * (c4
+                        * (c2 * 0.104798395356999 - q[6] * 0.248219790045
+                            + c3 * 0.10772738887953)
+                        + s4
+                            * (q[5] * 0.248219790045 + s2 * 0.104798395356999
+                                + s3 * 0.10772738887953) + 0.037869220554124186)
+                + qd[5] * (t17 + t16 + t15 - (t14 + t13 + q[6] * 79.5))
+                + qd[6] * (t22 + t21 + t20 + t19 + t18 + q[5] * 79.5)
+                - (qd[0]
+                    * (c0 * (q[6] * 18.871640744688 + c1 * 1.4135943162258793)
+                        + s0 * (q[5] * 18.871640744688 + s1 * 1.4135943162258793)
+                        + 9.939019081978683)
+                    + qd[1]
+                        * (c1 * (q[6] * 2.343103458024 + c0 * 1.4135943162258793)
+                            + s1 * (q[5] * 2.343103458024 + s0 * 1.4135943162258793)
+                            + 0.9467611109076884)),
+        ],
+    }
+}
+/// [`landing_state`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn landing_state_f32(q: &[f32; N], qd: &[f32; N]) -> LandingState<f32> {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let (s1, c1) = libm::sincosf(q[1]);
+    let (s2, c2) = libm::sincosf(q[2]);
+    let (s3, c3) = libm::sincosf(q[3]);
+    let (s4, c4) = libm::sincosf(q[4]);
+    let t1: f32 = 0.4222 * s2;
+    let t2: f32 = 0.434 * s3;
+    let t3: f32 = q[5] + t1 + t2;
+    let t4: f32 = 0.4222 * c2;
+    let t5: f32 = 0.434 * c3;
+    let t6: f32 = q[6] - t4 - t5;
+    let t7: f32 = 0.2581 * s4;
+    let t8: f32 = 0.2581 * c4;
+    let t9: f32 = t4 * qd[2] + t5 * qd[3];
+    let t10: f32 = t9 + qd[5];
+    let t11: f32 = t1 * qd[2] + t2 * qd[3];
+    let t12: f32 = t11 + qd[6];
+    let t13: f32 = c0 * 18.871641;
+    let t14: f32 = c1 * 2.3431034;
+    let t15: f32 = c2 * 7.7189336;
+    let t16: f32 = c3 * 2.2777135;
+    let t17: f32 = c4 * 0.24821979;
+    let t18: f32 = s0 * 18.871641;
+    let t19: f32 = s1 * 2.3431034;
+    let t20: f32 = s2 * 7.7189336;
+    let t21: f32 = s3 * 2.2777135;
+    let t22: f32 = s4 * 0.24821979;
+    LandingState {
+        contact_positions: [[t3, t6], [t3, t6], [t3 + t7, t6 - t8]],
+        contact_velocities: [
+            [t10, t12],
+            [t10, t12],
+            [qd[5] + t9 + t8 * qd[4], qd[6] + t11 + t7 * qd[4]],
+        ],
+        centre_of_mass: [
+            q[5] + 0.23737913 * s0 + 0.029473 * s1 + s2 * 0.0970935 + s3 * 0.028650483
+                + s4 * 0.0031222615,
+            q[6] + 0.23737913 * c0 + 0.029473 * c1 - c2 * 0.0970935 - c3 * 0.028650483
+                - c4 * 0.0031222615,
+        ],
+        momentum: [
+            t13 * qd[0] + t14 * qd[1] + qd[2] * t15 + qd[3] * t16 + qd[4] * t17
+                + qd[5] * 79.5,
+            qd[2] * t20 - (qd[0] * t18 + qd[1] * t19) + qd[3] * t21 + qd[4] * t22
+                + qd[6] * 79.5,
+            qd[2]
+                * (c2 * (c3 * 0.9616506 - q[6] * 7.7189336 + c4 * 0.1047984)
+                    + s2 * (q[5] * 7.7189336 + s3 * 0.9616506 + s4 * 0.1047984)
+                    + 2.7228882)
+                + qd[3]
+                    * (c3 * (c2 * 0.9616506 - q[6] * 2.2777135 + c4 * 0.107727386)
+                        + s3 * (q[5] * 2.2777135 + s2 * 0.9616506 + s4 * 0.107727386)
+                        + 0.74853075)
+                + qd[4]
+                    * (c4 * (c2 * 0.1047984 - q[6] * 0.24821979 + c3 * 0.107727386)
+                        + s4 * (q[5] * 0.24821979 + s2 * 0.1047984 + s3 * 0.107727386)
+                        + 0.03786922)
+                + qd[5] * (t17 + t16 + t15 - (t14 + t13 + q[6] * 79.5))
+                + qd[6] * (t22 + t21 + t20 + t19 + t18 + q[5] * 79.5)
+                - (qd[0]
+                    * (c0 * (q[6] * 18.871641 + c1 * 1.4135944)
+                        + s0 * (q[5] * 18.871641 + s1 * 1.4135944) + 9.939019)
+                    + qd[1]
+                        * (c1 * (q[6] * 2.3431034 + c0 * 1.4135944)
+                            + s1 * (q[5] * 2.3431034 + s0 * 1.4135944) + 0.94676113)),
+        ],
+    }
+}
 /// The kinetic energy T and the potential energy V (J), as printed in the audit.
 ///
 /// Cost after CSE: 90 operations (61 multiplications) and 5 sine/cosine evaluations. No allocation, no panics.

@@ -618,6 +618,60 @@ pub fn momentum_f32(q: &[f32; N], qd: &[f32; N]) -> [f32; 3] {
             - qd[0] * (s0 * 69.20475 * q[1] + c0 * 69.20475 * q[2] + 80.32365),
     ]
 }
+/// What [`landing_state`] gives in one pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandingState<T> {
+    /// (x, y) (m) of every contact point, in [`CONTACTS`] order.
+    pub contact_positions: [[T; 2]; CONTACT_COUNT],
+    /// (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+    pub contact_velocities: [[T; 2]; CONTACT_COUNT],
+    /// The whole-body centre of mass (x, y) (m).
+    pub centre_of_mass: [T; 2],
+    /// (p_x, p_y) (kg·m/s) and the angular momentum about the origin (kg·m²/s), as [`momentum`].
+    pub momentum: [T; 3],
+}
+/// In one pass (one set of sines and cosines): the contact points' positions and velocities, the whole-body centre of mass and the momentum, as [`contact_positions`], [`contact_velocities`], [`centre_of_mass`] and [`momentum`] give them.
+///
+/// Cost after CSE: 27 operations (17 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn landing_state(q: &[f64; N], qd: &[f64; N]) -> LandingState<f64> {
+    let (s0, c0) = libm::sincos(q[0]);
+    let t1: f64 = c0 * 69.20475;
+    let t2: f64 = s0 * 69.20475;
+    LandingState {
+        contact_positions: [[q[1], q[2]]],
+        contact_velocities: [[qd[1], qd[2]]],
+        centre_of_mass: [q[1] + 0.8705 * s0, q[2] + 0.8705 * c0],
+        momentum: [
+            t1 * qd[0] + qd[1] * 79.5,
+            qd[2] * 79.5 - qd[0] * t2,
+            qd[2] * (t2 + q[1] * 79.5) - qd[1] * (t1 + q[2] * 79.5)
+                - qd[0] * (s0 * q[1] * 69.20475 + c0 * q[2] * 69.20475 + 80.3236465),
+        ],
+    }
+}
+/// [`landing_state`] in `f32`, for embedded targets.
+#[inline]
+#[must_use]
+#[allow(unused_variables)]
+pub fn landing_state_f32(q: &[f32; N], qd: &[f32; N]) -> LandingState<f32> {
+    let (s0, c0) = libm::sincosf(q[0]);
+    let t1: f32 = c0 * 69.20475;
+    let t2: f32 = s0 * 69.20475;
+    LandingState {
+        contact_positions: [[q[1], q[2]]],
+        contact_velocities: [[qd[1], qd[2]]],
+        centre_of_mass: [q[1] + 0.8705 * s0, q[2] + 0.8705 * c0],
+        momentum: [
+            t1 * qd[0] + qd[1] * 79.5,
+            qd[2] * 79.5 - qd[0] * t2,
+            qd[2] * (t2 + q[1] * 79.5) - qd[1] * (t1 + q[2] * 79.5)
+                - qd[0] * (s0 * q[1] * 69.20475 + c0 * q[2] * 69.20475 + 80.32365),
+        ],
+    }
+}
 /// The kinetic energy T and the potential energy V (J), as printed in the audit.
 ///
 /// Cost after CSE: 18 operations (13 multiplications) and 1 sine/cosine evaluations. No allocation, no panics.

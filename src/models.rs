@@ -92,7 +92,7 @@ pub struct LandingMap {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 12;
+const EOM_FUNCTIONS: usize = 13;
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -105,6 +105,7 @@ const CONTACT_POSITIONS: usize = 8;
 const CONTACT_VELOCITIES: usize = 9;
 const JOINT_ANGLES: usize = 10;
 const SEGMENT_ENDS: usize = 11;
+const LANDING_STATE: usize = 12;
 
 /// Why an evaluation of the equations of motion failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -212,6 +213,15 @@ impl Model {
     ) -> Result<(), EvalError> {
         self.eom(CONTACT_VELOCITIES, &[q, qd], out)
     }
+    /// In one pass (the generated `landing_state`), flattened into `out`
+    /// (4·C + 5 values, C the contact points): every contact point's (x, y)
+    /// (m), then every contact point's (ẋ, ẏ) (m/s), in [`Model::contacts`]
+    /// order, the centre of mass (x, y) (m) and [p_x, p_y, H_O] as
+    /// [`Model::momentum`].
+    #[inline]
+    pub fn landing_state(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(LANDING_STATE, &[q, qd], out)
+    }
     /// The relative joint angles ψ (rad) of q, in [`Model::joint_angles`]
     /// order; linear in q, so that the same map turns q̇ into ψ̇.
     #[inline]
@@ -309,6 +319,24 @@ macro_rules! eom_fn {
                 }
                 None => Some(false),
             }
+        }
+    };
+    ($f:path; $($arg:ident),*; parts) => {
+        |inputs, out| {
+            let [$($arg),*] = inputs else { return None };
+            $(let $arg = (*$arg).try_into().ok()?;)*
+            let r = $f($($arg),*);
+            let mut k = 0;
+            for v in [
+                Flat::flat(&r.contact_positions),
+                Flat::flat(&r.contact_velocities),
+                Flat::flat(&r.centre_of_mass),
+                Flat::flat(&r.momentum),
+            ] {
+                out.get_mut(k..k + v.len())?.copy_from_slice(v);
+                k += v.len();
+            }
+            Some(true)
         }
     };
     ($f:path; $($arg:ident),*) => {
@@ -418,6 +446,7 @@ macro_rules! registry {
                 eom_fn!($m::contact_velocities; q, qd),
                 eom_fn!($m::joint_angles; q),
                 eom_fn!($m::segment_ends; q),
+                eom_fn!($m::landing_state; q, qd; parts),
             ],
         },)*];
     };

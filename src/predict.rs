@@ -699,7 +699,7 @@ fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: boo
 /// 5406 ± 780 N, the mean over six 50th-percentile male cadaver legs
 /// loaded at 4.7 m/s through the calcaneus with its pad removed (Virginia
 /// Tech, "Sex-based differences in calcaneal injury tolerances under
-/// high-rate loading", https://vtechworks.lib.vt.edu/items/11b03a52-314b-43b0-ab50-98920a631b2b).
+/// high-rate loading", <https://vtechworks.lib.vt.edu/items/11b03a52-314b-43b0-ab50-98920a631b2b>).
 pub const HEEL_FRACTURE_N: (f64, f64) = (5406.0, 780.0);
 
 /// How many feet carry the surface contacts: the sides the strength file

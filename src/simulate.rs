@@ -243,8 +243,8 @@ pub(crate) fn surface_points(m: &'static Model) -> impl Iterator<Item = usize> {
 /// Dormand–Prince tolerances (relative, absolute), with the step capped at
 /// [`H_MAX`] so that no contact onset is stepped over. Measured on the
 /// five-rod nominal landing from 0.72 m against 1e-8/1e-10 (1 ms steps),
-/// with the peak refined between the steps ([`peak_between`]): the peak
-/// moves by −0.04 % on the rigid floor (12.2285 vs 12.2334 BW) and by
+/// with the peak refined between the steps (the parabola through the
+/// three accepted points around it): the peak moves by −0.04 % on the rigid floor (12.2285 vs 12.2334 BW) and by
 /// −0.008 % on the competition mat, in 426 and 437 steps instead of 2218
 /// and 1916; at 1e-5/1e-7 the steps were 693 and 639 for the same peaks.
 pub const RTOL: f64 = 1e-4;
@@ -306,6 +306,12 @@ fn foot(m: &'static Model, contacts: &[(usize, usize)]) -> Option<Foot> {
 /// Buffers of one evaluation, allocated once per simulation.
 #[derive(Default)]
 struct Scratch {
+    /// The generated `landing_state`: positions, velocities, centre of
+    /// mass, momentum.
+    state: Vec<f64>,
+    /// The centre of mass (m) and [p_x, p_y, H_O] of the evaluated state.
+    com: [f64; 2],
+    mom: [f64; 3],
     pos: Vec<f64>,
     vel: Vec<f64>,
     psi: Vec<f64>,
@@ -330,6 +336,7 @@ impl Scratch {
         let nc = 2 * m.contacts.len();
         let nj = m.joint_moments.len();
         Scratch {
+            state: vec![0.0; 2 * nc + 5],
             pos: vec![0.0; nc],
             vel: vec![0.0; nc],
             psi: vec![0.0; nj],
@@ -356,8 +363,16 @@ impl Body<'_> {
         let n = m.n();
         let (q, rest) = y.split_at(n);
         let (qd, set) = rest.split_at(n);
-        m.contact_positions(q, &mut s.pos).ok()?;
-        m.contact_velocities(q, qd, &mut s.vel).ok()?;
+        m.landing_state(q, qd, &mut s.state).ok()?;
+        let nc = s.pos.len();
+        s.pos.copy_from_slice(&s.state[..nc]);
+        s.vel.copy_from_slice(&s.state[nc..2 * nc]);
+        s.com = [s.state[2 * nc], s.state[2 * nc + 1]];
+        s.mom = [
+            s.state[2 * nc + 2],
+            s.state[2 * nc + 3],
+            s.state[2 * nc + 4],
+        ];
         m.joint_angles_of(q, &mut s.psi).ok()?;
         m.joint_angles_of(qd, &mut s.psid).ok()?;
         s.loads.fill(0.0);
@@ -378,9 +393,7 @@ impl Body<'_> {
                 // The bed starts to flow: its resistance from eq. (5) with
                 // the centre-of-mass speed when the elastic layer ran out
                 // (interpolated to the crossing within this step).
-                let mut p = [0.0; 3];
-                m.momentum(q, qd, &mut p).ok()?;
-                let v = p[1] / self.mass;
+                let v = s.mom[1] / self.mass;
                 let limit = surf.elastic_limit.unwrap_or(0.0);
                 let (e0, v0) = self.before.get();
                 let e1 = depth - col.set;
@@ -415,10 +428,7 @@ impl Body<'_> {
         s.cop = (fsum > 0.0).then(|| fx_sum / fsum);
         let mut extra = (usize::MAX, 0.0);
         if let (Some(f), [kx, kv]) = (self.foot, self.l.plan.balance.as_slice()) {
-            let mut c = [0.0; 2];
-            let mut p = [0.0; 3];
-            m.centre_of_mass(q, &mut c).ok()?;
-            m.momentum(q, qd, &mut p).ok()?;
+            let (c, p) = (s.com, s.mom);
             let (xh, xt) = (s.pos[2 * f.heel], s.pos[2 * f.toe]);
             let (vh, vt) = (s.vel[2 * f.heel], s.vel[2 * f.toe]);
             let dir = (xt - xh).signum() / f.half;
@@ -579,22 +589,17 @@ impl Ode<'_, '_> {
         let n = self.body.l.model.n();
         self.rec.take(self.body, t, &y[..n], &scratch);
         // Only a bed not yet flowing needs the crossing of its elastic limit:
-        // the compression above the bed at this accepted point (from this
-        // evaluation's contact positions) and the centre-of-mass speed.
+        // the compression above the bed at this accepted point and the
+        // centre-of-mass speed (from this evaluation's landing state).
         if self.body.l.surface.bed.is_some() && !self.body.resistance.get().is_finite() {
-            let m = self.body.l.model;
-            let mut p = [0.0; 3];
-            let (q, qd) = (&y[..n], &y[n..2 * n]);
-            if m.momentum(q, qd, &mut p).is_ok() {
-                let e = self
-                    .body
-                    .contacts
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &(c, _))| -scratch.pos[2 * c + 1] - y[2 * n + k])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                self.body.before.set((e, p[1] / self.body.mass));
-            }
+            let e = self
+                .body
+                .contacts
+                .iter()
+                .enumerate()
+                .map(|(k, &(c, _))| -scratch.pos[2 * c + 1] - y[2 * n + k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            self.body.before.set((e, scratch.mom[1] / self.body.mass));
         }
         drop(scratch);
         // A body folded far beyond its range has collapsed: stop there.

@@ -412,4 +412,63 @@ fn wrong_lengths_are_errors_not_panics() {
         m.forward_dynamics(&nan, &nan, &tau, &loads, &mut out),
         Err(EvalError::Singular)
     );
+    // An output one short of the landing state's 4·C + 5 values.
+    let mut short = vec![0.0; 4 * m.contacts.len() + 4];
+    assert_eq!(
+        m.landing_state(&vec![0.0; n], &vec![0.0; n], &mut short),
+        Err(EvalError::Length)
+    );
+}
+
+#[test]
+fn the_landing_state_in_one_pass_is_the_kinematics_and_momentum() {
+    // Positions and the centre of mass against the separate generated
+    // functions; velocities and linear momentum against central
+    // differences of those positions along q̇ (independent of the
+    // generated velocities).
+    for m in MODELS {
+        let n = m.n();
+        let c2 = 2 * m.contacts.len();
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ n as u64);
+        let o = oracle(m);
+        for k in 0..200 {
+            let (q, qd, _) = rng.state(o.body.n);
+            let mut s = vec![0.0; 2 * c2 + 5];
+            m.landing_state(&q, &qd, &mut s).unwrap();
+            let (mut pos, mut com) = (vec![0.0; c2], [0.0; 2]);
+            m.contact_positions(&q, &mut pos).unwrap();
+            m.centre_of_mass(&q, &mut com).unwrap();
+            assert!(
+                rel(&s[..c2], &pos) <= 1e-12,
+                "{} state {k}: positions",
+                m.name
+            );
+            assert!(
+                rel(&s[2 * c2..2 * c2 + 2], &com) <= 1e-12,
+                "{} state {k}: centre of mass",
+                m.name
+            );
+            let h = 1e-6;
+            let at = |sgn: f64| -> (Vec<f64>, [f64; 2]) {
+                let qh: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + sgn * h * b).collect();
+                let (mut p, mut c) = (vec![0.0; c2], [0.0; 2]);
+                m.contact_positions(&qh, &mut p).unwrap();
+                m.centre_of_mass(&qh, &mut c).unwrap();
+                (p, c)
+            };
+            let ((p1, c1), (p0, c0)) = (at(1.0), at(-1.0));
+            let vel: Vec<f64> = p1
+                .iter()
+                .zip(&p0)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect();
+            let r = rel(&s[c2..2 * c2], &vel);
+            assert!(r <= 1e-6, "{} state {k}: velocities off by {r:e}", m.name);
+            let p: Vec<f64> = (0..2)
+                .map(|i| m.total_mass * (c1[i] - c0[i]) / (2.0 * h))
+                .collect();
+            let r = rel(&s[2 * c2 + 2..2 * c2 + 4], &p);
+            assert!(r <= 1e-6, "{} state {k}: momentum off by {r:e}", m.name);
+        }
+    }
 }

@@ -383,6 +383,55 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; 3]),
         flat,
     );
+    // The contact points' positions and velocities, the centre of mass and
+    // the momentum in one pass (one set of sines and cosines): what a
+    // simulated landing evaluates at every step with the forward dynamics.
+    let mut state: Vec<Poly> = Vec::new();
+    for p in &d.contacts {
+        state.extend(p.position.iter().cloned());
+    }
+    for p in &d.contacts {
+        state.extend(p.velocity.iter().cloned());
+    }
+    state.extend(com.iter().cloned());
+    state.extend(mom.iter().cloned());
+    let f = values(eq, d, &state);
+    let c2 = 2 * d.contacts.len();
+    e.out.push(quote! {
+        /// What [`landing_state`] gives in one pass.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct LandingState<T> {
+            /// (x, y) (m) of every contact point, in [`CONTACTS`] order.
+            pub contact_positions: [[T; 2]; CONTACT_COUNT],
+            /// (ẋ, ẏ) (m/s) of every contact point, in [`CONTACTS`] order.
+            pub contact_velocities: [[T; 2]; CONTACT_COUNT],
+            /// The whole-body centre of mass (x, y) (m).
+            pub centre_of_mass: [T; 2],
+            /// (p_x, p_y) (kg·m/s) and the angular momentum about the origin (kg·m²/s), as [`momentum`].
+            pub momentum: [T; 3],
+        }
+    });
+    e.both(
+        "landing_state",
+        " In one pass (one set of sines and cosines): the contact points' positions and velocities, the \
+         whole-body centre of mass and the momentum, as [`contact_positions`], [`contact_velocities`], \
+         [`centre_of_mass`] and [`momentum`] give them.",
+        &f,
+        |t| quote!(q: &[#t; N], qd: &[#t; N]),
+        |t| quote!(LandingState<#t>),
+        |r| {
+            let pos = flat(chunks(r[..c2].to_vec(), 2));
+            let vel = flat(chunks(r[c2..2 * c2].to_vec(), 2));
+            let com = flat(r[2 * c2..2 * c2 + 2].to_vec());
+            let mom = flat(r[2 * c2 + 2..].to_vec());
+            quote!(LandingState {
+                contact_positions: #pos,
+                contact_velocities: #vel,
+                centre_of_mass: #com,
+                momentum: #mom,
+            })
+        },
+    );
     let f = values(eq, d, &[eq.kinetic.clone(), eq.potential.clone()]);
     e.both(
         "energy",
