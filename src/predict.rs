@@ -7,8 +7,8 @@
 //! the strength file's ranges; per joint the target flexion at the nodes
 //! and the stiffness and damping gains; one gain time course; the balance
 //! gains at the foot. CMA-ES (the `cmaes` crate) searches it from the
-//! nominal landing ([`Problem::start`]) with several seeds, then polishes
-//! the best. Strength holds by construction: a joint moment is an
+//! nominal landing ([`Problem::start`]) with several seeds, each start
+//! followed by a polish from its best. Strength holds by construction: a joint moment is an
 //! activation |a| ≤ 1 of its torque generator. The other requirements are
 //! penalties, and a plan is *feasible* when all of them vanish:
 //! the joints stay within their anatomical ranges; the body ends at rest
@@ -338,8 +338,10 @@ impl Problem<'_> {
 
     /// Finds the optimal landing: [`Problem::starts`] CMA-ES runs from
     /// `warm` (a neighbouring problem's optimum, searched with a smaller
-    /// step) or from the nominal start, each with its own seed; the best of
-    /// them is then polished by a short run with a small step.
+    /// step) or from the nominal start, each with its own seed and then
+    /// polished by a short run with a small step from its best; the best
+    /// polished start is the answer, and the spread of the polished starts'
+    /// peaks the evidence.
     pub fn solve_from(&self, warm: Option<&[f64]>) -> Result<Prediction, SimulateError> {
         let x0 = warm.map_or_else(|| self.start(), <[f64]>::to_vec);
         let sigma = if warm.is_some() { 0.15 } else { 0.3 };
@@ -353,9 +355,20 @@ impl Problem<'_> {
             )
         };
         for seed in 0..self.starts as u64 {
+            // A global run, then a local polish from its best with a small
+            // step: the starts are compared after their polish.
             let (x, e) = self.run(&x0, sigma, seed + 1, 1.0, self.evaluations);
-            evaluations += e;
-            let s = self.score(self.plan(&x), 1.0, false)?;
+            let (xp, ep) = self.run(&x, 0.05, 1000 + seed, 1.0, (self.evaluations / 3).max(50));
+            evaluations += e + ep;
+            let (s, sp) = (
+                self.score(self.plan(&x), 1.0, false)?,
+                self.score(self.plan(&xp), 1.0, false)?,
+            );
+            let (s, x) = if rank(&sp) > rank(&s) {
+                (sp, xp)
+            } else {
+                (s, x)
+            };
             if s.feasible {
                 peaks.push(s.peak_bw);
             }
@@ -363,14 +376,7 @@ impl Problem<'_> {
                 best = Some((s, x));
             }
         }
-        let (mut top, mut x) = best.map_or_else(|| (None, x0.clone()), |(s, x)| (Some(s), x));
-        let (xp, e) = self.run(&x, 0.05, 1000, 1.0, (self.evaluations / 3).max(50));
-        evaluations += e;
-        let polished = self.score(self.plan(&xp), 1.0, false)?;
-        if top.as_ref().is_none_or(|t| rank(&polished) > rank(t)) {
-            top = Some(polished);
-            x = xp;
-        }
+        let (top, x) = best.map_or_else(|| (None, x0.clone()), |(s, x)| (Some(s), x));
         let plan = top.map_or_else(|| self.plan(&x), |t| t.plan);
         // The best plan again, with every step's sample for the output.
         let best = self.score(plan, 1.0, true)?;
