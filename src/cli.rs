@@ -242,9 +242,17 @@ enum Cmd {
         /// half as many above it).
         #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
+        /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
+        /// then a direct-collocation refinement (ripopt) that reports a KKT residual, falling back
+        /// to the shooting result with a warning when it fails or the surface has a plastic bed;
+        /// not with --sweep.
+        #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
+        method: crate::predict::Method,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
         /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
-        /// max_mat_compression_m, starts_agreeing, solve_time_s, plan, history [...] (see the README);
+        /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
+        /// shooting), collocation {status, iterations, ...} (null with shooting), plan, history [...]
+        /// (see the README);
         /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
         /// measured, differences, warnings, solve_time_s.
         ///
@@ -1056,6 +1064,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             objective: _,
             starts,
             evaluations,
+            method,
             json,
         } => {
             let m = model(&name)?;
@@ -1112,6 +1121,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 &surface,
                 starts.unwrap_or(2) as usize,
                 evaluations as usize,
+                method,
             )?;
             finite(&out, || inputs.clone())?;
             landing_text(o, &out, json);
@@ -1177,6 +1187,22 @@ fn landing_text(o: &mut String, out: &crate::predict::LandingOut, json: bool) {
             "starts agree within {:.2} % ({} starts feasible)",
             s * 100.0,
             out.start_peaks_bw.len()
+        );
+    }
+    if let Some(c) = &out.collocation {
+        say!(
+            o,
+            "collocation ({} intervals): {}, {} iterations, {:.1} s; KKT residual {:.1e} (primal {:.1e}, dual {:.1e}, complementarity {:.1e}); shooting warm start {:.2} BW; re-integrated peak {:+.1} %",
+            c.intervals,
+            c.status,
+            c.iterations,
+            c.solve_time_s,
+            c.kkt_residual,
+            c.primal_infeasibility,
+            c.dual_infeasibility,
+            c.complementarity,
+            c.shooting_peak_bw,
+            c.reintegration_mismatch * 100.0
         );
     }
     say!(

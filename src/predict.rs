@@ -39,6 +39,19 @@ pub const NODES: [f64; 5] = [0.0, 0.05, 0.12, 0.25, 0.5];
 /// Simulated time after touchdown (s).
 pub const DURATION: f64 = 1.0;
 
+/// How `predict` finds the optimal landing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// CMA-ES shooting over the plan ([`Problem::solve`]).
+    Shooting,
+    /// Shooting with a third of the budget, then the direct-collocation
+    /// refinement of its optimum ([`crate::collocation::refine`]); the
+    /// shooting result, with a warning, when the refinement fails or the
+    /// surface has a plastic bed.
+    Collocation,
+}
+
 /// A predictive landing problem.
 #[derive(Clone)]
 pub struct Problem<'a> {
@@ -428,6 +441,18 @@ pub struct LandingOut {
     pub strength_needed_factor: Option<f64>,
     pub evaluations: usize,
     pub solve_time_s: f64,
+    /// How the optimum was found: `shooting`, or `collocation` when the
+    /// refinement converged.
+    pub method: Method,
+    /// With `collocation`: the largest of ripopt's final primal
+    /// infeasibility, dual infeasibility and complementarity; null with
+    /// shooting.
+    pub kkt_residual: Option<f64>,
+    /// With `collocation`: the refinement's solve (status, iterations, KKT
+    /// measures, defects, the re-integration's mismatch, …).
+    pub collocation: Option<crate::collocation::Collocation>,
+    /// With `collocation`: the shooting plan that warm-started it (the
+    /// collocated landing is its history, not a plan).
     pub plan: Plan,
     /// What a reader must know before believing the numbers: results
     /// outside measured human landings are flagged here, never silently.
@@ -521,6 +546,9 @@ impl LandingOut {
             strength_needed_factor: None,
             evaluations: 1,
             solve_time_s: 0.0,
+            method: Method::Shooting,
+            kkt_residual: None,
+            collocation: None,
             plan: s.plan.clone(),
             warnings: plausibility(s.peak_bw, height, s.feasible),
             history,
@@ -579,17 +607,129 @@ pub fn predict_command(
     surface: &str,
     starts: usize,
     evaluations: usize,
+    method: Method,
 ) -> Result<LandingOut, LandingError> {
     let inputs = Inputs::load(m, surface)?;
     let t0 = std::time::Instant::now();
-    let r = inputs.problem(m, height, evaluations, starts).solve()?;
+    let budget = match method {
+        Method::Shooting => evaluations,
+        Method::Collocation => (evaluations / 3).max(50),
+    };
+    let problem = inputs.problem(m, height, budget, starts);
+    let r = problem.solve()?;
     let mut out = inputs.out(m, height, &r.best);
     out.start_peaks_bw = r.start_peaks_bw;
     out.starts_agreeing = r.starts_spread;
     out.strength_needed_factor = r.strength_needed;
     out.evaluations = r.evaluations;
+    if method == Method::Collocation {
+        match crate::collocation::refine(&problem, &r.best.simulation, &r.best.plan) {
+            Ok(c) if c.converged => collocated(&mut out, &inputs, m, height, c),
+            Ok(c) => out.warnings.push(format!(
+                "the collocation refinement did not converge (ripopt: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
+                c.status, c.iterations, c.kkt_residual
+            )),
+            Err(e) => out.warnings.push(format!(
+                "the collocation refinement was not run ({e}): the shooting result stands"
+            )),
+        }
+    }
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// The output of a converged collocation: its peak, history, moments and
+/// KKT measures in place of the shooting's (the plan stays the shooting's
+/// warm start).
+fn collocated(
+    out: &mut LandingOut,
+    inputs: &Inputs,
+    m: &'static Model,
+    height: f64,
+    c: crate::collocation::Collocation,
+) {
+    let weight = m.total_mass * m.gravity;
+    let names: Vec<&str> = inputs.joints.iter().map(|j| j.name.as_str()).collect();
+    let contacts: Vec<String> = crate::simulate::surface_points(m)
+        .map(|k| m.contacts[k].to_string())
+        .collect();
+    out.peak_vertical_grf_n = c.max_vertical_grf_n;
+    out.peak_vertical_grf_bw = c.max_vertical_grf_bw;
+    out.time_to_peak_s = c.time_to_peak_s;
+    out.peak_joint_moments_nm_per_kg = names
+        .iter()
+        .enumerate()
+        .map(|(j, n)| {
+            let peak = c
+                .nodes
+                .iter()
+                .map(|x| x.moments_nm[j].abs())
+                .fold(0.0, f64::max);
+            ((*n).to_string(), peak / m.total_mass)
+        })
+        .collect();
+    out.strength_utilization_max = c.strength_utilization_max;
+    out.max_mat_compression_m = c
+        .nodes
+        .iter()
+        .flat_map(|x| x.depth_m.iter().copied())
+        .fold(0.0, f64::max);
+    out.final_kinetic_j = c.final_kinetic_j;
+    out.feasible = true;
+    out.violation = 0.0;
+    out.range_violation_rad = 0.0;
+    out.completed = true;
+    out.cop_within_foot = c.nodes.iter().all(|x| x.grf_y_n.iter().all(|&f| f >= 0.0));
+    out.history = c
+        .nodes
+        .iter()
+        .map(|x| {
+            let fy: f64 = x.grf_y_n.iter().sum();
+            let mut pos = vec![0.0; 2 * m.contacts.len()];
+            let cop = (fy > 0.0 && m.contact_positions(&x.q, &mut pos).is_ok()).then(|| {
+                crate::simulate::surface_points(m)
+                    .zip(&x.grf_y_n)
+                    .map(|(k, f)| f * pos[2 * k])
+                    .sum::<f64>()
+                    / fy
+            });
+            HistoryOut {
+                t_s: x.t_s,
+                grf_y_n: fy,
+                grf_x_n: x.grf_x_n.iter().sum(),
+                cop_m: cop,
+                compression_m: x.depth_m.iter().copied().fold(0.0, f64::max),
+                moments_nm: names
+                    .iter()
+                    .zip(&x.moments_nm)
+                    .map(|(n, v)| ((*n).to_string(), *v))
+                    .collect(),
+                utilization: names
+                    .iter()
+                    .zip(&x.activation)
+                    .map(|(n, v)| ((*n).to_string(), v.abs()))
+                    .collect(),
+                contacts_grf_y_n: contacts
+                    .iter()
+                    .cloned()
+                    .zip(x.grf_y_n.iter().copied())
+                    .collect(),
+            }
+        })
+        .collect();
+    out.method = Method::Collocation;
+    out.kkt_residual = Some(c.kkt_residual);
+    out.warnings = vec![format!(
+        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth), started from the shooting optimum ({:.2} BW); the re-integrated peak differs from the collocated one by {:.1} %; plan is that shooting warm start",
+        c.status,
+        c.kkt_residual,
+        c.shooting_peak_bw,
+        100.0 * c.reintegration_mismatch
+    )];
+    out.warnings
+        .extend(beyond_measured(c.max_vertical_grf_bw, height, true));
+    let _ = weight;
+    out.collocation = Some(c);
 }
 
 /// `touchdown simulate`: a landing with a given plan (default: a short
@@ -601,7 +741,7 @@ pub fn simulate_command(
     plan: Option<&std::path::Path>,
 ) -> Result<LandingOut, LandingError> {
     let Some(path) = plan else {
-        return predict_command(m, height, surface, 1, 300);
+        return predict_command(m, height, surface, 1, 300, Method::Shooting);
     };
     let inputs = Inputs::load(m, surface)?;
     let file = path.display().to_string();

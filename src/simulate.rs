@@ -117,6 +117,13 @@ pub struct Landing<'a> {
 pub struct Sample {
     pub t_s: f64,
     pub q: Vec<f64>,
+    /// q̇ (the collocation's warm start; not printed).
+    #[serde(skip)]
+    pub qd: Vec<f64>,
+    /// The signed activation a ∈ [−1, 1] per joint (the collocation's warm
+    /// start; not printed).
+    #[serde(skip)]
+    pub activation: Vec<f64>,
     /// Vertical force of each surface contact (N).
     pub grf_y_n: Vec<f64>,
     /// Horizontal (friction) force of each surface contact (N).
@@ -190,7 +197,7 @@ pub enum SimulateError {
 
 /// The contacts that meet the surface: (index in the model's contacts,
 /// offset of its (fx, fy, m) loads).
-fn surface_contacts(m: &'static Model) -> Result<Vec<(usize, usize)>, SimulateError> {
+pub(crate) fn surface_contacts(m: &'static Model) -> Result<Vec<(usize, usize)>, SimulateError> {
     let mut out = Vec::new();
     for c in surface_points(m) {
         let (start, count) = m.contact_load_ranges[c];
@@ -401,9 +408,7 @@ impl Body<'_> {
             let b = if j == extra.0 { extra.1 } else { 0.0 };
             let a = self.l.plan.activation(j, t, theta, omega, b);
             s.act[j] = a;
-            // One evaluation of the acting generator for both.
-            s.avail[j] = self.l.strength_scale * g.available(a, s.psi[j], s.psid[j]);
-            s.tau[j] = g.moment_of(a, s.avail[j]) + g.passive(s.psi[j], s.psid[j]);
+            (s.tau[j], s.avail[j]) = g.acting(a, self.l.strength_scale, s.psi[j], s.psid[j]);
         }
         m.forward_dynamics(q, qd, &s.tau, &s.loads, &mut s.qdd)
             .ok()?;
@@ -422,11 +427,14 @@ impl Body<'_> {
         self.eval(t, y, s)
     }
 
-    /// The sample of an evaluated state.
-    fn sample(&self, t: f64, q: &[f64], s: &Scratch) -> Sample {
+    /// The sample of an evaluated state `y` = (q, q̇).
+    fn sample(&self, t: f64, y: &[f64], s: &Scratch) -> Sample {
+        let (q, qd) = y.split_at(y.len() / 2);
         Sample {
             t_s: t,
             q: q.to_vec(),
+            qd: qd.to_vec(),
+            activation: s.act.clone(),
             grf_y_n: s.fy.clone(),
             grf_x_n: s.fx.clone(),
             cop_m: s.cop,
@@ -457,8 +465,9 @@ struct Record {
 }
 
 impl Record {
-    /// Takes the evaluated state at `t` into the summary (and the samples).
-    fn take(&mut self, body: &Body, t: f64, q: &[f64], s: &Scratch) {
+    /// Takes the evaluated state `y` = (q, q̇) at `t` into the summary (and
+    /// the samples).
+    fn take(&mut self, body: &Body, t: f64, y: &[f64], s: &Scratch) {
         let f: f64 = s.fy.iter().sum();
         if f > self.peak.0 {
             self.peak = (f, t);
@@ -472,7 +481,7 @@ impl Record {
         }
         self.bottoming = self.bottoming.max(s.bottomed_beyond);
         if self.keep {
-            self.samples.push(body.sample(t, q, s));
+            self.samples.push(body.sample(t, y, s));
         }
     }
 }
@@ -510,7 +519,8 @@ impl System<f64, DVector<f64>> for Ode<'_, '_> {
             return true;
         }
         let n = self.body.l.model.n();
-        self.rec.take(self.body, t, &y.as_slice()[..n], &scratch);
+        self.rec
+            .take(self.body, t, &y.as_slice()[..2 * n], &scratch);
         // Only a bed not yet flowing needs the crossing of its elastic limit:
         // the compression above the bed at this accepted point (from this
         // evaluation's contact positions) and the centre-of-mass speed.
@@ -709,7 +719,7 @@ impl Landing<'_> {
         };
         let mut scratch = Scratch::new(m, body.contacts.len());
         if body.eval(0.0, &y0, &mut scratch).is_some() {
-            rec.take(&body, 0.0, &y0[..m.n()], &scratch);
+            rec.take(&body, 0.0, &y0[..2 * m.n()], &scratch);
         }
         let ode = Ode {
             body: &body,

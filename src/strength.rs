@@ -19,6 +19,9 @@
 //! the moment |a|·τ_max, so that a moment within strength is one with
 //! |a| ≤ 1; the utilisation is |a|.
 
+/// The width in activation of [`JointStrength::acting_smooth`]'s blend of
+/// the extensors and the flexors.
+pub const SMOOTH_ACTIVATION: f64 = 0.02;
 /// Stiffness of the passive stop beyond a joint's range (N·m/rad).
 pub const PASSIVE_STIFFNESS: f64 = 300.0;
 /// Damping of the passive stop, per 0.1 rad beyond the range (N·m·s/rad).
@@ -124,6 +127,36 @@ impl JointStrength {
         } else {
             self.flexors.max_moment(theta, omega)
         }
+    }
+    /// The joint moment (N·m, the spec's convention) of an activation `a`
+    /// ∈ [−1, 1] of the generators at strength scale `scale`, the passive
+    /// range of motion included, and the strength available to it (N·m):
+    /// `moment_of(a, scale·available(a, ψ, ψ̇)) + passive(ψ, ψ̇)`, the one
+    /// torque law of the simulated and the collocated landing.
+    #[inline]
+    pub fn acting(&self, a: f64, scale: f64, psi: f64, psi_rate: f64) -> (f64, f64) {
+        let available = scale * self.available(a, psi, psi_rate);
+        (
+            self.moment_of(a, available) + self.passive(psi, psi_rate),
+            available,
+        )
+    }
+    /// [`JointStrength::acting`] made smooth in `a` for direct collocation:
+    /// the switch between the extensors' and the flexors' τ_max at a = 0
+    /// (a kink of the moment in a) becomes the blend w·τ_ext + (1 − w)·τ_flex
+    /// with w = ½(1 + tanh(a/[`SMOOTH_ACTIVATION`])), which differs from
+    /// the switch only where |a| ≲ 2·[`SMOOTH_ACTIVATION`] (a moment below
+    /// 4 % of τ_max). The passive moment is left out: the collocation
+    /// keeps the joints within their ranges, where it vanishes, and its
+    /// kink at the range's ends would otherwise sit on those constraints.
+    #[inline]
+    pub fn acting_smooth(&self, a: f64, scale: f64, psi: f64, psi_rate: f64) -> (f64, f64) {
+        let (theta, omega) = self.flexion(psi, psi_rate);
+        let w = 0.5 * (1.0 + libm::tanh(a / SMOOTH_ACTIVATION));
+        let available = scale
+            * (w * self.extensors.max_moment(theta, -omega)
+                + (1.0 - w) * self.flexors.max_moment(theta, omega));
+        (self.moment_of(a, available), available)
     }
     /// The passive moment of the joint's range of motion (N·m, the spec's
     /// convention): zero inside the range, a stiff spring-damper beyond it

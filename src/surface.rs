@@ -33,6 +33,24 @@ pub const BOTTOM_STIFFNESS: f64 = 2.0e6;
 /// footprint): below μF/c the contact sticks like a viscous damper.
 pub const FRICTION_VISCOSITY: f64 = 4.0e3;
 
+/// The smoothing width of the collocation's contact ([`Surface::column_smooth`])
+/// in depth (m): the column's compression is the softplus
+/// w·ln(1 + e^(δ/w)) of the depth δ instead of max(δ, 0). 0.2 mm: on the
+/// rigid floor's 200 kN/m per column the force at zero depth is 28 N
+/// (5 % of a body weight), on the competition mat 2 N; a point 2 mm above
+/// the surface feels under 0.01 N.
+pub const SMOOTH_DEPTH: f64 = 2e-4;
+/// The smoothing width of the Hunt–Crossley factor (1 + c·δ̇) ≥ 0
+/// (dimensionless), a softplus in place of max(·, 0).
+pub const SMOOTH_DAMPING: f64 = 0.02;
+
+/// The softplus w·ln(1 + e^(x/w)): a smooth max(x, 0), within w·ln 2 of it.
+#[inline]
+pub fn softplus(x: f64, w: f64) -> f64 {
+    let u = x / w;
+    w * (u.max(0.0) + (-u.abs()).exp().ln_1p())
+}
+
 /// The plastic bed under a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Bed {
@@ -293,6 +311,41 @@ impl Surface {
             set_rate,
             bottomed,
         }
+    }
+
+    /// [`Surface::column`]'s normal force (N) made twice differentiable for
+    /// direct collocation, for a surface without a plastic bed (the bed's
+    /// flow is a switch with memory, outside a smooth model): the
+    /// compression max(δ, 0) and the damping factor max(1 + c·δ̇, 0) become
+    /// softplus functions of widths [`SMOOTH_DEPTH`] and
+    /// [`SMOOTH_DAMPING`], and the kink where the elastic layer bottoms out
+    /// the softplus of δ − ℓ. The collocated landing's contact is this
+    /// model, not [`Surface::column`].
+    #[inline]
+    pub fn column_smooth(&self, share: f64, depth: f64, depth_rate: f64) -> f64 {
+        let kb = BOTTOM_STIFFNESS * share;
+        let e = softplus(depth, SMOOTH_DEPTH);
+        let elastic = match (self.stiffness, self.elastic_limit) {
+            (None, _) => kb * e,
+            (Some(k), None) => k * share * e,
+            // k·min(e, ℓ) + K_b·max(e − ℓ, 0) = k·e + (K_b − k)·max(e − ℓ, 0).
+            (Some(k), Some(l)) => {
+                k * share * e + (kb - k * share) * softplus(depth - l, SMOOTH_DEPTH)
+            }
+        };
+        elastic * softplus(1.0 + self.damping * depth_rate, SMOOTH_DAMPING)
+    }
+
+    /// [`Surface::friction`] made smooth for direct collocation: the
+    /// viscous law capped at μ·F becomes −μF·tanh(c·vx/(μF)), the same
+    /// slope at sticking and the same cap.
+    #[inline]
+    pub fn friction_smooth(&self, share: f64, normal: f64, vx: f64) -> f64 {
+        let cap = self.friction * normal;
+        if cap <= 0.0 {
+            return 0.0;
+        }
+        -cap * (FRICTION_VISCOSITY * share * vx / cap).tanh()
     }
 
     /// The friction force (N) along x for a sliding speed `vx` (m/s) under

@@ -1,0 +1,1311 @@
+//! The optimal landing refined by direct collocation: the shooting
+//! optimum of [`crate::predict`] as the initial guess of an optimal-control
+//! problem over the whole trajectory, solved by the interior-point method
+//! of `ripopt` (Ipopt's algorithm: Wächter & Biegler 2006), whose KKT
+//! measures at the end are the evidence of (local) optimality the shooting
+//! search cannot give.
+//!
+//! The transcription is trapezoidal collocation (Betts, *Practical Methods
+//! for Optimal Control*, 2010, §4.5; Kelly 2017, "An introduction to
+//! trajectory optimization", §3): on a mesh 0 = t_0 < … < t_N = T graded
+//! from [`Mesh::fine_step`] at the impact to [`Mesh::max_step`], the
+//! variables of every node are q, v = q̇ and the joints' activations
+//! a ∈ [−1, 1]; with h_k = t_{k+1} − t_k the defects
+//!
+//! q_{k+1} − q_k − h_k/2·(v_k + v_{k+1}) = 0,
+//! v_{k+1} − v_k − h_k/2·(q̈_k + q̈_{k+1}) = 0
+//!
+//! hold, q̈ the generated forward dynamics under the joint moments of the
+//! torque generators (the simulation's law with the switch between
+//! extensors and flexors at a = 0 smoothed,
+//! [`crate::strength::JointStrength::acting_smooth`]) and the loads of the surface's smoothed columns
+//! ([`Surface::column_smooth`], [`Surface::friction_smooth`]). The
+//! objective is the peak bound s (body weights): the total vertical force
+//! ≤ s at every node and at every interval's midpoint, whose state is the
+//! cubic Hermite interpolant of the nodes' (q, v, q̈) (Kelly 2017, §4.4),
+//! so that the peak cannot hide between the nodes. The joints stay in
+//! their anatomical ranges at every node and, on a surface of finite
+//! thickness, the contacts above its bottom; the touchdown is
+//! [`crate::simulate::Landing::touchdown`]'s (the lowest contact of the
+//! warm start on the surface, the others not below it, the centre of mass
+//! falling at √(2gh), the joints' flexions and rates within the strength
+//! file's touchdown ranges); at T the body is at rest by the shooting's
+//! criterion (kinetic energy ≤ 1 % of the fall's, at least 1 J) with its
+//! centre of mass between the rearmost and foremost surface contacts.
+//!
+//! Derivatives: the constraint Jacobian is sparse by construction (a
+//! node's q̈ depends on that node's variables only), each node's block by
+//! central finite differences of the node's evaluation. The Hessian of
+//! the Lagrangian is block-tridiagonal (the midpoints couple neighbouring
+//! nodes): by default its columns come from forward differences of
+//! ∇(λᵀg), three colours of nodes at a time (Curtis, Powell & Reid 1974);
+//! ripopt's L-BFGS ([`Settings::exact_hessian`] false) stalled on this
+//! problem (dual infeasibility stuck near 1 after hundreds of iterations,
+//! ending in "numerical difficulties").
+//!
+//! The collocated trajectory is then re-integrated ([`reintegrate`]):
+//! RK4 on fine steps from its touchdown state under its activations
+//! (linear between the nodes), on the same smoothed contact, and the
+//! re-integrated peak is compared with the collocated one.
+//!
+//! Surfaces with a plastic bed (a permanent set with memory) are outside
+//! this smooth model: [`refine`] declines them ([`CollocationError::Bed`]).
+
+use crate::models::Model;
+use crate::predict::{Problem, DURATION};
+use crate::simulate::{surface_contacts, Plan, SimulateError, Simulation};
+use crate::surface::Surface;
+use ripopt::{NlpProblem, SolveStatus, SolverOptions};
+use std::cell::RefCell;
+
+/// The mesh step over the impact (s).
+pub const FINE_STEP: f64 = 0.5e-3;
+/// How long the impact's fine steps last (s).
+pub const FINE_SPAN: f64 = 0.02;
+/// The growth factor of the steps after the impact.
+pub const GROWTH: f64 = 1.15;
+/// The largest mesh step (s).
+pub const MAX_STEP: f64 = 0.015;
+/// The solver's convergence tolerance (its scaled KKT error).
+pub const TOLERANCE: f64 = 1e-6;
+/// The solver's iteration limit.
+pub const MAX_ITERATIONS: usize = 1500;
+/// The solver's wall-clock limit (s).
+pub const MAX_SECONDS: f64 = 240.0;
+/// The solver's initial barrier parameter.
+pub const MU_INIT: f64 = 1e-3;
+/// The span re-integrated after the solve (s).
+pub const REINTEGRATION_SPAN: f64 = 0.3;
+/// The RK4 step of the re-integration (s).
+pub const REINTEGRATION_STEP: f64 = 2.0e-5;
+/// The central finite-difference step of the node blocks of the Jacobian.
+const FD_STEP: f64 = 1e-6;
+/// The finite-difference step of the Hessian's columns (relative).
+const HESSIAN_STEP: f64 = 1e-5;
+/// The scale of the velocity defects (m/s²): they are divided by h_k and by
+/// this, so that a defect of 1 is an acceleration error of about g.
+const ACC_SCALE: f64 = 10.0;
+
+/// A graded mesh: [`Mesh::fine_step`] until [`Mesh::fine_span`], then
+/// steps growing by [`Mesh::growth`] up to [`Mesh::max_step`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mesh {
+    pub fine_step: f64,
+    pub fine_span: f64,
+    pub growth: f64,
+    pub max_step: f64,
+}
+
+impl Mesh {
+    /// The default mesh ([`FINE_STEP`], [`FINE_SPAN`], [`GROWTH`], [`MAX_STEP`]).
+    pub const DEFAULT: Mesh = Mesh {
+        fine_step: FINE_STEP,
+        fine_span: FINE_SPAN,
+        growth: GROWTH,
+        max_step: MAX_STEP,
+    };
+
+    /// The node times over [0, `duration`].
+    pub fn times(&self, duration: f64) -> Vec<f64> {
+        let mut t = vec![0.0];
+        let mut h = self.fine_step;
+        let mut now = 0.0;
+        while now < duration - 1e-12 {
+            if now >= self.fine_span - 1e-12 {
+                h = (h * self.growth).min(self.max_step);
+            }
+            now = (now + h).min(duration);
+            t.push(now);
+        }
+        // A last step under a third of the one before: the two share
+        // their span.
+        let k = t.len();
+        if k >= 3 && t[k - 1] - t[k - 2] < (t[k - 2] - t[k - 3]) / 3.0 {
+            t[k - 2] = 0.5 * (t[k - 3] + t[k - 1]);
+        }
+        t
+    }
+}
+
+/// The refinement's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    pub mesh: Mesh,
+    pub tolerance: f64,
+    pub max_iterations: usize,
+    /// ripopt's print level (0: silent).
+    pub print_level: u8,
+    /// The Hessian of the Lagrangian by finite differences of its
+    /// gradient (block-tridiagonal, three colours of nodes); without, by
+    /// ripopt's L-BFGS.
+    pub exact_hessian: bool,
+    /// The initial barrier parameter ([`MU_INIT`]).
+    pub mu_init: f64,
+    /// ripopt's adaptive barrier strategy (else monotone).
+    pub adaptive_mu: bool,
+    /// The solver's wall-clock limit (s; 0: none).
+    pub max_seconds: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            mesh: Mesh::DEFAULT,
+            tolerance: TOLERANCE,
+            max_iterations: MAX_ITERATIONS,
+            print_level: 0,
+            exact_hessian: true,
+            mu_init: MU_INIT,
+            adaptive_mu: true,
+            max_seconds: MAX_SECONDS,
+        }
+    }
+}
+
+/// Why a landing cannot be refined (the shooting result then stands).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CollocationError {
+    #[error("surface {surface}: its plastic bed (a permanent set with memory) is outside the collocation's smooth contact model; the shooting result stands")]
+    Bed { surface: String },
+    #[error("the warm start has no recorded samples (simulate it with record: true)")]
+    NoSamples,
+    #[error("the dynamics cannot be evaluated at the warm start (a singular configuration)")]
+    Evaluation,
+    #[error("{0}")]
+    Simulate(#[from] SimulateError),
+}
+
+/// One node of the collocated landing.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Node {
+    pub t_s: f64,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    /// Activation a ∈ [−1, 1] per joint (extensors > 0).
+    pub activation: Vec<f64>,
+    /// Joint moments (N·m), active and passive, in the model's joint order.
+    pub moments_nm: Vec<f64>,
+    /// Vertical force of each surface contact (N).
+    pub grf_y_n: Vec<f64>,
+    /// Friction of each surface contact (N).
+    pub grf_x_n: Vec<f64>,
+    /// Depth of each surface contact below the undeformed surface (m).
+    pub depth_m: Vec<f64>,
+}
+
+/// The collocated landing.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Collocation {
+    /// ripopt's status (`Optimal`, `Acceptable`, `MaxIterations`, …).
+    pub status: String,
+    /// Whether the status is `Optimal` or `Acceptable`.
+    pub converged: bool,
+    pub iterations: usize,
+    pub solve_time_s: f64,
+    pub intervals: usize,
+    /// The peak bound s at the solution (BW and N).
+    pub peak_bound_bw: f64,
+    pub peak_bound_n: f64,
+    /// The largest total vertical force over the nodes and the midpoints
+    /// (N) and its time (s).
+    pub max_vertical_grf_n: f64,
+    pub max_vertical_grf_bw: f64,
+    pub time_to_peak_s: f64,
+    /// ripopt's final primal infeasibility, dual infeasibility and
+    /// complementarity, and their maximum.
+    pub primal_infeasibility: f64,
+    pub dual_infeasibility: f64,
+    pub complementarity: f64,
+    pub kkt_residual: f64,
+    /// The largest trapezoidal defect, unscaled (rad, m; rad/s, m/s).
+    pub max_defect: f64,
+    /// The shooting optimum's peak (BW) as simulated (the exact contact).
+    pub shooting_peak_bw: f64,
+    /// The warm start's peak (BW) on the smoothed contact, at the nodes
+    /// and midpoints of the mesh.
+    pub warm_smooth_peak_bw: f64,
+    /// Whether the refinement converged below the shooting peak.
+    pub improved: bool,
+    /// The largest |a| (≤ 1: within strength).
+    pub strength_utilization_max: f64,
+    /// The kinetic energy at T (J).
+    pub final_kinetic_j: f64,
+    /// The peak (N) of the re-integration over [`REINTEGRATION_SPAN`], and
+    /// its difference from the collocated peak over the same span, over
+    /// that peak.
+    pub reintegrated_peak_n: f64,
+    pub reintegration_mismatch: f64,
+    /// The trajectory (not printed: `predict --json` shows it as its history).
+    #[serde(skip)]
+    pub nodes: Vec<Node>,
+}
+
+/// The buffers of one evaluation.
+struct Buf {
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+    psi: Vec<f64>,
+    psid: Vec<f64>,
+    loads: Vec<f64>,
+    tau: Vec<f64>,
+    acc: Vec<f64>,
+    fy: Vec<f64>,
+    fx: Vec<f64>,
+}
+
+/// Every node's outputs at `x`, and whether all could be evaluated.
+#[derive(Default)]
+struct Values {
+    x: Vec<f64>,
+    outs: Vec<Vec<f64>>,
+    ok: bool,
+}
+
+/// Every node's output Jacobian and every midpoint's force gradient at `x`.
+#[derive(Default)]
+struct Derivatives {
+    x: Vec<f64>,
+    blocks: Vec<Vec<f64>>,
+    mids: Vec<Vec<f64>>,
+    ok: bool,
+}
+
+/// The collocation problem.
+struct Nlp<'a> {
+    m: &'static Model,
+    surface: &'a Surface,
+    strength: &'a [crate::strength::JointStrength],
+    joints: &'a [crate::strength::spec::Joint],
+    /// (contact index, loads offset) of the surface contacts.
+    contacts: Vec<(usize, usize)>,
+    share: f64,
+    weight: f64,
+    times: Vec<f64>,
+    n: usize,
+    nj: usize,
+    nz: usize,
+    /// The surface contact on the surface at touchdown.
+    lowest: usize,
+    /// The rearmost and foremost surface contacts (indices into `contacts`).
+    rear: usize,
+    fore: usize,
+    /// x of the base at touchdown (fixed: the surface is uniform in x).
+    x0: f64,
+    fall_speed: f64,
+    /// The fall's energy (J, ≥ 1), the scale of the rest condition.
+    fall: f64,
+    rest: f64,
+    x_init: Vec<f64>,
+    buf: RefCell<Buf>,
+    values: RefCell<Values>,
+    jac: RefCell<Derivatives>,
+}
+
+impl Nlp<'_> {
+    fn nodes(&self) -> usize {
+        self.times.len()
+    }
+    fn s_index(&self) -> usize {
+        self.nodes() * self.nz
+    }
+    /// Offsets in a node's outputs: q̈ (n), F/W, each contact's depth,
+    /// each contact's x, the flexions, the flexion rates, x of the centre
+    /// of mass, T/E_fall, p_x/M, p_y/M.
+    fn o_force(&self) -> usize {
+        self.n
+    }
+    fn o_depth(&self) -> usize {
+        self.n + 1
+    }
+    fn o_x(&self) -> usize {
+        self.o_depth() + self.contacts.len()
+    }
+    fn o_flex(&self) -> usize {
+        self.o_x() + self.contacts.len()
+    }
+    fn o_rate(&self) -> usize {
+        self.o_flex() + self.nj
+    }
+    fn o_com(&self) -> usize {
+        self.o_rate() + self.nj
+    }
+    fn o_ke(&self) -> usize {
+        self.o_com() + 1
+    }
+    fn o_p(&self) -> usize {
+        self.o_ke() + 1
+    }
+    fn n_out(&self) -> usize {
+        self.o_p() + 2
+    }
+
+    /// The contact forces at (q, v) into `b` (positions, velocities, fy, fx,
+    /// loads); the total vertical force (N).
+    fn contact(&self, q: &[f64], v: &[f64], b: &mut Buf) -> Option<f64> {
+        let m = self.m;
+        m.contact_positions(q, &mut b.pos).ok()?;
+        m.contact_velocities(q, v, &mut b.vel).ok()?;
+        b.loads.fill(0.0);
+        let mut total = 0.0;
+        for (k, &(c, off)) in self.contacts.iter().enumerate() {
+            let f = self
+                .surface
+                .column_smooth(self.share, -b.pos[2 * c + 1], -b.vel[2 * c + 1]);
+            let fx = self.surface.friction_smooth(self.share, f, b.vel[2 * c]);
+            b.loads[off] = fx;
+            b.loads[off + 1] = f;
+            b.fy[k] = f;
+            b.fx[k] = fx;
+            total += f;
+        }
+        Some(total)
+    }
+
+    /// q̈ at (q, v, a) into `b.acc` (and the moments into `b.tau`); the
+    /// total vertical force (N).
+    fn dynamics(&self, q: &[f64], v: &[f64], a: &[f64], b: &mut Buf) -> Option<f64> {
+        let m = self.m;
+        let total = self.contact(q, v, b)?;
+        m.joint_angles_of(q, &mut b.psi).ok()?;
+        m.joint_angles_of(v, &mut b.psid).ok()?;
+        for (j, g) in self.strength.iter().enumerate() {
+            b.tau[j] = g.acting_smooth(a[j], 1.0, b.psi[j], b.psid[j]).0;
+        }
+        m.forward_dynamics(q, v, &b.tau, &b.loads, &mut b.acc)
+            .ok()?;
+        Some(total)
+    }
+
+    /// A node's outputs (see [`Nlp::o_force`]) from its variables; the
+    /// centre of mass, kinetic energy and momentum only when `ends` (the
+    /// touchdown and final nodes, where they are constrained).
+    fn node(&self, z: &[f64], ends: bool, out: &mut [f64]) -> bool {
+        let (n, nj) = (self.n, self.nj);
+        let (q, rest) = z.split_at(n);
+        let (v, a) = rest.split_at(n);
+        let b = &mut *self.buf.borrow_mut();
+        let Some(total) = self.dynamics(q, v, a, b) else {
+            return false;
+        };
+        out[..n].copy_from_slice(&b.acc);
+        out[self.o_force()] = total / self.weight;
+        for (k, &(c, _)) in self.contacts.iter().enumerate() {
+            out[self.o_depth() + k] = -b.pos[2 * c + 1];
+            out[self.o_x() + k] = b.pos[2 * c];
+        }
+        for (j, g) in self.strength.iter().enumerate() {
+            let (th, om) = g.flexion(b.psi[j], b.psid[j]);
+            out[self.o_flex() + j] = th;
+            out[self.o_rate() + j] = om;
+        }
+        let (mut c, mut e, mut p) = ([0.0; 2], [0.0; 2], [0.0; 3]);
+        let m = self.m;
+        if !ends {
+            return out[..self.o_com()].iter().all(|x| x.is_finite());
+        }
+        if m.centre_of_mass(q, &mut c).is_err()
+            || m.energy(q, v, &mut e).is_err()
+            || m.momentum(q, v, &mut p).is_err()
+        {
+            return false;
+        }
+        out[self.o_com()] = c[0];
+        out[self.o_ke()] = e[0] / self.fall;
+        out[self.o_p()] = p[0] / m.total_mass;
+        out[self.o_p() + 1] = p[1] / m.total_mass;
+        let _ = nj;
+        out.iter().all(|x| x.is_finite())
+    }
+
+    /// The midpoint state of interval k by cubic Hermite interpolation.
+    fn midpoint(&self, x: &[f64], outs: &[Vec<f64>], k: usize) -> (Vec<f64>, Vec<f64>) {
+        let (n, nz) = (self.n, self.nz);
+        let h = self.times[k + 1] - self.times[k];
+        let (z0, z1) = (&x[k * nz..], &x[(k + 1) * nz..]);
+        let q = (0..n)
+            .map(|i| 0.5 * (z0[i] + z1[i]) + h / 8.0 * (z0[n + i] - z1[n + i]))
+            .collect();
+        let v = (0..n)
+            .map(|i| 0.5 * (z0[n + i] + z1[n + i]) + h / 8.0 * (outs[k][i] - outs[k + 1][i]))
+            .collect();
+        (q, v)
+    }
+
+    /// The total vertical force (BW) at a midpoint state.
+    fn mid_force(&self, q: &[f64], v: &[f64]) -> Option<f64> {
+        let b = &mut *self.buf.borrow_mut();
+        Some(self.contact(q, v, b)? / self.weight)
+    }
+
+    /// Every node's outputs at `x` (cached).
+    fn outputs(&self, x: &[f64]) -> bool {
+        let mut c = self.values.borrow_mut();
+        if c.x == x {
+            return c.ok;
+        }
+        c.x = x.to_vec();
+        let nz = self.nz;
+        let mut ok = true;
+        c.outs = (0..self.nodes())
+            .map(|k| {
+                let mut o = vec![0.0; self.n_out()];
+                let ends = k == 0 || k + 1 == self.nodes();
+                ok &= self.node(&x[k * nz..(k + 1) * nz], ends, &mut o);
+                o
+            })
+            .collect();
+        c.ok = ok;
+        ok
+    }
+
+    /// Every node's output Jacobian (n_out × nz, row-major) and every
+    /// midpoint's force gradient over its (q, v) (2n), at `x` (cached).
+    fn jacobians(&self, x: &[f64]) -> bool {
+        if !self.outputs(x) {
+            return false;
+        }
+        let mut jc = self.jac.borrow_mut();
+        if jc.x == x {
+            return jc.ok;
+        }
+        jc.x = x.to_vec();
+        let (nz, no, n) = (self.nz, self.n_out(), self.n);
+        let mut ok = true;
+        let (mut op, mut om) = (vec![0.0; no], vec![0.0; no]);
+        let mut blocks = Vec::with_capacity(self.nodes());
+        for k in 0..self.nodes() {
+            let mut z = x[k * nz..(k + 1) * nz].to_vec();
+            let mut jk = vec![0.0; no * nz];
+            let ends = k == 0 || k + 1 == self.nodes();
+            for i in 0..nz {
+                let zi = z[i];
+                let h = FD_STEP * zi.abs().max(1.0);
+                z[i] = zi + h;
+                ok &= self.node(&z, ends, &mut op);
+                z[i] = zi - h;
+                ok &= self.node(&z, ends, &mut om);
+                z[i] = zi;
+                for r in 0..no {
+                    jk[r * nz + i] = (op[r] - om[r]) / (2.0 * h);
+                }
+            }
+            blocks.push(jk);
+        }
+        let vals = self.values.borrow();
+        let mut mids = Vec::with_capacity(self.nodes() - 1);
+        for k in 0..self.nodes() - 1 {
+            let (mut q, mut v) = self.midpoint(x, &vals.outs, k);
+            let mut g = vec![0.0; 2 * n];
+            for i in 0..2 * n {
+                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
+                let wi = *w;
+                let h = FD_STEP * wi.abs().max(1.0);
+                *w = wi + h;
+                let fp = self.mid_force(&q, &v);
+                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
+                *w = wi - h;
+                let fm = self.mid_force(&q, &v);
+                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
+                *w = wi;
+                match (fp, fm) {
+                    (Some(a), Some(b)) => g[i] = (a - b) / (2.0 * h),
+                    _ => ok = false,
+                }
+            }
+            mids.push(g);
+        }
+        jc.blocks = blocks;
+        jc.mids = mids;
+        jc.ok = ok;
+        ok
+    }
+
+    /// Walks the constraints in order: `row(lo, hi)` for each row's bounds,
+    /// `val(row, value)` for its value, `entry(row, col, d)` for each
+    /// Jacobian entry. With `x` `None`, only the structure and the bounds
+    /// (values and derivatives 0).
+    fn walk(
+        &self,
+        x: Option<&[f64]>,
+        row: &mut dyn FnMut(f64, f64),
+        val: &mut dyn FnMut(usize, f64),
+        entry: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let (n, nz, nj, nc) = (self.n, self.nz, self.nj, self.contacts.len());
+        let s_col = self.s_index();
+        let vals = self.values.borrow();
+        let jac = self.jac.borrow();
+        let have = x.is_some();
+        let o = |k: usize, r: usize| if have { vals.outs[k][r] } else { 0.0 };
+        let d = |k: usize, r: usize, i: usize| if have { jac.blocks[k][r * nz + i] } else { 0.0 };
+        let xv = |i: usize| x.map_or(0.0, |x| x[i]);
+        let mut r = 0;
+        // Defects.
+        for k in 0..self.nodes() - 1 {
+            let h = self.times[k + 1] - self.times[k];
+            let (b0, b1) = (k * nz, (k + 1) * nz);
+            for i in 0..n {
+                row(0.0, 0.0);
+                val(
+                    r,
+                    (xv(b1 + i) - xv(b0 + i)) / h - 0.5 * (xv(b0 + n + i) + xv(b1 + n + i)),
+                );
+                entry(r, b0 + i, -1.0 / h);
+                entry(r, b0 + n + i, -0.5);
+                entry(r, b1 + i, 1.0 / h);
+                entry(r, b1 + n + i, -0.5);
+                r += 1;
+            }
+            for i in 0..n {
+                row(0.0, 0.0);
+                val(
+                    r,
+                    ((xv(b1 + n + i) - xv(b0 + n + i)) / h - 0.5 * (o(k, i) + o(k + 1, i)))
+                        / ACC_SCALE,
+                );
+                for (kk, b, sign) in [(k, b0, -1.0), (k + 1, b1, 1.0)] {
+                    for c in 0..nz {
+                        let direct = if c == n + i { sign / h } else { 0.0 };
+                        entry(r, b + c, (direct - 0.5 * d(kk, i, c)) / ACC_SCALE);
+                    }
+                }
+                r += 1;
+            }
+        }
+        // The peak bound at the nodes.
+        for k in 0..self.nodes() {
+            row(f64::NEG_INFINITY, 0.0);
+            val(r, o(k, self.o_force()) - xv(s_col));
+            for c in 0..2 * n {
+                entry(r, k * nz + c, d(k, self.o_force(), c));
+            }
+            entry(r, s_col, -1.0);
+            r += 1;
+        }
+        // The peak bound at the midpoints.
+        for k in 0..self.nodes() - 1 {
+            row(f64::NEG_INFINITY, 0.0);
+            let h = self.times[k + 1] - self.times[k];
+            if let Some(x) = x {
+                let (q, v) = self.midpoint(x, &vals.outs, k);
+                val(r, self.mid_force(&q, &v).unwrap_or(f64::NAN) - x[s_col]);
+            } else {
+                val(r, 0.0);
+            }
+            let g = |i: usize| if have { jac.mids[k][i] } else { 0.0 };
+            for (kk, sign) in [(k, 1.0), (k + 1, -1.0)] {
+                for c in 0..nz {
+                    // Through the interpolated q (q/2 ± h/8·v) and v
+                    // (v/2 ± h/8·q̈).
+                    let mut dv = 0.0;
+                    if c < n {
+                        dv += 0.5 * g(c);
+                    } else if c < 2 * n {
+                        dv += sign * h / 8.0 * g(c - n) + 0.5 * g(c);
+                    }
+                    for l in 0..n {
+                        dv += g(n + l) * sign * h / 8.0 * d(kk, l, c);
+                    }
+                    entry(r, kk * nz + c, dv);
+                }
+            }
+            entry(r, s_col, -1.0);
+            r += 1;
+        }
+        // The joints within their ranges.
+        for k in 0..self.nodes() {
+            for (j, g) in self.strength.iter().enumerate() {
+                row(g.range.0, g.range.1);
+                val(r, o(k, self.o_flex() + j));
+                for c in 0..n {
+                    entry(r, k * nz + c, d(k, self.o_flex() + j, c));
+                }
+                r += 1;
+            }
+        }
+        // The contacts above the bottom of a surface of finite thickness.
+        if let Some(l) = self.surface.thickness() {
+            for k in 0..self.nodes() {
+                for c in 0..nc {
+                    row(f64::NEG_INFINITY, l);
+                    val(r, o(k, self.o_depth() + c));
+                    for i in 0..n {
+                        entry(r, k * nz + i, d(k, self.o_depth() + c, i));
+                    }
+                    r += 1;
+                }
+            }
+        }
+        // Touchdown: flexions and rates within the touchdown ranges.
+        for (j, jt) in self.joints.iter().enumerate() {
+            row(jt.touchdown.0, jt.touchdown.1);
+            val(r, o(0, self.o_flex() + j));
+            for c in 0..n {
+                entry(r, c, d(0, self.o_flex() + j, c));
+            }
+            r += 1;
+            row(jt.touchdown_rate.0, jt.touchdown_rate.1);
+            val(r, o(0, self.o_rate() + j));
+            for c in n..2 * n {
+                entry(r, c, d(0, self.o_rate() + j, c));
+            }
+            r += 1;
+        }
+        let _ = nj;
+        // Touchdown: the lowest contact on the surface, the others not below.
+        for c in 0..nc {
+            if c == self.lowest {
+                row(0.0, 0.0);
+            } else {
+                row(f64::NEG_INFINITY, 0.0);
+            }
+            val(r, o(0, self.o_depth() + c));
+            for i in 0..n {
+                entry(r, i, d(0, self.o_depth() + c, i));
+            }
+            r += 1;
+        }
+        // Touchdown: the centre of mass falling at √(2gh).
+        for (i, want) in [0.0, -self.fall_speed].into_iter().enumerate() {
+            row(want, want);
+            val(r, o(0, self.o_p() + i));
+            for c in 0..2 * n {
+                entry(r, c, d(0, self.o_p() + i, c));
+            }
+            r += 1;
+        }
+        // At T: at rest, the centre of mass over the support.
+        let last = self.nodes() - 1;
+        row(f64::NEG_INFINITY, self.rest);
+        val(r, o(last, self.o_ke()));
+        for c in 0..2 * n {
+            entry(r, last * nz + c, d(last, self.o_ke(), c));
+        }
+        r += 1;
+        for (c, sign) in [(self.rear, 1.0), (self.fore, -1.0)] {
+            row(0.0, f64::INFINITY);
+            val(r, sign * (o(last, self.o_com()) - o(last, self.o_x() + c)));
+            for i in 0..n {
+                entry(
+                    r,
+                    last * nz + i,
+                    sign * (d(last, self.o_com(), i) - d(last, self.o_x() + c, i)),
+                );
+            }
+            r += 1;
+        }
+    }
+
+    /// ∇ₓ(λᵀg) at `x` into `grad`.
+    fn lagrangian_gradient(&self, x: &[f64], lambda: &[f64], grad: &mut [f64]) -> bool {
+        if !self.jacobians(x) {
+            return false;
+        }
+        grad.fill(0.0);
+        self.walk(Some(x), &mut |_, _| {}, &mut |_, _| {}, &mut |r, c, d| {
+            grad[c] += lambda[r] * d
+        });
+        grad.iter().all(|g| g.is_finite())
+    }
+
+    /// The Hessian's lower triangle: each node's block and the block of
+    /// each node with the next (the midpoints couple neighbours).
+    fn hessian_walk(&self, entry: &mut dyn FnMut(usize, usize)) {
+        let nz = self.nz;
+        for k in 0..self.nodes() {
+            for i in 0..nz {
+                for j in 0..=i {
+                    entry(k * nz + i, k * nz + j);
+                }
+            }
+            if k + 1 < self.nodes() {
+                for i in 0..nz {
+                    for j in 0..nz {
+                        entry((k + 1) * nz + i, k * nz + j);
+                    }
+                }
+            }
+        }
+    }
+
+    fn counts(&self) -> (usize, usize) {
+        let (mut rows, mut nnz) = (0, 0);
+        self.walk(
+            None,
+            &mut |_, _| rows += 1,
+            &mut |_, _| {},
+            &mut |_, _, _| nnz += 1,
+        );
+        (rows, nnz)
+    }
+}
+
+impl NlpProblem for Nlp<'_> {
+    fn num_variables(&self) -> usize {
+        self.s_index() + 1
+    }
+    fn num_constraints(&self) -> usize {
+        self.counts().0
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let (n, nz) = (self.n, self.nz);
+        lo.fill(f64::NEG_INFINITY);
+        hi.fill(f64::INFINITY);
+        for k in 0..self.nodes() {
+            for j in 0..self.nj {
+                lo[k * nz + 2 * n + j] = -1.0;
+                hi[k * nz + 2 * n + j] = 1.0;
+            }
+        }
+        // The base's x at touchdown (coordinate n − 2).
+        lo[n - 2] = self.x0;
+        hi[n - 2] = self.x0;
+        lo[self.s_index()] = 0.0;
+        hi[self.s_index()] = f64::INFINITY;
+    }
+    fn constraint_bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        let mut r = 0;
+        self.walk(
+            None,
+            &mut |a, b| {
+                lo[r] = a;
+                hi[r] = b;
+                r += 1;
+            },
+            &mut |_, _| {},
+            &mut |_, _, _| {},
+        );
+    }
+    fn initial_point(&self, x0: &mut [f64]) {
+        x0.copy_from_slice(&self.x_init);
+    }
+    fn objective(&self, x: &[f64], _new_x: bool, f: &mut f64) -> bool {
+        *f = x[self.s_index()];
+        true
+    }
+    fn gradient(&self, _x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+        g.fill(0.0);
+        g[self.s_index()] = 1.0;
+        true
+    }
+    fn constraints(&self, x: &[f64], _new_x: bool, g: &mut [f64]) -> bool {
+        if !self.outputs(x) {
+            return false;
+        }
+        self.walk(
+            Some(x),
+            &mut |_, _| {},
+            &mut |r, v| g[r] = v,
+            &mut |_, _, _| {},
+        );
+        g.iter().all(|v| v.is_finite())
+    }
+    fn jacobian_structure(&self) -> (Vec<usize>, Vec<usize>) {
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        self.walk(None, &mut |_, _| {}, &mut |_, _| {}, &mut |r, c, _| {
+            rows.push(r);
+            cols.push(c);
+        });
+        (rows, cols)
+    }
+    fn jacobian_values(&self, x: &[f64], _new_x: bool, vals: &mut [f64]) -> bool {
+        if !self.jacobians(x) {
+            return false;
+        }
+        let mut e = 0;
+        self.walk(Some(x), &mut |_, _| {}, &mut |_, _| {}, &mut |_, _, d| {
+            vals[e] = d;
+            e += 1;
+        });
+        vals.iter().all(|v| v.is_finite())
+    }
+    fn hessian_structure(&self) -> (Vec<usize>, Vec<usize>) {
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        self.hessian_walk(&mut |r, c| {
+            rows.push(r);
+            cols.push(c);
+        });
+        (rows, cols)
+    }
+    fn hessian_values(
+        &self,
+        x: &[f64],
+        _new_x: bool,
+        _obj_factor: f64,
+        lambda: &[f64],
+        vals: &mut [f64],
+    ) -> bool {
+        // The objective s is linear: the Hessian is the constraints'.
+        let nz = self.nz;
+        let nodes = self.nodes();
+        let nv = self.num_variables();
+        let mut g0 = vec![0.0; nv];
+        if !self.lagrangian_gradient(x, lambda, &mut g0) {
+            return false;
+        }
+        // Columns by finite differences of ∇(λᵀg), three colours of nodes:
+        // a node's variables reach the gradient of its neighbours only.
+        let mut diag = vec![0.0; nodes * nz * nz];
+        let mut low = vec![0.0; nodes * nz * nz];
+        let mut up = vec![0.0; nodes * nz * nz];
+        let mut gp = vec![0.0; nv];
+        for colour in 0..3 {
+            for i in 0..nz {
+                let mut xp = x.to_vec();
+                let mut steps = vec![0.0; nodes];
+                for k in (colour..nodes).step_by(3) {
+                    let c = k * nz + i;
+                    steps[k] = HESSIAN_STEP * x[c].abs().max(1.0);
+                    xp[c] += steps[k];
+                }
+                if !self.lagrangian_gradient(&xp, lambda, &mut gp) {
+                    return false;
+                }
+                for k in (colour..nodes).step_by(3) {
+                    let h = steps[k];
+                    for r in 0..nz {
+                        diag[(k * nz + r) * nz + i] = (gp[k * nz + r] - g0[k * nz + r]) / h;
+                        if k + 1 < nodes {
+                            // H[(k+1, r), (k, i)].
+                            low[(k * nz + r) * nz + i] =
+                                (gp[(k + 1) * nz + r] - g0[(k + 1) * nz + r]) / h;
+                        }
+                        if k > 0 {
+                            // H[(k−1, r), (k, i)] = H[(k, i), (k−1, r)].
+                            up[((k - 1) * nz + i) * nz + r] =
+                                (gp[(k - 1) * nz + r] - g0[(k - 1) * nz + r]) / h;
+                        }
+                    }
+                }
+            }
+        }
+        let mut e = 0;
+        let mut ok = true;
+        self.hessian_walk(&mut |r, c| {
+            let (kr, ir, kc, ic) = (r / nz, r % nz, c / nz, c % nz);
+            let v = if kr == kc {
+                0.5 * (diag[(kr * nz + ir) * nz + ic] + diag[(kr * nz + ic) * nz + ir])
+            } else {
+                0.5 * (low[(kc * nz + ir) * nz + ic] + up[(kc * nz + ir) * nz + ic])
+            };
+            ok &= v.is_finite();
+            vals[e] = v;
+            e += 1;
+        });
+        ok
+    }
+}
+
+/// The largest difference, over the largest entry, between the analytic
+/// sparse Jacobian at the warm start and central finite differences of
+/// the whole constraint vector in `columns` evenly spread columns (a check
+/// of the chain rules through the midpoints and defects).
+pub fn jacobian_check(
+    problem: &Problem,
+    warm: &Simulation,
+    columns: usize,
+    settings: &Settings,
+) -> Result<f64, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    let x = nlp.x_init.clone();
+    let (rows, cols) = nlp.jacobian_structure();
+    let mut vals = vec![0.0; rows.len()];
+    if !nlp.jacobian_values(&x, true, &mut vals) {
+        return Err(CollocationError::Evaluation);
+    }
+    let m = nlp.num_constraints();
+    let nv = nlp.num_variables();
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 1e-12;
+    for c in (0..columns).map(|i| (i * nv) / columns.max(1) + i % 7) {
+        let c = c.min(nv - 1);
+        let mut dense = vec![0.0; m];
+        for (e, (&r, &cc)) in rows.iter().zip(&cols).enumerate() {
+            if cc == c {
+                dense[r] += vals[e];
+            }
+        }
+        let h = 1e-6 * x[c].abs().max(1.0);
+        let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
+        let mut xp = x.clone();
+        xp[c] += h;
+        let ok_p = nlp.constraints(&xp, true, &mut gp);
+        xp[c] -= 2.0 * h;
+        let ok_m = nlp.constraints(&xp, true, &mut gm);
+        if !(ok_p && ok_m) {
+            return Err(CollocationError::Evaluation);
+        }
+        for r in 0..m {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            worst = worst.max((fd - dense[r]).abs());
+            scale = scale.max(fd.abs());
+        }
+    }
+    Ok(worst / scale)
+}
+
+/// Linear interpolation of the warm start's samples at `t`: (q, q̇, a).
+fn warm_at(sim: &Simulation, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let s = &sim.samples;
+    let i = s
+        .partition_point(|x| x.t_s < t)
+        .clamp(1, s.len().max(2) - 1);
+    if s.len() < 2 || i >= s.len() {
+        let x = &s[s.len() - 1];
+        return (x.q.clone(), x.qd.clone(), x.activation.clone());
+    }
+    let (a, b) = (&s[i - 1], &s[i]);
+    let w = if b.t_s > a.t_s {
+        ((t - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
+        x.iter().zip(y).map(|(p, q)| p + w * (q - p)).collect()
+    };
+    (
+        lerp(&a.q, &b.q),
+        lerp(&a.qd, &b.qd),
+        lerp(&a.activation, &b.activation),
+    )
+}
+
+/// Refines the shooting optimum `warm` (its recorded simulation, samples
+/// present, of `plan`) by direct collocation with the default settings.
+pub fn refine(
+    problem: &Problem,
+    warm: &Simulation,
+    plan: &Plan,
+) -> Result<Collocation, CollocationError> {
+    refine_with(problem, warm, plan, &Settings::default())
+}
+
+/// The collocation problem of a warm start, its initial point set.
+fn build<'a>(
+    problem: &'a Problem,
+    warm: &Simulation,
+    settings: &Settings,
+) -> Result<Nlp<'a>, CollocationError> {
+    let m = problem.model;
+    let surface = problem.surface;
+    if surface.bed.is_some() {
+        return Err(CollocationError::Bed {
+            surface: surface.name.clone(),
+        });
+    }
+    let nj = problem.strength.len();
+    if warm.samples.is_empty()
+        || warm
+            .samples
+            .iter()
+            .any(|s| s.qd.len() != m.n() || s.activation.len() != nj)
+    {
+        return Err(CollocationError::NoSamples);
+    }
+    let contacts = surface_contacts(m)?;
+    let n = m.n();
+    let nz = 2 * n + nj;
+    let times = settings.mesh.times(DURATION);
+    let weight = m.total_mass * m.gravity;
+    let fall = (weight * problem.height).max(1.0);
+    let nc = contacts.len();
+    let first = &warm.samples[0];
+    let last = &warm.samples[warm.samples.len() - 1];
+    let mut pos0 = vec![0.0; 2 * m.contacts.len()];
+    let mut pos1 = vec![0.0; 2 * m.contacts.len()];
+    if m.contact_positions(&first.q, &mut pos0).is_err()
+        || m.contact_positions(&last.q, &mut pos1).is_err()
+    {
+        return Err(CollocationError::Evaluation);
+    }
+    let by = |pos: &[f64], axis: usize, min: bool| {
+        let key = |k: &usize| pos[2 * contacts[*k].0 + axis];
+        let it = 0..nc;
+        if min {
+            it.min_by(|a, b| key(a).total_cmp(&key(b))).unwrap_or(0)
+        } else {
+            it.max_by(|a, b| key(a).total_cmp(&key(b))).unwrap_or(0)
+        }
+    };
+    let lowest = by(&pos0, 1, true);
+    let (rear, fore) = (by(&pos1, 0, true), by(&pos1, 0, false));
+    let mut x_init = Vec::with_capacity(times.len() * nz + 1);
+    for &t in &times {
+        let (q, v, a) = warm_at(warm, t);
+        x_init.extend(q);
+        x_init.extend(v);
+        x_init.extend(a.iter().map(|a| a.clamp(-1.0, 1.0)));
+    }
+    x_init.push(0.0);
+    let nl = m.contacts.len();
+    let nlp = Nlp {
+        m,
+        surface,
+        strength: problem.strength,
+        joints: problem.joints,
+        share: 1.0 / nc as f64,
+        contacts,
+        weight,
+        n,
+        nj,
+        nz,
+        lowest,
+        rear,
+        fore,
+        x0: first.q[n - 2],
+        fall_speed: (2.0 * m.gravity * problem.height).sqrt(),
+        fall,
+        rest: (0.01 * fall).max(1.0) / fall,
+        buf: RefCell::new(Buf {
+            pos: vec![0.0; 2 * nl],
+            vel: vec![0.0; 2 * nl],
+            psi: vec![0.0; nj],
+            psid: vec![0.0; nj],
+            loads: vec![0.0; m.loads.len()],
+            tau: vec![0.0; nj],
+            acc: vec![0.0; n],
+            fy: vec![0.0; nc],
+            fx: vec![0.0; nc],
+        }),
+        values: RefCell::new(Values::default()),
+        jac: RefCell::new(Derivatives::default()),
+        times,
+        x_init,
+    };
+    // The warm start's peak on the smoothed contact, nodes and midpoints.
+    let x = nlp.x_init.clone();
+    if !nlp.outputs(&x) {
+        return Err(CollocationError::Evaluation);
+    }
+    let warm_peak = peak(&nlp, &x).0;
+    let mut x_init = x;
+    let si = nlp.s_index();
+    x_init[si] = warm_peak;
+    Ok(Nlp { x_init, ..nlp })
+}
+
+/// [`refine`] with its settings.
+pub fn refine_with(
+    problem: &Problem,
+    warm: &Simulation,
+    _plan: &Plan,
+    settings: &Settings,
+) -> Result<Collocation, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    let (m, n, nz, si) = (nlp.m, nlp.n, nlp.nz, nlp.s_index());
+    let weight = nlp.weight;
+    let warm_peak = nlp.x_init[si];
+    let options = SolverOptions {
+        hessian_approximation_lbfgs: !settings.exact_hessian,
+        tol: settings.tolerance,
+        max_iter: settings.max_iterations,
+        print_level: settings.print_level,
+        // A small initial barrier keeps the hundreds of peak constraints'
+        // barriers from pushing s far above the peak (s − F ≈ N·μ).
+        mu_init: settings.mu_init,
+        mu_strategy_adaptive: settings.adaptive_mu,
+        max_wall_time: settings.max_seconds,
+        // B = σI + V·Vᵀ − U·Uᵀ in the augmented system, not a dense B.
+        use_low_rank_kkt: true,
+        // The activations' bounds |a| ≤ 1 are strength: relaxed by at most
+        // 1e-10, not Ipopt's 1e-8.
+        bound_relax_factor: 1e-10,
+        ..SolverOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = ripopt::solve(&nlp, &options);
+    let solve_time = t0.elapsed().as_secs_f64();
+    let x = r.x.clone();
+    if !nlp.outputs(&x) {
+        return Err(CollocationError::Evaluation);
+    }
+    let (max_bw, t_peak) = peak(&nlp, &x);
+    let converged = matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable);
+    let mut nodes = Vec::with_capacity(nlp.nodes());
+    let mut max_defect: f64 = 0.0;
+    let mut util: f64 = 0.0;
+    {
+        let vals = nlp.values.borrow();
+        for (k, &t) in nlp.times.iter().enumerate() {
+            let z = &x[k * nz..(k + 1) * nz];
+            let (q, rest) = z.split_at(n);
+            let (v, a) = rest.split_at(n);
+            let b = &mut *nlp.buf.borrow_mut();
+            let _ = nlp.dynamics(q, v, a, b);
+            util = a.iter().fold(util, |u, a| u.max(a.abs()));
+            nodes.push(Node {
+                t_s: t,
+                q: q.to_vec(),
+                qd: v.to_vec(),
+                activation: a.to_vec(),
+                moments_nm: b.tau.clone(),
+                grf_y_n: b.fy.clone(),
+                grf_x_n: b.fx.clone(),
+                depth_m: nlp
+                    .contacts
+                    .iter()
+                    .map(|&(c, _)| -b.pos[2 * c + 1])
+                    .collect(),
+            });
+            if k + 1 < nlp.nodes() {
+                let h = nlp.times[k + 1] - t;
+                let z1 = &x[(k + 1) * nz..(k + 2) * nz];
+                for i in 0..n {
+                    let dq = z1[i] - z[i] - 0.5 * h * (z[n + i] + z1[n + i]);
+                    let dv =
+                        z1[n + i] - z[n + i] - 0.5 * h * (vals.outs[k][i] + vals.outs[k + 1][i]);
+                    max_defect = max_defect.max(dq.abs()).max(dv.abs());
+                }
+            }
+        }
+    }
+    let mut e = [0.0; 2];
+    let last = &nodes[nodes.len() - 1];
+    let final_kinetic = if m.energy(&last.q, &last.qd, &mut e).is_ok() {
+        e[0]
+    } else {
+        f64::NAN
+    };
+    let d = &r.diagnostics;
+    let kkt = d.final_primal_inf.max(d.final_dual_inf).max(d.final_compl);
+    let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
+    let peak_bound = x[si];
+    let (ri_peak, coll_peak) = reintegrate(&nlp, &nodes);
+    Ok(Collocation {
+        status: format!("{:?}", r.status),
+        converged,
+        iterations: r.iterations,
+        solve_time_s: solve_time,
+        intervals: nlp.nodes() - 1,
+        peak_bound_bw: peak_bound,
+        peak_bound_n: peak_bound * weight,
+        max_vertical_grf_n: max_bw * weight,
+        max_vertical_grf_bw: max_bw,
+        time_to_peak_s: t_peak,
+        primal_infeasibility: d.final_primal_inf,
+        dual_infeasibility: d.final_dual_inf,
+        complementarity: d.final_compl,
+        kkt_residual: kkt,
+        max_defect,
+        shooting_peak_bw,
+        warm_smooth_peak_bw: warm_peak,
+        improved: converged && max_bw < shooting_peak_bw,
+        strength_utilization_max: util,
+        final_kinetic_j: final_kinetic,
+        reintegrated_peak_n: ri_peak,
+        reintegration_mismatch: (ri_peak - coll_peak) / coll_peak,
+        nodes,
+    })
+}
+
+/// The largest total vertical force (BW) over the nodes and midpoints at
+/// `x` (its outputs evaluated), and its time.
+fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
+    let vals = nlp.values.borrow();
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for k in 0..nlp.nodes() {
+        let f = vals.outs[k][nlp.o_force()];
+        if f > best.0 {
+            best = (f, nlp.times[k]);
+        }
+        if k + 1 < nlp.nodes() {
+            let (q, v) = nlp.midpoint(x, &vals.outs, k);
+            let f = nlp.mid_force(&q, &v).unwrap_or(f64::NAN);
+            if f > best.0 {
+                best = (f, 0.5 * (nlp.times[k] + nlp.times[k + 1]));
+            }
+        }
+    }
+    best
+}
+
+/// The collocated landing re-integrated: RK4 with [`REINTEGRATION_STEP`]
+/// from the first node's state over [`REINTEGRATION_SPAN`], the
+/// activations linear between the nodes, the same smoothed contact. The
+/// re-integrated peak (N) and the collocated one over the same span
+/// (nodes and midpoints, N).
+fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
+    let n = nlp.n;
+    let span = REINTEGRATION_SPAN.min(DURATION);
+    let act = |t: f64| -> Vec<f64> {
+        let k = nlp
+            .times
+            .partition_point(|&x| x <= t)
+            .clamp(1, nlp.times.len() - 1);
+        let (t0, t1) = (nlp.times[k - 1], nlp.times[k]);
+        let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        let (a0, a1) = (&nodes[k - 1].activation, &nodes[k].activation);
+        a0.iter().zip(a1).map(|(a, b)| a + w * (b - a)).collect()
+    };
+    let f = |t: f64, y: &[f64], dy: &mut [f64]| -> Option<f64> {
+        let a = act(t);
+        let b = &mut *nlp.buf.borrow_mut();
+        let fy = nlp.dynamics(&y[..n], &y[n..], &a, b)?;
+        dy[..n].copy_from_slice(&y[n..]);
+        dy[n..].copy_from_slice(&b.acc);
+        Some(fy)
+    };
+    let mut y: Vec<f64> = nodes[0].q.iter().chain(&nodes[0].qd).copied().collect();
+    let (mut k1, mut k2, mut k3, mut k4) = (
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+    );
+    let mut tmp = vec![0.0; 2 * n];
+    let steps = (span / REINTEGRATION_STEP).ceil() as usize;
+    let h = span / steps as f64;
+    let mut best = f64::NEG_INFINITY;
+    for i in 0..steps {
+        let t = i as f64 * h;
+        let Some(fy) = f(t, &y, &mut k1) else {
+            return (f64::NAN, f64::NAN);
+        };
+        best = best.max(fy);
+        let mut stage = |c: f64, from: &[f64], to: &mut [f64], tt: f64| -> Option<()> {
+            for j in 0..2 * n {
+                tmp[j] = y[j] + c * h * from[j];
+            }
+            f(tt, &tmp, to).map(|_| ())
+        };
+        if stage(0.5, &k1, &mut k2, t + 0.5 * h).is_none()
+            || stage(0.5, &k2, &mut k3, t + 0.5 * h).is_none()
+            || stage(1.0, &k3, &mut k4, t + h).is_none()
+        {
+            return (f64::NAN, f64::NAN);
+        }
+        for j in 0..2 * n {
+            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+    }
+    if let Some(fy) = f(span, &y, &mut k1) {
+        best = best.max(fy);
+    }
+    // The collocated peak over the same span.
+    let x: Vec<f64> = nodes
+        .iter()
+        .flat_map(|nd| {
+            nd.q.iter()
+                .chain(&nd.qd)
+                .chain(&nd.activation)
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .chain([0.0])
+        .collect();
+    let vals = nlp.values.borrow();
+    let mut coll = f64::NEG_INFINITY;
+    for (k, node) in nodes.iter().enumerate() {
+        if nlp.times[k] > span + 1e-12 {
+            break;
+        }
+        coll = coll.max(node.grf_y_n.iter().sum::<f64>());
+        if k + 1 < nlp.nodes() && nlp.times[k + 1] <= span + 1e-12 {
+            let (q, v) = nlp.midpoint(&x, &vals.outs, k);
+            if let Some(f) = nlp.mid_force(&q, &v) {
+                coll = coll.max(f * nlp.weight);
+            }
+        }
+    }
+    (best, coll)
+}
