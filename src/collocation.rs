@@ -71,7 +71,7 @@ pub const TOLERANCE: f64 = 1e-6;
 /// The solver's iteration limit.
 pub const MAX_ITERATIONS: usize = 1500;
 /// The solver's wall-clock limit (s).
-pub const MAX_SECONDS: f64 = 240.0;
+pub const MAX_SECONDS: f64 = 300.0;
 /// The solver's initial barrier parameter.
 pub const MU_INIT: f64 = 1e-3;
 /// The span re-integrated after the solve (s).
@@ -458,8 +458,58 @@ impl Nlp<'_> {
         ok
     }
 
-    /// Every node's output Jacobian (n_out × nz, row-major) and every
-    /// midpoint's force gradient over its (q, v) (2n), at `x` (cached).
+    /// Node `k`'s output Jacobian (n_out × nz, row-major) at its
+    /// variables `z`, by central differences.
+    fn block(&self, k: usize, z: &[f64]) -> Option<Vec<f64>> {
+        let (nz, no) = (self.nz, self.n_out());
+        let (mut op, mut om) = (vec![0.0; no], vec![0.0; no]);
+        let mut z = z.to_vec();
+        let mut jk = vec![0.0; no * nz];
+        let ends = k == 0 || k + 1 == self.nodes();
+        for i in 0..nz {
+            let zi = z[i];
+            let h = FD_STEP * zi.abs().max(1.0);
+            z[i] = zi + h;
+            let ok_p = self.node(&z, ends, &mut op);
+            z[i] = zi - h;
+            let ok_m = self.node(&z, ends, &mut om);
+            z[i] = zi;
+            if !(ok_p && ok_m) {
+                return None;
+            }
+            for r in 0..no {
+                jk[r * nz + i] = (op[r] - om[r]) / (2.0 * h);
+            }
+        }
+        Some(jk)
+    }
+
+    /// Every midpoint's force gradient over its (q, v) (2n) at `x` with
+    /// the nodes' outputs `outs`.
+    fn mid_gradients(&self, x: &[f64], outs: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+        let n = self.n;
+        let mut mids = Vec::with_capacity(self.nodes() - 1);
+        for k in 0..self.nodes() - 1 {
+            let (q, v) = self.midpoint(x, outs, k);
+            let mut w: Vec<f64> = q.into_iter().chain(v).collect();
+            let mut g = vec![0.0; 2 * n];
+            for i in 0..2 * n {
+                let wi = w[i];
+                let h = FD_STEP * wi.abs().max(1.0);
+                w[i] = wi + h;
+                let fp = self.mid_force(&w[..n], &w[n..])?;
+                w[i] = wi - h;
+                let fm = self.mid_force(&w[..n], &w[n..])?;
+                w[i] = wi;
+                g[i] = (fp - fm) / (2.0 * h);
+            }
+            mids.push(g);
+        }
+        Some(mids)
+    }
+
+    /// Every node's output Jacobian and every midpoint's force gradient at
+    /// `x` (cached).
     fn jacobians(&self, x: &[f64]) -> bool {
         if !self.outputs(x) {
             return false;
@@ -469,55 +519,51 @@ impl Nlp<'_> {
             return jc.ok;
         }
         jc.x = x.to_vec();
-        let (nz, no, n) = (self.nz, self.n_out(), self.n);
-        let mut ok = true;
-        let (mut op, mut om) = (vec![0.0; no], vec![0.0; no]);
-        let mut blocks = Vec::with_capacity(self.nodes());
-        for k in 0..self.nodes() {
-            let mut z = x[k * nz..(k + 1) * nz].to_vec();
-            let mut jk = vec![0.0; no * nz];
-            let ends = k == 0 || k + 1 == self.nodes();
-            for i in 0..nz {
-                let zi = z[i];
-                let h = FD_STEP * zi.abs().max(1.0);
-                z[i] = zi + h;
-                ok &= self.node(&z, ends, &mut op);
-                z[i] = zi - h;
-                ok &= self.node(&z, ends, &mut om);
-                z[i] = zi;
-                for r in 0..no {
-                    jk[r * nz + i] = (op[r] - om[r]) / (2.0 * h);
-                }
-            }
-            blocks.push(jk);
-        }
+        let nz = self.nz;
+        let blocks: Option<Vec<Vec<f64>>> = (0..self.nodes())
+            .map(|k| self.block(k, &x[k * nz..(k + 1) * nz]))
+            .collect();
         let vals = self.values.borrow();
-        let mut mids = Vec::with_capacity(self.nodes() - 1);
-        for k in 0..self.nodes() - 1 {
-            let (mut q, mut v) = self.midpoint(x, &vals.outs, k);
-            let mut g = vec![0.0; 2 * n];
-            for i in 0..2 * n {
-                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
-                let wi = *w;
-                let h = FD_STEP * wi.abs().max(1.0);
-                *w = wi + h;
-                let fp = self.mid_force(&q, &v);
-                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
-                *w = wi - h;
-                let fm = self.mid_force(&q, &v);
-                let w = if i < n { &mut q[i] } else { &mut v[i - n] };
-                *w = wi;
-                match (fp, fm) {
-                    (Some(a), Some(b)) => g[i] = (a - b) / (2.0 * h),
-                    _ => ok = false,
+        let mids = self.mid_gradients(x, &vals.outs);
+        jc.ok = blocks.is_some() && mids.is_some();
+        jc.blocks = blocks.unwrap_or_default();
+        jc.mids = mids.unwrap_or_default();
+        jc.ok
+    }
+
+    /// Sets the caches at `xp`, which differs from the cached point only in
+    /// the variables of the nodes `changed`: their outputs and blocks
+    /// anew, the others' kept (a node's outputs depend on its variables
+    /// only), the midpoints' gradients anew.
+    fn perturbed(&self, xp: &[f64], changed: &[usize]) -> bool {
+        let nz = self.nz;
+        {
+            let mut c = self.values.borrow_mut();
+            let mut jc = self.jac.borrow_mut();
+            if !(c.ok && jc.ok) {
+                return false;
+            }
+            for &k in changed {
+                let z = &xp[k * nz..(k + 1) * nz];
+                let ends = k == 0 || k + 1 == self.nodes();
+                let mut o = vec![0.0; self.n_out()];
+                if !self.node(z, ends, &mut o) {
+                    return false;
+                }
+                c.outs[k] = o;
+                match self.block(k, z) {
+                    Some(b) => jc.blocks[k] = b,
+                    None => return false,
                 }
             }
-            mids.push(g);
+            c.x = xp.to_vec();
+            match self.mid_gradients(xp, &c.outs) {
+                Some(m) => jc.mids = m,
+                None => return false,
+            }
+            jc.x = xp.to_vec();
         }
-        jc.blocks = blocks;
-        jc.mids = mids;
-        jc.ok = ok;
-        ok
+        true
     }
 
     /// Walks the constraints in order: `row(lo, hi)` for each row's bounds,
@@ -849,16 +895,36 @@ impl NlpProblem for Nlp<'_> {
         let mut low = vec![0.0; nodes * nz * nz];
         let mut up = vec![0.0; nodes * nz * nz];
         let mut gp = vec![0.0; nv];
+        // The caches at x, to perturb from.
+        let base = (
+            std::mem::take(&mut *self.values.borrow_mut()),
+            std::mem::take(&mut *self.jac.borrow_mut()),
+        );
+        let restore = |nlp: &Self| {
+            let v = &mut *nlp.values.borrow_mut();
+            v.x.clone_from(&base.0.x);
+            v.outs.clone_from(&base.0.outs);
+            v.ok = base.0.ok;
+            let j = &mut *nlp.jac.borrow_mut();
+            j.x.clone_from(&base.1.x);
+            j.blocks.clone_from(&base.1.blocks);
+            j.mids.clone_from(&base.1.mids);
+            j.ok = base.1.ok;
+        };
         for colour in 0..3 {
+            let changed: Vec<usize> = (colour..nodes).step_by(3).collect();
             for i in 0..nz {
                 let mut xp = x.to_vec();
                 let mut steps = vec![0.0; nodes];
-                for k in (colour..nodes).step_by(3) {
+                for &k in &changed {
                     let c = k * nz + i;
                     steps[k] = HESSIAN_STEP * x[c].abs().max(1.0);
                     xp[c] += steps[k];
                 }
-                if !self.lagrangian_gradient(&xp, lambda, &mut gp) {
+                restore(self);
+                if !self.perturbed(&xp, &changed) || !self.lagrangian_gradient(&xp, lambda, &mut gp)
+                {
+                    restore(self);
                     return false;
                 }
                 for k in (colour..nodes).step_by(3) {
@@ -879,6 +945,7 @@ impl NlpProblem for Nlp<'_> {
                 }
             }
         }
+        restore(self);
         let mut e = 0;
         let mut ok = true;
         self.hessian_walk(&mut |r, c| {

@@ -77,10 +77,11 @@ fn a_surface_with_a_plastic_bed_is_declined_by_name() {
 /// The competition mat from 0.32 m on a coarse mesh: converged, within
 /// strength, the defects and the peak bound recomputed here from the
 /// returned trajectory, the peak below the warm start's. About a minute in
-/// a debug build (the Hessian by finite differences of a finite-difference
-/// Jacobian): `cargo test --release -- --ignored collocation`.
+/// a release build, far longer in a debug one (the Hessian by finite
+/// differences of a finite-difference Jacobian):
+/// `cargo test --release --test it collocation -- --include-ignored`.
 #[test]
-#[ignore = "a minute in a debug build; run with --release -- --ignored"]
+#[ignore = "about a minute in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
 fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
     let m = models::find("gymnast").unwrap();
     let inputs = Inputs::load(m, "competition").unwrap();
