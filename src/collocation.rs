@@ -76,6 +76,9 @@ pub const MAX_SECONDS: f64 = 300.0;
 pub const MU_INIT: f64 = 1e-3;
 /// The span re-integrated after the solve (s).
 pub const REINTEGRATION_SPAN: f64 = 0.3;
+/// The re-integration's relative peak difference above which `predict`
+/// warns that the collocated peak is approximate.
+pub const REINTEGRATION_TOLERANCE: f64 = 0.05;
 /// The RK4 step of the re-integration (s).
 pub const REINTEGRATION_STEP: f64 = 2.0e-5;
 /// The central finite-difference step of the node blocks of the Jacobian.
