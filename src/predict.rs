@@ -400,15 +400,11 @@ impl Problem<'_> {
         });
         let mut strength_needed = None;
         if !best.feasible {
-            // Bisection over the scales (feasibility grows with strength):
-            // the best plan at a scale first, then a short search from it.
-            let (mut lo, mut hi) = (0, STRENGTH_SCALES.len());
-            // Invariant: no plan found below `lo`; one found at `hi` (if
-            // `hi` < len). Start at the strongest, so that a landing beyond
-            // every scale costs one search.
-            let mut at = STRENGTH_SCALES.len() - 1;
-            while lo < hi {
-                let scale = STRENGTH_SCALES[at];
+            // The scales in turn: the best plan at a scale first, then a
+            // short search from it. (A bisection from 4× was tried: a
+            // single failed short search there hid every smaller factor a
+            // search at that scale would have found.)
+            for scale in STRENGTH_SCALES {
                 let mut found = self.score(self.plan(&x), scale, false)?.feasible;
                 evaluations += 1;
                 if !found {
@@ -417,13 +413,10 @@ impl Problem<'_> {
                     found = self.score(self.plan(&xs), scale, false)?.feasible;
                 }
                 if found {
-                    hi = at;
-                } else {
-                    lo = at + 1;
+                    strength_needed = Some(scale);
+                    break;
                 }
-                at = lo + (hi - lo) / 2;
             }
-            strength_needed = STRENGTH_SCALES.get(hi).copied();
         }
         Ok(Prediction {
             best,
