@@ -449,6 +449,18 @@ pub enum LandingError {
     Plan { file: String, message: String },
 }
 
+/// Values by name, in the names' order (the history's maps).
+fn named<S: AsRef<str>>(
+    names: &[S],
+    values: impl IntoIterator<Item = f64>,
+) -> std::collections::BTreeMap<String, f64> {
+    names
+        .iter()
+        .zip(values)
+        .map(|(n, v)| (n.as_ref().to_string(), v))
+        .collect()
+}
+
 /// One sample of the history, as `--json` prints it.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct HistoryOut {
@@ -552,22 +564,9 @@ impl LandingOut {
                 grf_x_n: x.grf_x_n.iter().sum(),
                 cop_m: x.cop_m,
                 compression_m: x.compression_m,
-                moments_nm: joints
-                    .iter()
-                    .zip(&x.moments_nm)
-                    .map(|(n, v)| ((*n).to_string(), *v))
-                    .collect(),
-                utilization: joints
-                    .iter()
-                    .zip(&x.utilization)
-                    .map(|(n, v)| ((*n).to_string(), *v))
-                    .collect(),
-                contacts_grf_y_n: sim
-                    .contacts
-                    .iter()
-                    .zip(&x.grf_y_n)
-                    .map(|(n, v)| (n.clone(), *v))
-                    .collect(),
+                moments_nm: named(joints, x.moments_nm.iter().copied()),
+                utilization: named(joints, x.utilization.iter().copied()),
+                contacts_grf_y_n: named(&sim.contacts, x.grf_y_n.iter().copied()),
             });
         }
         LandingOut {
@@ -755,21 +754,9 @@ fn collocated(
                 grf_x_n: x.grf_x_n.iter().sum(),
                 cop_m: cop,
                 compression_m: x.depth_m.iter().copied().fold(0.0, f64::max),
-                moments_nm: names
-                    .iter()
-                    .zip(&x.moments_nm)
-                    .map(|(n, v)| ((*n).to_string(), *v))
-                    .collect(),
-                utilization: names
-                    .iter()
-                    .zip(&x.activation)
-                    .map(|(n, v)| ((*n).to_string(), v.abs()))
-                    .collect(),
-                contacts_grf_y_n: contacts
-                    .iter()
-                    .cloned()
-                    .zip(x.grf_y_n.iter().copied())
-                    .collect(),
+                moments_nm: named(&names, x.moments_nm.iter().copied()),
+                utilization: named(&names, x.activation.iter().map(|a| a.abs())),
+                contacts_grf_y_n: named(&contacts, x.grf_y_n.iter().copied()),
             }
         })
         .collect();
