@@ -43,7 +43,7 @@
 //! problem (dual infeasibility stuck near 1 after hundreds of iterations,
 //! ending in "numerical difficulties").
 //!
-//! The collocated trajectory is then re-integrated ([`reintegrate`]):
+//! The collocated trajectory is then re-integrated:
 //! RK4 on fine steps from its touchdown state under its activations
 //! (linear between the nodes), on the same smoothed contact, and the
 //! re-integrated peak is compared with the collocated one.
