@@ -1175,7 +1175,7 @@ fn landing_text(o: &mut String, out: &crate::predict::LandingOut, json: bool) {
     if let Some(s) = out.starts_agreeing {
         say!(
             o,
-            "starts agree within {:.2} % ({} starts feasible)",
+            "the starts' peaks spread over {:.2} % ((max − min)/min; {} starts feasible)",
             s * 100.0,
             out.start_peaks_bw.len()
         );

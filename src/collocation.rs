@@ -168,7 +168,7 @@ impl Default for Settings {
 /// Why a landing cannot be refined (the shooting result then stands).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CollocationError {
-    #[error("surface {surface}: its plastic bed (a permanent set with memory) is outside the collocation's smooth contact model; the shooting result stands")]
+    #[error("surface {surface}: its plastic bed (a permanent set with memory) is outside the collocation's smooth contact model")]
     Bed { surface: String },
     #[error("the warm start has no recorded samples (simulate it with record: true)")]
     NoSamples,
