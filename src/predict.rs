@@ -689,10 +689,6 @@ pub fn predict_command(
     Ok(out)
 }
 
-/// Beyond this relative difference between the re-integrated and the
-/// collocated peak, a collocated landing carries a warning.
-pub const REINTEGRATION_TOLERANCE: f64 = 0.05;
-
 /// The output of a converged collocation: its peak, history, moments and
 /// KKT measures in place of the shooting's (the plan stays the shooting's
 /// warm start).
@@ -769,6 +765,7 @@ fn collocated(
         c.shooting_peak_bw,
         100.0 * c.reintegration_mismatch
     )];
+    use crate::collocation::REINTEGRATION_TOLERANCE;
     if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(
             "the collocated landing, re-integrated under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %): the mesh after the impact is coarse for this surface, or the open-loop replay drifts; do not read the collocated peak to better than that",
