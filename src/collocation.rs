@@ -245,6 +245,9 @@ pub struct Collocation {
 
 /// The buffers of one evaluation.
 struct Buf {
+    /// The generated `landing_state`: positions, velocities, centre of
+    /// mass, momentum (see [`Model::landing_state`]).
+    state: Vec<f64>,
     pos: Vec<f64>,
     vel: Vec<f64>,
     psi: Vec<f64>,
@@ -345,9 +348,10 @@ impl Nlp<'_> {
     /// The contact forces at (q, v) into `b` (positions, velocities, fy, fx,
     /// loads); the total vertical force (N).
     fn contact(&self, q: &[f64], v: &[f64], b: &mut Buf) -> Option<f64> {
-        let m = self.m;
-        m.contact_positions(q, &mut b.pos).ok()?;
-        m.contact_velocities(q, v, &mut b.vel).ok()?;
+        self.m.landing_state(q, v, &mut b.state).ok()?;
+        let nc = b.pos.len();
+        b.pos.copy_from_slice(&b.state[..nc]);
+        b.vel.copy_from_slice(&b.state[nc..2 * nc]);
         b.loads.fill(0.0);
         let mut total = 0.0;
         for (k, &(c, off)) in self.contacts.iter().enumerate() {
@@ -383,7 +387,7 @@ impl Nlp<'_> {
     /// centre of mass, kinetic energy and momentum only when `ends` (the
     /// touchdown and final nodes, where they are constrained).
     fn node(&self, z: &[f64], ends: bool, out: &mut [f64]) -> bool {
-        let (n, nj) = (self.n, self.nj);
+        let n = self.n;
         let (q, rest) = z.split_at(n);
         let (v, a) = rest.split_at(n);
         let b = &mut *self.buf.borrow_mut();
@@ -401,22 +405,20 @@ impl Nlp<'_> {
             out[self.o_flex() + j] = th;
             out[self.o_rate() + j] = om;
         }
-        let (mut c, mut e, mut p) = ([0.0; 2], [0.0; 2], [0.0; 3]);
-        let m = self.m;
         if !ends {
             return out[..self.o_com()].iter().all(|x| x.is_finite());
         }
-        if m.centre_of_mass(q, &mut c).is_err()
-            || m.energy(q, v, &mut e).is_err()
-            || m.momentum(q, v, &mut p).is_err()
-        {
+        // The centre of mass and the momentum from the same landing state.
+        let m = self.m;
+        let at = 2 * b.pos.len();
+        let mut e = [0.0; 2];
+        if m.energy(q, v, &mut e).is_err() {
             return false;
         }
-        out[self.o_com()] = c[0];
+        out[self.o_com()] = b.state[at];
         out[self.o_ke()] = e[0] / self.fall;
-        out[self.o_p()] = p[0] / m.total_mass;
-        out[self.o_p() + 1] = p[1] / m.total_mass;
-        let _ = nj;
+        out[self.o_p()] = b.state[at + 2] / m.total_mass;
+        out[self.o_p() + 1] = b.state[at + 3] / m.total_mass;
         out.iter().all(|x| x.is_finite())
     }
 
@@ -1127,6 +1129,7 @@ fn build<'a>(
         fall,
         rest: (0.01 * fall).max(1.0) / fall,
         buf: RefCell::new(Buf {
+            state: vec![0.0; 4 * nl + 5],
             pos: vec![0.0; 2 * nl],
             vel: vec![0.0; 2 * nl],
             psi: vec![0.0; nj],

@@ -699,7 +699,6 @@ fn collocated(
     height: f64,
     c: crate::collocation::Collocation,
 ) {
-    let weight = m.total_mass * m.gravity;
     let names: Vec<&str> = inputs.joints.iter().map(|j| j.name.as_str()).collect();
     let contacts: Vec<String> = crate::simulate::surface_points(m)
         .map(|k| m.contacts[k].to_string())
@@ -780,7 +779,6 @@ fn collocated(
         feet(m, &inputs.joints),
         true,
     ));
-    let _ = weight;
     out.collocation = Some(c);
 }
 

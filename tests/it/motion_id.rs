@@ -41,6 +41,22 @@ pub fn psi(q: &[f64; g::N]) -> [f64; 4] {
     [q[1] - q[0], q[2] + q[0], q[3] - q[2], q[4] - q[3]]
 }
 
+/// `touchdown id` on the test's motion and its two force plates, JSON out.
+const ID_ARGS: [&str; 12] = [
+    "id",
+    "--model",
+    "gymnast",
+    "--motion",
+    "motion.mot",
+    "--loads",
+    "loads.mot",
+    "--apply",
+    "foot=ground",
+    "--apply",
+    "foot=1_ground",
+    "--json",
+];
+
 /// Known joint moments: PD about a moving reference, in JOINT_MOMENTS
 /// order [m2 shoulder, m1 hip, m3 knee, m4 ankle] (N·m).
 fn moments(t: f64, q: &[f64; g::N], qd: &[f64; g::N]) -> [f64; 4] {
@@ -323,20 +339,7 @@ fn simulated_motion_with_two_plates_is_recovered_to_1e_4() {
         peak.iter().all(|&p| p > 1.0),
         "the moments are not trivial: {peak:?}"
     );
-    let base = [
-        "id",
-        "--model",
-        "gymnast",
-        "--motion",
-        "motion.mot",
-        "--loads",
-        "loads.mot",
-        "--apply",
-        "foot=ground",
-        "--apply",
-        "foot=1_ground",
-        "--json",
-    ];
+    let base = ID_ARGS;
     // The spec's convention: INVERSE_OUTPUTS, moments as forward_dynamics takes them.
     let mut args = base.to_vec();
     args.extend(["--convention", "spec"]);
@@ -446,22 +449,8 @@ fn noisy_case(
         Some((7, 0.1 * PI / 180.0, 0.0005)),
     );
     write_loads(&rec, &dir.join("loads.mot"));
-    let mut args = vec![
-        "id",
-        "--model",
-        "gymnast",
-        "--motion",
-        "motion.mot",
-        "--loads",
-        "loads.mot",
-        "--apply",
-        "foot=ground",
-        "--apply",
-        "foot=1_ground",
-        "--json",
-        "--convention",
-        "spec",
-    ];
+    let mut args = ID_ARGS.to_vec();
+    args.extend(["--convention", "spec"]);
     args.extend_from_slice(method);
     let (code, out, err) = run(&args, &dir);
     assert_eq!(code, 0, "{err}");
