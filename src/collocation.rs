@@ -34,11 +34,28 @@
 //! centre of mass between the rearmost and foremost surface contacts.
 //!
 //! Derivatives: the constraint Jacobian is sparse by construction (a
-//! node's q̈ depends on that node's variables only), each node's block by
-//! central finite differences of the node's evaluation. The Hessian of
-//! the Lagrangian is block-tridiagonal (the midpoints couple neighbouring
-//! nodes): by default its columns come from forward differences of
-//! ∇(λᵀg), three colours of nodes at a time (Curtis, Powell & Reid 1974);
+//! node's q̈ depends on that node's variables only). Each inner node's
+//! block comes from the chain rule on the generated equations: q̈'s rows
+//! from the generated residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) (so
+//! M·dq̈ = −∂r/∂(q, q̇, τ, loads)·d(…), solved by Cholesky), the contact
+//! law and friction in closed form ([`Surface::column_smooth_d`],
+//! [`Surface::friction_smooth_d`]), the contact points' Jacobian from the
+//! generated velocities; central differences remain only for the torque
+//! generators (scalar functions of a, ψ, ψ̇) and for ∂(J·q̇)/∂q. The two
+//! end nodes, whose centre of mass, energy and momentum are constrained
+//! too, take central differences of the node's evaluation. The midpoints'
+//! force gradient is the closed-form contact law through the same
+//! Jacobians. The Hessian of the Lagrangian is block-tridiagonal (the
+//! midpoints couple neighbouring nodes) and comes from the chain rule
+//! through the nodes' outputs: every constraint is linear in its nodes'
+//! outputs but the midpoints' force, so the Hessian is each node's
+//! outputs' Hessians weighted by what the multipliers put on them (central
+//! differences of the exact node Jacobian) plus, per interval,
+//! λ·Aᵀ·∇²F·A (A the Hermite midpoint's Jacobian over both nodes, ∇²F by
+//! central differences of the closed-form force gradient: a
+//! finite-difference gradient there, multiplied by h/8 times a stiff q̈,
+//! had put 20 % errors into the coupling blocks). Tests check the node
+//! blocks, the Jacobian and the Hessian against central differences.
 //! ripopt's L-BFGS ([`Settings::exact_hessian`] false) stalled on this
 //! problem (dual infeasibility stuck near 1 after hundreds of iterations,
 //! ending in "numerical difficulties").
@@ -83,8 +100,8 @@ pub const REINTEGRATION_TOLERANCE: f64 = 0.05;
 pub const REINTEGRATION_STEP: f64 = 2.0e-5;
 /// The central finite-difference step of the node blocks of the Jacobian.
 const FD_STEP: f64 = 1e-6;
-/// The finite-difference step of the Hessian's columns (relative).
-const HESSIAN_STEP: f64 = 1e-5;
+/// The central-difference step of the Hessian's columns (relative).
+const HESSIAN_STEP: f64 = 3e-6;
 /// The scale of the velocity defects (m/s²): they are divided by h_k and by
 /// this, so that a defect of 1 is an acceleration error of about g.
 const ACC_SCALE: f64 = 10.0;
@@ -138,9 +155,9 @@ pub struct Settings {
     pub max_iterations: usize,
     /// ripopt's print level (0: silent).
     pub print_level: u8,
-    /// The Hessian of the Lagrangian by finite differences of its
-    /// gradient (block-tridiagonal, three colours of nodes); without, by
-    /// ripopt's L-BFGS.
+    /// The Hessian of the Lagrangian by the chain rule through the nodes'
+    /// outputs (block-tridiagonal, see the module's derivatives); without,
+    /// by ripopt's L-BFGS.
     pub exact_hessian: bool,
     /// The initial barrier parameter ([`MU_INIT`]).
     pub mu_init: f64,
@@ -276,6 +293,16 @@ struct Derivatives {
     ok: bool,
 }
 
+/// How a constraint row depends on the nodes' outputs (the Hessian's
+/// view of [`Nlp::walk`]): linearly, `coef` times output `output` of node
+/// `node`, or as the vertical force at the Hermite midpoint of interval
+/// `k` (a function of both nodes' q, v and q̈).
+#[derive(Clone, Copy, Debug)]
+enum Dep {
+    Out(usize, usize, f64),
+    Mid(usize),
+}
+
 /// The collocation problem.
 struct Nlp<'a> {
     m: &'static Model,
@@ -302,6 +329,8 @@ struct Nlp<'a> {
     fall: f64,
     rest: f64,
     x_init: Vec<f64>,
+    /// The joint angles' linear map ψ = P·q (nj × n, row-major).
+    jmap: Vec<f64>,
     buf: RefCell<Buf>,
     values: RefCell<Values>,
     jac: RefCell<Derivatives>,
@@ -489,8 +518,163 @@ impl Nlp<'_> {
         Some(jk)
     }
 
+    /// The contact points' Jacobian J = ∂(ẋ, ẏ)/∂q̇ (2C × n, row-major,
+    /// exact: the generated velocities at unit rates) and K = ∂(J·q̇)/∂q
+    /// (by central differences of the generated velocities) at (q, v).
+    fn contact_jacobians(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        jc: &mut [f64],
+        kc: &mut [f64],
+    ) -> Option<()> {
+        let (m, n) = (self.m, self.n);
+        let nq = 2 * m.contacts.len();
+        let mut unit = vec![0.0; n];
+        let (mut vp, mut vm) = (vec![0.0; nq], vec![0.0; nq]);
+        let mut qq = q.to_vec();
+        for i in 0..n {
+            unit.fill(0.0);
+            unit[i] = 1.0;
+            m.contact_velocities(q, &unit, &mut vp).ok()?;
+            for r in 0..nq {
+                jc[r * n + i] = vp[r];
+            }
+            let h = FD_STEP * q[i].abs().max(1.0);
+            qq[i] = q[i] + h;
+            m.contact_velocities(&qq, v, &mut vp).ok()?;
+            qq[i] = q[i] - h;
+            m.contact_velocities(&qq, v, &mut vm).ok()?;
+            qq[i] = q[i];
+            for r in 0..nq {
+                kc[r * n + i] = (vp[r] - vm[r]) / (2.0 * h);
+            }
+        }
+        Some(())
+    }
+
+    /// Node `k`'s output Jacobian (n_out × nz, row-major) at its
+    /// variables `z`, by the chain rule: q̈'s rows from the generated
+    /// residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) (M·dq̈ = −∂r/∂(q, q̇, τ,
+    /// loads)·d(…), exact), the contact law and friction in closed form
+    /// ([`Surface::column_smooth_d`], [`Surface::friction_smooth_d`]), the
+    /// contact points' Jacobian exact (the generated velocities at unit
+    /// rates), and by central differences only the torque generators
+    /// (scalar functions of a, ψ, ψ̇) and ∂(J·q̇)/∂q. The touchdown and
+    /// final nodes, whose centre of mass, energy and momentum are
+    /// constrained too, by [`Nlp::block`].
+    fn block_exact(&self, k: usize, z: &[f64]) -> Option<Vec<f64>> {
+        if k == 0 || k + 1 == self.nodes() {
+            return self.block(k, z);
+        }
+        let m = self.m;
+        let (n, nz, nj, no) = (self.n, self.nz, self.nj, self.n_out());
+        let (q, rest) = z.split_at(n);
+        let (v, a) = rest.split_at(n);
+        let b = &mut *self.buf.borrow_mut();
+        self.dynamics(q, v, a, b)?;
+        let nl = m.loads.len();
+        let nq = 2 * m.contacts.len();
+        // ∂(contact velocities)/∂q̇ = J (the positions' Jacobian), and
+        // ∂(J·q̇)/∂q by central differences.
+        let mut jc = vec![0.0; nq * n];
+        let mut kc = vec![0.0; nq * n];
+        self.contact_jacobians(q, v, &mut jc, &mut kc)?;
+        // d(loads)/dz (nl × nz) and d(total vertical force)/dz.
+        let mut lz = vec![0.0; nl * nz];
+        let mut fz = vec![0.0; nz];
+        for &(c, off) in &self.contacts {
+            let (y, x) = (2 * c + 1, 2 * c);
+            let (f, f_d, f_r) = self
+                .surface
+                .column_smooth_d(self.share, -b.pos[y], -b.vel[y]);
+            let (_, fx_f, fx_v) = self.surface.friction_smooth_d(self.share, f, b.vel[x]);
+            for i in 0..n {
+                let dfq = -f_d * jc[y * n + i] - f_r * kc[y * n + i];
+                let dfv = -f_r * jc[y * n + i];
+                lz[(off + 1) * nz + i] = dfq;
+                lz[(off + 1) * nz + n + i] = dfv;
+                lz[off * nz + i] = fx_f * dfq + fx_v * kc[x * n + i];
+                lz[off * nz + n + i] = fx_f * dfv + fx_v * jc[x * n + i];
+                fz[i] += dfq;
+                fz[n + i] += dfv;
+            }
+        }
+        // d(τ)/dz (nj × nz): the generators by central differences.
+        let mut tz = vec![0.0; nj * nz];
+        for (j, g) in self.strength.iter().enumerate() {
+            let t = |a: f64, p: f64, r: f64| g.acting_smooth(a, 1.0, p, r).0;
+            let (aj, pj, rj) = (a[j], b.psi[j], b.psid[j]);
+            let ha = FD_STEP;
+            let hp = FD_STEP * pj.abs().max(1.0);
+            let hr = FD_STEP * rj.abs().max(1.0);
+            let d_a = (t(aj + ha, pj, rj) - t(aj - ha, pj, rj)) / (2.0 * ha);
+            let d_p = (t(aj, pj + hp, rj) - t(aj, pj - hp, rj)) / (2.0 * hp);
+            let d_r = (t(aj, pj, rj + hr) - t(aj, pj, rj - hr)) / (2.0 * hr);
+            for i in 0..n {
+                tz[j * nz + i] = d_p * self.jmap[j * n + i];
+                tz[j * nz + n + i] = d_r * self.jmap[j * n + i];
+            }
+            tz[j * nz + 2 * n + j] = d_a;
+        }
+        // The residual's Jacobian, dense: columns q, q̇, q̈, τ, loads.
+        let nr = 3 * n + nj + nl;
+        let mut rj = vec![0.0; m.residual_jacobian_rows.len()];
+        m.residual_jacobian([q, v, &b.acc, &b.tau, &b.loads], &mut rj)
+            .ok()?;
+        let mut rd = vec![0.0; n * nr];
+        for (e, (&r, &c)) in m
+            .residual_jacobian_rows
+            .iter()
+            .zip(m.residual_jacobian_cols)
+            .enumerate()
+        {
+            rd[r * nr + c] += rj[e];
+        }
+        // M·X = −(R_q·dq + R_v·dv + R_τ·dτ + R_L·dL) over z.
+        let mut x = vec![0.0; n * nz];
+        for r in 0..n {
+            for c in 0..nz {
+                let mut d = if c < 2 * n { rd[r * nr + c] } else { 0.0 };
+                for j in 0..nj {
+                    d += rd[r * nr + 3 * n + j] * tz[j * nz + c];
+                }
+                for l in 0..nl {
+                    d += rd[r * nr + 3 * n + nj + l] * lz[l * nz + c];
+                }
+                x[r * nz + c] = -d;
+            }
+        }
+        let mut mm = vec![0.0; n * n];
+        for r in 0..n {
+            for c in 0..n {
+                mm[r * n + c] = rd[r * nr + 2 * n + c];
+            }
+        }
+        cholesky_solve(&mut mm, n, &mut x, nz)?;
+        let mut jk = vec![0.0; no * nz];
+        jk[..n * nz].copy_from_slice(&x);
+        for c in 0..nz {
+            jk[self.o_force() * nz + c] = fz[c] / self.weight;
+        }
+        for (kk, &(c, _)) in self.contacts.iter().enumerate() {
+            for i in 0..n {
+                jk[(self.o_depth() + kk) * nz + i] = -jc[(2 * c + 1) * n + i];
+                jk[(self.o_x() + kk) * nz + i] = jc[2 * c * n + i];
+            }
+        }
+        for (j, g) in self.strength.iter().enumerate() {
+            for i in 0..n {
+                let p = g.sign * self.jmap[j * n + i];
+                jk[(self.o_flex() + j) * nz + i] = p;
+                jk[(self.o_rate() + j) * nz + n + i] = p;
+            }
+        }
+        jk.iter().all(|d| d.is_finite()).then_some(jk)
+    }
+
     /// Every midpoint's force gradient over its (q, v) (2n) at `x` with
-    /// the nodes' outputs `outs`.
+    /// the nodes' outputs `outs` ([`Nlp::force_gradient`]).
     fn mid_gradients(&self, x: &[f64], outs: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
         let n = self.n;
         let mut mids = Vec::with_capacity(self.nodes() - 1);
@@ -498,16 +682,7 @@ impl Nlp<'_> {
             let (q, v) = self.midpoint(x, outs, k);
             let mut w: Vec<f64> = q.into_iter().chain(v).collect();
             let mut g = vec![0.0; 2 * n];
-            for i in 0..2 * n {
-                let wi = w[i];
-                let h = FD_STEP * wi.abs().max(1.0);
-                w[i] = wi + h;
-                let fp = self.mid_force(&w[..n], &w[n..])?;
-                w[i] = wi - h;
-                let fm = self.mid_force(&w[..n], &w[n..])?;
-                w[i] = wi;
-                g[i] = (fp - fm) / (2.0 * h);
-            }
+            self.force_gradient(&mut w, &mut g)?;
             mids.push(g);
         }
         Some(mids)
@@ -526,7 +701,7 @@ impl Nlp<'_> {
         jc.x = x.to_vec();
         let nz = self.nz;
         let blocks: Option<Vec<Vec<f64>>> = (0..self.nodes())
-            .map(|k| self.block(k, &x[k * nz..(k + 1) * nz]))
+            .map(|k| self.block_exact(k, &x[k * nz..(k + 1) * nz]))
             .collect();
         let vals = self.values.borrow();
         let mids = self.mid_gradients(x, &vals.outs);
@@ -536,59 +711,33 @@ impl Nlp<'_> {
         jc.ok
     }
 
-    /// Sets the caches at `xp`, which differs from the cached point only in
-    /// the variables of the nodes `changed`: their outputs and blocks
-    /// anew, the others' kept (a node's outputs depend on its variables
-    /// only), the midpoints' gradients anew.
-    fn perturbed(&self, xp: &[f64], changed: &[usize]) -> bool {
-        let nz = self.nz;
-        {
-            let mut c = self.values.borrow_mut();
-            let mut jc = self.jac.borrow_mut();
-            if !(c.ok && jc.ok) {
-                return false;
-            }
-            for &k in changed {
-                let z = &xp[k * nz..(k + 1) * nz];
-                let ends = k == 0 || k + 1 == self.nodes();
-                let mut o = vec![0.0; self.n_out()];
-                if !self.node(z, ends, &mut o) {
-                    return false;
-                }
-                c.outs[k] = o;
-                match self.block(k, z) {
-                    Some(b) => jc.blocks[k] = b,
-                    None => return false,
-                }
-            }
-            c.x = xp.to_vec();
-            match self.mid_gradients(xp, &c.outs) {
-                Some(m) => jc.mids = m,
-                None => return false,
-            }
-            jc.x = xp.to_vec();
-        }
-        true
-    }
-
     /// Walks the constraints in order: `row(lo, hi)` for each row's bounds,
     /// `val(row, value)` for its value, `entry(row, col, d)` for each
-    /// Jacobian entry. With `x` `None`, only the structure and the bounds
-    /// (values and derivatives 0).
+    /// Jacobian entry, `dep(row, how)` for how the row depends on the
+    /// nodes' outputs (for the Hessian). With `x` `None`, only the
+    /// structure, the bounds and the dependencies (values and derivatives 0).
     fn walk(
         &self,
         x: Option<&[f64]>,
         row: &mut dyn FnMut(f64, f64),
         val: &mut dyn FnMut(usize, f64),
         entry: &mut dyn FnMut(usize, usize, f64),
+        dep: &mut dyn FnMut(usize, Dep),
     ) {
-        let (n, nz, nj, nc) = (self.n, self.nz, self.nj, self.contacts.len());
+        let (n, nz, nc) = (self.n, self.nz, self.contacts.len());
         let s_col = self.s_index();
         let vals = self.values.borrow();
         let jac = self.jac.borrow();
         let have = x.is_some();
         let o = |k: usize, r: usize| if have { vals.outs[k][r] } else { 0.0 };
-        let d = |k: usize, r: usize, i: usize| if have { jac.blocks[k][r * nz + i] } else { 0.0 };
+        // The derivatives only where they were evaluated (`constraints`
+        // walks with the values alone).
+        let d = |k: usize, r: usize, i: usize| {
+            jac.blocks
+                .get(k)
+                .filter(|_| have && jac.ok)
+                .map_or(0.0, |b| b[r * nz + i])
+        };
         let xv = |i: usize| x.map_or(0.0, |x| x[i]);
         let mut r = 0;
         // Defects.
@@ -614,6 +763,9 @@ impl Nlp<'_> {
                     ((xv(b1 + n + i) - xv(b0 + n + i)) / h - 0.5 * (o(k, i) + o(k + 1, i)))
                         / ACC_SCALE,
                 );
+                for kk in [k, k + 1] {
+                    dep(r, Dep::Out(kk, i, -0.5 / ACC_SCALE));
+                }
                 for (kk, b, sign) in [(k, b0, -1.0), (k + 1, b1, 1.0)] {
                     for c in 0..nz {
                         let direct = if c == n + i { sign / h } else { 0.0 };
@@ -627,6 +779,7 @@ impl Nlp<'_> {
         for k in 0..self.nodes() {
             row(f64::NEG_INFINITY, 0.0);
             val(r, o(k, self.o_force()) - xv(s_col));
+            dep(r, Dep::Out(k, self.o_force(), 1.0));
             for c in 0..2 * n {
                 entry(r, k * nz + c, d(k, self.o_force(), c));
             }
@@ -643,7 +796,13 @@ impl Nlp<'_> {
             } else {
                 val(r, 0.0);
             }
-            let g = |i: usize| if have { jac.mids[k][i] } else { 0.0 };
+            dep(r, Dep::Mid(k));
+            let g = |i: usize| {
+                jac.mids
+                    .get(k)
+                    .filter(|_| have && jac.ok)
+                    .map_or(0.0, |m| m[i])
+            };
             for (kk, sign) in [(k, 1.0), (k + 1, -1.0)] {
                 for c in 0..nz {
                     // Through the interpolated q (q/2 ± h/8·v) and v
@@ -668,6 +827,7 @@ impl Nlp<'_> {
             for (j, g) in self.strength.iter().enumerate() {
                 row(g.range.0, g.range.1);
                 val(r, o(k, self.o_flex() + j));
+                dep(r, Dep::Out(k, self.o_flex() + j, 1.0));
                 for c in 0..n {
                     entry(r, k * nz + c, d(k, self.o_flex() + j, c));
                 }
@@ -680,6 +840,7 @@ impl Nlp<'_> {
                 for c in 0..nc {
                     row(f64::NEG_INFINITY, l);
                     val(r, o(k, self.o_depth() + c));
+                    dep(r, Dep::Out(k, self.o_depth() + c, 1.0));
                     for i in 0..n {
                         entry(r, k * nz + i, d(k, self.o_depth() + c, i));
                     }
@@ -691,18 +852,19 @@ impl Nlp<'_> {
         for (j, jt) in self.joints.iter().enumerate() {
             row(jt.touchdown.0, jt.touchdown.1);
             val(r, o(0, self.o_flex() + j));
+            dep(r, Dep::Out(0, self.o_flex() + j, 1.0));
             for c in 0..n {
                 entry(r, c, d(0, self.o_flex() + j, c));
             }
             r += 1;
             row(jt.touchdown_rate.0, jt.touchdown_rate.1);
             val(r, o(0, self.o_rate() + j));
+            dep(r, Dep::Out(0, self.o_rate() + j, 1.0));
             for c in n..2 * n {
                 entry(r, c, d(0, self.o_rate() + j, c));
             }
             r += 1;
         }
-        let _ = nj;
         // Touchdown: the lowest contact on the surface, the others not below.
         for c in 0..nc {
             if c == self.lowest {
@@ -711,6 +873,7 @@ impl Nlp<'_> {
                 row(f64::NEG_INFINITY, 0.0);
             }
             val(r, o(0, self.o_depth() + c));
+            dep(r, Dep::Out(0, self.o_depth() + c, 1.0));
             for i in 0..n {
                 entry(r, i, d(0, self.o_depth() + c, i));
             }
@@ -720,6 +883,7 @@ impl Nlp<'_> {
         for (i, want) in [0.0, -self.fall_speed].into_iter().enumerate() {
             row(want, want);
             val(r, o(0, self.o_p() + i));
+            dep(r, Dep::Out(0, self.o_p() + i, 1.0));
             for c in 0..2 * n {
                 entry(r, c, d(0, self.o_p() + i, c));
             }
@@ -729,6 +893,7 @@ impl Nlp<'_> {
         let last = self.nodes() - 1;
         row(f64::NEG_INFINITY, self.rest);
         val(r, o(last, self.o_ke()));
+        dep(r, Dep::Out(last, self.o_ke(), 1.0));
         for c in 0..2 * n {
             entry(r, last * nz + c, d(last, self.o_ke(), c));
         }
@@ -736,6 +901,8 @@ impl Nlp<'_> {
         for (c, sign) in [(self.rear, 1.0), (self.fore, -1.0)] {
             row(0.0, f64::INFINITY);
             val(r, sign * (o(last, self.o_com()) - o(last, self.o_x() + c)));
+            dep(r, Dep::Out(last, self.o_com(), sign));
+            dep(r, Dep::Out(last, self.o_x() + c, -sign));
             for i in 0..n {
                 entry(
                     r,
@@ -753,10 +920,181 @@ impl Nlp<'_> {
             return false;
         }
         grad.fill(0.0);
-        self.walk(Some(x), &mut |_, _| {}, &mut |_, _| {}, &mut |r, c, d| {
-            grad[c] += lambda[r] * d
-        });
+        self.walk(
+            Some(x),
+            &mut |_, _| {},
+            &mut |_, _| {},
+            &mut |r, c, d| grad[c] += lambda[r] * d,
+            &mut |_, _| {},
+        );
         grad.iter().all(|g| g.is_finite())
+    }
+
+    /// The gradient of the vertical force (BW) over a midpoint state
+    /// `w` = (q, v) into `g`: the contact law in closed form
+    /// ([`Surface::column_smooth_d`]) through the contact points'
+    /// Jacobians ([`Nlp::contact_jacobians`]). Exact up to K's central
+    /// differences, so that the Hessian's differences of it stay precise
+    /// where the midpoint's q̇ carries h/8 times a stiff q̈.
+    fn force_gradient(&self, w: &mut [f64], g: &mut [f64]) -> Option<()> {
+        let n = self.n;
+        let nq = 2 * self.m.contacts.len();
+        let (q, v) = w.split_at(n);
+        let mut jc = vec![0.0; nq * n];
+        let mut kc = vec![0.0; nq * n];
+        self.contact_jacobians(q, v, &mut jc, &mut kc)?;
+        let b = &mut *self.buf.borrow_mut();
+        self.contact(q, v, b)?;
+        g.fill(0.0);
+        for &(c, _) in &self.contacts {
+            let y = 2 * c + 1;
+            let (_, f_d, f_r) = self
+                .surface
+                .column_smooth_d(self.share, -b.pos[y], -b.vel[y]);
+            for i in 0..n {
+                g[i] -= (f_d * jc[y * n + i] + f_r * kc[y * n + i]) / self.weight;
+                g[n + i] -= f_r * jc[y * n + i] / self.weight;
+            }
+        }
+        g.iter().all(|d| d.is_finite()).then_some(())
+    }
+
+    /// The Hessian of λᵀg at `x` by the chain rule through the nodes'
+    /// outputs: every constraint is linear in the outputs of its nodes
+    /// except the midpoints' force, so the Hessian is Σ_k Σ_r w_kr ∇²o_kr
+    /// (each node's outputs o_k weighted by what the multipliers put on
+    /// them, the midpoints' first-order dependence on q̈ included) plus,
+    /// per interval, λ_k·Aᵀ·∇²F·A, A the Jacobian of the Hermite midpoint
+    /// state over both nodes' variables. Each ∇²o_kr by forward
+    /// differences of the node's output Jacobian, ∇²F by forward
+    /// differences of its gradient. Returns the diagonal blocks (nz × nz
+    /// per node, row-major) and the blocks H[(k+1), k].
+    fn lagrangian_hessian(&self, x: &[f64], lambda: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        if !self.jacobians(x) {
+            return None;
+        }
+        let (n, nz, no, nodes) = (self.n, self.nz, self.n_out(), self.nodes());
+        let mut w = vec![0.0; nodes * no];
+        let mut mid = vec![0.0; nodes - 1];
+        self.walk(
+            None,
+            &mut |_, _| {},
+            &mut |_, _| {},
+            &mut |_, _, _| {},
+            &mut |r, dep| match dep {
+                Dep::Out(k, o, c) => w[k * no + o] += lambda[r] * c,
+                Dep::Mid(k) => mid[k] += lambda[r],
+            },
+        );
+        let vals = self.values.borrow();
+        let jac = self.jac.borrow();
+        // The midpoints' first-order dependence on the nodes' q̈:
+        // v_mid = (v_k + v_k+1)/2 + h/8·(q̈_k − q̈_k+1).
+        for k in 0..nodes - 1 {
+            let h = self.times[k + 1] - self.times[k];
+            for l in 0..n {
+                let c = mid[k] * jac.mids[k][n + l] * h / 8.0;
+                w[k * no + l] += c;
+                w[(k + 1) * no + l] -= c;
+            }
+        }
+        let mut diag = vec![0.0; nodes * nz * nz];
+        let mut low = vec![0.0; nodes * nz * nz];
+        // Σ_r w_kr ∇²o_kr, column by column.
+        for k in 0..nodes {
+            let wk = &w[k * no..(k + 1) * no];
+            if wk.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let mut z = x[k * nz..(k + 1) * nz].to_vec();
+            for i in 0..nz {
+                let zi = z[i];
+                let h = HESSIAN_STEP * zi.abs().max(1.0);
+                z[i] = zi + h;
+                let jp = self.block_exact(k, &z)?;
+                z[i] = zi - h;
+                let jm = self.block_exact(k, &z)?;
+                z[i] = zi;
+                for c in 0..nz {
+                    let mut d = 0.0;
+                    for (r, &wr) in wk.iter().enumerate() {
+                        if wr != 0.0 {
+                            d += wr * (jp[r * nz + c] - jm[r * nz + c]);
+                        }
+                    }
+                    diag[(k * nz + c) * nz + i] += d / (2.0 * h);
+                }
+            }
+        }
+        // λ_k·Aᵀ·∇²F·A per interval.
+        let m2 = 2 * n;
+        let mut gm = vec![0.0; m2];
+        let mut gp = vec![0.0; m2];
+        let mut hf = vec![0.0; m2 * m2];
+        let mut a = vec![0.0; m2 * 2 * nz];
+        let mut ha = vec![0.0; m2 * 2 * nz];
+        for k in 0..nodes - 1 {
+            if mid[k] == 0.0 {
+                continue;
+            }
+            let h = self.times[k + 1] - self.times[k];
+            let (q, v) = self.midpoint(x, &vals.outs, k);
+            let mut wv: Vec<f64> = q.into_iter().chain(v).collect();
+            for i in 0..m2 {
+                let wi = wv[i];
+                let step = HESSIAN_STEP * wi.abs().max(1.0);
+                wv[i] = wi + step;
+                self.force_gradient(&mut wv, &mut gp)?;
+                wv[i] = wi - step;
+                self.force_gradient(&mut wv, &mut gm)?;
+                wv[i] = wi;
+                for r in 0..m2 {
+                    hf[r * m2 + i] = (gp[r] - gm[r]) / (2.0 * step);
+                }
+            }
+            for r in 0..m2 {
+                for c in 0..r {
+                    let s = 0.5 * (hf[r * m2 + c] + hf[c * m2 + r]);
+                    hf[r * m2 + c] = s;
+                    hf[c * m2 + r] = s;
+                }
+            }
+            // A: rows (q_mid, v_mid), columns (z_k, z_k+1).
+            a.fill(0.0);
+            let wa = 2 * nz;
+            for i in 0..n {
+                a[i * wa + i] = 0.5;
+                a[i * wa + nz + i] = 0.5;
+                a[i * wa + n + i] = h / 8.0;
+                a[i * wa + nz + n + i] = -h / 8.0;
+                let rv = (n + i) * wa;
+                a[rv + n + i] += 0.5;
+                a[rv + nz + n + i] += 0.5;
+                for c in 0..nz {
+                    a[rv + c] += h / 8.0 * jac.blocks[k][i * nz + c];
+                    a[rv + nz + c] -= h / 8.0 * jac.blocks[k + 1][i * nz + c];
+                }
+            }
+            // ha = ∇²F·A, then λ·Aᵀ·ha into the blocks.
+            for r in 0..m2 {
+                for c in 0..wa {
+                    ha[r * wa + c] = (0..m2).map(|l| hf[r * m2 + l] * a[l * wa + c]).sum();
+                }
+            }
+            for r in 0..wa {
+                for c in 0..wa {
+                    let d: f64 =
+                        mid[k] * (0..m2).map(|l| a[l * wa + r] * ha[l * wa + c]).sum::<f64>();
+                    match (r < nz, c < nz) {
+                        (true, true) => diag[(k * nz + r) * nz + c] += d,
+                        (false, false) => diag[((k + 1) * nz + r - nz) * nz + c - nz] += d,
+                        (false, true) => low[(k * nz + r - nz) * nz + c] += d,
+                        (true, false) => {}
+                    }
+                }
+            }
+        }
+        Some((diag, low))
     }
 
     /// The Hessian's lower triangle: each node's block and the block of
@@ -786,6 +1124,7 @@ impl Nlp<'_> {
             &mut |_, _| rows += 1,
             &mut |_, _| {},
             &mut |_, _, _| nnz += 1,
+            &mut |_, _| {},
         );
         (rows, nnz)
     }
@@ -825,6 +1164,7 @@ impl NlpProblem for Nlp<'_> {
             },
             &mut |_, _| {},
             &mut |_, _, _| {},
+            &mut |_, _| {},
         );
     }
     fn initial_point(&self, x0: &mut [f64]) {
@@ -848,15 +1188,22 @@ impl NlpProblem for Nlp<'_> {
             &mut |_, _| {},
             &mut |r, v| g[r] = v,
             &mut |_, _, _| {},
+            &mut |_, _| {},
         );
         g.iter().all(|v| v.is_finite())
     }
     fn jacobian_structure(&self) -> (Vec<usize>, Vec<usize>) {
         let (mut rows, mut cols) = (Vec::new(), Vec::new());
-        self.walk(None, &mut |_, _| {}, &mut |_, _| {}, &mut |r, c, _| {
-            rows.push(r);
-            cols.push(c);
-        });
+        self.walk(
+            None,
+            &mut |_, _| {},
+            &mut |_, _| {},
+            &mut |r, c, _| {
+                rows.push(r);
+                cols.push(c);
+            },
+            &mut |_, _| {},
+        );
         (rows, cols)
     }
     fn jacobian_values(&self, x: &[f64], _new_x: bool, vals: &mut [f64]) -> bool {
@@ -864,10 +1211,16 @@ impl NlpProblem for Nlp<'_> {
             return false;
         }
         let mut e = 0;
-        self.walk(Some(x), &mut |_, _| {}, &mut |_, _| {}, &mut |_, _, d| {
-            vals[e] = d;
-            e += 1;
-        });
+        self.walk(
+            Some(x),
+            &mut |_, _| {},
+            &mut |_, _| {},
+            &mut |_, _, d| {
+                vals[e] = d;
+                e += 1;
+            },
+            &mut |_, _| {},
+        );
         vals.iter().all(|v| v.is_finite())
     }
     fn hessian_structure(&self) -> (Vec<usize>, Vec<usize>) {
@@ -887,70 +1240,10 @@ impl NlpProblem for Nlp<'_> {
         vals: &mut [f64],
     ) -> bool {
         // The objective s is linear: the Hessian is the constraints'.
-        let nz = self.nz;
-        let nodes = self.nodes();
-        let nv = self.num_variables();
-        let mut g0 = vec![0.0; nv];
-        if !self.lagrangian_gradient(x, lambda, &mut g0) {
+        let Some((diag, low)) = self.lagrangian_hessian(x, lambda) else {
             return false;
-        }
-        // Columns by finite differences of ∇(λᵀg), three colours of nodes:
-        // a node's variables reach the gradient of its neighbours only.
-        let mut diag = vec![0.0; nodes * nz * nz];
-        let mut low = vec![0.0; nodes * nz * nz];
-        let mut up = vec![0.0; nodes * nz * nz];
-        let mut gp = vec![0.0; nv];
-        // The caches at x, to perturb from.
-        let base = (
-            std::mem::take(&mut *self.values.borrow_mut()),
-            std::mem::take(&mut *self.jac.borrow_mut()),
-        );
-        let restore = |nlp: &Self| {
-            let v = &mut *nlp.values.borrow_mut();
-            v.x.clone_from(&base.0.x);
-            v.outs.clone_from(&base.0.outs);
-            v.ok = base.0.ok;
-            let j = &mut *nlp.jac.borrow_mut();
-            j.x.clone_from(&base.1.x);
-            j.blocks.clone_from(&base.1.blocks);
-            j.mids.clone_from(&base.1.mids);
-            j.ok = base.1.ok;
         };
-        for colour in 0..3 {
-            let changed: Vec<usize> = (colour..nodes).step_by(3).collect();
-            for i in 0..nz {
-                let mut xp = x.to_vec();
-                let mut steps = vec![0.0; nodes];
-                for &k in &changed {
-                    let c = k * nz + i;
-                    steps[k] = HESSIAN_STEP * x[c].abs().max(1.0);
-                    xp[c] += steps[k];
-                }
-                restore(self);
-                if !self.perturbed(&xp, &changed) || !self.lagrangian_gradient(&xp, lambda, &mut gp)
-                {
-                    restore(self);
-                    return false;
-                }
-                for k in (colour..nodes).step_by(3) {
-                    let h = steps[k];
-                    for r in 0..nz {
-                        diag[(k * nz + r) * nz + i] = (gp[k * nz + r] - g0[k * nz + r]) / h;
-                        if k + 1 < nodes {
-                            // H[(k+1, r), (k, i)].
-                            low[(k * nz + r) * nz + i] =
-                                (gp[(k + 1) * nz + r] - g0[(k + 1) * nz + r]) / h;
-                        }
-                        if k > 0 {
-                            // H[(k−1, r), (k, i)] = H[(k, i), (k−1, r)].
-                            up[((k - 1) * nz + i) * nz + r] =
-                                (gp[(k - 1) * nz + r] - g0[(k - 1) * nz + r]) / h;
-                        }
-                    }
-                }
-            }
-        }
-        restore(self);
+        let nz = self.nz;
         let mut e = 0;
         let mut ok = true;
         self.hessian_walk(&mut |r, c| {
@@ -958,7 +1251,7 @@ impl NlpProblem for Nlp<'_> {
             let v = if kr == kc {
                 0.5 * (diag[(kr * nz + ir) * nz + ic] + diag[(kr * nz + ic) * nz + ir])
             } else {
-                0.5 * (low[(kc * nz + ir) * nz + ic] + up[(kc * nz + ir) * nz + ic])
+                low[(kc * nz + ir) * nz + ic]
             };
             ok &= v.is_finite();
             vals[e] = v;
@@ -1014,6 +1307,83 @@ pub fn jacobian_check(
         }
     }
     Ok(worst / scale)
+}
+
+/// The largest difference, over the largest entry, between the Hessian
+/// of the Lagrangian at the warm start (multipliers `lambda(row)`) and
+/// central finite differences of its gradient ∇ₓ(λᵀg) (through the
+/// analytic Jacobian) in `columns` evenly spread columns.
+pub fn hessian_check(
+    problem: &Problem,
+    warm: &Simulation,
+    columns: usize,
+    settings: &Settings,
+    lambda: &dyn Fn(usize) -> f64,
+) -> Result<f64, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    let x = nlp.x_init.clone();
+    let m = nlp.num_constraints();
+    let nv = nlp.num_variables();
+    let l: Vec<f64> = (0..m).map(lambda).collect();
+    let (rows, cols) = nlp.hessian_structure();
+    let mut vals = vec![0.0; rows.len()];
+    if !nlp.hessian_values(&x, true, 1.0, &l, &mut vals) {
+        return Err(CollocationError::Evaluation);
+    }
+    let (mut worst, mut scale) = (0.0f64, 1e-12f64);
+    let (mut gp, mut gm) = (vec![0.0; nv], vec![0.0; nv]);
+    for c in (0..columns).map(|i| ((i * nv) / columns.max(1) + i % 5).min(nv - 1)) {
+        let mut dense = vec![0.0; nv];
+        for (e, (&r, &cc)) in rows.iter().zip(&cols).enumerate() {
+            if cc == c {
+                dense[r] += vals[e];
+            } else if r == c {
+                dense[cc] += vals[e];
+            }
+        }
+        let h = 1e-6 * x[c].abs().max(1.0);
+        let mut xp = x.clone();
+        xp[c] += h;
+        let ok_p = nlp.lagrangian_gradient(&xp, &l, &mut gp);
+        xp[c] -= 2.0 * h;
+        let ok_m = nlp.lagrangian_gradient(&xp, &l, &mut gm);
+        if !(ok_p && ok_m) {
+            return Err(CollocationError::Evaluation);
+        }
+        for r in 0..nv {
+            let fd = (gp[r] - gm[r]) / (2.0 * h);
+            worst = worst.max((fd - dense[r]).abs());
+            scale = scale.max(fd.abs());
+        }
+    }
+    Ok(worst / scale)
+}
+
+/// The largest difference, over the largest entry of its row, between
+/// every node's exact output Jacobian ([`Nlp::block_exact`]) at the warm
+/// start and central differences of the node's outputs ([`Nlp::block`]).
+pub fn block_check(
+    problem: &Problem,
+    warm: &Simulation,
+    settings: &Settings,
+) -> Result<f64, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    let (nz, no) = (nlp.nz, nlp.n_out());
+    let mut worst: f64 = 0.0;
+    for k in 1..nlp.nodes() - 1 {
+        let z = &nlp.x_init[k * nz..(k + 1) * nz];
+        let (Some(e), Some(f)) = (nlp.block_exact(k, z), nlp.block(k, z)) else {
+            return Err(CollocationError::Evaluation);
+        };
+        for r in 0..no {
+            let row = &f[r * nz..(r + 1) * nz];
+            let scale = row.iter().fold(1e-9f64, |s, d| s.max(d.abs()));
+            for c in 0..nz {
+                worst = worst.max((e[r * nz + c] - row[c]).abs() / scale);
+            }
+        }
+    }
+    Ok(worst)
 }
 
 /// Linear interpolation of the warm start's samples at `t`: (q, q̇, a).
@@ -1110,6 +1480,19 @@ fn build<'a>(
     }
     x_init.push(0.0);
     let nl = m.contacts.len();
+    let mut jmap = vec![0.0; nj * n];
+    let mut unit = vec![0.0; n];
+    let mut psi = vec![0.0; nj];
+    for i in 0..n {
+        unit.fill(0.0);
+        unit[i] = 1.0;
+        if m.joint_angles_of(&unit, &mut psi).is_err() {
+            return Err(CollocationError::Evaluation);
+        }
+        for j in 0..nj {
+            jmap[j * n + i] = psi[j];
+        }
+    }
     let nlp = Nlp {
         m,
         surface,
@@ -1144,6 +1527,7 @@ fn build<'a>(
         jac: RefCell::new(Derivatives::default()),
         times,
         x_init,
+        jmap,
     };
     // The warm start's peak on the smoothed contact, nodes and midpoints.
     let x = nlp.x_init.clone();
@@ -1381,4 +1765,46 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
         }
     }
     (best, coll)
+}
+
+/// Solves A·X = B in place for a symmetric positive definite `a` (n × n,
+/// row-major; overwritten by its Cholesky factor) and `b` (n × cols,
+/// row-major; overwritten by X). `None` when a pivot is not positive.
+fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64], cols: usize) -> Option<()> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        // Not positive, or NaN.
+        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    for c in 0..cols {
+        for i in 0..n {
+            let mut s = b[i * cols + c];
+            for k in 0..i {
+                s -= a[i * n + k] * b[k * cols + c];
+            }
+            b[i * cols + c] = s / a[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i * cols + c];
+            for k in i + 1..n {
+                s -= a[k * n + i] * b[k * cols + c];
+            }
+            b[i * cols + c] = s / a[i * n + i];
+        }
+    }
+    Some(())
 }

@@ -51,6 +51,19 @@ pub fn softplus(x: f64, w: f64) -> f64 {
     w * (u.max(0.0) + (-u.abs()).exp().ln_1p())
 }
 
+/// [`softplus`] and its derivative, the logistic σ(x/w) = 1/(1 + e^(−x/w)).
+#[inline]
+pub fn softplus_d(x: f64, w: f64) -> (f64, f64) {
+    let u = x / w;
+    let e = (-u.abs()).exp();
+    let sigma = if u >= 0.0 {
+        1.0 / (1.0 + e)
+    } else {
+        e / (1.0 + e)
+    };
+    (w * (u.max(0.0) + e.ln_1p()), sigma)
+}
+
 /// The plastic bed under a surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Bed {
@@ -334,6 +347,52 @@ impl Surface {
             }
         };
         elastic * softplus(1.0 + self.damping * depth_rate, SMOOTH_DAMPING)
+    }
+
+    /// [`Surface::column_smooth`] and its partial derivatives with respect
+    /// to the depth (N/m) and the depth rate (N·s/m), in closed form (the
+    /// collocation's exact Jacobian).
+    #[inline]
+    pub fn column_smooth_d(&self, share: f64, depth: f64, depth_rate: f64) -> (f64, f64, f64) {
+        let kb = BOTTOM_STIFFNESS * share;
+        let (e, de) = softplus_d(depth, SMOOTH_DEPTH);
+        let (elastic, d_elastic) = match (self.stiffness, self.elastic_limit) {
+            (None, _) => (kb * e, kb * de),
+            (Some(k), None) => (k * share * e, k * share * de),
+            (Some(k), Some(l)) => {
+                let (b, db) = softplus_d(depth - l, SMOOTH_DEPTH);
+                (
+                    k * share * e + (kb - k * share) * b,
+                    k * share * de + (kb - k * share) * db,
+                )
+            }
+        };
+        let (damp, d_damp) = softplus_d(1.0 + self.damping * depth_rate, SMOOTH_DAMPING);
+        (
+            elastic * damp,
+            d_elastic * damp,
+            elastic * d_damp * self.damping,
+        )
+    }
+
+    /// [`Surface::friction_smooth`] and its partial derivatives with
+    /// respect to the normal force and the sliding speed (N·s/m), in closed
+    /// form: with u = c·vx/(μF), ∂/∂vx = −c·sech²u and
+    /// ∂/∂F = μ·(u·sech²u − tanh u).
+    #[inline]
+    pub fn friction_smooth_d(&self, share: f64, normal: f64, vx: f64) -> (f64, f64, f64) {
+        let cap = self.friction * normal;
+        if cap <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let c = FRICTION_VISCOSITY * share;
+        let u = c * vx / cap;
+        let t = u.tanh();
+        let sech2 = 1.0 - t * t;
+        // u·sech²u → 0 for large |u| (a tiny cap), where 1 − t² is 0 and
+        // u may be infinite.
+        let u_sech2 = if u.abs() < 40.0 { u * sech2 } else { 0.0 };
+        (-cap * t, self.friction * (u_sech2 - t), -c * sech2)
     }
 
     /// [`Surface::friction`] made smooth for direct collocation: the

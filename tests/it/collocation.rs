@@ -43,6 +43,46 @@ fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
     }
 }
 
+/// Every inner node's exact output Jacobian (the generated residual
+/// Jacobian, the contact law in closed form) against central differences
+/// of the node's outputs.
+#[test]
+fn the_exact_node_jacobians_match_central_differences() {
+    let m = models::find("gymnast").unwrap();
+    for surface in ["competition", "rigid"] {
+        let inputs = Inputs::load(m, surface).unwrap();
+        let sim = warm(m, &inputs, 0.72);
+        let settings = Settings {
+            mesh: COARSE,
+            ..Settings::default()
+        };
+        let problem = inputs.problem(m, 0.72, 1, 1);
+        let e = collocation::block_check(&problem, &sim, &settings).unwrap();
+        assert!(e < 1e-5, "{surface}: relative node Jacobian error {e:e}");
+    }
+}
+
+/// The Hessian by the chain rule through the nodes' outputs against
+/// central differences of the Lagrangian's gradient (the analytic
+/// Jacobian, itself checked above), with multipliers of both signs on
+/// every kind of row.
+#[test]
+fn the_collocation_hessian_matches_differences_of_the_lagrangian_gradient() {
+    let m = models::find("gymnast").unwrap();
+    for surface in ["competition", "rigid"] {
+        let inputs = Inputs::load(m, surface).unwrap();
+        let sim = warm(m, &inputs, 0.72);
+        let settings = Settings {
+            mesh: COARSE,
+            ..Settings::default()
+        };
+        let problem = inputs.problem(m, 0.72, 1, 1);
+        let lambda = |r: usize| ((r * 7919) % 13) as f64 / 6.0 - 1.0;
+        let e = collocation::hessian_check(&problem, &sim, 40, &settings, &lambda).unwrap();
+        assert!(e < 1e-5, "{surface}: relative Hessian error {e:e}");
+    }
+}
+
 #[test]
 fn the_mesh_is_fine_at_impact_and_graded_to_its_largest_step() {
     let t = Mesh::DEFAULT.times(1.0);
@@ -171,4 +211,76 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
         "collocated {} BW, warm start {warm_peak} BW",
         c.max_vertical_grf_bw
     );
+}
+
+/// The closed-form derivatives of the smoothed column and friction (the
+/// collocation's exact Jacobian) against central differences of the
+/// functions themselves, across the contact's onset, the bottoming of the
+/// elastic layer and the damping's cut-off.
+#[test]
+fn the_smooth_contact_derivatives_match_central_differences() {
+    let surfaces = touchdown::surface::surfaces().unwrap();
+    let mut checked = 0;
+    for s in surfaces.iter().filter(|s| s.bed.is_none()) {
+        for &depth in &[-1e-3, -1e-4, 0.0, 1e-4, 5e-3, 0.05, 0.119, 0.12, 0.121, 0.3] {
+            for &rate in &[-60.0, -50.0, -2.0, 0.0, 1.5, 8.0] {
+                let (f, dd, dr) = s.column_smooth_d(0.5, depth, rate);
+                assert_eq!(f, s.column_smooth(0.5, depth, rate));
+                let h = 1e-7;
+                let fd_d = (s.column_smooth(0.5, depth + h, rate)
+                    - s.column_smooth(0.5, depth - h, rate))
+                    / (2.0 * h);
+                let fd_r = (s.column_smooth(0.5, depth, rate + 1e-5)
+                    - s.column_smooth(0.5, depth, rate - 1e-5))
+                    / 2e-5;
+                let tol = |x: f64| 1e-5 * x.abs().max(1.0);
+                assert!(
+                    (dd - fd_d).abs() <= tol(fd_d),
+                    "{} d={depth} r={rate}: ∂/∂depth {dd} vs {fd_d}",
+                    s.name
+                );
+                assert!(
+                    (dr - fd_r).abs() <= tol(fd_r),
+                    "{} d={depth} r={rate}: ∂/∂rate {dr} vs {fd_r}",
+                    s.name
+                );
+                for &vx in &[-0.5, -1e-3, 0.0, 2e-4, 0.3] {
+                    let (fx, dn, dv) = s.friction_smooth_d(0.5, f, vx);
+                    assert_eq!(fx, s.friction_smooth(0.5, f, vx));
+                    let hn = 1e-6 * f.abs().max(1.0);
+                    let fd_n = (s.friction_smooth(0.5, f + hn, vx)
+                        - s.friction_smooth(0.5, f - hn, vx))
+                        / (2.0 * hn);
+                    let fd_v = (s.friction_smooth(0.5, f, vx + 1e-9)
+                        - s.friction_smooth(0.5, f, vx - 1e-9))
+                        / 2e-9;
+                    if f > 1e-3 {
+                        assert!(
+                            (dn - fd_n).abs() <= tol(fd_n),
+                            "{}: ∂fx/∂F {dn} vs {fd_n}",
+                            s.name
+                        );
+                        assert!(
+                            (dv - fd_v).abs() <= 1e-4 * fd_v.abs().max(1.0),
+                            "{}: ∂fx/∂vx {dv} vs {fd_v}",
+                            s.name
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 500, "{checked} cases");
+    // A normal force far below the onset's softplus: finite derivatives.
+    for s in surfaces.iter().filter(|s| s.bed.is_none()) {
+        for f in [1e-300, 1e-30, 0.0] {
+            let (fx, dn, dv) = s.friction_smooth_d(0.5, f, 0.3);
+            assert!(
+                fx.is_finite() && dn.is_finite() && dv.is_finite(),
+                "{}: F = {f}",
+                s.name
+            );
+        }
+    }
 }
