@@ -7,8 +7,8 @@
 //! expression graph per function (folded constants, Horner, CSE as for
 //! the inverse dynamics).
 
-use super::{fold, rewrite, CodeStats, Dag, Float, Function, Signed};
-use crate::algebra::{Poly, Var};
+use super::{fold, rewrite, CodeStats, Coef, Dag, Float, Function, NumPoly, Signed, Term};
+use crate::algebra::{Kind, Mono, Poly, Var};
 use crate::eom::Dynamics;
 use crate::mechanics::Equations;
 use crate::rational::Rational;
@@ -39,16 +39,39 @@ fn slots(d: &Dynamics) -> HashMap<Var, TokenStream> {
         .collect()
 }
 
-/// Adds each polynomial to the graph; the node ids in order.
-fn nodes(eq: &Equations, dag: &mut Dag, polys: &[Poly]) -> Vec<usize> {
-    let n = eq.model.segments.len();
-    polys
-        .iter()
-        .map(|p| {
-            let s = dag.horner(&rewrite(fold(eq, p), n));
+/// A polynomial with the parameters folded in and the helper patterns
+/// rewritten: what the graph is built from.
+fn folded(eq: &Equations, p: &Poly) -> Vec<Term> {
+    rewrite(fold(eq, p), eq.model.segments.len())
+}
+
+/// Adds each folded polynomial to the graph; the node ids in order.
+fn term_nodes<'t>(dag: &mut Dag, terms: impl IntoIterator<Item = &'t [Term]>) -> Vec<usize> {
+    terms
+        .into_iter()
+        .map(|t| {
+            let s = dag.horner(t);
             dag.resolve(s)
         })
         .collect()
+}
+
+/// Adds each polynomial to the graph; the node ids in order.
+fn nodes(eq: &Equations, dag: &mut Dag, polys: &[Poly]) -> Vec<usize> {
+    let terms: Vec<Vec<Term>> = polys.iter().map(|p| folded(eq, p)).collect();
+    term_nodes(dag, terms.iter().map(Vec::as_slice))
+}
+
+/// A function that returns the values of the folded polynomials `terms`.
+fn term_values<'t>(d: &Dynamics, terms: impl IntoIterator<Item = &'t [Term]>) -> Function {
+    let mut dag = Dag::default();
+    let result = term_nodes(&mut dag, terms);
+    Function {
+        dag,
+        outputs: Vec::new(),
+        result,
+        slots: slots(d),
+    }
 }
 
 /// A function that returns the values of `polys`.
@@ -61,6 +84,88 @@ fn values(eq: &Equations, d: &Dynamics, polys: &[Poly]) -> Function {
         result,
         slots: slots(d),
     }
+}
+
+/// M (its upper triangle), h and Q = B·u with the parameters folded in,
+/// once per model: the mass matrix, the bias, both in one pass, the
+/// generalized forces, the forward dynamics and the residual Jacobian all
+/// evaluate them.
+struct Folded {
+    /// The entries (i, j), i ≤ j, of M in the order of `upper`.
+    upper: Vec<(usize, usize)>,
+    mass: Vec<Vec<Term>>,
+    /// h as folded (the forward dynamics' Q − h is formed from it) and
+    /// rewritten.
+    bias_num: Vec<NumPoly>,
+    bias: Vec<Vec<Term>>,
+    /// Q = B·u, likewise.
+    forces_num: Vec<NumPoly>,
+    forces: Vec<Vec<Term>>,
+    /// Whether every monomial of Q_i holds an input and none of h_i does
+    /// (so that no parameter-free monomial is in both).
+    disjoint: Vec<bool>,
+}
+
+impl Folded {
+    fn new(eq: &Equations, d: &Dynamics) -> Folded {
+        let n = d.n();
+        let angles = eq.model.segments.len();
+        let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+        let mass = upper
+            .iter()
+            .map(|&(i, j)| folded(eq, &d.mass_matrix[i][j]))
+            .collect();
+        let bias_num: Vec<NumPoly> = d.bias.iter().map(|p| fold(eq, p)).collect();
+        let bias = bias_num
+            .iter()
+            .map(|p| rewrite(p.clone(), angles))
+            .collect();
+        let input = |m: &Mono| {
+            m.factors()
+                .iter()
+                .any(|f| matches!(f.0.kind(), Kind::Unknown | Kind::Load))
+        };
+        let mut disjoint = Vec::with_capacity(n);
+        let mut forces_num: Vec<NumPoly> = Vec::with_capacity(n);
+        for i in 0..n {
+            let q = forces_poly(d, i);
+            disjoint.push(
+                q.terms().iter().all(|(m, _)| input(m))
+                    && d.bias[i].terms().iter().all(|(m, _)| !input(m)),
+            );
+            forces_num.push(fold(eq, &q));
+        }
+        let forces = forces_num
+            .iter()
+            .map(|p| rewrite(p.clone(), angles))
+            .collect();
+        Folded {
+            upper,
+            mass,
+            bias_num,
+            bias,
+            forces_num,
+            forces,
+            disjoint,
+        }
+    }
+
+    /// The folded M_ij (either triangle).
+    fn mass_entry(&self, i: usize, j: usize, n: usize) -> &[Term] {
+        let (i, j) = (i.min(j), i.max(j));
+        // Row i of the upper triangle follows rows of n, n − 1, …, n − i + 1 entries.
+        let k = i * (2 * n - i + 1) / 2 + (j - i);
+        debug_assert_eq!(self.upper[k], (i, j));
+        &self.mass[k]
+    }
+}
+
+/// Q_i = Σ_k B_ik u_k.
+fn forces_poly(d: &Dynamics, i: usize) -> Poly {
+    d.input_map[i]
+        .iter()
+        .enumerate()
+        .fold(Poly::zero(), |a, (k, b)| a.add(&b.mul_var(d.inputs[k].var)))
 }
 
 /// The generated functions of the equations of motion, with their
@@ -190,11 +295,10 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
 
     // Mass matrix and bias.
-    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
-    let mass_polys: Vec<Poly> = upper
-        .iter()
-        .map(|&(i, j)| d.mass_matrix[i][j].clone())
-        .collect();
+    let fo = Folded::new(eq, d);
+    let upper = &fo.upper;
+    let mass_terms = || fo.mass.iter().map(Vec::as_slice);
+    let bias_terms = || fo.bias.iter().map(Vec::as_slice);
     let full = |ids: &[usize]| -> Vec<usize> {
         let mut v = vec![0; n * n];
         for (k, &(i, j)) in upper.iter().enumerate() {
@@ -204,7 +308,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         v
     };
     if !large {
-        let mut f = values(eq, d, &mass_polys);
+        let mut f = term_values(d, mass_terms());
         f.result = full(&f.result);
         e.both(
         "mass_matrix",
@@ -219,7 +323,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([[#t; N]; N]),
         |r| flat(chunks(r, n)),
     );
-        let f = values(eq, d, &d.bias);
+        let f = term_values(d, bias_terms());
         e.both(
         "bias",
         " The bias h(q, q̇) = E(q, q̇, 0) of M(q)·q̈ + h(q, q̇) = Q: Coriolis, centrifugal and gravity terms, in the units of the generalized forces.",
@@ -245,9 +349,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
             }
         });
     }
-    let mut polys = mass_polys.clone();
-    polys.extend(d.bias.iter().cloned());
-    let mut f = values(eq, d, &polys);
+    let mut f = term_values(d, mass_terms().chain(bias_terms()));
     let m_ids = full(&f.result[..upper.len()]);
     let h_ids = f.result[upper.len()..].to_vec();
     f.result = m_ids.into_iter().chain(h_ids).collect();
@@ -266,15 +368,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     );
 
     // Q(q, τ, loads) = B(q)·u.
-    let q_polys: Vec<Poly> = (0..n)
-        .map(|i| {
-            d.input_map[i]
-                .iter()
-                .enumerate()
-                .fold(Poly::zero(), |a, (k, b)| a.add(&b.mul_var(d.inputs[k].var)))
-        })
-        .collect();
-    let f = values(eq, d, &q_polys);
+    let f = term_values(d, fo.forces.iter().map(Vec::as_slice));
     e.both(
         "generalized_forces",
         " The generalized forces Q(q, τ, loads) = B(q)·u of the joint moments and the contact loads, one per coordinate, in the units of the generalized forces.",
@@ -285,14 +379,28 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
     );
 
     // Forward dynamics: M entries and Q − h on one graph, then LDLᵀ.
-    let forward = forward_dynamics(&mut e, &upper);
+    let forward = forward_dynamics(&mut e, &fo);
 
     // Inverse dynamics with known loads.
     inverse_with_loads(&mut e);
 
-    // Residual Jacobian.
-    let jac: Vec<Poly> = d.residual_jacobian.iter().map(|t| t.2.clone()).collect();
-    let f = values(eq, d, &jac);
+    // Residual Jacobian; its q̈ columns are M.
+    let qdd = 2 * n..3 * n;
+    let jac: Vec<Option<Vec<Term>>> = d
+        .residual_jacobian
+        .iter()
+        .map(|(_, c, p)| (!qdd.contains(c)).then(|| folded(eq, p)))
+        .collect();
+    let f = term_values(
+        d,
+        d.residual_jacobian
+            .iter()
+            .zip(&jac)
+            .map(|((i, c, _), t)| match t {
+                Some(t) => t.as_slice(),
+                None => fo.mass_entry(*i, c - 2 * n, n),
+            }),
+    );
     let jacobian = e.both(
         "residual_jacobian",
         " The exact partial derivatives of the residual r = M(q)·q̈ + h(q, q̇) − Q(q, τ, loads) with respect to \
@@ -515,7 +623,7 @@ const UNROLLED_MAX: usize = 24;
 
 // Index loops mirror the LDLᵀ and mass-matrix formulas.
 #[allow(clippy::needless_range_loop)]
-fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
+fn forward_dynamics(e: &mut Emitter, fo: &Folded) -> CodeStats {
     if e.d.n() > UNROLLED_MAX {
         return forward_dynamics_looped(e);
     }
@@ -524,12 +632,11 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     let mut dag = Dag::default();
     let mut outputs: Vec<(Ident, usize)> = Vec::new();
     let mut a_name: HashMap<(usize, usize), Ident> = HashMap::new();
-    for &(i, j) in upper {
-        let p = &d.mass_matrix[i][j];
-        if p.is_zero() {
+    for (&(i, j), terms) in fo.upper.iter().zip(&fo.mass) {
+        if d.mass_matrix[i][j].is_zero() {
             continue;
         }
-        let id = nodes(eq, &mut dag, std::slice::from_ref(p))[0];
+        let id = term_nodes(&mut dag, [terms.as_slice()])[0];
         // Equal entries (M_XX = M_YY = M) are one node with one name.
         let name = match outputs.iter().find(|o| o.1 == id) {
             Some(o) => o.0.clone(),
@@ -544,11 +651,8 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     // Q − h = B·u − h.
     let mut b_alias = Vec::new();
     for i in 0..n {
-        let mut p = d.bias[i].scale(-Rational::ONE);
-        for (k, b) in d.input_map[i].iter().enumerate() {
-            p = p.add(&b.mul_var(d.inputs[k].var));
-        }
-        let id = nodes(eq, &mut dag, &[p])[0];
+        let p = forces_less_bias(eq, d, fo, i);
+        let id = term_nodes(&mut dag, [p.as_slice()])[0];
         let name = format_ident!("b{}", i);
         match outputs.iter().find(|o| o.1 == id) {
             Some(o) => {
@@ -704,6 +808,27 @@ fn forward_dynamics(e: &mut Emitter, upper: &[(usize, usize)]) -> CodeStats {
     stats
 }
 
+/// Q_i − h_i folded and rewritten, from the folded Q_i and h_i: what
+/// folding the polynomial B·u − h gives. The two share no monomial (every
+/// one of Q holds an input, none of h does), so the folded difference is
+/// the folded Q beside the folded h negated: an exact coefficient negates
+/// exactly (every step of its evaluation in −h is the negation of one in
+/// h, and those fit in `i128`). An inexact one (an overflow of the exact
+/// evaluation), or a shared monomial, folds the difference afresh.
+fn forces_less_bias(eq: &Equations, d: &Dynamics, fo: &Folded, i: usize) -> Vec<Term> {
+    let (q, h) = (&fo.forces_num[i], &fo.bias_num[i]);
+    let exact = h.iter().all(|(_, c)| matches!(c, Coef::Exact(_)));
+    let num: NumPoly = if exact && fo.disjoint[i] {
+        q.iter()
+            .copied()
+            .chain(h.iter().map(|&(m, c)| (m, c.neg())))
+            .collect()
+    } else {
+        fold(eq, &forces_poly(d, i).add(&d.bias[i].scale(-Rational::ONE)))
+    };
+    rewrite(num, eq.model.segments.len())
+}
+
 /// Forward dynamics of a large model: M and Q − h from one graph into
 /// arrays, then a dense LDLᵀ in the elimination order by loops.
 fn forward_dynamics_looped(e: &mut Emitter) -> CodeStats {
@@ -843,4 +968,47 @@ fn inverse_with_loads(e: &mut Emitter) {
         |t| quote!([#t; N]),
         flat,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The forward dynamics' Q − h from the folded Q and h is what folding
+    /// the polynomial B·u − h gives, on the specs and a chain.
+    #[test]
+    fn forces_less_bias_is_the_fold_of_the_difference() {
+        let specs = [
+            (
+                "gymnast.toml",
+                include_str!("../../../model-spec/gymnast.toml").to_string(),
+            ),
+            (
+                "gymnast-rich.toml",
+                include_str!("../../../model-spec/gymnast-rich.toml").to_string(),
+            ),
+            ("chain.toml", crate::chain_spec(6)),
+        ];
+        for (name, text) in specs {
+            let model = crate::spec::parse(name, &text).unwrap();
+            let eq = crate::mechanics::derive(&model).unwrap();
+            let d = &eq.dynamics;
+            let fo = Folded::new(&eq, d);
+            for i in 0..d.n() {
+                assert!(fo.disjoint[i], "{name}: Q and h of {i} share a monomial");
+                let direct = folded(
+                    &eq,
+                    &forces_poly(d, i).add(&d.bias[i].scale(-Rational::ONE)),
+                );
+                assert_eq!(forces_less_bias(&eq, d, &fo, i), direct, "{name}: {i}");
+                for j in 0..d.n() {
+                    assert_eq!(
+                        fo.mass_entry(i, j, d.n()),
+                        folded(&eq, &d.mass_matrix[i][j]).as_slice(),
+                        "{name}: M[{i}][{j}]"
+                    );
+                }
+            }
+        }
+    }
 }
