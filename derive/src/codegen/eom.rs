@@ -620,6 +620,9 @@ fn total_mass_inverse(eq: &Equations) -> Rational {
 /// Beyond this many coordinates the LDLᵀ solve is emitted as loops over
 /// fixed-size arrays (its unrolled form grows as N³).
 const UNROLLED_MAX: usize = 24;
+// So a model with the looped solve is beyond the expanded form's size, and
+// its code is f64 alone (see [`float_types`]).
+const _: () = assert!(UNROLLED_MAX >= crate::mechanics::EXPANDED_MAX_SEGMENTS + 2);
 
 // Index loops mirror the LDLᵀ and mass-matrix formulas.
 #[allow(clippy::needless_range_loop)]
@@ -830,7 +833,8 @@ fn forces_less_bias(eq: &Equations, d: &Dynamics, fo: &Folded, i: usize) -> Vec<
 }
 
 /// Forward dynamics of a large model: M and Q − h from one graph into
-/// arrays, then a dense LDLᵀ in the elimination order by loops.
+/// arrays, then a dense LDLᵀ in the elimination order by loops; f64 only,
+/// as every function of such a model.
 fn forward_dynamics_looped(e: &mut Emitter) -> CodeStats {
     let d = e.d;
     let n = d.n();
@@ -847,70 +851,64 @@ fn forward_dynamics_looped(e: &mut Emitter) -> CodeStats {
          or a non-finite input).\n\n Cost of the solve: about {} operations. No allocation, no panics.",
         stats.ops
     );
-    for &ty in float_types(e.large) {
-        let t = ty_tokens(ty);
-        let name = fname("forward_dynamics", ty);
-        let mb = fname("mass_matrix_and_bias", ty);
-        let gf = fname("generalized_forces", ty);
-        let lines = match ty {
-            Float::F64 => doc_lines(&doc),
-            Float::F32 => doc_lines(" [`forward_dynamics`] in `f32`, for embedded targets."),
-        };
-        e.out.push(quote! {
-            #(#[doc = #lines])*
-            #[inline]
-            #[must_use]
-            #[allow(unused_variables, clippy::needless_range_loop)]
-            pub fn #name(q: &[#t; N], qd: &[#t; N], tau: &[#t; JOINT_COUNT], loads: &[#t; LOAD_COUNT]) -> Option<[#t; N]> {
-                let (m, h) = #mb(q, qd);
-                let mut b = #gf(q, tau, loads);
-                for r in 0..N {
-                    b[r] -= h[r];
-                }
-                // A = P M Pᵀ in the elimination order; L unit lower, D diagonal.
-                let mut l = [[0.0 as #t; N]; N];
-                let mut dg = [0.0 as #t; N];
-                for r in 0..N {
-                    for c in 0..=r {
-                        let mut s = m[LDL_ORDER[r]][LDL_ORDER[c]];
-                        for k in 0..c {
-                            s -= l[r][k] * l[c][k] * dg[k];
-                        }
-                        if r == c {
-                            if !(s > 0.0) {
-                                return None;
-                            }
-                            dg[r] = s;
-                            l[r][r] = 1.0;
-                        } else {
-                            l[r][c] = s / dg[c];
-                        }
-                    }
-                }
-                let mut y = [0.0 as #t; N];
-                for r in 0..N {
-                    let mut s = b[LDL_ORDER[r]];
-                    for k in 0..r {
-                        s -= l[r][k] * y[k];
-                    }
-                    y[r] = s;
-                }
-                let mut x = [0.0 as #t; N];
-                for r in (0..N).rev() {
-                    let mut s = y[r] / dg[r];
-                    for k in r + 1..N {
-                        s -= l[k][r] * x[k];
-                    }
-                    x[r] = s;
-                }
-                let mut qdd = [0.0 as #t; N];
-                for r in 0..N {
-                    qdd[LDL_ORDER[r]] = x[r];
-                }
-                Some(qdd)
+    // More than UNROLLED_MAX coordinates: a model beyond the expanded
+    // form's size, whose code is f64 alone.
+    debug_assert!(e.large);
+    let lines = doc_lines(&doc);
+    e.out.push(quote! {
+        #(#[doc = #lines])*
+        #[inline]
+        #[must_use]
+        #[allow(unused_variables, clippy::needless_range_loop)]
+        pub fn forward_dynamics(q: &[f64; N], qd: &[f64; N], tau: &[f64; JOINT_COUNT], loads: &[f64; LOAD_COUNT]) -> Option<[f64; N]> {
+            let (m, h) = mass_matrix_and_bias(q, qd);
+            let mut b = generalized_forces(q, tau, loads);
+            for r in 0..N {
+                b[r] -= h[r];
             }
-        });
-    }
+            // A = P M Pᵀ in the elimination order; L unit lower, D diagonal.
+            let mut l = [[0.0 as f64; N]; N];
+            let mut dg = [0.0 as f64; N];
+            for r in 0..N {
+                for c in 0..=r {
+                    let mut s = m[LDL_ORDER[r]][LDL_ORDER[c]];
+                    for k in 0..c {
+                        s -= l[r][k] * l[c][k] * dg[k];
+                    }
+                    if r == c {
+                        if !(s > 0.0) {
+                            return None;
+                        }
+                        dg[r] = s;
+                        l[r][r] = 1.0;
+                    } else {
+                        l[r][c] = s / dg[c];
+                    }
+                }
+            }
+            let mut y = [0.0 as f64; N];
+            for r in 0..N {
+                let mut s = b[LDL_ORDER[r]];
+                for k in 0..r {
+                    s -= l[r][k] * y[k];
+                }
+                y[r] = s;
+            }
+            let mut x = [0.0 as f64; N];
+            for r in (0..N).rev() {
+                let mut s = y[r] / dg[r];
+                for k in r + 1..N {
+                    s -= l[k][r] * x[k];
+                }
+                x[r] = s;
+            }
+            let mut qdd = [0.0 as f64; N];
+            for r in 0..N {
+                qdd[LDL_ORDER[r]] = x[r];
+            }
+            Some(qdd)
+        }
+    });
     e.out.push(quote! {
         /// The elimination order of the LDLᵀ factorisation of [`forward_dynamics`]:
         /// children before parents, the base point last.
