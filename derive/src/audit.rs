@@ -133,52 +133,24 @@ fn num(r: impl Into<Real>) -> String {
 }
 
 /// A Lagrange left side split as M(q)·q̈ + h(q, q̇) + G(q).
-struct Split {
-    mass: Vec<Poly>,
+struct Split<'a> {
+    mass: &'a [Poly],
     velocity: Poly,
     gravity: Poly,
 }
 
-fn split_lhs(lhs: &Poly, nq: usize) -> Split {
-    // The coefficient of every q̈_k in one pass over the terms.
-    let mut raw: Vec<Vec<(Mono, Rational)>> = vec![Vec::new(); nq];
-    for (m, c) in lhs.terms() {
-        for &(v, e) in m.factors() {
-            if v.kind() == Kind::Acc && e == 1 && v.index() < nq {
-                raw[v.index()].push((m.split(|w| w != v).0, *c));
-            }
-        }
+/// The left side of the equation of coordinate `q` split as M·q̈ + h + G:
+/// the row of M and the bias of the equations of motion (which checked
+/// E = M·q̈ + h exactly), the bias split into the terms with a velocity
+/// and those without.
+fn split_lhs(eq: &Equations, q: usize) -> Split<'_> {
+    let d = &eq.dynamics;
+    let moving = |m: &Mono| m.factors().iter().any(|f| f.0.kind() == Kind::Vel);
+    Split {
+        mass: &d.mass_matrix[q],
+        velocity: d.bias[q].filter_terms(moving),
+        gravity: d.bias[q].filter_terms(|m| !moving(m)),
     }
-    let mass: Vec<Poly> = raw.into_iter().map(Poly::from_terms).collect();
-    let groups = lhs.collect(|v| matches!(v.kind(), Kind::Vel | Kind::Acc));
-    let mut velocity = Vec::new();
-    let mut gravity = Poly::zero();
-    for (m, c) in groups {
-        if m.factors().is_empty() {
-            gravity = c;
-        } else if m.factors().iter().all(|f| f.0.kind() == Kind::Vel) {
-            velocity.push(c.mul(&Poly::from_terms(vec![(m, Rational::ONE)])));
-        }
-    }
-    let split = Split {
-        mass,
-        velocity: Poly::sum(velocity.iter()),
-        gravity,
-    };
-    // The split is exact: it rebuilds the left side.
-    let parts: Vec<Poly> = split
-        .mass
-        .iter()
-        .enumerate()
-        .map(|(k, m)| m.mul_var(Var::acc(k)))
-        .chain([split.velocity.clone(), split.gravity.clone()])
-        .collect();
-    assert_eq!(
-        &Poly::sum(parts.iter()),
-        lhs,
-        "M·q̈ + h + G does not rebuild the Lagrange left side"
-    );
-    split
 }
 
 /// A number to print, from an exact value or an `f64`.
@@ -252,7 +224,7 @@ fn full_equations(w: &mut String, eq: &Equations) {
             &unit_tex(&fu),
         );
         // The same left side as M(q)·q̈ + h(q, q̇) + G(q).
-        let split = split_lhs(&l.lhs, sy.coords.len());
+        let split = split_lhs(eq, l.coord);
         writeln!(w, "In the form $\\sum_k M_{{{q},k}}\\,\\ddot q_k + h_{{{q}}}(q, \\dot q) + G_{{{q}}}(q) = Q_{{{q}}}$:\n").unwrap();
         for (k, m) in split.mass.iter().enumerate() {
             if m.is_zero() {
@@ -336,7 +308,7 @@ fn compact_equations(w: &mut String, eq: &Equations) {
     writeln!(w, "For each coordinate q: d/dt(∂L/∂q̇) − ∂L/∂q = Q_q, with L = T − V and Q_q the generalized force of the unknowns by virtual work; E_q = Σ_k M_{{q,k}} q̈_k + h_q(q, q̇) + G_q(q). The left sides have {total} terms in all. Per coordinate: the number of terms of each expansion, the number of nonzero entries of the row of M, and G_q and Q_q in full.\n").unwrap();
     writeln!(w, "| coordinate | ∂L/∂q̇ | d/dt ∂L/∂q̇ | ∂L/∂q | E_q | M_{{q,k}} ≠ 0 | h_q | G_q | Q_q |\n|---|---|---|---|---|---|---|---|---|").unwrap();
     for l in &eq.lagrange {
-        let split = split_lhs(&l.lhs, sy.coords.len());
+        let split = split_lhs(eq, l.coord);
         writeln!(
             w,
             "| ${}$ | {} | {} | {} | {} | {} | {} | ${}$ | ${}$ |",
