@@ -449,10 +449,13 @@ pub fn motion_coordinates(m: &Model, t: &Table) -> Result<(Vec<Vec<f64>>, f64), 
     Ok((q, h))
 }
 
-/// Proximal joint positions O_j (m) and unit vectors u_j of every segment.
-fn frames_of(m: &Model, q: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+/// Proximal joint positions O_j (m) of every segment at the configuration
+/// `q`: what [`applied_forces`] needs of the configuration, the same for
+/// every load of one sample.
+fn joints_of(m: &Model, q: &[f64]) -> Vec<[f64; 2]> {
     let nseg = m.segments.len();
     let mut o = vec![[0.0; 2]; nseg];
+    // The segments' unit vectors u_j.
     let mut u = vec![[0.0; 2]; nseg];
     for j in 0..nseg {
         let (s, c) = q[j].sin_cos();
@@ -465,7 +468,7 @@ fn frames_of(m: &Model, q: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
             ],
         };
     }
-    (o, u)
+    o
 }
 
 /// Adds to `qrel` (the joint-coordinate generalized forces: one per
@@ -482,8 +485,22 @@ pub fn applied_forces(
     tz: f64,
     qrel: &mut [f64],
 ) {
+    applied_forces_at(m, &joints_of(m, q), seg, p, f, tz, qrel);
+}
+
+/// [`applied_forces`] with the proximal joint positions `o` of the
+/// configuration ([`joints_of`]) given, so that the loads of one sample
+/// share them.
+fn applied_forces_at(
+    m: &Model,
+    o: &[[f64; 2]],
+    seg: usize,
+    p: [f64; 2],
+    f: [f64; 2],
+    tz: f64,
+    qrel: &mut [f64],
+) {
     let nseg = m.segments.len();
-    let (o, _) = frames_of(m, q);
     let cross = |r: [f64; 2], f: [f64; 2]| r[0] * f[1] - r[1] * f[0];
     // Generalized forces in absolute coordinates.
     let mut qabs = vec![0.0; nseg];
@@ -699,10 +716,16 @@ pub fn inverse_dynamics(
                 t: motion.time[i],
             })?;
         ext.iter_mut().for_each(|e| *e = 0.0);
+        // The joints' positions of this sample, once for all its loads.
+        let joints = if resolved.is_empty() {
+            Vec::new()
+        } else {
+            joints_of(m, &qi)
+        };
         for (r, cols) in resolved.iter().zip(&lv) {
-            applied_forces(
+            applied_forces_at(
                 m,
-                &qi,
+                &joints,
                 r.segment,
                 [cols[2][i], cols[3][i]],
                 [cols[0][i], cols[1][i]],
