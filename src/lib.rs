@@ -50,6 +50,8 @@ pub mod out_dir;
 #[cfg(feature = "std")]
 pub mod out_file;
 #[cfg(feature = "std")]
+mod out_path;
+#[cfg(feature = "std")]
 pub mod predict;
 #[cfg(feature = "std")]
 pub mod report;

@@ -18,6 +18,9 @@
 //! then is the old one removed. On any failure the new files are removed
 //! and the old report is put back.
 
+use crate::out_path::{
+    check_parent, fresh_sibling, parent_of, ParentError, SiblingError, TEMP_TRIES,
+};
 use std::collections::BTreeSet;
 use std::ffi::{OsStr, OsString};
 use std::fs;
@@ -33,9 +36,6 @@ pub const MARKER_FIRST_LINE: &str =
 
 /// The largest marker file read (a marker is a few hundred bytes).
 const MARKER_CAP: u64 = 64 * 1024;
-
-/// How many names are tried for a temporary sibling before giving up.
-const TEMP_TRIES: u32 = 1000;
 
 /// Why a path is not accepted as `--out` (nothing was written or removed).
 #[derive(Debug, thiserror::Error)]
@@ -144,18 +144,12 @@ pub fn check(path: &Path) -> Result<OutDir, Refusal> {
             return Err(Refusal::NotAName(path.display().to_string()))
         }
     };
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    match fs::metadata(&parent) {
-        Ok(m) if m.is_dir() => {}
-        Ok(_) => return Err(Refusal::ParentNotDirectory(parent.display().to_string())),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => {
-            return Err(Refusal::NoParent(parent.display().to_string()))
-        }
-        Err(e) => return Err(Refusal::Inspect(e)),
-    }
+    let parent = parent_of(path);
+    check_parent(&parent).map_err(|e| match e {
+        ParentError::Missing(p) => Refusal::NoParent(p),
+        ParentError::NotDirectory(p) => Refusal::ParentNotDirectory(p),
+        ParentError::Inspect(e) => Refusal::Inspect(e),
+    })?;
     let target = parent.join(&name);
     let meta = match fs::symlink_metadata(&target) {
         Ok(m) => m,
@@ -269,25 +263,18 @@ impl OutDir {
     /// A new sibling directory `.NAME.touchdown-KIND-PID-N`, created with
     /// `create_dir`: never one that existed before.
     fn fresh_sibling(&self, kind: &str) -> Result<PathBuf, OutError> {
-        for n in 0..TEMP_TRIES {
-            let mut s = OsString::from(".");
-            s.push(&self.name);
-            s.push(format!(".touchdown-{kind}-{}-{n}", std::process::id()));
-            let p = self.parent.join(s);
-            match fs::create_dir(&p) {
-                Ok(()) => return Ok(p),
-                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
-                Err(e) => return Err(io_err("creating", &p)(e)),
-            }
+        match fresh_sibling(&self.parent, &self.name, kind, |p| fs::create_dir(p)) {
+            Ok((p, ())) => Ok(p),
+            Err(SiblingError::Create(p, e)) => Err(io_err("creating", &p)(e)),
+            Err(SiblingError::Exhausted) => Err(OutError::Io {
+                step: "creating a temporary directory beside",
+                path: self.target.display().to_string(),
+                source: io::Error::new(
+                    io::ErrorKind::AlreadyExists,
+                    format!("{TEMP_TRIES} names taken"),
+                ),
+            }),
         }
-        Err(OutError::Io {
-            step: "creating a temporary directory beside",
-            path: self.target.display().to_string(),
-            source: io::Error::new(
-                io::ErrorKind::AlreadyExists,
-                format!("{TEMP_TRIES} names taken"),
-            ),
-        })
     }
 
     /// Writes `files` (plain names, no separators) and the marker as the

@@ -9,9 +9,11 @@
 //! atomic for readers, not made durable against a power cut; an fsync costs
 //! 10–20 ms on this machine, more than the whole computation.)
 
+use crate::out_path::{check_parent, fresh_sibling, parent_of, ParentError, SiblingError};
+use std::ffi::OsStr;
 use std::fs;
 use std::io::{self, BufRead, Write};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Component, Path};
 
 /// How many leading lines are searched for the marker.
 pub const MARKER_LINES: usize = 40;
@@ -70,22 +72,11 @@ pub fn check(path: &Path, marker: &str, by: &'static str) -> Result<bool, FileRe
     if !matches!(path.components().next_back(), Some(Component::Normal(_))) {
         return Err(FileRefusal::NotAName);
     }
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    match fs::metadata(&parent) {
-        Ok(m) if m.is_dir() => {}
-        Ok(_) => {
-            return Err(FileRefusal::ParentNotDirectory(
-                parent.display().to_string(),
-            ))
-        }
-        Err(e) if e.kind() == io::ErrorKind::NotFound => {
-            return Err(FileRefusal::NoParent(parent.display().to_string()))
-        }
-        Err(e) => return Err(FileRefusal::Inspect(e)),
-    }
+    check_parent(&parent_of(path)).map_err(|e| match e {
+        ParentError::Missing(p) => FileRefusal::NoParent(p),
+        ParentError::NotDirectory(p) => FileRefusal::ParentNotDirectory(p),
+        ParentError::Inspect(e) => FileRefusal::Inspect(e),
+    })?;
     let meta = match fs::symlink_metadata(path) {
         Ok(m) => m,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
@@ -120,10 +111,6 @@ pub fn check(path: &Path, marker: &str, by: &'static str) -> Result<bool, FileRe
 /// here), atomically.
 pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Result<(), FileError> {
     check(path, marker, by)?;
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -132,27 +119,14 @@ pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Resul
         let path = p.display().to_string();
         move |source| FileError::Io { step, path, source }
     };
-    let mut tmp = None;
-    for k in 0..1000u32 {
-        let candidate = parent.join(format!(".{name}.touchdown-tmp-{}-{k}", std::process::id()));
-        match fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&candidate)
-        {
-            Ok(f) => {
-                tmp = Some((candidate, f));
-                break;
-            }
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(io_err("creating a temporary file beside", path)(e)),
-        }
-    }
-    let Some((tmp_path, mut f)) = tmp else {
-        return Err(io_err("creating a temporary file beside", path)(
-            io::Error::other("no free temporary name"),
-        ));
-    };
+    let create = |p: &Path| fs::OpenOptions::new().write(true).create_new(true).open(p);
+    let (tmp_path, mut f) = fresh_sibling(&parent_of(path), OsStr::new(&name), "tmp", create)
+        .map_err(|e| {
+            io_err("creating a temporary file beside", path)(match e {
+                SiblingError::Create(_, e) => e,
+                SiblingError::Exhausted => io::Error::other("no free temporary name"),
+            })
+        })?;
     let result = f
         .write_all(bytes)
         .map_err(io_err("writing", &tmp_path))
