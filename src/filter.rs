@@ -23,6 +23,21 @@ pub const PAD_WINDOW_MIN: usize = 10;
 /// The fewest samples [`spline_derivatives`] accepts.
 pub const MIN_SAMPLES: usize = 6;
 
+/// The jump of a quintic B-spline's fifth derivative across a knot, per
+/// coefficient c_{i+3−k}: (−1)^k C(6, k); also the weights of the shifted
+/// truncated powers that make up one B5.
+const JUMP: [f64; 7] = [1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0];
+
+/// The values of the quintic B-splines B5(x − j), j = i − 2 … i + 2, at the
+/// knot i (the rows of the interpolation and of BᵀB).
+const KNOT_VALUES: [f64; 5] = [
+    1.0 / 120.0,
+    26.0 / 120.0,
+    66.0 / 120.0,
+    26.0 / 120.0,
+    1.0 / 120.0,
+];
+
 /// Why a signal cannot be filtered or differentiated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FilterError {
@@ -233,13 +248,7 @@ pub fn spline_derivatives(
     h: f64,
 ) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), FilterError> {
     let nrhs = ys.len();
-    let n = ys.first().map_or(0, Vec::len);
-    if n < MIN_SAMPLES {
-        return Err(FilterError::TooShort { n });
-    }
-    if !(h.is_finite() && h > 0.0) {
-        return Err(FilterError::Step(h));
-    }
+    let n = check_samples(ys, h)?;
     // Unknowns: the B-spline coefficients c_{-2} … c_{n+1} (index j = c_{j-2}).
     // Rows: the fifth derivative is continuous at knots 1, 2 and n-3, n-2
     // (not-a-knot: one quintic over the first and over the last three
@@ -248,7 +257,6 @@ pub fn spline_derivatives(
     let m = n + 4;
     let mut band = Band::new(m, 6, 6);
     let mut b = vec![0.0; m * nrhs];
-    const JUMP: [f64; 7] = [1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0];
     // Jump at knot i involves c_{i-3} … c_{i+3}: unknowns i-1 … i+5.
     for (row, knot) in [(0, 1), (1, 2), (n + 2, n - 3), (n + 3, n - 2)] {
         for (v, dc) in JUMP.into_iter().zip(0..) {
@@ -272,12 +280,35 @@ pub fn spline_derivatives(
         let c = |k: usize| b[k * nrhs + j];
         for i in 0..n {
             // c_{i-2} … c_{i+2} are unknowns i … i+4.
-            let (a, bb, cc, d, e) = (c(i), c(i + 1), c(i + 2), c(i + 3), c(i + 4));
-            d1[j][i] = (-a - 10.0 * bb + 10.0 * d + e) / (24.0 * h);
-            d2[j][i] = (a + 2.0 * bb - 6.0 * cc + 2.0 * d + e) / (6.0 * h * h);
+            let at = [c(i), c(i + 1), c(i + 2), c(i + 3), c(i + 4)];
+            (d1[j][i], d2[j][i]) = derivatives_at(at, h);
         }
     }
     Ok((d1, d2))
+}
+
+/// The number of samples of the signals `ys` (sampled every `h` s), if
+/// both are fit for a quintic spline.
+fn check_samples(ys: &[Vec<f64>], h: f64) -> Result<usize, FilterError> {
+    let n = ys.first().map_or(0, Vec::len);
+    if n < MIN_SAMPLES {
+        return Err(FilterError::TooShort { n });
+    }
+    if !(h.is_finite() && h > 0.0) {
+        return Err(FilterError::Step(h));
+    }
+    Ok(n)
+}
+
+/// The first and second derivatives (per s, per s²) at a knot of a quintic
+/// spline with knots every `h` s, from its B-spline coefficients
+/// c_{i−2} … c_{i+2} there.
+fn derivatives_at(c: [f64; 5], h: f64) -> (f64, f64) {
+    let [a, b, cc, d, e] = c;
+    (
+        (-a - 10.0 * b + 10.0 * d + e) / (24.0 * h),
+        (a + 2.0 * b - 6.0 * cc + 2.0 * d + e) / (6.0 * h * h),
+    )
 }
 
 /// Samples of padding on each end of [`lowpass`]: three periods of the
@@ -367,9 +398,8 @@ pub enum Smoothing {
 
 /// The centred quintic B-spline B5 and its first three derivatives at x.
 fn b5(x: f64) -> [f64; 4] {
-    const C: [f64; 7] = [1.0, -6.0, 15.0, -20.0, 15.0, -6.0, 1.0];
     let mut v = [0.0; 4];
-    for (k, c) in C.iter().enumerate() {
+    for (k, c) in JUMP.iter().enumerate() {
         let u = x + 3.0 - k as f64;
         if u > 0.0 {
             v[0] += c * u.powi(5) / 120.0;
@@ -390,13 +420,7 @@ fn gram(n: usize) -> (Vec<[f64; P + 1]>, Vec<[f64; P + 1]>) {
     let m = n + 4;
     let mut btb = vec![[0.0; P + 1]; m];
     let mut om = vec![[0.0; P + 1]; m];
-    let val = [
-        1.0 / 120.0,
-        26.0 / 120.0,
-        66.0 / 120.0,
-        26.0 / 120.0,
-        1.0 / 120.0,
-    ];
+    let val = KNOT_VALUES;
     for i in 0..n {
         // Sample i touches unknowns i … i+4 (c_{i-2} … c_{i+2}).
         for a in 0..5 {
@@ -430,6 +454,17 @@ fn gram(n: usize) -> (Vec<[f64; P + 1]>, Vec<[f64; P + 1]>) {
     (btb, om)
 }
 
+/// A[i][j] of the symmetric matrix stored as the upper bands `a`
+/// (`a[row][offset]`), zero beyond the band.
+fn sym_band(a: &[[f64; P + 1]], i: usize, j: usize) -> f64 {
+    let (r, c) = if i <= j { (i, j) } else { (j, i) };
+    if c - r > P {
+        0.0
+    } else {
+        a[r][c - r]
+    }
+}
+
 /// LDLᵀ of the banded SPD matrix `a` (upper bands); returns (L as lower
 /// bands `l[row][k]` = L[row][row−k], D), or `None` if not positive definite.
 #[allow(clippy::type_complexity)]
@@ -437,15 +472,7 @@ fn ldl(a: &[[f64; P + 1]]) -> Option<(Vec<[f64; P + 1]>, Vec<f64>)> {
     let m = a.len();
     let mut l = vec![[0.0; P + 1]; m];
     let mut d = vec![0.0; m];
-    let get = |i: usize, j: usize| -> f64 {
-        // A[i][j], |i − j| ≤ P.
-        let (r, c) = if i <= j { (i, j) } else { (j, i) };
-        if c - r > P {
-            0.0
-        } else {
-            a[r][c - r]
-        }
-    };
+    let get = |i: usize, j: usize| sym_band(a, i, j);
     for j in 0..m {
         let mut dj = get(j, j);
         for k in j.saturating_sub(P)..j {
@@ -488,13 +515,7 @@ fn smooth_fit(
         })
         .collect();
     let (l, d) = ldl(&a)?;
-    let val = [
-        1.0 / 120.0,
-        26.0 / 120.0,
-        66.0 / 120.0,
-        26.0 / 120.0,
-        1.0 / 120.0,
-    ];
+    let val = KNOT_VALUES;
     let mut c = vec![0.0; m];
     for (i, yi) in y.iter().enumerate() {
         for (k, v) in val.iter().enumerate() {
@@ -523,14 +544,6 @@ fn smooth_fit(
     }
     // Takahashi: the band of Z = A⁻¹, Z_ij = δ_ij/D_i − Σ_{k>i} L_ki Z_kj.
     let mut z = vec![[0.0; P + 1]; m];
-    let zget = |z: &[[f64; P + 1]], i: usize, j: usize| -> f64 {
-        let (r, c) = if i <= j { (i, j) } else { (j, i) };
-        if c - r > P {
-            0.0
-        } else {
-            z[r][c - r]
-        }
-    };
     for i in (0..m).rev() {
         for off in (0..=P).rev() {
             let j = i + off;
@@ -539,7 +552,7 @@ fn smooth_fit(
             }
             let mut s = if off == 0 { 1.0 / d[i] } else { 0.0 };
             for k in i + 1..(i + P + 1).min(m) {
-                s -= l[k][k - i] * zget(&z, k, j);
+                s -= l[k][k - i] * sym_band(&z, k, j);
             }
             z[i][off] = s;
         }
@@ -566,13 +579,7 @@ pub fn smoothing_spline_derivatives(
     h: f64,
     smoothing: Smoothing,
 ) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<f64>), FilterError> {
-    let n = ys.first().map_or(0, Vec::len);
-    if n < MIN_SAMPLES {
-        return Err(FilterError::TooShort { n });
-    }
-    if !(h.is_finite() && h > 0.0) {
-        return Err(FilterError::Step(h));
-    }
+    let n = check_samples(ys, h)?;
     let (btb, om) = gram(n);
     let mut d1 = Vec::with_capacity(ys.len());
     let mut d2 = Vec::with_capacity(ys.len());
@@ -598,26 +605,12 @@ pub fn smoothing_spline_derivatives(
             }
             lg += 0.5;
         }
-        // Golden-section refinement within ±0.5 decade.
-        let (mut a, mut b) = (best.0 - 0.5, best.0 + 0.5);
-        let gr = (5f64.sqrt() - 1.0) / 2.0;
-        let (mut x1, mut x2) = (b - gr * (b - a), a + gr * (b - a));
-        let (mut f1, mut f2) = (score(x1), score(x2));
-        for _ in 0..30 {
-            if f1 < f2 {
-                b = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = b - gr * (b - a);
-                f1 = score(x1);
-            } else {
-                a = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = a + gr * (b - a);
-                f2 = score(x2);
-            }
-        }
+        // Golden-section refinement within ±0.5 decade: 30 steps (the
+        // bracket, 0.618^30 decades wide then, never reaches the zero
+        // tolerance), on −score for the minimum.
+        let [(x1, f1), (x2, f2)] =
+            crate::math::golden_max(|lg| -score(lg), best.0 - 0.5, best.0 + 0.5, 30, 0.0);
+        let (f1, f2) = (-f1, -f2);
         let lg = if f1 < best.1.min(f2) {
             x1
         } else if f2 < best.1 {
@@ -631,9 +624,8 @@ pub fn smoothing_spline_derivatives(
         let mut v1 = vec![0.0; n];
         let mut v2 = vec![0.0; n];
         for i in 0..n {
-            let (a, bb, cc, d, e) = (c[i], c[i + 1], c[i + 2], c[i + 3], c[i + 4]);
-            v1[i] = (-a - 10.0 * bb + 10.0 * d + e) / (24.0 * h);
-            v2[i] = (a + 2.0 * bb - 6.0 * cc + 2.0 * d + e) / (6.0 * h * h);
+            let at = [c[i], c[i + 1], c[i + 2], c[i + 3], c[i + 4]];
+            (v1[i], v2[i]) = derivatives_at(at, h);
         }
         d1.push(v1);
         d2.push(v2);

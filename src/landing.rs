@@ -6,7 +6,7 @@
 //! Y is the hip drop (down positive, as in the paper); the model
 //! coordinate Y_H points up, Y_H = H0 − Y with the ankle at the origin.
 
-use crate::math::{acos, asin, sin, sqrt};
+use crate::math::{acos, asin, golden_max, sin, sqrt};
 use core::f64::consts::FRAC_PI_2;
 
 /// The hip drop Y(t) = A1 sin(ωt + α) + B1 (eq. 8) fitted to the
@@ -354,29 +354,8 @@ fn refine(
         }
     }
     let h = (b - a) / SAMPLES as f64;
-    let (mut lo, mut hi) = ((best.0 - h).max(a), (best.0 + h).min(b));
-    let r = 0.5 * (sqrt(5.0) - 1.0);
-    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-    let (mut f1, mut f2) = (g(x1), g(x2));
-    for _ in 0..60 {
-        if f1 > f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - r * (hi - lo);
-            f1 = g(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + r * (hi - lo);
-            f2 = g(x2);
-        }
-        if hi - lo <= 1e-10 * (b - a) {
-            break;
-        }
-    }
-    for (t, v) in [(x1, f1), (x2, f2)] {
+    let (lo, hi) = ((best.0 - h).max(a), (best.0 + h).min(b));
+    for (t, v) in golden_max(g, lo, hi, 60, 1e-10 * (b - a)) {
         if v > best.1 {
             best = (t, v);
         }
