@@ -250,11 +250,15 @@ pub struct Collocation {
     pub strength_utilization_max: f64,
     /// The kinetic energy at T (J).
     pub final_kinetic_j: f64,
-    /// The peak (N) of the re-integration over [`REINTEGRATION_SPAN`], and
-    /// its difference from the collocated peak over the same span, over
-    /// that peak.
+    /// The peak (N) of the open-loop re-integration from touchdown over
+    /// [`REINTEGRATION_SPAN`], and its difference from the collocated peak
+    /// over the same span, over that peak (the replay's drift included).
     pub reintegrated_peak_n: f64,
     pub reintegration_mismatch: f64,
+    /// The same with the re-integration restarted from every node's
+    /// state over its interval: what the mesh misses within one interval.
+    pub restarted_peak_n: f64,
+    pub interval_mismatch: f64,
     /// The trajectory (not printed: `predict --json` shows it as its history).
     #[serde(skip)]
     pub nodes: Vec<Node>,
@@ -1627,7 +1631,7 @@ pub fn refine_with(
     let kkt = d.final_primal_inf.max(d.final_dual_inf).max(d.final_compl);
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
     let peak_bound = x[si];
-    let (ri_peak, coll_peak) = reintegrate(&nlp, &nodes);
+    let (ri_peak, restarted_peak, coll_peak) = reintegrate(&nlp, &nodes);
     Ok(Collocation {
         status: format!("{:?}", r.status),
         converged,
@@ -1651,6 +1655,8 @@ pub fn refine_with(
         final_kinetic_j: final_kinetic,
         reintegrated_peak_n: ri_peak,
         reintegration_mismatch: (ri_peak - coll_peak) / coll_peak,
+        restarted_peak_n: restarted_peak,
+        interval_mismatch: (restarted_peak - coll_peak) / coll_peak,
         nodes,
     })
 }
@@ -1676,12 +1682,15 @@ fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
     best
 }
 
-/// The collocated landing re-integrated: RK4 with [`REINTEGRATION_STEP`]
-/// from the first node's state over [`REINTEGRATION_SPAN`], the
-/// activations linear between the nodes, the same smoothed contact. The
-/// re-integrated peak (N) and the collocated one over the same span
-/// (nodes and midpoints, N).
-fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
+/// The collocated landing re-integrated: RK4 with steps of at most
+/// [`REINTEGRATION_STEP`] over [`REINTEGRATION_SPAN`], the activations
+/// linear between the nodes, the same smoothed contact; once open loop
+/// from the first node's state (errors accumulate, and a standing body
+/// is unstable open loop), once restarted from every node's state over
+/// its interval (what the mesh misses within one interval). The two
+/// re-integrated peaks (N, open loop and restarted) and the collocated
+/// one over the same span (nodes and midpoints, N).
+fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
     let n = nlp.n;
     let span = REINTEGRATION_SPAN.min(DURATION);
     let act = |t: f64| -> Vec<f64> {
@@ -1702,7 +1711,6 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
         dy[n..].copy_from_slice(&b.acc);
         Some(fy)
     };
-    let mut y: Vec<f64> = nodes[0].q.iter().chain(&nodes[0].qd).copied().collect();
     let (mut k1, mut k2, mut k3, mut k4) = (
         vec![0.0; 2 * n],
         vec![0.0; 2 * n],
@@ -1710,33 +1718,40 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
         vec![0.0; 2 * n],
     );
     let mut tmp = vec![0.0; 2 * n];
-    let steps = (span / REINTEGRATION_STEP).ceil() as usize;
-    let h = span / steps as f64;
-    let mut best = f64::NEG_INFINITY;
-    for i in 0..steps {
-        let t = i as f64 * h;
-        let Some(fy) = f(t, &y, &mut k1) else {
-            return (f64::NAN, f64::NAN);
-        };
-        best = best.max(fy);
-        let mut stage = |c: f64, from: &[f64], to: &mut [f64], tt: f64| -> Option<()> {
+    // RK4 of `y` over [t0, t1]; the largest vertical force on the way.
+    let mut across = |y: &mut [f64], t0: f64, t1: f64| -> Option<f64> {
+        let steps = ((t1 - t0) / REINTEGRATION_STEP).ceil().max(1.0) as usize;
+        let h = (t1 - t0) / steps as f64;
+        let mut best = f64::NEG_INFINITY;
+        for i in 0..steps {
+            let t = t0 + i as f64 * h;
+            best = best.max(f(t, y, &mut k1)?);
+            let mut stage = |c: f64, from: &[f64], to: &mut [f64], tt: f64| -> Option<f64> {
+                for j in 0..2 * n {
+                    tmp[j] = y[j] + c * h * from[j];
+                }
+                f(tt, &tmp, to)
+            };
+            stage(0.5, &k1, &mut k2, t + 0.5 * h)?;
+            stage(0.5, &k2, &mut k3, t + 0.5 * h)?;
+            stage(1.0, &k3, &mut k4, t + h)?;
             for j in 0..2 * n {
-                tmp[j] = y[j] + c * h * from[j];
+                y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
             }
-            f(tt, &tmp, to).map(|_| ())
-        };
-        if stage(0.5, &k1, &mut k2, t + 0.5 * h).is_none()
-            || stage(0.5, &k2, &mut k3, t + 0.5 * h).is_none()
-            || stage(1.0, &k3, &mut k4, t + h).is_none()
-        {
-            return (f64::NAN, f64::NAN);
         }
-        for j in 0..2 * n {
-            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        Some(best.max(f(t1, y, &mut k1)?))
+    };
+    let state = |k: usize| -> Vec<f64> { nodes[k].q.iter().chain(&nodes[k].qd).copied().collect() };
+    let (mut open, mut restarted) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut y = state(0);
+    for k in 0..nodes.len() - 1 {
+        let (t0, t1) = (nlp.times[k], nlp.times[k + 1].min(span));
+        if t0 >= span - 1e-12 {
+            break;
         }
-    }
-    if let Some(fy) = f(span, &y, &mut k1) {
-        best = best.max(fy);
+        open = open.max(across(&mut y, t0, t1).unwrap_or(f64::NAN));
+        let mut yk = state(k);
+        restarted = restarted.max(across(&mut yk, t0, t1).unwrap_or(f64::NAN));
     }
     // The collocated peak over the same span.
     let x: Vec<f64> = nodes
@@ -1764,7 +1779,7 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64) {
             }
         }
     }
-    (best, coll)
+    (open, restarted, coll)
 }
 
 /// Solves A·X = B in place for a symmetric positive definite `a` (n × n,

@@ -758,18 +758,26 @@ fn collocated(
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth), started from the shooting optimum ({:.2} BW); the re-integrated peak differs from the collocated one by {:.1} %; plan is that shooting warm start",
+        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
         c.status,
         c.kkt_residual,
         c.shooting_peak_bw,
+        100.0 * c.interval_mismatch,
         100.0 * c.reintegration_mismatch
     )];
     use crate::collocation::REINTEGRATION_TOLERANCE;
-    if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
+    if c.interval_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(
-            "the collocated landing, re-integrated under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %): the mesh after the impact is coarse for this surface, or the open-loop replay drifts; do not read the collocated peak to better than that",
-            100.0 * c.reintegration_mismatch,
+            "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %): the mesh is coarse for this surface; do not read the collocated peak to better than that",
+            100.0 * c.interval_mismatch,
             100.0 * REINTEGRATION_TOLERANCE
+        ));
+    } else if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
+        out.warnings.push(format!(
+            "the collocated landing replayed open loop from touchdown peaks {:+.1} % off the collocated peak (more than {:.0} %), interval by interval {:+.1} %: the mesh resolves the dynamics, the open-loop replay drifts (a balancing body is unstable without feedback)",
+            100.0 * c.reintegration_mismatch,
+            100.0 * REINTEGRATION_TOLERANCE,
+            100.0 * c.interval_mismatch
         ));
     }
     out.warnings
