@@ -18,6 +18,14 @@
 //! starts to flow. Friction is Coulomb's, regularised as a viscous law
 //! capped at μ·F. Each of the body's N contact points carries 1/N of the
 //! footprint's stiffness and resistance.
+//!
+//! Direct collocation needs the forces twice differentiable and free of
+//! memory switches: [`Surface::column_smooth`] smooths the column of a
+//! surface without a bed, and [`Surface::column_bed_smooth`] replaces the
+//! bed's switch by a regularised plastic slider in series with the column
+//! (see [`SmoothBed`]): the set p is a state of its own, its rate a smooth
+//! function of the force, so the hysteresis of Table 1 C needs no
+//! complementarity constraints.
 
 use serde::Deserialize;
 
@@ -43,6 +51,19 @@ pub const SMOOTH_DEPTH: f64 = 2e-4;
 /// The smoothing width of the Hunt–Crossley factor (1 + c·δ̇) ≥ 0
 /// (dimensionless), a softplus in place of max(·, 0).
 pub const SMOOTH_DAMPING: f64 = 0.02;
+
+/// The force width ε of the collocation's regularised bed ([`SmoothBed`]),
+/// as a fraction of the bed's resistance R: the force overshoots R by at
+/// most ε while the bed flows at up to the touchdown speed, and 1 % keeps
+/// the rigid rod's peak of Table 1 B and C within about 1 % of the exact
+/// bed's (tests/it/landing_sim.rs) while the softplus's curvature, 1/ε, is
+/// one a finite-difference Hessian can follow (a 10⁻⁵ m step of the set
+/// changes a column's force on the stiff bottom by 10 N, under ε).
+pub const BED_WIDTH: f64 = 0.01;
+/// The slowest flow speed the regularised bed's viscosity is set for
+/// (m/s): η = ln(1 + e)/max(v₁, this), so that a touchdown from (nearly)
+/// zero height keeps η finite.
+pub const BED_MIN_SPEED: f64 = 0.5;
 
 /// The softplus w·ln(1 + e^(x/w)): a smooth max(x, 0), within w·ln 2 of it.
 #[inline]
@@ -72,6 +93,73 @@ pub enum Bed {
     Stroke(f64),
     /// A material resistance F_y (N, whole footprint).
     Yield(f64),
+}
+
+/// The regularised plastic bed of the collocation for one landing
+/// ([`Surface::smooth_bed`]): a spring in series with a smooth plastic
+/// slider (strength-and-mats.md §2), whose set p (m) is a state of the
+/// column. The column's force is the elastic force of the compression
+/// above the set, F = [`Surface::column_smooth`] at the depth δ − p (the
+/// elastic layer, then [`BOTTOM_STIFFNESS`] once it is exhausted; for a
+/// surface without an elastic layer, such as `paper-b`, the stiff bottom
+/// alone), and the set flows at
+///
+/// ṗ = softplus((F − R)/ε)/η = ln(1 + e^((F − R)/ε))/η ≥ 0,
+///
+/// R, ε per column (`share` of the footprint's). Below the resistance
+/// (F ≤ R − 10ε, unloading and rest included) ṗ < 5·10⁻⁵/η, the memory
+/// the exact law keeps with its switch; above it the slider flows and
+/// holds the force at F = R + ε·ln(e^(η·ṗ) − 1) while the body drives
+/// the set at ṗ.
+///
+/// The parameters, per landing:
+/// - R ([`SmoothBed::resistance`]): the paper's eq. (5) by
+///   [`Surface::resistance`], R = Mg + ½·M·v_b²/Δ for a stroke bed, the
+///   material value for a yield bed, with v_b the speed at which the
+///   elastic layer of thickness ℓ runs out, from the touchdown speed
+///   v₁ = √(2gh) (eq. 1) by the energy of the paper's elastic phase
+///   (eq. 3–4) of a rigid body: v_b² = v₁² + 2gℓ − k·ℓ²/M (v_b = v₁
+///   without an elastic layer: Table 1 B; 38.4 kN for Table 1 C's rod from
+///   5 m, not the 39.8 kN of v₁). The exact law ([`Surface::column`]) lets
+///   the bed flow only once the layer is exhausted; the slider yields at R
+///   wherever the force is, so R is raised to at least the layer's force
+///   at exhaustion, k·ℓ: the bed then cannot flow inside the layer; where
+///   the exact law's R is below k·ℓ its force peaks at k·ℓ at bottoming
+///   and drops to R, the slider's peaks at the same k·ℓ and holds it over
+///   the stroke. The exact simulation takes v_b from the
+///   body's centre of mass when the layer runs out; a body that flexes
+///   meanwhile reaches the bed at another speed than the rigid estimate.
+/// - ε ([`SmoothBed::width`]) = [`BED_WIDTH`]·R: the width of the flow's
+///   onset, and the overshoot of the force above R at a flow at the
+///   reference speed.
+/// - η ([`SmoothBed::eta`], s/m) = ln(1 + e)/v_ref with
+///   v_ref = max(v₁, [`BED_MIN_SPEED`]): at F = R + ε the set flows at
+///   v_ref, the fastest a body falling at v₁ drives it, so the force stays
+///   within ε above R; slower flows hold it a little below (R − 2.0ε at
+///   v_ref/10, R − 4.3ε at v_ref/100). The flow lags the exact switch by
+///   the relaxation time τ = ε·η/K on the stiffness K under the point
+///   ([`SmoothBed::relaxation_time`]; 26 µs for Table 1's rod on the stiff
+///   bottom): during τ the force rises into the band above R, never
+///   beyond R + ε at the onset of a flow at up to v_ref (the flow is a
+///   first-order relaxation towards the force that drives the set at the
+///   body's speed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmoothBed {
+    /// R (N, whole footprint).
+    pub resistance: f64,
+    /// ε (N, whole footprint).
+    pub width: f64,
+    /// η (s/m).
+    pub eta: f64,
+}
+
+impl SmoothBed {
+    /// The shortest relaxation time of the slider's flow (s), ε·η/K_b on
+    /// the stiff bottom (the largest stiffness under a point): an explicit
+    /// integrator's step must stay below about twice it (RK4: 2.78 τ).
+    pub fn relaxation_time(&self) -> f64 {
+        self.width * self.eta / BOTTOM_STIFFNESS
+    }
 }
 
 /// A landing surface. Invariants (checked by [`surfaces`]): every number is
@@ -327,8 +415,8 @@ impl Surface {
     }
 
     /// [`Surface::column`]'s normal force (N) made twice differentiable for
-    /// direct collocation, for a surface without a plastic bed (the bed's
-    /// flow is a switch with memory, outside a smooth model): the
+    /// direct collocation, for a surface without a plastic bed (a bed's
+    /// switch with memory is [`Surface::column_bed_smooth`]'s slider): the
     /// compression max(δ, 0) and the damping factor max(1 + c·δ̇, 0) become
     /// softplus functions of widths [`SMOOTH_DEPTH`] and
     /// [`SMOOTH_DAMPING`], and the kink where the elastic layer bottoms out
@@ -393,6 +481,71 @@ impl Surface {
         // u may be infinite.
         let u_sech2 = if u.abs() < 40.0 { u * sech2 } else { 0.0 };
         (-cap * t, self.friction * (u_sech2 - t), -c * sech2)
+    }
+
+    /// The regularised bed of a landing at the touchdown speed
+    /// `touchdown_speed` (m/s, v₁ of eq. 1) of a body of `mass` (kg) (see
+    /// [`SmoothBed`] for the law and its parameters); `None` for a surface
+    /// without a bed, or whose unlimited elastic layer never lets the body
+    /// reach its bed (the exact law's bed then never flows either).
+    pub fn smooth_bed(&self, mass: f64, gravity: f64, touchdown_speed: f64) -> Option<SmoothBed> {
+        self.bed?;
+        let (layer_force, onset_sq) = match (self.stiffness, self.elastic_limit) {
+            (None, _) => (0.0, touchdown_speed * touchdown_speed),
+            (Some(_), None) => return None,
+            (Some(k), Some(l)) => (
+                k * l,
+                touchdown_speed * touchdown_speed + 2.0 * gravity * l - k * l * l / mass,
+            ),
+        };
+        let r = self
+            .resistance(mass, gravity, onset_sq.max(0.0).sqrt())
+            .max(layer_force);
+        let eta = (1.0 + std::f64::consts::E).ln() / touchdown_speed.max(BED_MIN_SPEED);
+        (r.is_finite() && r > 0.0 && eta.is_finite()).then_some(SmoothBed {
+            resistance: r,
+            width: BED_WIDTH * r,
+            eta,
+        })
+    }
+
+    /// The regularised bed's column ([`SmoothBed`]) carrying `share` of
+    /// the footprint: the normal force (N) at the depth `depth` (m) below
+    /// the undeformed surface, its rate `depth_rate` (m/s) and the set
+    /// `set` (m), and the set's rate ṗ (m/s, > 0). Smooth in all three;
+    /// the bed-less column is [`Surface::column_smooth`].
+    #[inline]
+    pub fn column_bed_smooth(
+        &self,
+        bed: &SmoothBed,
+        share: f64,
+        depth: f64,
+        depth_rate: f64,
+        set: f64,
+    ) -> (f64, f64) {
+        let f = self.column_smooth(share, depth - set, depth_rate);
+        let rate = softplus((f - bed.resistance * share) / (bed.width * share), 1.0) / bed.eta;
+        (f, rate)
+    }
+
+    /// [`Surface::column_bed_smooth`] and its derivatives in closed form
+    /// (the collocation's exact Jacobian): the force F, ∂F/∂δ and ∂F/∂δ̇
+    /// ([`Surface::column_smooth_d`] at the depth δ − p; ∂F/∂p = −∂F/∂δ),
+    /// the set's rate ṗ and its derivative over the force,
+    /// dṗ/dF = σ((F − R)/ε)/(η·ε), σ the logistic.
+    #[inline]
+    pub fn column_bed_smooth_d(
+        &self,
+        bed: &SmoothBed,
+        share: f64,
+        depth: f64,
+        depth_rate: f64,
+        set: f64,
+    ) -> (f64, f64, f64, f64, f64) {
+        let (f, f_d, f_r) = self.column_smooth_d(share, depth - set, depth_rate);
+        let width = bed.width * share;
+        let (rate, sigma) = softplus_d((f - bed.resistance * share) / width, 1.0);
+        (f, f_d, f_r, rate / bed.eta, sigma / (bed.eta * width))
     }
 
     /// [`Surface::friction`] made smooth for direct collocation: the

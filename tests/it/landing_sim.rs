@@ -368,3 +368,72 @@ fn a_peak_beyond_a_heels_fracture_force_is_flagged_per_foot() {
     assert!(beyond_heel_tolerance(limit * 1.01, 1.0, true).is_some());
     assert!(beyond_heel_tolerance(3.0 * limit, 2.0, false).is_none());
 }
+
+/// The collocation's regularised bed (`Surface::column_bed_smooth`, the
+/// set p a state) against the exact bed: Table 1's rigid rod dropped from
+/// 5 m on paper-b and paper-c, integrated here as a point mass by a
+/// fixed-step RK4 on (depth, its rate, p) under the smooth law, peaks
+/// within 2 % of the landing simulation's exact-bed peak (the switch with
+/// memory and eq. (5)'s resistance armed at bottoming) and of the paper's
+/// printed R_Y; the bed's permanent set comes out just under the paper's
+/// stroke Δ = 0.1 m, and once the rod rebounds the set no longer creeps.
+#[test]
+fn the_smooth_bed_reproduces_the_exact_bed_on_a_rigid_rod() {
+    let m = models::find("single_rod").unwrap();
+    let (mass, g) = (m.total_mass, m.gravity);
+    let height = 5.0;
+    let v1 = (2.0 * g * height).sqrt();
+    for (name, printed_kn) in [("paper-b", 39.8), ("paper-c", 38.4)] {
+        let s = surface::find(name).unwrap();
+        let exact = rod_on(&s, height).peak_vertical_grf_n;
+        let bed = s.smooth_bed(mass, g, v1).unwrap();
+        // RK4 below the explicit stability limit of the slider's relaxation.
+        let h = 0.2 * bed.relaxation_time();
+        let rhs = |y: [f64; 3]| -> ([f64; 3], f64) {
+            let (f, rate) = s.column_bed_smooth(&bed, 1.0, y[0], y[1], y[2]);
+            ([y[1], g - f / mass, rate], f)
+        };
+        let mut y = [0.0, v1, 0.0];
+        let mut peak: f64 = 0.0;
+        let mut t = 0.0;
+        let mut rest_rate = f64::NAN;
+        while t < 0.3 {
+            let (k1, f) = rhs(y);
+            peak = peak.max(f);
+            let add = |a: [f64; 3], k: [f64; 3], c: f64| {
+                [a[0] + c * k[0], a[1] + c * k[1], a[2] + c * k[2]]
+            };
+            let (k2, _) = rhs(add(y, k1, 0.5 * h));
+            let (k3, _) = rhs(add(y, k2, 0.5 * h));
+            let (k4, _) = rhs(add(y, k3, h));
+            for i in 0..3 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            t += h;
+            rest_rate = k1[2];
+        }
+        let rel = peak / exact - 1.0;
+        let printed = peak / (1e3 * printed_kn) - 1.0;
+        eprintln!(
+            "{name}: smooth bed {peak:.1} N, exact bed {exact:.1} N ({:+.2} %), Table 1 {printed_kn} kN ({:+.2} %); set {:.4} m, at 0.3 s the rod moves {:.1e} m/s and the set {rest_rate:.1e} m/s; RK4 step {h:.1e} s",
+            100.0 * rel,
+            100.0 * printed,
+            y[2],
+            y[1]
+        );
+        assert!(rel.abs() <= 0.02, "{name}: {peak} N vs exact {exact} N");
+        assert!(printed.abs() <= 0.02, "{name}: {peak} N vs Table 1");
+        // The set is the stroke Δ less what the stiff bottom's elastic
+        // compression R/K_b takes of the energy: by the energy balance
+        // Δ − (R/K_b)·(R/2 − Mg)/(R − Mg) ≈ 0.090 m on paper-b.
+        assert!(
+            (0.085..=0.1).contains(&y[2]),
+            "{name}: set {} m vs the stroke 0.1 m",
+            y[2]
+        );
+        assert!(
+            rest_rate.abs() < 1e-6,
+            "{name}: the set creeps at {rest_rate} m/s"
+        );
+    }
+}
