@@ -243,9 +243,9 @@ enum Cmd {
         #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
         /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
-        /// then a direct-collocation refinement (ripopt) that reports a KKT residual, falling back
-        /// to the shooting result with a warning when it fails or the surface has a plastic bed;
-        /// not with --sweep.
+        /// then a direct-collocation refinement (ripopt) that reports a KKT residual (a plastic bed
+        /// as a regularised slider), falling back to the shooting result with a warning when it
+        /// fails; not with --sweep.
         #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
         method: crate::predict::Method,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,

@@ -19,11 +19,33 @@
 //! torque generators (the simulation's law with the switch between
 //! extensors and flexors at a = 0 smoothed,
 //! [`crate::strength::JointStrength::acting_smooth`]) and the loads of the surface's smoothed columns
-//! ([`Surface::column_smooth`], [`Surface::friction_smooth`]). The
+//! ([`Surface::column_smooth`], [`Surface::friction_smooth`]).
+//!
+//! On a surface with a plastic bed (`paper-b`, `paper-c`) the bed is the
+//! regularised slider of [`Surface::column_bed_smooth`] ([`SmoothBed`]: a
+//! spring in series with a smooth plastic slider, strength-and-mats.md
+//! §2): each node carries, after its activations, the set p_c of every
+//! surface contact c, the column's force is the smoothed elastic force of
+//! the compression δ − p_c, and the sets obey their own trapezoidal
+//! defects
+//!
+//! p_{k+1} − p_k − h_k/2·(ṗ_k + ṗ_{k+1}) = 0, ṗ = softplus((F − R)/ε)/η,
+//!
+//! with p_0 = 0 at touchdown; R is the paper's eq. (5) from the touchdown
+//! speed (eq. 1) through the elastic phase (eq. 3), a constant of the
+//! landing ([`Surface::smooth_bed`]). p ≥ 0 is no bound of the problem:
+//! it follows from p_0 = 0, ṗ > 0 and the defects. A bed has no thickness
+//! bound ([`Surface::thickness`] is `None`): the set takes what the elastic
+//! layer cannot. The
 //! objective is the peak bound s (body weights): the total vertical force
 //! ≤ s at every node and at every interval's midpoint, whose state is the
 //! cubic Hermite interpolant of the nodes' (q, v, q̈) (Kelly 2017, §4.4),
-//! so that the peak cannot hide between the nodes. The joints stay in
+//! and of the sets' (p, ṗ) on a bed, so that the peak cannot hide between
+//! the nodes (given the defect, p's Hermite midpoint is
+//! p_k + h/8·(3ṗ_k + ṗ_{k+1}), between p_k and p_{k+1} since ṗ > 0, the
+//! trapezoid's own quadratic interpolant; a linear midpoint of p would
+//! shift the compression δ − p at a flowing midpoint by the Hermite term
+//! of δ that p no longer follows). The joints stay in
 //! their anatomical ranges at every node and, on a surface of finite
 //! thickness, the contacts above its bottom; the touchdown is
 //! [`crate::simulate::Landing::touchdown`]'s (the lowest contact of the
@@ -34,13 +56,15 @@
 //! centre of mass between the rearmost and foremost surface contacts.
 //!
 //! Derivatives: the constraint Jacobian is sparse by construction (a
-//! node's q̈ depends on that node's variables only). Each inner node's
+//! node's q̈ and ṗ depend on that node's variables only). Each inner node's
 //! block comes from the chain rule on the generated equations: q̈'s rows
 //! from the generated residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) (so
 //! M·dq̈ = −∂r/∂(q, q̇, τ, loads)·d(…), solved by Cholesky), the contact
 //! law and friction in closed form ([`Surface::column_smooth_d`],
 //! [`Surface::friction_smooth_d`]), the contact points' Jacobian from the
-//! generated velocities; central differences remain only for the torque
+//! generated velocities; on a bed the slider in closed form too
+//! ([`Surface::column_bed_smooth_d`]: ∂F/∂p = −∂F/∂δ, and the set's rate
+//! dṗ = σ((F − R)/ε)/(η·ε)·dF, σ the logistic); central differences remain only for the torque
 //! generators (scalar functions of a, ψ, ψ̇) and for ∂(J·q̇)/∂q. The two
 //! end nodes, whose centre of mass, energy and momentum are constrained
 //! too, take central differences of the node's evaluation. The midpoints'
@@ -60,18 +84,20 @@
 //! problem (dual infeasibility stuck near 1 after hundreds of iterations,
 //! ending in "numerical difficulties").
 //!
+//! On a bed the node blocks grow by the sets (nz = 2n + n_j + n_c instead
+//! of 2n + n_j), the midpoint state by p_mid (2n + n_c), the
+//! block-tridiagonal pattern unchanged.
+//!
 //! The collocated trajectory is then re-integrated:
 //! RK4 on fine steps from its touchdown state under its activations
-//! (linear between the nodes), on the same smoothed contact, and the
-//! re-integrated peak is compared with the collocated one.
-//!
-//! Surfaces with a plastic bed (a permanent set with memory) are outside
-//! this smooth model: [`refine`] declines them ([`CollocationError::Bed`]).
+//! (linear between the nodes), on the same smoothed contact and bed (the
+//! sets states beside q and q̇, the step below the slider's relaxation
+//! time), and the re-integrated peak is compared with the collocated one.
 
 use crate::models::Model;
 use crate::predict::{Problem, DURATION};
 use crate::simulate::{surface_contacts, Plan, SimulateError, Simulation};
-use crate::surface::Surface;
+use crate::surface::{SmoothBed, Surface};
 use ripopt::{NlpProblem, SolveStatus, SolverOptions};
 use std::cell::RefCell;
 
@@ -98,10 +124,17 @@ pub const REINTEGRATION_SPAN: f64 = 0.3;
 pub const REINTEGRATION_TOLERANCE: f64 = 0.05;
 /// The RK4 step of the re-integration (s).
 pub const REINTEGRATION_STEP: f64 = 2.0e-5;
-/// The central finite-difference step of the node blocks of the Jacobian.
-const FD_STEP: f64 = 1e-6;
+/// The central finite-difference step of the end nodes' blocks of the
+/// Jacobian and of the checks' references (relative, at least absolute:
+/// h = step·max(|z|, 1)).
+pub const FD_STEP: f64 = 1e-6;
 /// The central-difference step of the Hessian's columns (relative).
 const HESSIAN_STEP: f64 = 3e-6;
+/// The same on a plastic bed: the regularised slider's force width ε over
+/// the stiff bottom (about 3·10⁻⁵ m of depth on paper-b) is sharper than
+/// the bed-less column's, and [`HESSIAN_STEP`]'s truncation put 1.5·10⁻⁵
+/// of the largest entry into paper-b's Hessian (2.5·10⁻⁷ at this step).
+const BED_HESSIAN_STEP: f64 = 1e-6;
 /// The scale of the velocity defects (m/s²): they are divided by h_k and by
 /// this, so that a defect of 1 is an acceleration error of about g.
 const ACC_SCALE: f64 = 10.0;
@@ -165,6 +198,13 @@ pub struct Settings {
     pub adaptive_mu: bool,
     /// The solver's wall-clock limit (s; 0: none).
     pub max_seconds: f64,
+    /// The central-difference step ([`FD_STEP`]) of the end nodes' blocks
+    /// and of the Jacobian checks' references. The regularised bed is
+    /// sharp in the depth (its force width ε over the stiff bottom's K_b,
+    /// about 3·10⁻⁵ m on paper-b from 0.72 m): the default step's
+    /// truncation error there is about 10⁻³ of the largest entry, and
+    /// falls with the step's square.
+    pub jacobian_step: f64,
 }
 
 impl Default for Settings {
@@ -178,6 +218,7 @@ impl Default for Settings {
             mu_init: MU_INIT,
             adaptive_mu: true,
             max_seconds: MAX_SECONDS,
+            jacobian_step: FD_STEP,
         }
     }
 }
@@ -185,8 +226,6 @@ impl Default for Settings {
 /// Why a landing cannot be refined (the shooting result then stands).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CollocationError {
-    #[error("surface {surface}: its plastic bed (a permanent set with memory) is outside the collocation's smooth contact model")]
-    Bed { surface: String },
     #[error("the warm start has no recorded samples (simulate it with record: true)")]
     NoSamples,
     #[error("the dynamics cannot be evaluated at the warm start (a singular configuration)")]
@@ -211,6 +250,8 @@ pub struct Node {
     pub grf_x_n: Vec<f64>,
     /// Depth of each surface contact below the undeformed surface (m).
     pub depth_m: Vec<f64>,
+    /// The bed's set p under each surface contact (m; empty without a bed).
+    pub set_m: Vec<f64>,
 }
 
 /// The collocated landing.
@@ -259,6 +300,10 @@ pub struct Collocation {
     /// state over its interval: what the mesh misses within one interval.
     pub restarted_peak_n: f64,
     pub interval_mismatch: f64,
+    /// The regularised bed's resistance R (N, whole footprint; `None`
+    /// without a bed) and the largest set at T (m).
+    pub bed_resistance_n: Option<f64>,
+    pub max_set_m: f64,
     /// The trajectory (not printed: `predict --json` shows it as its history).
     #[serde(skip)]
     pub nodes: Vec<Node>,
@@ -278,6 +323,8 @@ struct Buf {
     acc: Vec<f64>,
     fy: Vec<f64>,
     fx: Vec<f64>,
+    /// The set's rate ṗ of each surface contact (m/s; 0 without a bed).
+    flow: Vec<f64>,
 }
 
 /// Every node's outputs at `x`, and whether all could be evaluated.
@@ -300,7 +347,8 @@ struct Derivatives {
 /// How a constraint row depends on the nodes' outputs (the Hessian's
 /// view of [`Nlp::walk`]): linearly, `coef` times output `output` of node
 /// `node`, or as the vertical force at the Hermite midpoint of interval
-/// `k` (a function of both nodes' q, v and q̈).
+/// `k` (a function of both nodes' q, v and q̈, and on a bed of their sets
+/// p and rates ṗ).
 #[derive(Clone, Copy, Debug)]
 enum Dep {
     Out(usize, usize, f64),
@@ -320,6 +368,11 @@ struct Nlp<'a> {
     times: Vec<f64>,
     n: usize,
     nj: usize,
+    /// The regularised bed, and the number of sets per node (the surface
+    /// contacts with a bed, 0 without).
+    bed: Option<SmoothBed>,
+    nb: usize,
+    /// A node's variables: q, v, a, p (2n + nj + nb).
     nz: usize,
     /// The surface contact on the surface at touchdown.
     lowest: usize,
@@ -333,6 +386,11 @@ struct Nlp<'a> {
     fall: f64,
     rest: f64,
     x_init: Vec<f64>,
+    /// The central-difference step ([`Settings::jacobian_step`]).
+    fd_step: f64,
+    /// The Hessian's central-difference step ([`HESSIAN_STEP`], on a bed
+    /// [`BED_HESSIAN_STEP`]).
+    hessian_step: f64,
     /// The joint angles' linear map ψ = P·q (nj × n, row-major).
     jmap: Vec<f64>,
     buf: RefCell<Buf>,
@@ -348,8 +406,8 @@ impl Nlp<'_> {
         self.nodes() * self.nz
     }
     /// Offsets in a node's outputs: q̈ (n), F/W, each contact's depth,
-    /// each contact's x, the flexions, the flexion rates, x of the centre
-    /// of mass, T/E_fall, p_x/M, p_y/M.
+    /// each contact's x, the flexions, the flexion rates, the sets' rates
+    /// ṗ (nb), x of the centre of mass, T/E_fall, p_x/M, p_y/M.
     fn o_force(&self) -> usize {
         self.n
     }
@@ -365,8 +423,20 @@ impl Nlp<'_> {
     fn o_rate(&self) -> usize {
         self.o_flex() + self.nj
     }
-    fn o_com(&self) -> usize {
+    fn o_flow(&self) -> usize {
         self.o_rate() + self.nj
+    }
+    fn o_com(&self) -> usize {
+        self.o_flow() + self.nb
+    }
+    /// The offset of the sets p in a node's variables.
+    fn z_set(&self) -> usize {
+        2 * self.n + self.nj
+    }
+    /// The columns of a node's variables the contact forces depend on:
+    /// q, v and the sets.
+    fn contact_columns(&self) -> impl Iterator<Item = usize> {
+        (0..2 * self.n).chain(self.z_set()..self.nz)
     }
     fn o_ke(&self) -> usize {
         self.o_com() + 1
@@ -378,9 +448,10 @@ impl Nlp<'_> {
         self.o_p() + 2
     }
 
-    /// The contact forces at (q, v) into `b` (positions, velocities, fy, fx,
-    /// loads); the total vertical force (N).
-    fn contact(&self, q: &[f64], v: &[f64], b: &mut Buf) -> Option<f64> {
+    /// The contact forces at (q, v) and the bed's sets `p` (empty without
+    /// a bed) into `b` (positions, velocities, fy, fx, loads, the sets'
+    /// rates); the total vertical force (N).
+    fn contact(&self, q: &[f64], v: &[f64], p: &[f64], b: &mut Buf) -> Option<f64> {
         self.m.landing_state(q, v, &mut b.state).ok()?;
         let nc = b.pos.len();
         b.pos.copy_from_slice(&b.state[..nc]);
@@ -388,9 +459,20 @@ impl Nlp<'_> {
         b.loads.fill(0.0);
         let mut total = 0.0;
         for (k, &(c, off)) in self.contacts.iter().enumerate() {
-            let f = self
-                .surface
-                .column_smooth(self.share, -b.pos[2 * c + 1], -b.vel[2 * c + 1]);
+            let (depth, rate) = (-b.pos[2 * c + 1], -b.vel[2 * c + 1]);
+            let f = match (&self.bed, p.get(k)) {
+                (Some(bed), Some(&set)) => {
+                    let (f, flow) = self
+                        .surface
+                        .column_bed_smooth(bed, self.share, depth, rate, set);
+                    b.flow[k] = flow;
+                    f
+                }
+                _ => {
+                    b.flow[k] = 0.0;
+                    self.surface.column_smooth(self.share, depth, rate)
+                }
+            };
             let fx = self.surface.friction_smooth(self.share, f, b.vel[2 * c]);
             b.loads[off] = fx;
             b.loads[off + 1] = f;
@@ -401,11 +483,11 @@ impl Nlp<'_> {
         Some(total)
     }
 
-    /// q̈ at (q, v, a) into `b.acc` (and the moments into `b.tau`); the
-    /// total vertical force (N).
-    fn dynamics(&self, q: &[f64], v: &[f64], a: &[f64], b: &mut Buf) -> Option<f64> {
+    /// q̈ at (q, v, a) and the sets `p` into `b.acc` (the moments into
+    /// `b.tau`, the sets' rates into `b.flow`); the total vertical force (N).
+    fn dynamics(&self, q: &[f64], v: &[f64], a: &[f64], p: &[f64], b: &mut Buf) -> Option<f64> {
         let m = self.m;
-        let total = self.contact(q, v, b)?;
+        let total = self.contact(q, v, p, b)?;
         m.joint_angles_of(q, &mut b.psi).ok()?;
         m.joint_angles_of(v, &mut b.psid).ok()?;
         for (j, g) in self.strength.iter().enumerate() {
@@ -422,13 +504,17 @@ impl Nlp<'_> {
     fn node(&self, z: &[f64], ends: bool, out: &mut [f64]) -> bool {
         let n = self.n;
         let (q, rest) = z.split_at(n);
-        let (v, a) = rest.split_at(n);
+        let (v, rest) = rest.split_at(n);
+        let (a, p) = rest.split_at(self.nj);
         let b = &mut *self.buf.borrow_mut();
-        let Some(total) = self.dynamics(q, v, a, b) else {
+        let Some(total) = self.dynamics(q, v, a, p, b) else {
             return false;
         };
         out[..n].copy_from_slice(&b.acc);
         out[self.o_force()] = total / self.weight;
+        for k in 0..self.nb {
+            out[self.o_flow() + k] = b.flow[k];
+        }
         for (k, &(c, _)) in self.contacts.iter().enumerate() {
             out[self.o_depth() + k] = -b.pos[2 * c + 1];
             out[self.o_x() + k] = b.pos[2 * c];
@@ -455,24 +541,27 @@ impl Nlp<'_> {
         out.iter().all(|x| x.is_finite())
     }
 
-    /// The midpoint state of interval k by cubic Hermite interpolation.
-    fn midpoint(&self, x: &[f64], outs: &[Vec<f64>], k: usize) -> (Vec<f64>, Vec<f64>) {
-        let (n, nz) = (self.n, self.nz);
+    /// The midpoint state of interval k by cubic Hermite interpolation:
+    /// q, v and the sets p (from their rates ṗ at the nodes, as q from v),
+    /// in one vector of 2n + nb.
+    fn midpoint(&self, x: &[f64], outs: &[Vec<f64>], k: usize) -> Vec<f64> {
+        let (n, nz, zs, of) = (self.n, self.nz, self.z_set(), self.o_flow());
         let h = self.times[k + 1] - self.times[k];
         let (z0, z1) = (&x[k * nz..], &x[(k + 1) * nz..]);
-        let q = (0..n)
-            .map(|i| 0.5 * (z0[i] + z1[i]) + h / 8.0 * (z0[n + i] - z1[n + i]))
-            .collect();
-        let v = (0..n)
-            .map(|i| 0.5 * (z0[n + i] + z1[n + i]) + h / 8.0 * (outs[k][i] - outs[k + 1][i]))
-            .collect();
-        (q, v)
+        let q = (0..n).map(|i| 0.5 * (z0[i] + z1[i]) + h / 8.0 * (z0[n + i] - z1[n + i]));
+        let v =
+            (0..n).map(|i| 0.5 * (z0[n + i] + z1[n + i]) + h / 8.0 * (outs[k][i] - outs[k + 1][i]));
+        let p = (0..self.nb).map(|c| {
+            0.5 * (z0[zs + c] + z1[zs + c]) + h / 8.0 * (outs[k][of + c] - outs[k + 1][of + c])
+        });
+        q.chain(v).chain(p).collect()
     }
 
-    /// The total vertical force (BW) at a midpoint state.
-    fn mid_force(&self, q: &[f64], v: &[f64]) -> Option<f64> {
+    /// The total vertical force (BW) at a midpoint state (q, v, p).
+    fn mid_force(&self, w: &[f64]) -> Option<f64> {
+        let n = self.n;
         let b = &mut *self.buf.borrow_mut();
-        Some(self.contact(q, v, b)? / self.weight)
+        Some(self.contact(&w[..n], &w[n..2 * n], &w[2 * n..], b)? / self.weight)
     }
 
     /// Every node's outputs at `x` (cached).
@@ -506,7 +595,7 @@ impl Nlp<'_> {
         let ends = k == 0 || k + 1 == self.nodes();
         for i in 0..nz {
             let zi = z[i];
-            let h = FD_STEP * zi.abs().max(1.0);
+            let h = self.fd_step * zi.abs().max(1.0);
             z[i] = zi + h;
             let ok_p = self.node(&z, ends, &mut op);
             z[i] = zi - h;
@@ -563,8 +652,11 @@ impl Nlp<'_> {
     /// loads)·d(…), exact), the contact law and friction in closed form
     /// ([`Surface::column_smooth_d`], [`Surface::friction_smooth_d`]), the
     /// contact points' Jacobian exact (the generated velocities at unit
-    /// rates), and by central differences only the torque generators
-    /// (scalar functions of a, ψ, ψ̇) and ∂(J·q̇)/∂q. The touchdown and
+    /// rates), on a bed the slider in closed form
+    /// ([`Surface::column_bed_smooth_d`]: ∂F/∂p = −∂F/∂δ, the rows of the
+    /// sets' rates dṗ = σ((F − R)/ε)/(η·ε)·dF), and by central differences
+    /// only the torque generators (scalar functions of a, ψ, ψ̇) and
+    /// ∂(J·q̇)/∂q. The touchdown and
     /// final nodes, whose centre of mass, energy and momentum are
     /// constrained too, by [`Nlp::block`].
     fn block_exact(&self, k: usize, z: &[f64]) -> Option<Vec<f64>> {
@@ -574,9 +666,10 @@ impl Nlp<'_> {
         let m = self.m;
         let (n, nz, nj, no) = (self.n, self.nz, self.nj, self.n_out());
         let (q, rest) = z.split_at(n);
-        let (v, a) = rest.split_at(n);
+        let (v, rest) = rest.split_at(n);
+        let (a, p) = rest.split_at(nj);
         let b = &mut *self.buf.borrow_mut();
-        self.dynamics(q, v, a, b)?;
+        self.dynamics(q, v, a, p, b)?;
         let nl = m.loads.len();
         let nq = 2 * m.contacts.len();
         // ∂(contact velocities)/∂q̇ = J (the positions' Jacobian), and
@@ -587,11 +680,32 @@ impl Nlp<'_> {
         // d(loads)/dz (nl × nz) and d(total vertical force)/dz.
         let mut lz = vec![0.0; nl * nz];
         let mut fz = vec![0.0; nz];
-        for &(c, off) in &self.contacts {
+        // d(ṗ)/dz of each set (nb × nz): dṗ/dF times the column's dF.
+        let mut pz = vec![0.0; self.nb * nz];
+        let zs = self.z_set();
+        for (kk, &(c, off)) in self.contacts.iter().enumerate() {
             let (y, x) = (2 * c + 1, 2 * c);
-            let (f, f_d, f_r) = self
-                .surface
-                .column_smooth_d(self.share, -b.pos[y], -b.vel[y]);
+            let (f, f_d, f_r) = match (&self.bed, p.get(kk)) {
+                (Some(bed), Some(&set)) => {
+                    let (f, f_d, f_r, _, rate_f) = self
+                        .surface
+                        .column_bed_smooth_d(bed, self.share, -b.pos[y], -b.vel[y], set);
+                    // ∂F/∂p = −∂F/∂δ.
+                    lz[(off + 1) * nz + zs + kk] = -f_d;
+                    fz[zs + kk] -= f_d;
+                    let (_, fx_f, _) = self.surface.friction_smooth_d(self.share, f, b.vel[x]);
+                    lz[off * nz + zs + kk] = -fx_f * f_d;
+                    for i in 0..n {
+                        pz[kk * nz + i] = -rate_f * (f_d * jc[y * n + i] + f_r * kc[y * n + i]);
+                        pz[kk * nz + n + i] = -rate_f * f_r * jc[y * n + i];
+                    }
+                    pz[kk * nz + zs + kk] = -rate_f * f_d;
+                    (f, f_d, f_r)
+                }
+                _ => self
+                    .surface
+                    .column_smooth_d(self.share, -b.pos[y], -b.vel[y]),
+            };
             let (_, fx_f, fx_v) = self.surface.friction_smooth_d(self.share, f, b.vel[x]);
             for i in 0..n {
                 let dfq = -f_d * jc[y * n + i] - f_r * kc[y * n + i];
@@ -674,18 +788,19 @@ impl Nlp<'_> {
                 jk[(self.o_rate() + j) * nz + n + i] = p;
             }
         }
+        let of = self.o_flow();
+        jk[of * nz..(of + self.nb) * nz].copy_from_slice(&pz);
         jk.iter().all(|d| d.is_finite()).then_some(jk)
     }
 
-    /// Every midpoint's force gradient over its (q, v) (2n) at `x` with
-    /// the nodes' outputs `outs` ([`Nlp::force_gradient`]).
+    /// Every midpoint's force gradient over its (q, v, p) (2n + nb) at
+    /// `x` with the nodes' outputs `outs` ([`Nlp::force_gradient`]).
     fn mid_gradients(&self, x: &[f64], outs: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-        let n = self.n;
+        let nw = 2 * self.n + self.nb;
         let mut mids = Vec::with_capacity(self.nodes() - 1);
         for k in 0..self.nodes() - 1 {
-            let (q, v) = self.midpoint(x, outs, k);
-            let mut w: Vec<f64> = q.into_iter().chain(v).collect();
-            let mut g = vec![0.0; 2 * n];
+            let mut w = self.midpoint(x, outs, k);
+            let mut g = vec![0.0; nw];
             self.force_gradient(&mut w, &mut g)?;
             mids.push(g);
         }
@@ -778,13 +893,33 @@ impl Nlp<'_> {
                 }
                 r += 1;
             }
+            // The bed's sets: (p_{k+1} − p_k)/h − (ṗ_k + ṗ_{k+1})/2 = 0.
+            let (zs, of) = (self.z_set(), self.o_flow());
+            for c in 0..self.nb {
+                row(0.0, 0.0);
+                val(
+                    r,
+                    (xv(b1 + zs + c) - xv(b0 + zs + c)) / h
+                        - 0.5 * (o(k, of + c) + o(k + 1, of + c)),
+                );
+                for kk in [k, k + 1] {
+                    dep(r, Dep::Out(kk, of + c, -0.5));
+                }
+                for (kk, b, sign) in [(k, b0, -1.0), (k + 1, b1, 1.0)] {
+                    for col in self.contact_columns() {
+                        let direct = if col == zs + c { sign / h } else { 0.0 };
+                        entry(r, b + col, direct - 0.5 * d(kk, of + c, col));
+                    }
+                }
+                r += 1;
+            }
         }
         // The peak bound at the nodes.
         for k in 0..self.nodes() {
             row(f64::NEG_INFINITY, 0.0);
             val(r, o(k, self.o_force()) - xv(s_col));
             dep(r, Dep::Out(k, self.o_force(), 1.0));
-            for c in 0..2 * n {
+            for c in self.contact_columns() {
                 entry(r, k * nz + c, d(k, self.o_force(), c));
             }
             entry(r, s_col, -1.0);
@@ -795,8 +930,8 @@ impl Nlp<'_> {
             row(f64::NEG_INFINITY, 0.0);
             let h = self.times[k + 1] - self.times[k];
             if let Some(x) = x {
-                let (q, v) = self.midpoint(x, &vals.outs, k);
-                val(r, self.mid_force(&q, &v).unwrap_or(f64::NAN) - x[s_col]);
+                let w = self.midpoint(x, &vals.outs, k);
+                val(r, self.mid_force(&w).unwrap_or(f64::NAN) - x[s_col]);
             } else {
                 val(r, 0.0);
             }
@@ -807,18 +942,24 @@ impl Nlp<'_> {
                     .filter(|_| have && jac.ok)
                     .map_or(0.0, |m| m[i])
             };
+            let (zs, of) = (self.z_set(), self.o_flow());
             for (kk, sign) in [(k, 1.0), (k + 1, -1.0)] {
                 for c in 0..nz {
-                    // Through the interpolated q (q/2 ± h/8·v) and v
-                    // (v/2 ± h/8·q̈).
+                    // Through the interpolated q (q/2 ± h/8·v), v
+                    // (v/2 ± h/8·q̈) and on a bed p (p/2 ± h/8·ṗ).
                     let mut dv = 0.0;
                     if c < n {
                         dv += 0.5 * g(c);
                     } else if c < 2 * n {
                         dv += sign * h / 8.0 * g(c - n) + 0.5 * g(c);
+                    } else if c >= zs {
+                        dv += 0.5 * g(2 * n + c - zs);
                     }
                     for l in 0..n {
                         dv += g(n + l) * sign * h / 8.0 * d(kk, l, c);
+                    }
+                    for l in 0..self.nb {
+                        dv += g(2 * n + l) * sign * h / 8.0 * d(kk, of + l, c);
                     }
                     entry(r, kk * nz + c, dv);
                 }
@@ -935,26 +1076,37 @@ impl Nlp<'_> {
     }
 
     /// The gradient of the vertical force (BW) over a midpoint state
-    /// `w` = (q, v) into `g`: the contact law in closed form
-    /// ([`Surface::column_smooth_d`]) through the contact points'
-    /// Jacobians ([`Nlp::contact_jacobians`]). Exact up to K's central
+    /// `w` = (q, v, p) into `g`: the contact law in closed form
+    /// ([`Surface::column_smooth_d`]; on a bed
+    /// [`Surface::column_bed_smooth_d`], ∂F/∂p = −∂F/∂δ) through the
+    /// contact points' Jacobians ([`Nlp::contact_jacobians`]). Exact up to K's central
     /// differences, so that the Hessian's differences of it stay precise
     /// where the midpoint's q̇ carries h/8 times a stiff q̈.
     fn force_gradient(&self, w: &mut [f64], g: &mut [f64]) -> Option<()> {
         let n = self.n;
         let nq = 2 * self.m.contacts.len();
-        let (q, v) = w.split_at(n);
+        let (q, rest) = w.split_at(n);
+        let (v, p) = rest.split_at(n);
         let mut jc = vec![0.0; nq * n];
         let mut kc = vec![0.0; nq * n];
         self.contact_jacobians(q, v, &mut jc, &mut kc)?;
         let b = &mut *self.buf.borrow_mut();
-        self.contact(q, v, b)?;
+        self.contact(q, v, p, b)?;
         g.fill(0.0);
-        for &(c, _) in &self.contacts {
+        for (kk, &(c, _)) in self.contacts.iter().enumerate() {
             let y = 2 * c + 1;
-            let (_, f_d, f_r) = self
-                .surface
-                .column_smooth_d(self.share, -b.pos[y], -b.vel[y]);
+            let (_, f_d, f_r) = match (&self.bed, p.get(kk)) {
+                (Some(bed), Some(&set)) => {
+                    let (f, f_d, f_r, _, _) = self
+                        .surface
+                        .column_bed_smooth_d(bed, self.share, -b.pos[y], -b.vel[y], set);
+                    g[2 * n + kk] = -f_d / self.weight;
+                    (f, f_d, f_r)
+                }
+                _ => self
+                    .surface
+                    .column_smooth_d(self.share, -b.pos[y], -b.vel[y]),
+            };
             for i in 0..n {
                 g[i] -= (f_d * jc[y * n + i] + f_r * kc[y * n + i]) / self.weight;
                 g[n + i] -= f_r * jc[y * n + i] / self.weight;
@@ -967,11 +1119,12 @@ impl Nlp<'_> {
     /// outputs: every constraint is linear in the outputs of its nodes
     /// except the midpoints' force, so the Hessian is Σ_k Σ_r w_kr ∇²o_kr
     /// (each node's outputs o_k weighted by what the multipliers put on
-    /// them, the midpoints' first-order dependence on q̈ included) plus,
-    /// per interval, λ_k·Aᵀ·∇²F·A, A the Jacobian of the Hermite midpoint
-    /// state over both nodes' variables. Each ∇²o_kr by forward
-    /// differences of the node's output Jacobian, ∇²F by forward
-    /// differences of its gradient. Returns the diagonal blocks (nz × nz
+    /// them, the midpoints' first-order dependence on q̈ and on a bed ṗ
+    /// included) plus, per interval, λ_k·Aᵀ·∇²F·A, A the Jacobian of the
+    /// Hermite midpoint state (q, v and on a bed p) over both nodes'
+    /// variables. Each ∇²o_kr by central differences of the node's output
+    /// Jacobian, ∇²F by central differences of its gradient (of the step
+    /// [`HESSIAN_STEP`], on a bed [`BED_HESSIAN_STEP`]). Returns the diagonal blocks (nz × nz
     /// per node, row-major) and the blocks H[(k+1), k].
     fn lagrangian_hessian(&self, x: &[f64], lambda: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
         if !self.jacobians(x) {
@@ -992,14 +1145,21 @@ impl Nlp<'_> {
         );
         let vals = self.values.borrow();
         let jac = self.jac.borrow();
-        // The midpoints' first-order dependence on the nodes' q̈:
-        // v_mid = (v_k + v_k+1)/2 + h/8·(q̈_k − q̈_k+1).
+        // The midpoints' first-order dependence on the nodes' q̈ and, on a
+        // bed, ṗ: v_mid = (v_k + v_k+1)/2 + h/8·(q̈_k − q̈_k+1),
+        // p_mid = (p_k + p_k+1)/2 + h/8·(ṗ_k − ṗ_k+1).
+        let of = self.o_flow();
         for k in 0..nodes - 1 {
             let h = self.times[k + 1] - self.times[k];
             for l in 0..n {
                 let c = mid[k] * jac.mids[k][n + l] * h / 8.0;
                 w[k * no + l] += c;
                 w[(k + 1) * no + l] -= c;
+            }
+            for l in 0..self.nb {
+                let c = mid[k] * jac.mids[k][2 * n + l] * h / 8.0;
+                w[k * no + of + l] += c;
+                w[(k + 1) * no + of + l] -= c;
             }
         }
         let mut diag = vec![0.0; nodes * nz * nz];
@@ -1013,7 +1173,7 @@ impl Nlp<'_> {
             let mut z = x[k * nz..(k + 1) * nz].to_vec();
             for i in 0..nz {
                 let zi = z[i];
-                let h = HESSIAN_STEP * zi.abs().max(1.0);
+                let h = self.hessian_step * zi.abs().max(1.0);
                 z[i] = zi + h;
                 let jp = self.block_exact(k, &z)?;
                 z[i] = zi - h;
@@ -1030,8 +1190,8 @@ impl Nlp<'_> {
                 }
             }
         }
-        // λ_k·Aᵀ·∇²F·A per interval.
-        let m2 = 2 * n;
+        // λ_k·Aᵀ·∇²F·A per interval, over the midpoint state (q, v, p).
+        let m2 = 2 * n + self.nb;
         let mut gm = vec![0.0; m2];
         let mut gp = vec![0.0; m2];
         let mut hf = vec![0.0; m2 * m2];
@@ -1042,11 +1202,10 @@ impl Nlp<'_> {
                 continue;
             }
             let h = self.times[k + 1] - self.times[k];
-            let (q, v) = self.midpoint(x, &vals.outs, k);
-            let mut wv: Vec<f64> = q.into_iter().chain(v).collect();
+            let mut wv = self.midpoint(x, &vals.outs, k);
             for i in 0..m2 {
                 let wi = wv[i];
-                let step = HESSIAN_STEP * wi.abs().max(1.0);
+                let step = self.hessian_step * wi.abs().max(1.0);
                 wv[i] = wi + step;
                 self.force_gradient(&mut wv, &mut gp)?;
                 wv[i] = wi - step;
@@ -1063,9 +1222,19 @@ impl Nlp<'_> {
                     hf[c * m2 + r] = s;
                 }
             }
-            // A: rows (q_mid, v_mid), columns (z_k, z_k+1).
+            // A: rows (q_mid, v_mid, p_mid), columns (z_k, z_k+1).
             a.fill(0.0);
             let wa = 2 * nz;
+            let zs = self.z_set();
+            for l in 0..self.nb {
+                let rp = (2 * n + l) * wa;
+                a[rp + zs + l] = 0.5;
+                a[rp + nz + zs + l] = 0.5;
+                for c in 0..nz {
+                    a[rp + c] += h / 8.0 * jac.blocks[k][(of + l) * nz + c];
+                    a[rp + nz + c] -= h / 8.0 * jac.blocks[k + 1][(of + l) * nz + c];
+                }
+            }
             for i in 0..n {
                 a[i * wa + i] = 0.5;
                 a[i * wa + nz + i] = 0.5;
@@ -1154,6 +1323,15 @@ impl NlpProblem for Nlp<'_> {
         // The base's x at touchdown (coordinate n − 2).
         lo[n - 2] = self.x0;
         hi[n - 2] = self.x0;
+        // No set at touchdown. The sets' p ≥ 0 after it is no bound: it
+        // follows from p_0 = 0, ṗ > 0 and the trapezoidal defects (p grows
+        // from node to node), and a bound would have the interior point
+        // start every set a bound push (1 cm) deep in the bed and hold
+        // an idle bed's p off zero by its barrier.
+        for c in 0..self.nb {
+            lo[self.z_set() + c] = 0.0;
+            hi[self.z_set() + c] = 0.0;
+        }
         lo[self.s_index()] = 0.0;
         hi[self.s_index()] = f64::INFINITY;
     }
@@ -1276,25 +1454,81 @@ pub fn jacobian_check(
     settings: &Settings,
 ) -> Result<f64, CollocationError> {
     let nlp = build(problem, warm, settings)?;
+    let nv = nlp.num_variables();
+    let cols: Vec<usize> = (0..columns)
+        .map(|i| ((i * nv) / columns.max(1) + i % 7).min(nv - 1))
+        .collect();
+    check_columns(&nlp, &cols)
+}
+
+/// [`jacobian_check`] on a bed surface's sets: every node's columns of p.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SetCheck {
+    /// The largest difference over the largest entry, in those columns.
+    pub error: f64,
+    /// The columns checked (nodes × surface contacts).
+    pub columns: usize,
+    /// The nodes of the initial point where a set flows faster than
+    /// 1 mm/s (the columns there carry the slider's derivatives).
+    pub flowing_nodes: usize,
+}
+
+/// The Jacobian's columns of the bed's sets p at the warm start against
+/// central finite differences of the constraints ([`SetCheck`]); `None`
+/// for a surface without a bed (no sets).
+pub fn set_jacobian_check(
+    problem: &Problem,
+    warm: &Simulation,
+    settings: &Settings,
+) -> Result<Option<SetCheck>, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    if nlp.nb == 0 {
+        return Ok(None);
+    }
     let x = nlp.x_init.clone();
-    let (rows, cols) = nlp.jacobian_structure();
+    if !nlp.outputs(&x) {
+        return Err(CollocationError::Evaluation);
+    }
+    let flowing_nodes = {
+        let vals = nlp.values.borrow();
+        vals.outs
+            .iter()
+            .filter(|o| o[nlp.o_flow()..nlp.o_com()].iter().any(|&r| r > 1e-3))
+            .count()
+    };
+    let cols: Vec<usize> = (0..nlp.nodes())
+        .flat_map(|k| (0..nlp.nb).map(move |c| (k, c)))
+        .map(|(k, c)| k * nlp.nz + nlp.z_set() + c)
+        .collect();
+    Ok(Some(SetCheck {
+        error: check_columns(&nlp, &cols)?,
+        columns: cols.len(),
+        flowing_nodes,
+    }))
+}
+
+/// The Jacobian at the initial point in the columns `cols` against central
+/// differences of the whole constraint vector, of the step
+/// [`Settings::jacobian_step`]: the largest difference over the largest
+/// entry.
+fn check_columns(nlp: &Nlp, cols: &[usize]) -> Result<f64, CollocationError> {
+    let x = nlp.x_init.clone();
+    let (rows, jcols) = nlp.jacobian_structure();
     let mut vals = vec![0.0; rows.len()];
     if !nlp.jacobian_values(&x, true, &mut vals) {
         return Err(CollocationError::Evaluation);
     }
     let m = nlp.num_constraints();
-    let nv = nlp.num_variables();
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 1e-12;
-    for c in (0..columns).map(|i| (i * nv) / columns.max(1) + i % 7) {
-        let c = c.min(nv - 1);
+    for &c in cols {
         let mut dense = vec![0.0; m];
-        for (e, (&r, &cc)) in rows.iter().zip(&cols).enumerate() {
+        for (e, (&r, &cc)) in rows.iter().zip(&jcols).enumerate() {
             if cc == c {
                 dense[r] += vals[e];
             }
         }
-        let h = 1e-6 * x[c].abs().max(1.0);
+        let h = nlp.fd_step * x[c].abs().max(1.0);
         let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
         let mut xp = x.clone();
         xp[c] += h;
@@ -1345,7 +1579,7 @@ pub fn hessian_check(
                 dense[cc] += vals[e];
             }
         }
-        let h = 1e-6 * x[c].abs().max(1.0);
+        let h = nlp.fd_step * x[c].abs().max(1.0);
         let mut xp = x.clone();
         xp[c] += h;
         let ok_p = nlp.lagrangian_gradient(&xp, &l, &mut gp);
@@ -1416,6 +1650,22 @@ fn warm_at(sim: &Simulation, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     )
 }
 
+/// The compression (m) at which a column carrying `share` holds the force
+/// `force` (N) at rest on the smoothed column ([`Surface::column_smooth`],
+/// increasing in the depth): by bisection, at most 10 m.
+fn held_compression(surface: &Surface, share: f64, force: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if surface.column_smooth(share, mid, 0.0) < force {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// Refines the shooting optimum `warm` (its recorded simulation, samples
 /// present, of `plan`) by direct collocation with the default settings.
 pub fn refine(
@@ -1434,11 +1684,6 @@ fn build<'a>(
 ) -> Result<Nlp<'a>, CollocationError> {
     let m = problem.model;
     let surface = problem.surface;
-    if surface.bed.is_some() {
-        return Err(CollocationError::Bed {
-            surface: surface.name.clone(),
-        });
-    }
     let nj = problem.strength.len();
     if warm.samples.is_empty()
         || warm
@@ -1450,7 +1695,10 @@ fn build<'a>(
     }
     let contacts = surface_contacts(m)?;
     let n = m.n();
-    let nz = 2 * n + nj;
+    let fall_speed = (2.0 * m.gravity * problem.height).sqrt();
+    let bed = surface.smooth_bed(m.total_mass, m.gravity, fall_speed);
+    let nb = if bed.is_some() { contacts.len() } else { 0 };
+    let nz = 2 * n + nj + nb;
     let times = settings.mesh.times(DURATION);
     let weight = m.total_mass * m.gravity;
     let fall = (weight * problem.height).max(1.0);
@@ -1475,12 +1723,27 @@ fn build<'a>(
     };
     let lowest = by(&pos0, 1, true);
     let (rear, fore) = (by(&pos1, 0, true), by(&pos1, 0, false));
+    // The sets' initial guess: the rate-independent bed along the warm
+    // start, each set just deep enough to hold its column's force at the
+    // resistance.
+    let share = 1.0 / nc as f64;
+    let hold = bed.map_or(f64::INFINITY, |b| {
+        held_compression(surface, share, b.resistance * share)
+    });
+    let mut set: Vec<f64> = vec![0.0; nb];
+    let mut pos = vec![0.0; 2 * m.contacts.len()];
     let mut x_init = Vec::with_capacity(times.len() * nz + 1);
-    for &t in &times {
+    for (k, &t) in times.iter().enumerate() {
         let (q, v, a) = warm_at(warm, t);
+        if k > 0 && nb > 0 && m.contact_positions(&q, &mut pos).is_ok() {
+            for (p, &(c, _)) in set.iter_mut().zip(&contacts) {
+                *p = (*p).max(-pos[2 * c + 1] - hold);
+            }
+        }
         x_init.extend(q);
         x_init.extend(v);
         x_init.extend(a.iter().map(|a| a.clamp(-1.0, 1.0)));
+        x_init.extend(&set);
     }
     x_init.push(0.0);
     let nl = m.contacts.len();
@@ -1502,19 +1765,27 @@ fn build<'a>(
         surface,
         strength: problem.strength,
         joints: problem.joints,
-        share: 1.0 / nc as f64,
+        share,
         contacts,
         weight,
         n,
         nj,
+        bed,
+        nb,
         nz,
         lowest,
         rear,
         fore,
         x0: first.q[n - 2],
-        fall_speed: (2.0 * m.gravity * problem.height).sqrt(),
+        fall_speed,
         fall,
         rest: (0.01 * fall).max(1.0) / fall,
+        fd_step: settings.jacobian_step,
+        hessian_step: if bed.is_some() {
+            BED_HESSIAN_STEP
+        } else {
+            HESSIAN_STEP
+        },
         buf: RefCell::new(Buf {
             state: vec![0.0; 4 * nl + 5],
             pos: vec![0.0; 2 * nl],
@@ -1526,6 +1797,7 @@ fn build<'a>(
             acc: vec![0.0; n],
             fy: vec![0.0; nc],
             fx: vec![0.0; nc],
+            flow: vec![0.0; nc],
         }),
         values: RefCell::new(Values::default()),
         jac: RefCell::new(Derivatives::default()),
@@ -1590,9 +1862,10 @@ pub fn refine_with(
         for (k, &t) in nlp.times.iter().enumerate() {
             let z = &x[k * nz..(k + 1) * nz];
             let (q, rest) = z.split_at(n);
-            let (v, a) = rest.split_at(n);
+            let (v, rest) = rest.split_at(n);
+            let (a, p) = rest.split_at(nlp.nj);
             let b = &mut *nlp.buf.borrow_mut();
-            let _ = nlp.dynamics(q, v, a, b);
+            let _ = nlp.dynamics(q, v, a, p, b);
             util = a.iter().fold(util, |u, a| u.max(a.abs()));
             nodes.push(Node {
                 t_s: t,
@@ -1607,6 +1880,7 @@ pub fn refine_with(
                     .iter()
                     .map(|&(c, _)| -b.pos[2 * c + 1])
                     .collect(),
+                set_m: p.to_vec(),
             });
             if k + 1 < nlp.nodes() {
                 let h = nlp.times[k + 1] - t;
@@ -1616,6 +1890,13 @@ pub fn refine_with(
                     let dv =
                         z1[n + i] - z[n + i] - 0.5 * h * (vals.outs[k][i] + vals.outs[k + 1][i]);
                     max_defect = max_defect.max(dq.abs()).max(dv.abs());
+                }
+                let (zs, of) = (nlp.z_set(), nlp.o_flow());
+                for c in 0..nlp.nb {
+                    let dp = z1[zs + c]
+                        - z[zs + c]
+                        - 0.5 * h * (vals.outs[k][of + c] + vals.outs[k + 1][of + c]);
+                    max_defect = max_defect.max(dp.abs());
                 }
             }
         }
@@ -1632,6 +1913,11 @@ pub fn refine_with(
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
     let peak_bound = x[si];
     let (ri_peak, restarted_peak, coll_peak) = reintegrate(&nlp, &nodes);
+    let max_set = nodes[nodes.len() - 1]
+        .set_m
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
     Ok(Collocation {
         status: format!("{:?}", r.status),
         converged,
@@ -1657,6 +1943,8 @@ pub fn refine_with(
         reintegration_mismatch: (ri_peak - coll_peak) / coll_peak,
         restarted_peak_n: restarted_peak,
         interval_mismatch: (restarted_peak - coll_peak) / coll_peak,
+        bed_resistance_n: nlp.bed.map(|b| b.resistance),
+        max_set_m: max_set,
         nodes,
     })
 }
@@ -1672,8 +1960,8 @@ fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
             best = (f, nlp.times[k]);
         }
         if k + 1 < nlp.nodes() {
-            let (q, v) = nlp.midpoint(x, &vals.outs, k);
-            let f = nlp.mid_force(&q, &v).unwrap_or(f64::NAN);
+            let w = nlp.midpoint(x, &vals.outs, k);
+            let f = nlp.mid_force(&w).unwrap_or(f64::NAN);
             if f > best.0 {
                 best = (f, 0.5 * (nlp.times[k] + nlp.times[k + 1]));
             }
@@ -1683,16 +1971,27 @@ fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
 }
 
 /// The collocated landing re-integrated: RK4 with steps of at most
-/// [`REINTEGRATION_STEP`] over [`REINTEGRATION_SPAN`], the activations
-/// linear between the nodes, the same smoothed contact; once open loop
+/// [`REINTEGRATION_STEP`] (or, on a bed, a fifth of the slider's
+/// relaxation time [`SmoothBed::relaxation_time`] if shorter: RK4 is
+/// stable below 2.78 of it) over [`REINTEGRATION_SPAN`], the activations
+/// linear between the nodes, the same smoothed contact and regularised
+/// bed, the sets p states beside q and q̇; once open loop
 /// from the first node's state (errors accumulate, and a standing body
 /// is unstable open loop), once restarted from every node's state over
 /// its interval (what the mesh misses within one interval). The two
 /// re-integrated peaks (N, open loop and restarted) and the collocated
 /// one over the same span (nodes and midpoints, N).
 fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
-    let n = nlp.n;
+    let (n, nb) = (nlp.n, nlp.nb);
+    let ny = 2 * n + nb;
     let span = REINTEGRATION_SPAN.min(DURATION);
+    let step = nlp.bed.map_or(REINTEGRATION_STEP, |b| {
+        REINTEGRATION_STEP.min(0.2 * b.relaxation_time())
+    });
+    // At most 10⁷ steps over the span (a 30 ns step): beyond, no replay.
+    if !(1.0..=1e7).contains(&(span / step).ceil()) {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
     let act = |t: f64| -> Vec<f64> {
         let k = nlp
             .times
@@ -1706,28 +2005,25 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
     let f = |t: f64, y: &[f64], dy: &mut [f64]| -> Option<f64> {
         let a = act(t);
         let b = &mut *nlp.buf.borrow_mut();
-        let fy = nlp.dynamics(&y[..n], &y[n..], &a, b)?;
-        dy[..n].copy_from_slice(&y[n..]);
-        dy[n..].copy_from_slice(&b.acc);
+        let fy = nlp.dynamics(&y[..n], &y[n..2 * n], &a, &y[2 * n..], b)?;
+        dy[..n].copy_from_slice(&y[n..2 * n]);
+        dy[n..2 * n].copy_from_slice(&b.acc);
+        dy[2 * n..].copy_from_slice(&b.flow[..nb]);
         Some(fy)
     };
-    let (mut k1, mut k2, mut k3, mut k4) = (
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-        vec![0.0; 2 * n],
-    );
-    let mut tmp = vec![0.0; 2 * n];
+    let (mut k1, mut k2, mut k3, mut k4) =
+        (vec![0.0; ny], vec![0.0; ny], vec![0.0; ny], vec![0.0; ny]);
+    let mut tmp = vec![0.0; ny];
     // RK4 of `y` over [t0, t1]; the largest vertical force on the way.
     let mut across = |y: &mut [f64], t0: f64, t1: f64| -> Option<f64> {
-        let steps = ((t1 - t0) / REINTEGRATION_STEP).ceil().max(1.0) as usize;
+        let steps = ((t1 - t0) / step).ceil().max(1.0) as usize;
         let h = (t1 - t0) / steps as f64;
         let mut best = f64::NEG_INFINITY;
         for i in 0..steps {
             let t = t0 + i as f64 * h;
             best = best.max(f(t, y, &mut k1)?);
             let mut stage = |c: f64, from: &[f64], to: &mut [f64], tt: f64| -> Option<f64> {
-                for j in 0..2 * n {
+                for j in 0..ny {
                     tmp[j] = y[j] + c * h * from[j];
                 }
                 f(tt, &tmp, to)
@@ -1735,13 +2031,23 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
             stage(0.5, &k1, &mut k2, t + 0.5 * h)?;
             stage(0.5, &k2, &mut k3, t + 0.5 * h)?;
             stage(1.0, &k3, &mut k4, t + h)?;
-            for j in 0..2 * n {
+            for j in 0..ny {
                 y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
             }
         }
         Some(best.max(f(t1, y, &mut k1)?))
     };
-    let state = |k: usize| -> Vec<f64> { nodes[k].q.iter().chain(&nodes[k].qd).copied().collect() };
+    let state = |k: usize| -> Vec<f64> {
+        let nd = &nodes[k];
+        nd.q.iter()
+            .chain(&nd.qd)
+            .chain(&nd.set_m)
+            .copied()
+            .collect()
+    };
+    if nodes.iter().any(|nd| nd.set_m.len() != nb) {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
     let (mut open, mut restarted) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     let mut y = state(0);
     for k in 0..nodes.len() - 1 {
@@ -1760,6 +2066,7 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
             nd.q.iter()
                 .chain(&nd.qd)
                 .chain(&nd.activation)
+                .chain(&nd.set_m)
                 .copied()
                 .collect::<Vec<_>>()
         })
@@ -1773,8 +2080,8 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
         }
         coll = coll.max(node.grf_y_n.iter().sum::<f64>());
         if k + 1 < nlp.nodes() && nlp.times[k + 1] <= span + 1e-12 {
-            let (q, v) = nlp.midpoint(&x, &vals.outs, k);
-            if let Some(f) = nlp.mid_force(&q, &v) {
+            let w = nlp.midpoint(&x, &vals.outs, k);
+            if let Some(f) = nlp.mid_force(&w) {
                 coll = coll.max(f * nlp.weight);
             }
         }

@@ -51,9 +51,9 @@ pub enum Method {
     /// CMA-ES shooting over the plan ([`Problem::solve`]).
     Shooting,
     /// Shooting with a third of the budget, then the direct-collocation
-    /// refinement of its optimum ([`crate::collocation::refine`]); the
-    /// shooting result, with a warning, when the refinement fails or the
-    /// surface has a plastic bed.
+    /// refinement of its optimum ([`crate::collocation::refine`]; a plastic
+    /// bed as its regularised slider); the shooting result, with a
+    /// warning, when the refinement fails.
     Collocation,
 }
 
@@ -758,9 +758,14 @@ fn collocated(
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
+        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
         c.status,
         c.kkt_residual,
+        if c.bed_resistance_n.is_some() {
+            "; the plastic bed as the regularised slider of surface::column_bed_smooth"
+        } else {
+            ""
+        },
         c.shooting_peak_bw,
         100.0 * c.interval_mismatch,
         100.0 * c.reintegration_mismatch

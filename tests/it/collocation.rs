@@ -1,10 +1,12 @@
 //! The direct-collocation refinement of the landing: its Jacobian against
-//! finite differences of its constraints, the bed it declines, and a solve
-//! whose result the test checks itself: the trapezoidal defects from the
-//! generated forward dynamics, the activations within strength, the peak
-//! bound over every node's force and the peak below the warm start's.
+//! finite differences of its constraints (on the bed surfaces too, the
+//! sets' columns among them), and solves whose result the test checks
+//! itself: the trapezoidal defects from the generated forward dynamics
+//! (and, on a bed, the sets' from the regularised slider), the activations
+//! within strength, the peak bound over every node's force and the peak
+//! below the warm start's.
 
-use touchdown::collocation::{self, CollocationError, Mesh, Settings};
+use touchdown::collocation::{self, Collocation, Mesh, Settings};
 use touchdown::models::{self, Model};
 use touchdown::predict::Inputs;
 use touchdown::simulate::Simulation;
@@ -30,7 +32,7 @@ const COARSE: Mesh = Mesh {
 #[test]
 fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
     let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid"] {
+    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
         let inputs = Inputs::load(m, surface).unwrap();
         let sim = warm(m, &inputs, 0.72);
         let settings = Settings {
@@ -44,20 +46,29 @@ fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
 }
 
 /// Every inner node's exact output Jacobian (the generated residual
-/// Jacobian, the contact law in closed form) against central differences
-/// of the node's outputs.
+/// Jacobian, the contact law in closed form, on the beds the slider's
+/// too) against central differences of the node's outputs. On paper-b
+/// the slider's force width over the stiff bottom (about 3·10⁻⁵ m) leaves
+/// the default step's differences 1.6·10⁻⁴ off; they fall with the
+/// step's square, so the beds' reference takes a 10⁻⁷ step.
 #[test]
 fn the_exact_node_jacobians_match_central_differences() {
     let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid"] {
+    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
         let inputs = Inputs::load(m, surface).unwrap();
         let sim = warm(m, &inputs, 0.72);
         let settings = Settings {
             mesh: COARSE,
+            jacobian_step: if inputs.surface.bed.is_some() {
+                1e-7
+            } else {
+                collocation::FD_STEP
+            },
             ..Settings::default()
         };
         let problem = inputs.problem(m, 0.72, 1, 1);
         let e = collocation::block_check(&problem, &sim, &settings).unwrap();
+        eprintln!("{surface}: relative node Jacobian error {e:e}");
         assert!(e < 1e-5, "{surface}: relative node Jacobian error {e:e}");
     }
 }
@@ -65,11 +76,12 @@ fn the_exact_node_jacobians_match_central_differences() {
 /// The Hessian by the chain rule through the nodes' outputs against
 /// central differences of the Lagrangian's gradient (the analytic
 /// Jacobian, itself checked above), with multipliers of both signs on
-/// every kind of row.
+/// every kind of row; on the beds the sets' defects and the midpoints'
+/// p_mid among them.
 #[test]
 fn the_collocation_hessian_matches_differences_of_the_lagrangian_gradient() {
     let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid"] {
+    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
         let inputs = Inputs::load(m, surface).unwrap();
         let sim = warm(m, &inputs, 0.72);
         let settings = Settings {
@@ -79,6 +91,7 @@ fn the_collocation_hessian_matches_differences_of_the_lagrangian_gradient() {
         let problem = inputs.problem(m, 0.72, 1, 1);
         let lambda = |r: usize| ((r * 7919) % 13) as f64 / 6.0 - 1.0;
         let e = collocation::hessian_check(&problem, &sim, 40, &settings, &lambda).unwrap();
+        eprintln!("{surface}: relative Hessian error {e:e}");
         assert!(e < 1e-5, "{surface}: relative Hessian error {e:e}");
     }
 }
@@ -102,16 +115,192 @@ fn the_mesh_is_fine_at_impact_and_graded_to_its_largest_step() {
     assert!((50..=200).contains(&h.len()), "{} intervals", h.len());
 }
 
+/// A bed surface is collocated: the sets p join every node's variables,
+/// and the Jacobian's columns of every set match central differences of
+/// the constraints. paper-b from 0.72 m: the warm start's impact on the
+/// stiff bottom drives the bed, so the slider's derivatives are in play
+/// (nodes where a set flows). The slider is sharp in the depth, so the
+/// difference is the finite differences' truncation, which must fall with
+/// the step's square (a wrong chain rule would not fall): 10× smaller
+/// steps, at least 30× smaller errors, and under 10⁻⁴ at 10⁻⁷. A surface
+/// without a bed has no sets.
 #[test]
-fn a_surface_with_a_plastic_bed_is_declined_by_name() {
+fn a_surface_with_a_plastic_bed_builds_and_its_sets_jacobian_matches() {
     let m = models::find("gymnast").unwrap();
-    let inputs = Inputs::load(m, "paper-c").unwrap();
-    let problem = inputs.problem(m, 0.32, 1, 1);
-    let s = problem.score(problem.nominal(), 1.0, true).unwrap();
-    match collocation::refine(&problem, &s.simulation, &s.plan) {
-        Err(e @ CollocationError::Bed { .. }) => assert!(e.to_string().contains("paper-c")),
-        other => panic!("expected the bed's error, got {other:?}"),
+    let inputs = Inputs::load(m, "paper-b").unwrap();
+    let sim = warm(m, &inputs, 0.72);
+    let problem = inputs.problem(m, 0.72, 1, 1);
+    let nodes = COARSE.times(touchdown::predict::DURATION).len();
+    let mut errors = Vec::new();
+    for step in [1e-6, 1e-7] {
+        let settings = Settings {
+            mesh: COARSE,
+            jacobian_step: step,
+            ..Settings::default()
+        };
+        let check = collocation::set_jacobian_check(&problem, &sim, &settings)
+            .unwrap()
+            .expect("paper-b has a bed");
+        eprintln!("paper-b, step {step:e}: {check:?} over {nodes} nodes");
+        assert_eq!(
+            check.columns,
+            2 * nodes,
+            "a set per node and surface contact"
+        );
+        assert!(check.flowing_nodes > 0, "no set flows at the warm start");
+        errors.push(check.error);
     }
+    assert!(errors[0] < 1e-2, "relative Jacobian error {:e}", errors[0]);
+    assert!(
+        errors[1] < 1e-4 && errors[1] < errors[0] / 30.0,
+        "relative Jacobian errors {errors:?}: not the truncation's h²"
+    );
+    let inputs = Inputs::load(m, "competition").unwrap();
+    let sim = warm(m, &inputs, 0.72);
+    let problem = inputs.problem(m, 0.72, 1, 1);
+    let settings = Settings {
+        mesh: COARSE,
+        ..Settings::default()
+    };
+    assert_eq!(
+        collocation::set_jacobian_check(&problem, &sim, &settings).unwrap(),
+        None
+    );
+}
+
+/// Checks a collocated landing against the model, apart from the
+/// collocation's code: the trapezoidal defects of q, q̇ and, on a bed, the
+/// sets p recomputed from the generated forward dynamics under the
+/// smoothed contact, generator and bed; the activations within strength;
+/// no set at touchdown and none decreasing; the peak bound above every
+/// node's force; the peak at or below the warm start's.
+fn check_collocated(
+    m: &'static Model,
+    inputs: &Inputs,
+    height: f64,
+    sim: &Simulation,
+    c: &Collocation,
+) {
+    assert!(
+        c.status == "Optimal" || c.status == "Acceptable",
+        "status {}",
+        c.status
+    );
+    assert!(c.kkt_residual < 1e-4, "KKT residual {}", c.kkt_residual);
+    let weight = m.total_mass * m.gravity;
+    let n = m.n();
+    // The surface contacts: the load contacts (heel, toe) of the gymnast.
+    let contacts: Vec<usize> = (0..m.contacts.len())
+        .filter(|&k| m.contact_is_load[k])
+        .collect();
+    let share = 1.0 / contacts.len() as f64;
+    let surface = &inputs.surface;
+    let bed = surface.smooth_bed(m.total_mass, m.gravity, (2.0 * m.gravity * height).sqrt());
+    assert_eq!(bed.is_some(), surface.bed.is_some());
+    let mut acc = Vec::new();
+    let mut flows = Vec::new();
+    let mut forces = Vec::new();
+    for node in &c.nodes {
+        assert!(node.activation.iter().all(|a| a.abs() <= 1.0 + 1e-9));
+        let (q, v) = (&node.q, &node.qd);
+        let mut pos = vec![0.0; 2 * m.contacts.len()];
+        let mut vel = vec![0.0; 2 * m.contacts.len()];
+        m.contact_positions(q, &mut pos).unwrap();
+        m.contact_velocities(q, v, &mut vel).unwrap();
+        let mut loads = vec![0.0; m.loads.len()];
+        let mut total = 0.0;
+        let mut flow = Vec::new();
+        assert_eq!(
+            node.set_m.len(),
+            if bed.is_some() { contacts.len() } else { 0 }
+        );
+        for (i, &k) in contacts.iter().enumerate() {
+            let (off, count) = m.contact_load_ranges[k];
+            assert_eq!(count, 3);
+            let (depth, rate) = (-pos[2 * k + 1], -vel[2 * k + 1]);
+            let f = match &bed {
+                Some(b) => {
+                    let (f, r) = surface.column_bed_smooth(b, share, depth, rate, node.set_m[i]);
+                    flow.push(r);
+                    f
+                }
+                None => surface.column_smooth(share, depth, rate),
+            };
+            loads[off] = surface.friction_smooth(share, f, vel[2 * k]);
+            loads[off + 1] = f;
+            total += f;
+        }
+        forces.push(total);
+        flows.push(flow);
+        let mut psi = vec![0.0; m.joint_moments.len()];
+        let mut psid = vec![0.0; m.joint_moments.len()];
+        m.joint_angles_of(q, &mut psi).unwrap();
+        m.joint_angles_of(v, &mut psid).unwrap();
+        let tau: Vec<f64> = inputs
+            .strength
+            .iter()
+            .enumerate()
+            .map(|(j, g)| g.acting_smooth(node.activation[j], 1.0, psi[j], psid[j]).0)
+            .collect();
+        let mut qdd = vec![0.0; n];
+        m.forward_dynamics(q, v, &tau, &loads, &mut qdd).unwrap();
+        acc.push(qdd);
+    }
+    assert!(
+        c.nodes[0].set_m.iter().all(|&p| p == 0.0),
+        "a set at touchdown"
+    );
+    for (k, w) in c.nodes.windows(2).enumerate() {
+        let h = w[1].t_s - w[0].t_s;
+        for (i, (a0, a1)) in acc[k].iter().zip(&acc[k + 1]).enumerate() {
+            let dq = w[1].q[i] - w[0].q[i] - 0.5 * h * (w[0].qd[i] + w[1].qd[i]);
+            let dv = w[1].qd[i] - w[0].qd[i] - 0.5 * h * (a0 + a1);
+            assert!(
+                dq.abs() <= 1e-6,
+                "q defect {dq:e} at node {k}, coordinate {i}"
+            );
+            assert!(
+                dv.abs() <= 1e-6,
+                "v defect {dv:e} at node {k}, coordinate {i}"
+            );
+        }
+        for (i, (r0, r1)) in flows[k].iter().zip(&flows[k + 1]).enumerate() {
+            let dp = w[1].set_m[i] - w[0].set_m[i] - 0.5 * h * (r0 + r1);
+            assert!(dp.abs() <= 1e-6, "p defect {dp:e} at node {k}, contact {i}");
+            assert!(
+                w[1].set_m[i] >= w[0].set_m[i] - 1e-9,
+                "the set of contact {i} decreases at node {k}"
+            );
+        }
+    }
+    for (k, f) in forces.iter().enumerate() {
+        assert!(
+            f / weight <= c.peak_bound_bw + 1e-6,
+            "node {k}: {} BW above the bound {}",
+            f / weight,
+            c.peak_bound_bw
+        );
+    }
+    let warm_peak = sim.peak_vertical_grf_n / weight;
+    eprintln!(
+        "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} %, bed R {:?} N, largest set {:.2e} m",
+        surface.name,
+        c.status,
+        c.iterations,
+        c.solve_time_s,
+        c.kkt_residual,
+        c.max_vertical_grf_bw,
+        c.peak_bound_bw,
+        c.max_defect,
+        100.0 * c.reintegration_mismatch,
+        c.bed_resistance_n,
+        c.max_set_m
+    );
+    assert!(
+        c.max_vertical_grf_bw <= warm_peak + 0.01,
+        "collocated {} BW, warm start {warm_peak} BW",
+        c.max_vertical_grf_bw
+    );
 }
 
 /// The competition mat from 0.32 m on a coarse mesh: converged, within
@@ -134,83 +323,30 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
         ..Settings::default()
     };
     let c = collocation::refine_with(&problem, &sim, &plan, &settings).unwrap();
-    assert!(
-        c.status == "Optimal" || c.status == "Acceptable",
-        "status {}",
-        c.status
-    );
-    assert!(c.kkt_residual < 1e-4, "KKT residual {}", c.kkt_residual);
-    let weight = m.total_mass * m.gravity;
-    let n = m.n();
-    // The surface contacts: the load contacts (heel, toe) of the gymnast.
-    let contacts: Vec<usize> = (0..m.contacts.len())
-        .filter(|&k| m.contact_is_load[k])
-        .collect();
-    let share = 1.0 / contacts.len() as f64;
-    let surface = &inputs.surface;
-    let mut acc = Vec::new();
-    let mut forces = Vec::new();
-    for node in &c.nodes {
-        assert!(node.activation.iter().all(|a| a.abs() <= 1.0 + 1e-9));
-        let (q, v) = (&node.q, &node.qd);
-        let mut pos = vec![0.0; 2 * m.contacts.len()];
-        let mut vel = vec![0.0; 2 * m.contacts.len()];
-        m.contact_positions(q, &mut pos).unwrap();
-        m.contact_velocities(q, v, &mut vel).unwrap();
-        let mut loads = vec![0.0; m.loads.len()];
-        let mut total = 0.0;
-        for &k in &contacts {
-            let (off, count) = m.contact_load_ranges[k];
-            assert_eq!(count, 3);
-            let f = surface.column_smooth(share, -pos[2 * k + 1], -vel[2 * k + 1]);
-            loads[off] = surface.friction_smooth(share, f, vel[2 * k]);
-            loads[off + 1] = f;
-            total += f;
-        }
-        forces.push(total);
-        let mut psi = vec![0.0; m.joint_moments.len()];
-        let mut psid = vec![0.0; m.joint_moments.len()];
-        m.joint_angles_of(q, &mut psi).unwrap();
-        m.joint_angles_of(v, &mut psid).unwrap();
-        let tau: Vec<f64> = inputs
-            .strength
-            .iter()
-            .enumerate()
-            .map(|(j, g)| g.acting_smooth(node.activation[j], 1.0, psi[j], psid[j]).0)
-            .collect();
-        let mut qdd = vec![0.0; n];
-        m.forward_dynamics(q, v, &tau, &loads, &mut qdd).unwrap();
-        acc.push(qdd);
-    }
-    for (k, w) in c.nodes.windows(2).enumerate() {
-        let h = w[1].t_s - w[0].t_s;
-        for (i, (a0, a1)) in acc[k].iter().zip(&acc[k + 1]).enumerate() {
-            let dq = w[1].q[i] - w[0].q[i] - 0.5 * h * (w[0].qd[i] + w[1].qd[i]);
-            let dv = w[1].qd[i] - w[0].qd[i] - 0.5 * h * (a0 + a1);
-            assert!(
-                dq.abs() <= 1e-6,
-                "q defect {dq:e} at node {k}, coordinate {i}"
-            );
-            assert!(
-                dv.abs() <= 1e-6,
-                "v defect {dv:e} at node {k}, coordinate {i}"
-            );
-        }
-    }
-    for (k, f) in forces.iter().enumerate() {
-        assert!(
-            f / weight <= c.peak_bound_bw + 1e-6,
-            "node {k}: {} BW above the bound {}",
-            f / weight,
-            c.peak_bound_bw
-        );
-    }
-    let warm_peak = sim.peak_vertical_grf_n / weight;
-    assert!(
-        c.max_vertical_grf_bw <= warm_peak + 0.01,
-        "collocated {} BW, warm start {warm_peak} BW",
-        c.max_vertical_grf_bw
-    );
+    check_collocated(m, &inputs, height, &sim, &c);
+}
+
+/// paper-c (an elastic layer on a plastic bed, Table 1 C) from 0.32 m on
+/// the coarse mesh, the bed collocated with its regularised slider: the
+/// same checks as on the competition mat, the sets' defects among them.
+/// Minutes in a release build:
+/// `cargo test --release --test it collocation -- --include-ignored`.
+#[test]
+#[ignore = "minutes in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
+fn a_collocated_landing_on_a_plastic_bed_satisfies_its_dynamics_and_bounds_its_peak() {
+    let m = models::find("gymnast").unwrap();
+    let inputs = Inputs::load(m, "paper-c").unwrap();
+    let height = 0.32;
+    let sim = warm(m, &inputs, height);
+    let problem = inputs.problem(m, height, 1, 1);
+    let plan = problem.nominal();
+    let settings = Settings {
+        mesh: COARSE,
+        ..Settings::default()
+    };
+    let c = collocation::refine_with(&problem, &sim, &plan, &settings).unwrap();
+    assert!(c.bed_resistance_n.is_some());
+    check_collocated(m, &inputs, height, &sim, &c);
 }
 
 /// The closed-form derivatives of the smoothed column and friction (the
@@ -283,4 +419,101 @@ fn the_smooth_contact_derivatives_match_central_differences() {
             );
         }
     }
+}
+
+/// The regularised bed's closed-form derivatives
+/// ([`touchdown::surface::Surface::column_bed_smooth_d`], the
+/// collocation's exact node Jacobian on paper-b and paper-c) against
+/// central differences of the slider itself: ∂F/∂δ, ∂F/∂δ̇, ∂F/∂p = −∂F/∂δ
+/// and the set's rate over the depth and the set, dṗ/dF·∂F/∂(δ, p),
+/// across the column's onset, the layer's bottoming, below, at and above
+/// the resistance (the force width ε over the stiff bottom is about
+/// 10⁻⁵ m, so the depth's step is 10⁻¹⁰ m there).
+#[test]
+fn the_regularised_bed_derivatives_match_central_differences() {
+    let surfaces = touchdown::surface::surfaces().unwrap();
+    let m = models::find("gymnast").unwrap();
+    let share = 0.5;
+    let mut checked = 0;
+    for s in surfaces.iter().filter(|s| s.bed.is_some()) {
+        let bed = s
+            .smooth_bed(m.total_mass, m.gravity, (2.0 * m.gravity * 0.72).sqrt())
+            .expect("a bed");
+        // The compressions (above the set) where the column holds 0.5, 0.98,
+        // 1, 1.02 and 1.1 times its share of R, found by bisection.
+        let held = |want: f64| {
+            let (mut lo, mut hi) = (0.0, 10.0);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if s.column_smooth(share, mid, 0.0) < want {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let mut depths = vec![-1e-4, 0.0, 1e-4, 0.05, 0.119, 0.121];
+        for f in [0.5, 0.98, 1.0, 1.02, 1.1] {
+            depths.push(held(f * bed.resistance * share));
+        }
+        for &set in &[0.0, 0.03] {
+            for &above in &depths {
+                let depth = above + set;
+                for &rate in &[-2.0, 0.0, 1.5] {
+                    let (f, dd, dr, flow, flow_f) =
+                        s.column_bed_smooth_d(&bed, share, depth, rate, set);
+                    assert_eq!(
+                        (f, flow),
+                        s.column_bed_smooth(&bed, share, depth, rate, set)
+                    );
+                    let at = |d: f64, r: f64, p: f64| s.column_bed_smooth(&bed, share, d, r, p);
+                    let h = 1e-10;
+                    let (fp, rp) = at(depth + h, rate, set);
+                    let (fm, rm) = at(depth - h, rate, set);
+                    let fd_d = (fp - fm) / (2.0 * h);
+                    let fd_flow_d = (rp - rm) / (2.0 * h);
+                    let (fp, rp) = at(depth, rate, set + h);
+                    let (fm, rm) = at(depth, rate, set - h);
+                    let fd_p = (fp - fm) / (2.0 * h);
+                    let fd_flow_p = (rp - rm) / (2.0 * h);
+                    let fd_r =
+                        (at(depth, rate + 1e-6, set).0 - at(depth, rate - 1e-6, set).0) / 2e-6;
+                    let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-5 * scale;
+                    let fs = fd_d.abs().max(1.0);
+                    assert!(
+                        close(dd, fd_d, fs),
+                        "{} δ={depth}: ∂F/∂δ {dd} vs {fd_d}",
+                        s.name
+                    );
+                    assert!(
+                        close(-dd, fd_p, fs),
+                        "{} δ={depth}: ∂F/∂p {} vs {fd_p}",
+                        s.name,
+                        -dd
+                    );
+                    assert!(
+                        close(dr, fd_r, fd_r.abs().max(1.0)),
+                        "{} δ={depth} r={rate}: ∂F/∂δ̇ {dr} vs {fd_r}",
+                        s.name
+                    );
+                    let rs = fd_flow_d.abs().max(1e-6);
+                    assert!(
+                        close(flow_f * dd, fd_flow_d, rs),
+                        "{} δ={depth}: ∂ṗ/∂δ {} vs {fd_flow_d}",
+                        s.name,
+                        flow_f * dd
+                    );
+                    assert!(
+                        close(-flow_f * dd, fd_flow_p, rs),
+                        "{} δ={depth}: ∂ṗ/∂p {} vs {fd_flow_p}",
+                        s.name,
+                        -flow_f * dd
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 100, "{checked} cases");
 }
