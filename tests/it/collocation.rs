@@ -181,13 +181,28 @@ fn check_collocated(
     sim: &Simulation,
     c: &Collocation,
 ) {
+    let weight = m.total_mass * m.gravity;
+    let warm_peak = sim.peak_vertical_grf_n / weight;
+    eprintln!(
+        "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} %, bed R {:?} N, largest set {:.2e} m",
+        inputs.surface.name,
+        c.status,
+        c.iterations,
+        c.solve_time_s,
+        c.kkt_residual,
+        c.max_vertical_grf_bw,
+        c.peak_bound_bw,
+        c.max_defect,
+        100.0 * c.reintegration_mismatch,
+        c.bed_resistance_n,
+        c.max_set_m
+    );
     assert!(
         c.status == "Optimal" || c.status == "Acceptable",
         "status {}",
         c.status
     );
     assert!(c.kkt_residual < 1e-4, "KKT residual {}", c.kkt_residual);
-    let weight = m.total_mass * m.gravity;
     let n = m.n();
     // The surface contacts: the load contacts (heel, toe) of the gymnast.
     let contacts: Vec<usize> = (0..m.contacts.len())
@@ -281,21 +296,6 @@ fn check_collocated(
             c.peak_bound_bw
         );
     }
-    let warm_peak = sim.peak_vertical_grf_n / weight;
-    eprintln!(
-        "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} %, bed R {:?} N, largest set {:.2e} m",
-        surface.name,
-        c.status,
-        c.iterations,
-        c.solve_time_s,
-        c.kkt_residual,
-        c.max_vertical_grf_bw,
-        c.peak_bound_bw,
-        c.max_defect,
-        100.0 * c.reintegration_mismatch,
-        c.bed_resistance_n,
-        c.max_set_m
-    );
     assert!(
         c.max_vertical_grf_bw <= warm_peak + 0.01,
         "collocated {} BW, warm start {warm_peak} BW",
@@ -329,7 +329,10 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
 /// paper-c (an elastic layer on a plastic bed, Table 1 C) from 0.32 m on
 /// the coarse mesh, the bed collocated with its regularised slider: the
 /// same checks as on the competition mat, the sets' defects among them.
-/// Minutes in a release build:
+/// From this height the optimum leaves the bed idle (its R = k·ℓ is far
+/// above the landing's force; the sets stay near 0), as the exact bed
+/// would (the compression stays within the layer). About a minute in a
+/// release build:
 /// `cargo test --release --test it collocation -- --include-ignored`.
 #[test]
 #[ignore = "minutes in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
