@@ -64,8 +64,8 @@
 //! [`Surface::friction_smooth_d`]), the contact points' Jacobian from the
 //! generated velocities; on a bed the slider in closed form too
 //! ([`Surface::column_bed_smooth_d`]: ∂F/∂p = −∂F/∂δ, and the set's rate
-//! dṗ = σ((F − R)/ε)/(η·ε)·dF, σ the logistic); central differences remain only for the torque
-//! generators (scalar functions of a, ψ, ψ̇) and for ∂(J·q̇)/∂q. The two
+//! dṗ = σ((F − R)/ε)/(η·ε)·dF, σ the logistic); central differences
+//! remain only for the torque generators (scalar functions of a, ψ, ψ̇) and for ∂(J·q̇)/∂q. The two
 //! end nodes, whose centre of mass, energy and momentum are constrained
 //! too, take central differences of the node's evaluation. The midpoints'
 //! force gradient is the closed-form contact law through the same
@@ -85,14 +85,18 @@
 //! ending in "numerical difficulties").
 //!
 //! On a bed the node blocks grow by the sets (nz = 2n + n_j + n_c instead
-//! of 2n + n_j), the midpoint state by p_mid (2n + n_c), the
-//! block-tridiagonal pattern unchanged.
+//! of 2n + n_j), the midpoint state by p_mid (2n + n_c: A gains its rows,
+//! the weights the midpoints' first-order dependence on ṗ), the
+//! block-tridiagonal pattern unchanged; the Hessian's differences take a
+//! smaller step there (`BED_HESSIAN_STEP`, 10⁻⁶: the slider is sharp in the
+//! depth).
 //!
 //! The collocated trajectory is then re-integrated:
-//! RK4 on fine steps from its touchdown state under its activations
-//! (linear between the nodes), on the same smoothed contact and bed (the
-//! sets states beside q and q̇, the step below the slider's relaxation
-//! time), and the re-integrated peak is compared with the collocated one.
+//! RK4 on fine steps under its activations (linear between the nodes), on
+//! the same smoothed contact and bed (the sets states beside q and q̇, the
+//! step below the slider's relaxation time), open loop from its touchdown
+//! state and restarted from every node over its interval, and the
+//! re-integrated peaks are compared with the collocated one.
 
 use crate::models::Model;
 use crate::predict::{Problem, DURATION};
@@ -685,28 +689,32 @@ impl Nlp<'_> {
         let zs = self.z_set();
         for (kk, &(c, off)) in self.contacts.iter().enumerate() {
             let (y, x) = (2 * c + 1, 2 * c);
-            let (f, f_d, f_r) = match (&self.bed, p.get(kk)) {
+            // On a bed also dṗ/dF, and the set's column: ∂F/∂p = −∂F/∂δ.
+            let (f, f_d, f_r, rate_f) = match (&self.bed, p.get(kk)) {
                 (Some(bed), Some(&set)) => {
                     let (f, f_d, f_r, _, rate_f) = self
                         .surface
                         .column_bed_smooth_d(bed, self.share, -b.pos[y], -b.vel[y], set);
-                    // ∂F/∂p = −∂F/∂δ.
-                    lz[(off + 1) * nz + zs + kk] = -f_d;
-                    fz[zs + kk] -= f_d;
-                    let (_, fx_f, _) = self.surface.friction_smooth_d(self.share, f, b.vel[x]);
-                    lz[off * nz + zs + kk] = -fx_f * f_d;
-                    for i in 0..n {
-                        pz[kk * nz + i] = -rate_f * (f_d * jc[y * n + i] + f_r * kc[y * n + i]);
-                        pz[kk * nz + n + i] = -rate_f * f_r * jc[y * n + i];
-                    }
-                    pz[kk * nz + zs + kk] = -rate_f * f_d;
-                    (f, f_d, f_r)
+                    (f, f_d, f_r, Some(rate_f))
                 }
-                _ => self
-                    .surface
-                    .column_smooth_d(self.share, -b.pos[y], -b.vel[y]),
+                _ => {
+                    let (f, f_d, f_r) = self
+                        .surface
+                        .column_smooth_d(self.share, -b.pos[y], -b.vel[y]);
+                    (f, f_d, f_r, None)
+                }
             };
             let (_, fx_f, fx_v) = self.surface.friction_smooth_d(self.share, f, b.vel[x]);
+            if let Some(rate_f) = rate_f {
+                lz[(off + 1) * nz + zs + kk] = -f_d;
+                lz[off * nz + zs + kk] = -fx_f * f_d;
+                fz[zs + kk] -= f_d;
+                for i in 0..n {
+                    pz[kk * nz + i] = -rate_f * (f_d * jc[y * n + i] + f_r * kc[y * n + i]);
+                    pz[kk * nz + n + i] = -rate_f * f_r * jc[y * n + i];
+                }
+                pz[kk * nz + zs + kk] = -rate_f * f_d;
+            }
             for i in 0..n {
                 let dfq = -f_d * jc[y * n + i] - f_r * kc[y * n + i];
                 let dfv = -f_r * jc[y * n + i];

@@ -57,8 +57,9 @@ pub const SMOOTH_DAMPING: f64 = 0.02;
 /// most ε while the bed flows at up to the touchdown speed, and 1 % keeps
 /// the rigid rod's peak of Table 1 B and C within about 1 % of the exact
 /// bed's (tests/it/landing_sim.rs) while the softplus's curvature, 1/ε, is
-/// one a finite-difference Hessian can follow (a 10⁻⁵ m step of the set
-/// changes a column's force on the stiff bottom by 10 N, under ε).
+/// one the collocation's Hessian, central differences of the exact
+/// Jacobian, can follow (its 10⁻⁶ m step on a bed changes a column's force
+/// on the stiff bottom by 1 N, far under ε).
 pub const BED_WIDTH: f64 = 0.01;
 /// The slowest flow speed the regularised bed's viscosity is set for
 /// (m/s): η = ln(1 + e)/max(v₁, this), so that a touchdown from (nearly)

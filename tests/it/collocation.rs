@@ -184,7 +184,7 @@ fn check_collocated(
     let weight = m.total_mass * m.gravity;
     let warm_peak = sim.peak_vertical_grf_n / weight;
     eprintln!(
-        "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} %, bed R {:?} N, largest set {:.2e} m",
+        "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} % open loop, {:+.2} % restarted per interval, bed R {:?} N, largest set {:.2e} m",
         inputs.surface.name,
         c.status,
         c.iterations,
@@ -194,6 +194,7 @@ fn check_collocated(
         c.peak_bound_bw,
         c.max_defect,
         100.0 * c.reintegration_mismatch,
+        100.0 * c.interval_mismatch,
         c.bed_resistance_n,
         c.max_set_m
     );
