@@ -203,7 +203,7 @@ pub struct Settings {
     /// The solver's wall-clock limit (s; 0: none).
     pub max_seconds: f64,
     /// The central-difference step ([`FD_STEP`]) of the end nodes' blocks
-    /// and of the Jacobian checks' references. The regularised bed is
+    /// and of the Jacobian and Hessian checks' references. The regularised bed is
     /// sharp in the depth (its force width ε over the stiff bottom's K_b,
     /// about 3·10⁻⁵ m on paper-b from 0.72 m): the default step's
     /// truncation error there is about 10⁻³ of the largest entry, and
@@ -1558,7 +1558,8 @@ fn check_columns(nlp: &Nlp, cols: &[usize]) -> Result<f64, CollocationError> {
 /// The largest difference, over the largest entry, between the Hessian
 /// of the Lagrangian at the warm start (multipliers `lambda(row)`) and
 /// central finite differences of its gradient ∇ₓ(λᵀg) (through the
-/// analytic Jacobian) in `columns` evenly spread columns.
+/// analytic Jacobian, of the step [`Settings::jacobian_step`]) in
+/// `columns` evenly spread columns.
 pub fn hessian_check(
     problem: &Problem,
     warm: &Simulation,
@@ -1606,8 +1607,8 @@ pub fn hessian_check(
 }
 
 /// The largest difference, over the largest entry of its row, between
-/// every node's exact output Jacobian ([`Nlp::block_exact`]) at the warm
-/// start and central differences of the node's outputs ([`Nlp::block`]).
+/// every node's exact output Jacobian (`Nlp::block_exact`) at the warm
+/// start and central differences of the node's outputs (`Nlp::block`).
 pub fn block_check(
     problem: &Problem,
     warm: &Simulation,
