@@ -60,10 +60,13 @@
 //! problem (dual infeasibility stuck near 1 after hundreds of iterations,
 //! ending in "numerical difficulties").
 //!
-//! The collocated trajectory is then re-integrated:
-//! RK4 on fine steps from its touchdown state under its activations
-//! (linear between the nodes), on the same smoothed contact, and the
-//! re-integrated peak is compared with the collocated one.
+//! The collocated trajectory is then re-integrated by RK4 on fine steps
+//! under its activations (linear between the nodes), on the same
+//! smoothed contact, twice: restarted from every node's state over its
+//! interval (what the mesh misses within one interval), and open loop
+//! from the touchdown state (which also drifts: a balancing body is
+//! unstable without feedback). Both peaks are compared with the
+//! collocated one.
 //!
 //! Surfaces with a plastic bed (a permanent set with memory) are outside
 //! this smooth model: [`refine`] declines them ([`CollocationError::Bed`]).

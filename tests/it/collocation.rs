@@ -187,13 +187,16 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
         for (i, (a0, a1)) in acc[k].iter().zip(&acc[k + 1]).enumerate() {
             let dq = w[1].q[i] - w[0].q[i] - 0.5 * h * (w[0].qd[i] + w[1].qd[i]);
             let dv = w[1].qd[i] - w[0].qd[i] - 0.5 * h * (a0 + a1);
+            // The defects per unit time, as the NLP holds them (its rows
+            // are the defects over h): a rate error of 1e-4 m/s or rad/s,
+            // an acceleration error of 1e-5 g.
             assert!(
-                dq.abs() <= 1e-6,
-                "q defect {dq:e} at node {k}, coordinate {i}"
+                dq.abs() / h <= 1e-4,
+                "q defect {dq:e} over h = {h} s at node {k}, coordinate {i}"
             );
             assert!(
-                dv.abs() <= 1e-6,
-                "v defect {dv:e} at node {k}, coordinate {i}"
+                dv.abs() / h <= 1e-4,
+                "v defect {dv:e} over h = {h} s at node {k}, coordinate {i}"
             );
         }
     }
