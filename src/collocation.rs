@@ -1367,8 +1367,9 @@ pub fn hessian_check(
 }
 
 /// The largest difference, over the largest entry of its row, between
-/// every node's exact output Jacobian ([`Nlp::block_exact`]) at the warm
-/// start and central differences of the node's outputs ([`Nlp::block`]).
+/// every inner node's exact output Jacobian (the chain rule on the
+/// generated residual Jacobian and the closed-form contact law) at the
+/// warm start and central differences of the node's outputs.
 pub fn block_check(
     problem: &Problem,
     warm: &Simulation,
