@@ -91,12 +91,14 @@
 //! smaller step there (`BED_HESSIAN_STEP`, 10⁻⁶: the slider is sharp in the
 //! depth).
 //!
-//! The collocated trajectory is then re-integrated:
-//! RK4 on fine steps under its activations (linear between the nodes), on
-//! the same smoothed contact and bed (the sets states beside q and q̇, the
-//! step below the slider's relaxation time), open loop from its touchdown
-//! state and restarted from every node over its interval, and the
-//! re-integrated peaks are compared with the collocated one.
+//! The collocated trajectory is then re-integrated by RK4 on fine steps
+//! under its activations (linear between the nodes), on the same
+//! smoothed contact and bed (the sets states beside q and q̇, the step
+//! below the slider's relaxation time), twice: restarted from every
+//! node's state over its interval (what the mesh misses within one
+//! interval), and open loop from the touchdown state (which also drifts:
+//! a balancing body is unstable without feedback). Both peaks are
+//! compared with the collocated one.
 
 use crate::models::Model;
 use crate::predict::{Problem, DURATION};
@@ -1607,8 +1609,10 @@ pub fn hessian_check(
 }
 
 /// The largest difference, over the largest entry of its row, between
-/// every node's exact output Jacobian (`Nlp::block_exact`) at the warm
-/// start and central differences of the node's outputs (`Nlp::block`).
+/// every inner node's exact output Jacobian (the chain rule on the
+/// generated residual Jacobian and the closed-form contact law, on a bed
+/// the slider's too) at the warm start and central differences of the
+/// node's outputs.
 pub fn block_check(
     problem: &Problem,
     warm: &Simulation,

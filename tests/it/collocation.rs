@@ -271,18 +271,24 @@ fn check_collocated(
         for (i, (a0, a1)) in acc[k].iter().zip(&acc[k + 1]).enumerate() {
             let dq = w[1].q[i] - w[0].q[i] - 0.5 * h * (w[0].qd[i] + w[1].qd[i]);
             let dv = w[1].qd[i] - w[0].qd[i] - 0.5 * h * (a0 + a1);
+            // The defects per unit time, as the NLP holds them (its rows
+            // are the defects over h): a rate error of 1e-4 m/s or rad/s,
+            // an acceleration error of 1e-5 g.
             assert!(
-                dq.abs() <= 1e-6,
-                "q defect {dq:e} at node {k}, coordinate {i}"
+                dq.abs() / h <= 1e-4,
+                "q defect {dq:e} over h = {h} s at node {k}, coordinate {i}"
             );
             assert!(
-                dv.abs() <= 1e-6,
-                "v defect {dv:e} at node {k}, coordinate {i}"
+                dv.abs() / h <= 1e-4,
+                "v defect {dv:e} over h = {h} s at node {k}, coordinate {i}"
             );
         }
         for (i, (r0, r1)) in flows[k].iter().zip(&flows[k + 1]).enumerate() {
             let dp = w[1].set_m[i] - w[0].set_m[i] - 0.5 * h * (r0 + r1);
-            assert!(dp.abs() <= 1e-6, "p defect {dp:e} at node {k}, contact {i}");
+            assert!(
+                dp.abs() / h <= 1e-4,
+                "p defect {dp:e} over h = {h} s at node {k}, contact {i}"
+            );
             assert!(
                 w[1].set_m[i] >= w[0].set_m[i] - 1e-9,
                 "the set of contact {i} decreases at node {k}"
