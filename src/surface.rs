@@ -425,17 +425,7 @@ impl Surface {
     /// model, not [`Surface::column`].
     #[inline]
     pub fn column_smooth(&self, share: f64, depth: f64, depth_rate: f64) -> f64 {
-        let kb = BOTTOM_STIFFNESS * share;
-        let e = softplus(depth, SMOOTH_DEPTH);
-        let elastic = match (self.stiffness, self.elastic_limit) {
-            (None, _) => kb * e,
-            (Some(k), None) => k * share * e,
-            // k·min(e, ℓ) + K_b·max(e − ℓ, 0) = k·e + (K_b − k)·max(e − ℓ, 0).
-            (Some(k), Some(l)) => {
-                k * share * e + (kb - k * share) * softplus(depth - l, SMOOTH_DEPTH)
-            }
-        };
-        elastic * softplus(1.0 + self.damping * depth_rate, SMOOTH_DAMPING)
+        self.column_smooth_d(share, depth, depth_rate).0
     }
 
     /// [`Surface::column_smooth`] and its partial derivatives with respect
@@ -524,8 +514,7 @@ impl Surface {
         depth_rate: f64,
         set: f64,
     ) -> (f64, f64) {
-        let f = self.column_smooth(share, depth - set, depth_rate);
-        let rate = softplus((f - bed.resistance * share) / (bed.width * share), 1.0) / bed.eta;
+        let (f, _, _, rate, _) = self.column_bed_smooth_d(bed, share, depth, depth_rate, set);
         (f, rate)
     }
 
@@ -554,11 +543,7 @@ impl Surface {
     /// slope at sticking and the same cap.
     #[inline]
     pub fn friction_smooth(&self, share: f64, normal: f64, vx: f64) -> f64 {
-        let cap = self.friction * normal;
-        if cap <= 0.0 {
-            return 0.0;
-        }
-        -cap * (FRICTION_VISCOSITY * share * vx / cap).tanh()
+        self.friction_smooth_d(share, normal, vx).0
     }
 
     /// The friction force (N) along x for a sliding speed `vx` (m/s) under

@@ -29,20 +29,41 @@ const COARSE: Mesh = Mesh {
     max_step: 0.05,
 };
 
-#[test]
-fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
+/// The surfaces the derivative checks run on: the mat, the floor and
+/// both beds.
+const SURFACES: [&str; 4] = ["competition", "rigid", "paper-c", "paper-b"];
+
+/// `check` on every surface of [`SURFACES`] from 0.72 m on the coarse
+/// mesh: the surface's name, the problem, its nominal warm start and the
+/// settings (`step` gives the finite-difference step of the reference
+/// derivatives from the surface's inputs).
+fn on_every_surface(
+    step: impl Fn(&Inputs) -> f64,
+    check: impl Fn(&str, &touchdown::predict::Problem, &Simulation, &Settings),
+) {
     let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
+    for surface in SURFACES {
         let inputs = Inputs::load(m, surface).unwrap();
         let sim = warm(m, &inputs, 0.72);
         let settings = Settings {
             mesh: COARSE,
+            jacobian_step: step(&inputs),
             ..Settings::default()
         };
         let problem = inputs.problem(m, 0.72, 1, 1);
-        let e = collocation::jacobian_check(&problem, &sim, 60, &settings).unwrap();
-        assert!(e < 1e-6, "{surface}: relative Jacobian error {e:e}");
+        check(surface, &problem, &sim, &settings);
     }
+}
+
+#[test]
+fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
+    on_every_surface(
+        |_| collocation::FD_STEP,
+        |surface, problem, sim, settings| {
+            let e = collocation::jacobian_check(problem, sim, 60, settings).unwrap();
+            assert!(e < 1e-6, "{surface}: relative Jacobian error {e:e}");
+        },
+    );
 }
 
 /// Every inner node's exact output Jacobian (the generated residual
@@ -53,24 +74,20 @@ fn the_collocation_jacobian_matches_finite_differences_of_its_constraints() {
 /// step's square, so the beds' reference takes a 10⁻⁷ step.
 #[test]
 fn the_exact_node_jacobians_match_central_differences() {
-    let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
-        let inputs = Inputs::load(m, surface).unwrap();
-        let sim = warm(m, &inputs, 0.72);
-        let settings = Settings {
-            mesh: COARSE,
-            jacobian_step: if inputs.surface.bed.is_some() {
+    on_every_surface(
+        |inputs| {
+            if inputs.surface.bed.is_some() {
                 1e-7
             } else {
                 collocation::FD_STEP
-            },
-            ..Settings::default()
-        };
-        let problem = inputs.problem(m, 0.72, 1, 1);
-        let e = collocation::block_check(&problem, &sim, &settings).unwrap();
-        eprintln!("{surface}: relative node Jacobian error {e:e}");
-        assert!(e < 1e-5, "{surface}: relative node Jacobian error {e:e}");
-    }
+            }
+        },
+        |surface, problem, sim, settings| {
+            let e = collocation::block_check(problem, sim, settings).unwrap();
+            eprintln!("{surface}: relative node Jacobian error {e:e}");
+            assert!(e < 1e-5, "{surface}: relative node Jacobian error {e:e}");
+        },
+    );
 }
 
 /// The Hessian by the chain rule through the nodes' outputs against
@@ -80,20 +97,15 @@ fn the_exact_node_jacobians_match_central_differences() {
 /// p_mid among them.
 #[test]
 fn the_collocation_hessian_matches_differences_of_the_lagrangian_gradient() {
-    let m = models::find("gymnast").unwrap();
-    for surface in ["competition", "rigid", "paper-c", "paper-b"] {
-        let inputs = Inputs::load(m, surface).unwrap();
-        let sim = warm(m, &inputs, 0.72);
-        let settings = Settings {
-            mesh: COARSE,
-            ..Settings::default()
-        };
-        let problem = inputs.problem(m, 0.72, 1, 1);
-        let lambda = |r: usize| ((r * 7919) % 13) as f64 / 6.0 - 1.0;
-        let e = collocation::hessian_check(&problem, &sim, 40, &settings, &lambda).unwrap();
-        eprintln!("{surface}: relative Hessian error {e:e}");
-        assert!(e < 1e-5, "{surface}: relative Hessian error {e:e}");
-    }
+    let lambda = |r: usize| ((r * 7919) % 13) as f64 / 6.0 - 1.0;
+    on_every_surface(
+        |_| collocation::FD_STEP,
+        |surface, problem, sim, settings| {
+            let e = collocation::hessian_check(problem, sim, 40, settings, &lambda).unwrap();
+            eprintln!("{surface}: relative Hessian error {e:e}");
+            assert!(e < 1e-5, "{surface}: relative Hessian error {e:e}");
+        },
+    );
 }
 
 #[test]
