@@ -324,9 +324,9 @@ fn check_collocated(
 
 /// The competition mat from 0.32 m on a coarse mesh: converged, within
 /// strength, the defects and the peak bound recomputed here from the
-/// returned trajectory, the peak below the warm start's. About a minute in
-/// a release build, far longer in a debug one (the Hessian by finite
-/// differences of a finite-difference Jacobian):
+/// returned trajectory, the peak below the warm start's. Under a minute
+/// in a release build, far longer in a debug one (the Hessian by central
+/// differences of the node Jacobians):
 /// `cargo test --release --test it collocation -- --include-ignored`.
 #[test]
 #[ignore = "about a minute in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
