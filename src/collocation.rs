@@ -305,6 +305,10 @@ pub struct Collocation {
     /// The same with the re-integration restarted from every node's
     /// state over its interval: what the mesh misses within one interval.
     pub restarted_peak_n: f64,
+    /// The mesh interval [t_k, t_k+1] (s) in which the restarted
+    /// re-integration peaks: where a finer mesh or more peak-bound points
+    /// would go ([0, 0] when no interval could be integrated).
+    pub restarted_peak_interval_s: [f64; 2],
     pub interval_mismatch: f64,
     /// The regularised bed's resistance R (N, whole footprint; `None`
     /// without a bed) and the largest set at T (m).
@@ -1925,7 +1929,7 @@ pub fn refine_with(
     let kkt = d.final_primal_inf.max(d.final_dual_inf).max(d.final_compl);
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
     let peak_bound = x[si];
-    let (ri_peak, restarted_peak, coll_peak) = reintegrate(&nlp, &nodes);
+    let (ri_peak, restarted_peak, restarted_interval, coll_peak) = reintegrate(&nlp, &nodes);
     let max_set = nodes[nodes.len() - 1]
         .set_m
         .iter()
@@ -1955,6 +1959,7 @@ pub fn refine_with(
         reintegrated_peak_n: ri_peak,
         reintegration_mismatch: (ri_peak - coll_peak) / coll_peak,
         restarted_peak_n: restarted_peak,
+        restarted_peak_interval_s: restarted_interval,
         interval_mismatch: (restarted_peak - coll_peak) / coll_peak,
         bed_resistance_n: nlp.bed.map(|b| b.resistance),
         max_set_m: max_set,
@@ -1992,9 +1997,10 @@ fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
 /// from the first node's state (errors accumulate, and a standing body
 /// is unstable open loop), once restarted from every node's state over
 /// its interval (what the mesh misses within one interval). The two
-/// re-integrated peaks (N, open loop and restarted) and the collocated
-/// one over the same span (nodes and midpoints, N).
-fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
+/// re-integrated peaks (N, open loop and restarted), the interval of the
+/// restarted peak (s) and the collocated peak over the same span (nodes
+/// and midpoints, N).
+fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, [f64; 2], f64) {
     let (n, nb) = (nlp.n, nlp.nb);
     let ny = 2 * n + nb;
     let span = REINTEGRATION_SPAN.min(DURATION);
@@ -2003,7 +2009,7 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
     });
     // At most 10⁷ steps over the span (a 30 ns step): beyond, no replay.
     if !(1.0..=1e7).contains(&(span / step).ceil()) {
-        return (f64::NAN, f64::NAN, f64::NAN);
+        return (f64::NAN, f64::NAN, [f64::NAN; 2], f64::NAN);
     }
     let act = |t: f64| -> Vec<f64> {
         let k = nlp
@@ -2059,9 +2065,10 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
             .collect()
     };
     if nodes.iter().any(|nd| nd.set_m.len() != nb) {
-        return (f64::NAN, f64::NAN, f64::NAN);
+        return (f64::NAN, f64::NAN, [f64::NAN; 2], f64::NAN);
     }
     let (mut open, mut restarted) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut worst = [0.0; 2];
     let mut y = state(0);
     for k in 0..nodes.len() - 1 {
         let (t0, t1) = (nlp.times[k], nlp.times[k + 1].min(span));
@@ -2070,7 +2077,13 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
         }
         open = open.max(across(&mut y, t0, t1).unwrap_or(f64::NAN));
         let mut yk = state(k);
-        restarted = restarted.max(across(&mut yk, t0, t1).unwrap_or(f64::NAN));
+        let r = across(&mut yk, t0, t1).unwrap_or(f64::NAN);
+        // An interval that cannot be integrated (NaN) is left out, as
+        // `f64::max` leaves it out of the open loop's peak.
+        if r > restarted {
+            restarted = r;
+            worst = [t0, t1];
+        }
     }
     // The collocated peak over the same span.
     let x: Vec<f64> = nodes
@@ -2099,7 +2112,7 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, f64) {
             }
         }
     }
-    (open, restarted, coll)
+    (open, restarted, worst, coll)
 }
 
 /// Solves A·X = B in place for a symmetric positive definite `a` (n × n,

@@ -773,9 +773,11 @@ fn collocated(
     use crate::collocation::REINTEGRATION_TOLERANCE;
     if c.interval_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(
-            "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %): the mesh is coarse for this surface; do not read the collocated peak to better than that",
+            "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %), in the interval {:.4}–{:.4} s: the mesh does not resolve the force there; do not read the collocated peak to better than that",
             100.0 * c.interval_mismatch,
-            100.0 * REINTEGRATION_TOLERANCE
+            100.0 * REINTEGRATION_TOLERANCE,
+            c.restarted_peak_interval_s[0],
+            c.restarted_peak_interval_s[1]
         ));
     } else if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(
