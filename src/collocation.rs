@@ -1827,7 +1827,7 @@ fn build<'a>(
     if !nlp.outputs(&x) {
         return Err(CollocationError::Evaluation);
     }
-    let warm_peak = peak(&nlp, &x).0;
+    let warm_peak = peak(&nlp, &x, f64::INFINITY).0;
     let mut x_init = x;
     let si = nlp.s_index();
     x_init[si] = warm_peak;
@@ -1869,7 +1869,7 @@ pub fn refine_with(
     if !nlp.outputs(&x) {
         return Err(CollocationError::Evaluation);
     }
-    let (max_bw, t_peak) = peak(&nlp, &x);
+    let (max_bw, t_peak) = peak(&nlp, &x, f64::INFINITY);
     let converged = matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable);
     let mut nodes = Vec::with_capacity(nlp.nodes());
     let mut max_defect: f64 = 0.0;
@@ -1929,7 +1929,7 @@ pub fn refine_with(
     let kkt = d.final_primal_inf.max(d.final_dual_inf).max(d.final_compl);
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
     let peak_bound = x[si];
-    let (ri_peak, restarted_peak, restarted_interval, coll_peak) = reintegrate(&nlp, &nodes);
+    let (ri_peak, restarted_peak, restarted_interval, coll_peak) = reintegrate(&nlp, &x, &nodes);
     let max_set = nodes[nodes.len() - 1]
         .set_m
         .iter()
@@ -1968,16 +1968,20 @@ pub fn refine_with(
 }
 
 /// The largest total vertical force (BW) over the nodes and midpoints at
-/// `x` (its outputs evaluated), and its time.
-fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
+/// `x` (its outputs evaluated) up to the time `span` (s; the midpoints of
+/// intervals that end by then), and its time.
+fn peak(nlp: &Nlp, x: &[f64], span: f64) -> (f64, f64) {
     let vals = nlp.values.borrow();
     let mut best = (f64::NEG_INFINITY, 0.0);
     for k in 0..nlp.nodes() {
+        if nlp.times[k] > span + 1e-12 {
+            break;
+        }
         let f = vals.outs[k][nlp.o_force()];
         if f > best.0 {
             best = (f, nlp.times[k]);
         }
-        if k + 1 < nlp.nodes() {
+        if k + 1 < nlp.nodes() && nlp.times[k + 1] <= span + 1e-12 {
             let w = nlp.midpoint(x, &vals.outs, k);
             let f = nlp.mid_force(&w).unwrap_or(f64::NAN);
             if f > best.0 {
@@ -1999,8 +2003,8 @@ fn peak(nlp: &Nlp, x: &[f64]) -> (f64, f64) {
 /// its interval (what the mesh misses within one interval). The two
 /// re-integrated peaks (N, open loop and restarted), the interval of the
 /// restarted peak (s) and the collocated peak over the same span (nodes
-/// and midpoints, N).
-fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, [f64; 2], f64) {
+/// and midpoints, N) at the solution `x` (its outputs evaluated).
+fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64) {
     let (n, nb) = (nlp.n, nlp.nb);
     let ny = 2 * n + nb;
     let span = REINTEGRATION_SPAN.min(DURATION);
@@ -2086,32 +2090,7 @@ fn reintegrate(nlp: &Nlp, nodes: &[Node]) -> (f64, f64, [f64; 2], f64) {
         }
     }
     // The collocated peak over the same span.
-    let x: Vec<f64> = nodes
-        .iter()
-        .flat_map(|nd| {
-            nd.q.iter()
-                .chain(&nd.qd)
-                .chain(&nd.activation)
-                .chain(&nd.set_m)
-                .copied()
-                .collect::<Vec<_>>()
-        })
-        .chain([0.0])
-        .collect();
-    let vals = nlp.values.borrow();
-    let mut coll = f64::NEG_INFINITY;
-    for (k, node) in nodes.iter().enumerate() {
-        if nlp.times[k] > span + 1e-12 {
-            break;
-        }
-        coll = coll.max(node.grf_y_n.iter().sum::<f64>());
-        if k + 1 < nlp.nodes() && nlp.times[k + 1] <= span + 1e-12 {
-            let w = nlp.midpoint(&x, &vals.outs, k);
-            if let Some(f) = nlp.mid_force(&w) {
-                coll = coll.max(f * nlp.weight);
-            }
-        }
-    }
+    let coll = peak(nlp, x, span).0 * nlp.weight;
     (open, restarted, worst, coll)
 }
 

@@ -69,8 +69,7 @@ pub const BED_MIN_SPEED: f64 = 0.5;
 /// The softplus w·ln(1 + e^(x/w)): a smooth max(x, 0), within w·ln 2 of it.
 #[inline]
 pub fn softplus(x: f64, w: f64) -> f64 {
-    let u = x / w;
-    w * (u.max(0.0) + (-u.abs()).exp().ln_1p())
+    softplus_d(x, w).0
 }
 
 /// [`softplus`] and its derivative, the logistic σ(x/w) = 1/(1 + e^(−x/w)).

@@ -322,17 +322,12 @@ fn check_collocated(
     );
 }
 
-/// The competition mat from 0.32 m on a coarse mesh: converged, within
-/// strength, the defects and the peak bound recomputed here from the
-/// returned trajectory, the peak below the warm start's. Under a minute
-/// in a release build, far longer in a debug one (the Hessian by central
-/// differences of the node Jacobians):
-/// `cargo test --release --test it collocation -- --include-ignored`.
-#[test]
-#[ignore = "about a minute in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
-fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
+/// The gymnast on `surface` from 0.32 m, collocated on the coarse mesh
+/// from its nominal warm start: `first` on the result, then
+/// [`check_collocated`].
+fn solve_and_check(surface: &str, first: impl Fn(&collocation::Collocation)) {
     let m = models::find("gymnast").unwrap();
-    let inputs = Inputs::load(m, "competition").unwrap();
+    let inputs = Inputs::load(m, surface).unwrap();
     let height = 0.32;
     let sim = warm(m, &inputs, height);
     let problem = inputs.problem(m, height, 1, 1);
@@ -342,7 +337,20 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
         ..Settings::default()
     };
     let c = collocation::refine_with(&problem, &sim, &plan, &settings).unwrap();
+    first(&c);
     check_collocated(m, &inputs, height, &sim, &c);
+}
+
+/// The competition mat from 0.32 m on a coarse mesh: converged, within
+/// strength, the defects and the peak bound recomputed here from the
+/// returned trajectory, the peak below the warm start's. Under a minute
+/// in a release build, far longer in a debug one (the Hessian by central
+/// differences of the node Jacobians):
+/// `cargo test --release --test it collocation -- --include-ignored`.
+#[test]
+#[ignore = "about a minute in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
+fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
+    solve_and_check("competition", |_| {});
 }
 
 /// paper-c (an elastic layer on a plastic bed, Table 1 C) from 0.32 m on
@@ -356,19 +364,7 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
 #[test]
 #[ignore = "minutes in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
 fn a_collocated_landing_on_a_plastic_bed_satisfies_its_dynamics_and_bounds_its_peak() {
-    let m = models::find("gymnast").unwrap();
-    let inputs = Inputs::load(m, "paper-c").unwrap();
-    let height = 0.32;
-    let sim = warm(m, &inputs, height);
-    let problem = inputs.problem(m, height, 1, 1);
-    let plan = problem.nominal();
-    let settings = Settings {
-        mesh: COARSE,
-        ..Settings::default()
-    };
-    let c = collocation::refine_with(&problem, &sim, &plan, &settings).unwrap();
-    assert!(c.bed_resistance_n.is_some());
-    check_collocated(m, &inputs, height, &sim, &c);
+    solve_and_check("paper-c", |c| assert!(c.bed_resistance_n.is_some()));
 }
 
 /// The closed-form derivatives of the smoothed column and friction (the
