@@ -700,13 +700,21 @@ pub fn predict_command(
     let problem = inputs.problem(m, height, budget, starts);
     let r = problem.solve()?;
     let mut out = inputs.out(m, height, &r.best);
-    out.start_peaks_bw = r.start_peaks_bw;
-    out.starts_agreeing = r.starts_spread;
     out.strength_needed_factor = r.strength_needed;
     out.evaluations = r.evaluations;
+    let unproven = out
+        .feasible
+        .then(|| unconfirmed(starts, &r.start_peaks_bw, r.starts_spread))
+        .flatten();
+    out.start_peaks_bw = r.start_peaks_bw;
+    out.starts_agreeing = r.starts_spread;
     if method == Method::Collocation {
         match crate::collocation::refine(&problem, &r.best.simulation) {
-            Ok(c) if c.converged => collocated(&mut out, &inputs, m, height, c),
+            Ok(c) if c.converged => {
+                collocated(&mut out, &inputs, m, height, c);
+                out.solve_time_s = t0.elapsed().as_secs_f64();
+                return Ok(out);
+            }
             Ok(c) => out.warnings.push(format!(
                 "the collocation refinement did not converge (ripopt: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
                 c.status, c.iterations, c.kkt_residual
@@ -716,8 +724,36 @@ pub fn predict_command(
             )),
         }
     }
+    out.warnings.extend(unproven);
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// Starts whose polished peaks differ by more than this (relative) do
+/// not agree: the evidence of optimality is agreement within 1 %.
+pub const AGREEMENT: f64 = 0.01;
+
+/// What a feasible shooting result lacks as evidence of its optimum, when
+/// it lacks it: fewer than two of the `starts` found a feasible landing,
+/// or their peaks `peaks` (BW) spread by more than [`AGREEMENT`].
+pub fn unconfirmed(starts: usize, peaks: &[f64], spread: Option<f64>) -> Option<String> {
+    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes, not seconds; on the competition mat from 0.72 m its local optima lie at 2.3–2.75 BW where the shooting finds 4.3–5.4 BW: README, \"Landing on a mat within human strength\")";
+    match spread {
+        Some(s) if s > AGREEMENT => {
+            let list: Vec<String> = peaks.iter().map(|p| format!("{p:.2}")).collect();
+            Some(format!(
+                "no evidence of the optimum: the feasible starts' peaks ({} BW) differ by {:.1} %, more than the {:.0} % within which they would agree; more starts or evaluations (--starts, --evaluations) may find a lower peak, and {REMEDY}",
+                list.join(", "),
+                100.0 * s,
+                100.0 * AGREEMENT
+            ))
+        }
+        Some(_) => None,
+        None => Some(format!(
+            "no evidence of the optimum: a single start found a feasible landing ({} BW; {starts} from --starts, and the rescue starts where none had), so no second start confirms its peak; {REMEDY}",
+            peaks.iter().map(|p| format!("{p:.2}")).collect::<Vec<_>>().join(", ")
+        )),
+    }
 }
 
 /// The output of a converged collocation: its peak, history, moments and

@@ -663,3 +663,53 @@ fn sweep_peaks_rise_with_height_or_are_named() {
     }
     eprintln!("{named} heights named as the search's misses");
 }
+
+/// A shooting result says when it lacks the evidence of
+/// optimality: a single feasible start, or starts whose peaks spread by
+/// more than 1 %; starts that agree add nothing.
+#[test]
+fn a_shooting_result_without_agreeing_starts_says_so() {
+    use touchdown::predict::{unconfirmed, AGREEMENT};
+    let single = unconfirmed(1, &[2.5], None).expect("a single start proves nothing");
+    assert!(
+        single.contains("single start") && single.contains("2.50 BW"),
+        "{single}"
+    );
+    let apart = unconfirmed(2, &[2.0, 2.06], Some(0.03)).expect("3 % apart");
+    assert!(
+        apart.contains("2.00, 2.06 BW") && apart.contains("3.0 %"),
+        "{apart}"
+    );
+    assert_eq!(unconfirmed(2, &[2.0, 2.01], Some(0.005)), None);
+    assert!(unconfirmed(2, &[2.0, 2.02], Some(AGREEMENT * 1.01)).is_some());
+    // Through the command: one start of the smallest budget. Its JSON's
+    // own peaks decide which warning must be there.
+    let (code, out, err) = run(&[
+        "predict",
+        "--model",
+        "gymnast",
+        "--height",
+        "0.32",
+        "--surface",
+        "competition",
+        "--starts",
+        "1",
+        "--evaluations",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let warned = v["warnings"].as_array().unwrap().iter().any(|w| {
+        w.as_str()
+            .unwrap()
+            .starts_with("no evidence of the optimum")
+    });
+    let feasible_starts = v["start_peaks_bw"].as_array().unwrap().len();
+    assert_eq!(
+        warned,
+        v["feasible"].as_bool().unwrap() && feasible_starts < 2,
+        "{:#?}",
+        v["warnings"]
+    );
+}
