@@ -737,7 +737,7 @@ pub const AGREEMENT: f64 = 0.01;
 /// it lacks it: fewer than two of the `starts` found a feasible landing,
 /// or their peaks `peaks` (BW) spread by more than [`AGREEMENT`].
 pub fn unconfirmed(starts: usize, peaks: &[f64], spread: Option<f64>) -> Option<String> {
-    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes, not seconds; on the competition mat from 0.72 m its local optima lie at 2.3–2.75 BW where the shooting finds 4.3–5.4 BW: README, \"Landing on a mat within human strength\")";
+    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes, not seconds), and where it converged it found peaks 18–47 % below the shooting's (README, \"Landing on a mat within human strength\")";
     match spread {
         Some(s) if s > AGREEMENT => {
             let list: Vec<String> = peaks.iter().map(|p| format!("{p:.2}")).collect();
