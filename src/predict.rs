@@ -422,11 +422,7 @@ impl Problem<'_> {
         let plan = top.map_or_else(|| self.plan(&x), |t| t.plan);
         // The best plan again, with every step's sample for the output.
         let best = self.score(plan, 1.0, true)?;
-        let spread = (peaks.len() >= 2).then(|| {
-            let lo = peaks.iter().cloned().fold(f64::INFINITY, f64::min);
-            let hi = peaks.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            (hi - lo) / lo
-        });
+        let spread = spread(&peaks);
         let mut strength_needed = None;
         if !best.feasible && self.rescue {
             // The scales in turn: the best plan at a scale first, then a
@@ -702,29 +698,34 @@ pub fn predict_command(
     let mut out = inputs.out(m, height, &r.best);
     out.strength_needed_factor = r.strength_needed;
     out.evaluations = r.evaluations;
-    let unproven = out
-        .feasible
-        .then(|| unconfirmed(starts, &r.start_peaks_bw, r.starts_spread))
-        .flatten();
     out.start_peaks_bw = r.start_peaks_bw;
     out.starts_agreeing = r.starts_spread;
-    if method == Method::Collocation {
-        match crate::collocation::refine(&problem, &r.best.simulation) {
+    // A converged collocation's KKT residual is the evidence; else the
+    // shooting result's starts are.
+    let certified = method == Method::Collocation
+        && match crate::collocation::refine(&problem, &r.best.simulation) {
             Ok(c) if c.converged => {
                 collocated(&mut out, &inputs, m, height, c);
-                out.solve_time_s = t0.elapsed().as_secs_f64();
-                return Ok(out);
+                true
             }
-            Ok(c) => out.warnings.push(format!(
-                "the collocation refinement did not converge (ripopt: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
-                c.status, c.iterations, c.kkt_residual
-            )),
-            Err(e) => out.warnings.push(format!(
-                "the collocation refinement was not run ({e}): the shooting result stands"
-            )),
-        }
+            Ok(c) => {
+                out.warnings.push(format!(
+                    "the collocation refinement did not converge (ripopt: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
+                    c.status, c.iterations, c.kkt_residual
+                ));
+                false
+            }
+            Err(e) => {
+                out.warnings.push(format!(
+                    "the collocation refinement was not run ({e}): the shooting result stands"
+                ));
+                false
+            }
+        };
+    if !certified && out.feasible {
+        out.warnings
+            .extend(unconfirmed(starts, &out.start_peaks_bw));
     }
-    out.warnings.extend(unproven);
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
 }
@@ -733,25 +734,35 @@ pub fn predict_command(
 /// not agree: the evidence of optimality is agreement within 1 %.
 pub const AGREEMENT: f64 = 0.01;
 
+/// The spread (max − min)/min of the feasible starts' peaks; `None` with
+/// fewer than two.
+pub fn spread(peaks: &[f64]) -> Option<f64> {
+    (peaks.len() >= 2).then(|| {
+        let lo = peaks.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = peaks.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (hi - lo) / lo
+    })
+}
+
 /// What a feasible shooting result lacks as evidence of its optimum, when
 /// it lacks it: fewer than two of the `starts` found a feasible landing,
 /// or their peaks `peaks` (BW) spread by more than [`AGREEMENT`].
-pub fn unconfirmed(starts: usize, peaks: &[f64], spread: Option<f64>) -> Option<String> {
+pub fn unconfirmed(starts: usize, peaks: &[f64]) -> Option<String> {
     const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes, not seconds), and where it converged it found peaks 18–47 % below the shooting's (README, \"Landing on a mat within human strength\")";
-    match spread {
-        Some(s) if s > AGREEMENT => {
-            let list: Vec<String> = peaks.iter().map(|p| format!("{p:.2}")).collect();
-            Some(format!(
-                "no evidence of the optimum: the feasible starts' peaks ({} BW) differ by {:.1} %, more than the {:.0} % within which they would agree; more starts or evaluations (--starts, --evaluations) may find a lower peak, and {REMEDY}",
-                list.join(", "),
-                100.0 * s,
-                100.0 * AGREEMENT
-            ))
-        }
+    let list = peaks
+        .iter()
+        .map(|p| format!("{p:.2}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    match spread(peaks) {
+        Some(s) if s > AGREEMENT => Some(format!(
+            "no evidence of the optimum: the feasible starts' peaks ({list} BW) differ by {:.1} %, more than the {:.0} % within which they would agree; more starts or evaluations (--starts, --evaluations) may find a lower peak, and {REMEDY}",
+            100.0 * s,
+            100.0 * AGREEMENT
+        )),
         Some(_) => None,
         None => Some(format!(
-            "no evidence of the optimum: a single start found a feasible landing ({} BW; {starts} from --starts, and the rescue starts where none had), so no second start confirms its peak; {REMEDY}",
-            peaks.iter().map(|p| format!("{p:.2}")).collect::<Vec<_>>().join(", ")
+            "no evidence of the optimum: a single start found a feasible landing ({list} BW; {starts} from --starts, and the rescue starts where none had), so no second start confirms its peak; {REMEDY}"
         )),
     }
 }

@@ -235,8 +235,9 @@ fn surface_run(
     let mut above: Option<usize> = None;
     for i in (0..heights.len()).rev() {
         if let Some(j) = above {
-            let (here, top) = (&found[i].0.best, &found[j].0.best);
-            if !here.feasible || here.peak_bw > top.peak_bw {
+            let top_bw = found[j].0.best.peak_bw;
+            let misses = |s: &crate::predict::Scored| !s.feasible || s.peak_bw > top_bw;
+            if misses(&found[i].0.best) {
                 let t = std::time::Instant::now();
                 let x = found[j].0.x.clone();
                 let again = Problem {
@@ -246,7 +247,6 @@ fn surface_run(
                 .solve_from(Some(&x))?;
                 let how = format!(", again from the {} m landing", heights[j]);
                 say(heights[i], &again, t.elapsed().as_secs_f64(), &how);
-                let top_bw = found[j].0.best.peak_bw;
                 let (r, time) = &mut found[i];
                 let evaluations = r.evaluations + again.evaluations;
                 if better(&again, r) {
@@ -254,7 +254,7 @@ fn surface_run(
                 }
                 r.evaluations = evaluations;
                 *time += t.elapsed().as_secs_f64();
-                if !r.best.feasible || r.best.peak_bw > top_bw {
+                if misses(&r.best) {
                     let here = if r.best.feasible {
                         format!("{:.2} BW", r.best.peak_bw)
                     } else {

@@ -670,18 +670,18 @@ fn sweep_peaks_rise_with_height_or_are_named() {
 #[test]
 fn a_shooting_result_without_agreeing_starts_says_so() {
     use touchdown::predict::{unconfirmed, AGREEMENT};
-    let single = unconfirmed(1, &[2.5], None).expect("a single start proves nothing");
+    let single = unconfirmed(1, &[2.5]).expect("a single start proves nothing");
     assert!(
         single.contains("single start") && single.contains("2.50 BW"),
         "{single}"
     );
-    let apart = unconfirmed(2, &[2.0, 2.06], Some(0.03)).expect("3 % apart");
+    let apart = unconfirmed(2, &[2.0, 2.06]).expect("3 % apart");
     assert!(
         apart.contains("2.00, 2.06 BW") && apart.contains("3.0 %"),
         "{apart}"
     );
-    assert_eq!(unconfirmed(2, &[2.0, 2.01], Some(0.005)), None);
-    assert!(unconfirmed(2, &[2.0, 2.02], Some(AGREEMENT * 1.01)).is_some());
+    assert_eq!(unconfirmed(2, &[2.0, 2.01]), None);
+    assert!(unconfirmed(2, &[2.0, 2.0 * (1.0 + AGREEMENT * 1.01)]).is_some());
     // Through the command: one start of the smallest budget. Its JSON's
     // own peaks decide which warning must be there.
     let (code, out, err) = run(&[
