@@ -243,11 +243,15 @@ enum Cmd {
         #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
         /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
-        /// then a direct-collocation refinement (ripopt) that reports a KKT residual (a plastic bed
+        /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that reports a KKT residual (a plastic bed
         /// as a regularised slider), falling back to the shooting result with a warning when it
         /// fails; not with --sweep.
         #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
         method: crate::predict::Method,
+        /// The interior-point solver of --method collocation (default: ipopt in a build with
+        /// `--features ipopt`, else ripopt).
+        #[arg(long, value_enum)]
+        solver: Option<crate::collocation::Solver>,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
         /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
         /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
@@ -421,6 +425,10 @@ pub enum CliError {
     Interchange(#[from] crate::interchange::InterchangeError),
     #[error("predict: --height and --surface are required without --sweep")]
     PredictArgs,
+    #[error("predict: --solver applies to --method collocation only")]
+    SolverArgs,
+    #[error("predict --solver ipopt: this build has no Ipopt; build with `cargo build --release --features ipopt`, which links the system library libipopt (Debian: apt-get install coinor-libipopt-dev)")]
+    NoIpopt,
 }
 
 impl CliError {
@@ -1056,9 +1064,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             starts,
             evaluations,
             method,
+            solver,
             json,
         } => {
             let m = model(&name)?;
+            match solver {
+                Some(_) if method != crate::predict::Method::Collocation => {
+                    return Err(CliError::SolverArgs)
+                }
+                Some(s) if !s.available() => return Err(CliError::NoIpopt),
+                _ => {}
+            }
             if sweep {
                 let out_err = |p: &PathBuf| {
                     let arg = p.display().to_string();
@@ -1113,6 +1129,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 starts.unwrap_or(2) as usize,
                 evaluations as usize,
                 method,
+                solver.unwrap_or_default(),
             )?;
             finite(&out, || inputs.clone())?;
             landing_text(o, &out, json);

@@ -104,6 +104,7 @@ use crate::models::Model;
 use crate::predict::{Problem, DURATION};
 use crate::simulate::{surface_contacts, SimulateError, Simulation};
 use crate::surface::{SmoothBed, Surface};
+use rayon::prelude::*;
 use ripopt::{NlpProblem, SolveStatus, SolverOptions};
 use std::cell::RefCell;
 
@@ -211,6 +212,44 @@ pub struct Settings {
     /// truncation error there is about 10⁻³ of the largest entry, and
     /// falls with the step's square.
     pub jacobian_step: f64,
+    /// The interior-point solver.
+    pub solver: Solver,
+}
+
+/// The interior-point solver of the collocation (the default: Ipopt in a
+/// build with the `ipopt` feature, else ripopt).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// ripopt (pure Rust, in every build).
+    Ripopt,
+    /// Ipopt through its C interface with its own sparse LDLᵀ (MUMPS), about 4× faster here;
+    /// needs a build with `--features ipopt`, which links the system library libipopt.
+    Ipopt,
+}
+
+impl Default for Solver {
+    fn default() -> Solver {
+        if cfg!(feature = "ipopt") {
+            Solver::Ipopt
+        } else {
+            Solver::Ripopt
+        }
+    }
+}
+
+impl Solver {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Ripopt => "ripopt",
+            Solver::Ipopt => "ipopt",
+        }
+    }
+    /// Whether this build can run it.
+    pub fn available(self) -> bool {
+        self == Solver::Ripopt || cfg!(feature = "ipopt")
+    }
 }
 
 impl Default for Settings {
@@ -225,6 +264,7 @@ impl Default for Settings {
             adaptive_mu: true,
             max_seconds: MAX_SECONDS,
             jacobian_step: FD_STEP,
+            solver: Solver::default(),
         }
     }
 }
@@ -238,6 +278,8 @@ pub enum CollocationError {
     Evaluation,
     #[error("{0}")]
     Simulate(#[from] SimulateError),
+    #[error("this build has no Ipopt: build with `--features ipopt` (it links the system library libipopt; Debian: apt-get install coinor-libipopt-dev)")]
+    NoIpopt,
 }
 
 /// One node of the collocated landing.
@@ -263,7 +305,10 @@ pub struct Node {
 /// The collocated landing.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Collocation {
-    /// ripopt's status (`Optimal`, `Acceptable`, `MaxIterations`, …).
+    /// The solver that ran.
+    pub solver: Solver,
+    /// The solver's status (ripopt: `Optimal`, `Acceptable`,
+    /// `MaxIterations`, …; Ipopt: `Solve_Succeeded`, …).
     pub status: String,
     /// Whether the status is `Optimal` or `Acceptable`.
     pub converged: bool,
@@ -375,8 +420,9 @@ enum Dep {
     Mid(usize),
 }
 
-/// The collocation problem.
-struct Nlp<'a> {
+/// The collocation problem: what it is, without the caches of its
+/// evaluations (so that threads can share it).
+struct Core<'a> {
     m: &'static Model,
     surface: &'a Surface,
     strength: &'a [crate::strength::JointStrength],
@@ -413,12 +459,42 @@ struct Nlp<'a> {
     hessian_step: f64,
     /// The joint angles' linear map ψ = P·q (nj × n, row-major).
     jmap: Vec<f64>,
+}
+
+/// The collocation problem with the buffers and caches of its evaluations
+/// (one thread's: the parallel parts take their own [`Buf`]).
+struct Nlp<'a> {
+    core: Core<'a>,
     buf: RefCell<Buf>,
     values: RefCell<Values>,
     jac: RefCell<Derivatives>,
 }
 
-impl Nlp<'_> {
+impl<'a> std::ops::Deref for Nlp<'a> {
+    type Target = Core<'a>;
+    fn deref(&self) -> &Core<'a> {
+        &self.core
+    }
+}
+
+impl Core<'_> {
+    /// The buffers of one evaluation, sized for this problem.
+    fn buf(&self) -> Buf {
+        let (n, nj, nc, nl) = (self.n, self.nj, self.contacts.len(), self.m.contacts.len());
+        Buf {
+            state: vec![0.0; 4 * nl + 5],
+            pos: vec![0.0; 2 * nl],
+            vel: vec![0.0; 2 * nl],
+            psi: vec![0.0; nj],
+            psid: vec![0.0; nj],
+            loads: vec![0.0; self.m.loads.len()],
+            tau: vec![0.0; nj],
+            acc: vec![0.0; n],
+            fy: vec![0.0; nc],
+            fx: vec![0.0; nc],
+            flow: vec![0.0; nc],
+        }
+    }
     fn nodes(&self) -> usize {
         self.times.len()
     }
@@ -540,12 +616,11 @@ impl Nlp<'_> {
     /// A node's outputs (see [`Nlp::o_force`]) from its variables; the
     /// centre of mass, kinetic energy and momentum only when `ends` (the
     /// touchdown and final nodes, where they are constrained).
-    fn node(&self, z: &[f64], ends: bool, out: &mut [f64]) -> bool {
+    fn node(&self, z: &[f64], ends: bool, out: &mut [f64], b: &mut Buf) -> bool {
         let n = self.n;
         let (q, rest) = z.split_at(n);
         let (v, rest) = rest.split_at(n);
         let (a, p) = rest.split_at(self.nj);
-        let b = &mut *self.buf.borrow_mut();
         let Some(total) = self.dynamics(q, v, a, p, b) else {
             return false;
         };
@@ -595,7 +670,9 @@ impl Nlp<'_> {
         });
         q.chain(v).chain(p).collect()
     }
+}
 
+impl Nlp<'_> {
     /// The total vertical force (BW) at a midpoint state (q, v, p).
     fn mid_force(&self, w: &[f64]) -> Option<f64> {
         let n = self.n;
@@ -616,17 +693,24 @@ impl Nlp<'_> {
             .map(|k| {
                 let mut o = vec![0.0; self.n_out()];
                 let ends = k == 0 || k + 1 == self.nodes();
-                ok &= self.node(&x[k * nz..(k + 1) * nz], ends, &mut o);
+                ok &= self.node(
+                    &x[k * nz..(k + 1) * nz],
+                    ends,
+                    &mut o,
+                    &mut self.buf.borrow_mut(),
+                );
                 o
             })
             .collect();
         c.ok = ok;
         ok
     }
+}
 
+impl Core<'_> {
     /// Node `k`'s output Jacobian (n_out × nz, row-major) at its
     /// variables `z`, by central differences.
-    fn block(&self, k: usize, z: &[f64]) -> Option<Vec<f64>> {
+    fn block(&self, k: usize, z: &[f64], b: &mut Buf) -> Option<Vec<f64>> {
         let (nz, no) = (self.nz, self.n_out());
         let (mut op, mut om) = (vec![0.0; no], vec![0.0; no]);
         let mut z = z.to_vec();
@@ -636,9 +720,9 @@ impl Nlp<'_> {
             let zi = z[i];
             let h = self.fd_step * zi.abs().max(1.0);
             z[i] = zi + h;
-            let ok_p = self.node(&z, ends, &mut op);
+            let ok_p = self.node(&z, ends, &mut op, b);
             z[i] = zi - h;
-            let ok_m = self.node(&z, ends, &mut om);
+            let ok_m = self.node(&z, ends, &mut om, b);
             z[i] = zi;
             if !(ok_p && ok_m) {
                 return None;
@@ -698,16 +782,15 @@ impl Nlp<'_> {
     /// ∂(J·q̇)/∂q. The touchdown and
     /// final nodes, whose centre of mass, energy and momentum are
     /// constrained too, by [`Nlp::block`].
-    fn block_exact(&self, k: usize, z: &[f64]) -> Option<Vec<f64>> {
+    fn block_exact(&self, k: usize, z: &[f64], b: &mut Buf) -> Option<Vec<f64>> {
         if k == 0 || k + 1 == self.nodes() {
-            return self.block(k, z);
+            return self.block(k, z, b);
         }
         let m = self.m;
         let (n, nz, nj, no) = (self.n, self.nz, self.nj, self.n_out());
         let (q, rest) = z.split_at(n);
         let (v, rest) = rest.split_at(n);
         let (a, p) = rest.split_at(nj);
-        let b = &mut *self.buf.borrow_mut();
         self.dynamics(q, v, a, p, b)?;
         let nl = m.loads.len();
         let nq = 2 * m.contacts.len();
@@ -823,19 +906,25 @@ impl Nlp<'_> {
         jk[of * nz..(of + self.nb) * nz].copy_from_slice(&pz);
         jk.iter().all(|d| d.is_finite()).then_some(jk)
     }
+}
 
+impl Nlp<'_> {
     /// Every midpoint's force gradient over its (q, v, p) (2n + nb) at
     /// `x` with the nodes' outputs `outs` ([`Nlp::force_gradient`]).
     fn mid_gradients(&self, x: &[f64], outs: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-        let nw = 2 * self.n + self.nb;
-        let mut mids = Vec::with_capacity(self.nodes() - 1);
-        for k in 0..self.nodes() - 1 {
-            let mut w = self.midpoint(x, outs, k);
-            let mut g = vec![0.0; nw];
-            self.force_gradient(&mut w, &mut g)?;
-            mids.push(g);
-        }
-        Some(mids)
+        let (core, nw) = (&self.core, 2 * self.n + self.nb);
+        (0..self.nodes() - 1)
+            .into_par_iter()
+            .map_init(
+                || core.buf(),
+                |b, k| {
+                    let mut w = core.midpoint(x, outs, k);
+                    let mut g = vec![0.0; nw];
+                    core.force_gradient(&mut w, &mut g, b)?;
+                    Some(g)
+                },
+            )
+            .collect()
     }
 
     /// Every node's output Jacobian and every midpoint's force gradient at
@@ -849,9 +938,13 @@ impl Nlp<'_> {
             return jc.ok;
         }
         jc.x = x.to_vec();
-        let nz = self.nz;
+        let (core, nz) = (&self.core, self.nz);
         let blocks: Option<Vec<Vec<f64>>> = (0..self.nodes())
-            .map(|k| self.block_exact(k, &x[k * nz..(k + 1) * nz]))
+            .into_par_iter()
+            .map_init(
+                || core.buf(),
+                |b, k| core.block_exact(k, &x[k * nz..(k + 1) * nz], b),
+            )
             .collect();
         let vals = self.values.borrow();
         let mids = self.mid_gradients(x, &vals.outs);
@@ -1105,7 +1198,9 @@ impl Nlp<'_> {
         );
         grad.iter().all(|g| g.is_finite())
     }
+}
 
+impl Core<'_> {
     /// The gradient of the vertical force (BW) over a midpoint state
     /// `w` = (q, v, p) into `g`: the contact law in closed form
     /// ([`Surface::column_smooth_d`]; on a bed
@@ -1113,7 +1208,7 @@ impl Nlp<'_> {
     /// contact points' Jacobians ([`Nlp::contact_jacobians`]). Exact up to K's central
     /// differences, so that the Hessian's differences of it stay precise
     /// where the midpoint's q̇ carries h/8 times a stiff q̈.
-    fn force_gradient(&self, w: &mut [f64], g: &mut [f64]) -> Option<()> {
+    fn force_gradient(&self, w: &mut [f64], g: &mut [f64], b: &mut Buf) -> Option<()> {
         let n = self.n;
         let nq = 2 * self.m.contacts.len();
         let (q, rest) = w.split_at(n);
@@ -1121,7 +1216,6 @@ impl Nlp<'_> {
         let mut jc = vec![0.0; nq * n];
         let mut kc = vec![0.0; nq * n];
         self.contact_jacobians(q, v, &mut jc, &mut kc)?;
-        let b = &mut *self.buf.borrow_mut();
         self.contact(q, v, p, b)?;
         g.fill(0.0);
         for (kk, &(c, _)) in self.contacts.iter().enumerate() {
@@ -1138,7 +1232,9 @@ impl Nlp<'_> {
         }
         g.iter().all(|d| d.is_finite()).then_some(())
     }
+}
 
+impl Nlp<'_> {
     /// The Hessian of λᵀg at `x` by the chain rule through the nodes'
     /// outputs: every constraint is linear in the outputs of its nodes
     /// except the midpoints' force, so the Hessian is Σ_k Σ_r w_kr ∇²o_kr
@@ -1188,104 +1284,138 @@ impl Nlp<'_> {
         }
         let mut diag = vec![0.0; nodes * nz * nz];
         let mut low = vec![0.0; nodes * nz * nz];
-        // Σ_r w_kr ∇²o_kr, column by column.
-        for k in 0..nodes {
-            let wk = &w[k * no..(k + 1) * no];
-            if wk.iter().all(|&v| v == 0.0) {
-                continue;
-            }
-            let mut z = x[k * nz..(k + 1) * nz].to_vec();
-            for i in 0..nz {
-                let zi = z[i];
-                let h = self.hessian_step * zi.abs().max(1.0);
-                z[i] = zi + h;
-                let jp = self.block_exact(k, &z)?;
-                z[i] = zi - h;
-                let jm = self.block_exact(k, &z)?;
-                z[i] = zi;
-                for c in 0..nz {
-                    let mut d = 0.0;
-                    for (r, &wr) in wk.iter().enumerate() {
-                        if wr != 0.0 {
-                            d += wr * (jp[r * nz + c] - jm[r * nz + c]);
+        let core = &self.core;
+        let (outs, blocks) = (&vals.outs[..], &jac.blocks[..]);
+        // Σ_r w_kr ∇²o_kr, column by column, each node's block in parallel.
+        let node_blocks: Option<Vec<Option<Vec<f64>>>> = (0..nodes)
+            .into_par_iter()
+            .map_init(
+                || core.buf(),
+                |b, k| {
+                    let wk = &w[k * no..(k + 1) * no];
+                    if wk.iter().all(|&v| v == 0.0) {
+                        return Some(None);
+                    }
+                    let mut z = x[k * nz..(k + 1) * nz].to_vec();
+                    let mut block = vec![0.0; nz * nz];
+                    for i in 0..nz {
+                        let zi = z[i];
+                        let h = core.hessian_step * zi.abs().max(1.0);
+                        z[i] = zi + h;
+                        let jp = core.block_exact(k, &z, b)?;
+                        z[i] = zi - h;
+                        let jm = core.block_exact(k, &z, b)?;
+                        z[i] = zi;
+                        for c in 0..nz {
+                            let mut d = 0.0;
+                            for (r, &wr) in wk.iter().enumerate() {
+                                if wr != 0.0 {
+                                    d += wr * (jp[r * nz + c] - jm[r * nz + c]);
+                                }
+                            }
+                            block[c * nz + i] += d / (2.0 * h);
                         }
                     }
-                    diag[(k * nz + c) * nz + i] += d / (2.0 * h);
+                    Some(Some(block))
+                },
+            )
+            .collect();
+        for (k, block) in node_blocks?.into_iter().enumerate() {
+            if let Some(block) = block {
+                for (d, v) in diag[k * nz * nz..(k + 1) * nz * nz].iter_mut().zip(block) {
+                    *d += v;
                 }
             }
         }
-        // λ_k·Aᵀ·∇²F·A per interval, over the midpoint state (q, v, p).
+        // λ_k·Aᵀ·∇²F·A per interval, over the midpoint state (q, v, p),
+        // each interval's (2nz)² block in parallel.
         let m2 = 2 * n + self.nb;
-        let mut gm = vec![0.0; m2];
-        let mut gp = vec![0.0; m2];
-        let mut hf = vec![0.0; m2 * m2];
-        let mut a = vec![0.0; m2 * 2 * nz];
-        let mut ha = vec![0.0; m2 * 2 * nz];
-        for k in 0..nodes - 1 {
-            if mid[k] == 0.0 {
-                continue;
-            }
-            let h = self.times[k + 1] - self.times[k];
-            let mut wv = self.midpoint(x, &vals.outs, k);
-            for i in 0..m2 {
-                let wi = wv[i];
-                let step = self.hessian_step * wi.abs().max(1.0);
-                wv[i] = wi + step;
-                self.force_gradient(&mut wv, &mut gp)?;
-                wv[i] = wi - step;
-                self.force_gradient(&mut wv, &mut gm)?;
-                wv[i] = wi;
-                for r in 0..m2 {
-                    hf[r * m2 + i] = (gp[r] - gm[r]) / (2.0 * step);
-                }
-            }
-            for r in 0..m2 {
-                for c in 0..r {
-                    let s = 0.5 * (hf[r * m2 + c] + hf[c * m2 + r]);
-                    hf[r * m2 + c] = s;
-                    hf[c * m2 + r] = s;
-                }
-            }
-            // A: rows (q_mid, v_mid, p_mid), columns (z_k, z_k+1).
-            a.fill(0.0);
-            let wa = 2 * nz;
-            let zs = self.z_set();
-            for l in 0..self.nb {
-                let rp = (2 * n + l) * wa;
-                a[rp + zs + l] = 0.5;
-                a[rp + nz + zs + l] = 0.5;
-                for c in 0..nz {
-                    a[rp + c] += h / 8.0 * jac.blocks[k][(of + l) * nz + c];
-                    a[rp + nz + c] -= h / 8.0 * jac.blocks[k + 1][(of + l) * nz + c];
-                }
-            }
-            for i in 0..n {
-                a[i * wa + i] = 0.5;
-                a[i * wa + nz + i] = 0.5;
-                a[i * wa + n + i] = h / 8.0;
-                a[i * wa + nz + n + i] = -h / 8.0;
-                let rv = (n + i) * wa;
-                a[rv + n + i] += 0.5;
-                a[rv + nz + n + i] += 0.5;
-                for c in 0..nz {
-                    a[rv + c] += h / 8.0 * jac.blocks[k][i * nz + c];
-                    a[rv + nz + c] -= h / 8.0 * jac.blocks[k + 1][i * nz + c];
-                }
-            }
-            // ha = ∇²F·A, then λ·Aᵀ·ha into the blocks.
-            for r in 0..m2 {
-                for c in 0..wa {
-                    ha[r * wa + c] = (0..m2).map(|l| hf[r * m2 + l] * a[l * wa + c]).sum();
-                }
-            }
+        let wa = 2 * nz;
+        let (zs, nb, mid) = (self.z_set(), self.nb, &mid[..]);
+        let interval_blocks: Option<Vec<Option<Vec<f64>>>> = (0..nodes - 1)
+            .into_par_iter()
+            .map_init(
+                || core.buf(),
+                |b, k| {
+                    if mid[k] == 0.0 {
+                        return Some(None);
+                    }
+                    let (mut gm, mut gp) = (vec![0.0; m2], vec![0.0; m2]);
+                    let mut hf = vec![0.0; m2 * m2];
+                    let h = core.times[k + 1] - core.times[k];
+                    let mut wv = core.midpoint(x, outs, k);
+                    for i in 0..m2 {
+                        let wi = wv[i];
+                        let step = core.hessian_step * wi.abs().max(1.0);
+                        wv[i] = wi + step;
+                        core.force_gradient(&mut wv, &mut gp, b)?;
+                        wv[i] = wi - step;
+                        core.force_gradient(&mut wv, &mut gm, b)?;
+                        wv[i] = wi;
+                        for r in 0..m2 {
+                            hf[r * m2 + i] = (gp[r] - gm[r]) / (2.0 * step);
+                        }
+                    }
+                    for r in 0..m2 {
+                        for c in 0..r {
+                            let s = 0.5 * (hf[r * m2 + c] + hf[c * m2 + r]);
+                            hf[r * m2 + c] = s;
+                            hf[c * m2 + r] = s;
+                        }
+                    }
+                    // A: rows (q_mid, v_mid, p_mid), columns (z_k, z_k+1).
+                    let mut a = vec![0.0; m2 * wa];
+                    for l in 0..nb {
+                        let rp = (2 * n + l) * wa;
+                        a[rp + zs + l] = 0.5;
+                        a[rp + nz + zs + l] = 0.5;
+                        for c in 0..nz {
+                            a[rp + c] += h / 8.0 * blocks[k][(of + l) * nz + c];
+                            a[rp + nz + c] -= h / 8.0 * blocks[k + 1][(of + l) * nz + c];
+                        }
+                    }
+                    for i in 0..n {
+                        a[i * wa + i] = 0.5;
+                        a[i * wa + nz + i] = 0.5;
+                        a[i * wa + n + i] = h / 8.0;
+                        a[i * wa + nz + n + i] = -h / 8.0;
+                        let rv = (n + i) * wa;
+                        a[rv + n + i] += 0.5;
+                        a[rv + nz + n + i] += 0.5;
+                        for c in 0..nz {
+                            a[rv + c] += h / 8.0 * blocks[k][i * nz + c];
+                            a[rv + nz + c] -= h / 8.0 * blocks[k + 1][i * nz + c];
+                        }
+                    }
+                    // ha = ∇²F·A, then λ·Aᵀ·ha.
+                    let mut ha = vec![0.0; m2 * wa];
+                    for r in 0..m2 {
+                        for c in 0..wa {
+                            ha[r * wa + c] = (0..m2).map(|l| hf[r * m2 + l] * a[l * wa + c]).sum();
+                        }
+                    }
+                    let mut d = vec![0.0; wa * wa];
+                    for r in 0..wa {
+                        for c in 0..=r {
+                            d[r * wa + c] = mid[k]
+                                * (0..m2).map(|l| a[l * wa + r] * ha[l * wa + c]).sum::<f64>();
+                        }
+                    }
+                    Some(Some(d))
+                },
+            )
+            .collect();
+        // Into the blocks: the lower triangle of each (2nz)² block (the
+        // diagonal blocks are symmetrised where they are read).
+        for (k, d) in interval_blocks?.into_iter().enumerate() {
+            let Some(d) = d else { continue };
             for r in 0..wa {
                 for c in 0..wa {
-                    let d: f64 =
-                        mid[k] * (0..m2).map(|l| a[l * wa + r] * ha[l * wa + c]).sum::<f64>();
+                    let v = if c <= r { d[r * wa + c] } else { d[c * wa + r] };
                     match (r < nz, c < nz) {
-                        (true, true) => diag[(k * nz + r) * nz + c] += d,
-                        (false, false) => diag[((k + 1) * nz + r - nz) * nz + c - nz] += d,
-                        (false, true) => low[(k * nz + r - nz) * nz + c] += d,
+                        (true, true) => diag[(k * nz + r) * nz + c] += v,
+                        (false, false) => diag[((k + 1) * nz + r - nz) * nz + c - nz] += v,
+                        (false, true) => low[(k * nz + r - nz) * nz + c] += v,
                         (true, false) => {}
                     }
                 }
@@ -1293,7 +1423,9 @@ impl Nlp<'_> {
         }
         Some((diag, low))
     }
+}
 
+impl Core<'_> {
     /// The Hessian's lower triangle: each node's block and the block of
     /// each node with the next (the midpoints couple neighbours).
     fn hessian_walk(&self, entry: &mut dyn FnMut(usize, usize)) {
@@ -1313,7 +1445,9 @@ impl Nlp<'_> {
             }
         }
     }
+}
 
+impl Nlp<'_> {
     fn counts(&self) -> (usize, usize) {
         let (mut rows, mut nnz) = (0, 0);
         self.walk(
@@ -1647,7 +1781,8 @@ pub fn block_check(
     let mut worst: f64 = 0.0;
     for k in 1..nlp.nodes() - 1 {
         let z = &nlp.x_init[k * nz..(k + 1) * nz];
-        let (Some(e), Some(f)) = (nlp.block_exact(k, z), nlp.block(k, z)) else {
+        let b = &mut nlp.buf();
+        let (Some(e), Some(f)) = (nlp.block_exact(k, z, b), nlp.block(k, z, b)) else {
             return Err(CollocationError::Evaluation);
         };
         for r in 0..no {
@@ -1779,7 +1914,6 @@ fn build<'a>(
         x_init.extend(&set);
     }
     x_init.push(0.0);
-    let nl = m.contacts.len();
     let mut jmap = vec![0.0; nj * n];
     let mut unit = vec![0.0; n];
     let mut psi = vec![0.0; nj];
@@ -1793,7 +1927,7 @@ fn build<'a>(
             jmap[j * n + i] = psi[j];
         }
     }
-    let nlp = Nlp {
+    let core = Core {
         m,
         surface,
         strength: problem.strength,
@@ -1819,24 +1953,15 @@ fn build<'a>(
         } else {
             HESSIAN_STEP
         },
-        buf: RefCell::new(Buf {
-            state: vec![0.0; 4 * nl + 5],
-            pos: vec![0.0; 2 * nl],
-            vel: vec![0.0; 2 * nl],
-            psi: vec![0.0; nj],
-            psid: vec![0.0; nj],
-            loads: vec![0.0; m.loads.len()],
-            tau: vec![0.0; nj],
-            acc: vec![0.0; n],
-            fy: vec![0.0; nc],
-            fx: vec![0.0; nc],
-            flow: vec![0.0; nc],
-        }),
-        values: RefCell::new(Values::default()),
-        jac: RefCell::new(Derivatives::default()),
         times,
         x_init,
         jmap,
+    };
+    let mut nlp = Nlp {
+        buf: RefCell::new(core.buf()),
+        values: RefCell::new(Values::default()),
+        jac: RefCell::new(Derivatives::default()),
+        core,
     };
     // The warm start's peak on the smoothed contact, nodes and midpoints.
     let x = nlp.x_init.clone();
@@ -1847,7 +1972,8 @@ fn build<'a>(
     let mut x_init = x;
     let si = nlp.s_index();
     x_init[si] = warm_peak;
-    Ok(Nlp { x_init, ..nlp })
+    nlp.core.x_init = x_init;
+    Ok(nlp)
 }
 
 /// [`refine`] with its settings.
@@ -1878,14 +2004,29 @@ pub fn refine_with(
         ..SolverOptions::default()
     };
     let t0 = std::time::Instant::now();
-    let r = ripopt::solve(&nlp, &options);
+    let r = match settings.solver {
+        Solver::Ripopt => {
+            let r = ripopt::solve(&nlp, &options);
+            let d = &r.diagnostics;
+            Solved {
+                converged: matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable),
+                status: format!("{:?}", r.status),
+                iterations: r.iterations,
+                primal: d.final_primal_inf,
+                dual: d.final_dual_inf,
+                compl: d.final_compl,
+                x: r.x,
+            }
+        }
+        Solver::Ipopt => with_ipopt(&nlp, &options)?,
+    };
     let solve_time = t0.elapsed().as_secs_f64();
     let x = r.x.clone();
     if !nlp.outputs(&x) {
         return Err(CollocationError::Evaluation);
     }
     let (max_bw, t_peak) = peak(&nlp, &x, f64::INFINITY);
-    let converged = matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable);
+    let converged = r.converged;
     let mut nodes = Vec::with_capacity(nlp.nodes());
     let mut max_defect: f64 = 0.0;
     let mut util: f64 = 0.0;
@@ -1940,8 +2081,7 @@ pub fn refine_with(
     } else {
         f64::NAN
     };
-    let d = &r.diagnostics;
-    let kkt = d.final_primal_inf.max(d.final_dual_inf).max(d.final_compl);
+    let kkt = r.primal.max(r.dual).max(r.compl);
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
     let peak_bound = x[si];
     let (ri_peak, restarted_peak, restarted_interval, coll_peak) = reintegrate(&nlp, &x, &nodes);
@@ -1951,7 +2091,8 @@ pub fn refine_with(
         .copied()
         .fold(0.0, f64::max);
     Ok(Collocation {
-        status: format!("{:?}", r.status),
+        solver: settings.solver,
+        status: r.status,
         converged,
         iterations: r.iterations,
         solve_time_s: solve_time,
@@ -1961,9 +2102,9 @@ pub fn refine_with(
         max_vertical_grf_n: max_bw * weight,
         max_vertical_grf_bw: max_bw,
         time_to_peak_s: t_peak,
-        primal_infeasibility: d.final_primal_inf,
-        dual_infeasibility: d.final_dual_inf,
-        complementarity: d.final_compl,
+        primal_infeasibility: r.primal,
+        dual_infeasibility: r.dual,
+        complementarity: r.compl,
         kkt_residual: kkt,
         max_defect,
         shooting_peak_bw,
@@ -1980,6 +2121,79 @@ pub fn refine_with(
         max_set_m: max_set,
         nodes,
     })
+}
+
+/// What either solver returns: the solution, its status, iterations and
+/// final KKT measures.
+struct Solved {
+    x: Vec<f64>,
+    status: String,
+    converged: bool,
+    iterations: usize,
+    primal: f64,
+    dual: f64,
+    compl: f64,
+}
+
+/// The problem solved by Ipopt with ripopt's `options` carried over (the
+/// tolerance, iterations, print level, initial barrier, its strategy,
+/// time limit, bound relaxation and Hessian); the complementarity is the
+/// final barrier parameter μ (Ipopt's intermediate callback does not
+/// report it apart).
+#[cfg(feature = "ipopt")]
+fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationError> {
+    use crate::ipopt::Opt;
+    let opts = [
+        // No banner on stdout (it would break --json).
+        Opt::Str("sb", "yes"),
+        Opt::Num("tol", options.tol),
+        Opt::Int(
+            "max_iter",
+            i32::try_from(options.max_iter).unwrap_or(i32::MAX),
+        ),
+        Opt::Int("print_level", i32::from(options.print_level)),
+        Opt::Num("mu_init", options.mu_init),
+        Opt::Str(
+            "mu_strategy",
+            if options.mu_strategy_adaptive {
+                "adaptive"
+            } else {
+                "monotone"
+            },
+        ),
+        Opt::Num(
+            "max_cpu_time",
+            if options.max_wall_time > 0.0 {
+                options.max_wall_time
+            } else {
+                1e20
+            },
+        ),
+        Opt::Num("bound_relax_factor", options.bound_relax_factor),
+        Opt::Str(
+            "hessian_approximation",
+            if options.hessian_approximation_lbfgs {
+                "limited-memory"
+            } else {
+                "exact"
+            },
+        ),
+    ];
+    let r = crate::ipopt::solve(nlp, &opts).ok_or(CollocationError::Evaluation)?;
+    Ok(Solved {
+        converged: r.converged(),
+        status: r.status_name.to_string(),
+        iterations: r.iterations,
+        primal: r.primal_infeasibility,
+        dual: r.dual_infeasibility,
+        compl: r.mu,
+        x: r.x,
+    })
+}
+
+#[cfg(not(feature = "ipopt"))]
+fn with_ipopt(_: &Nlp, _: &SolverOptions) -> Result<Solved, CollocationError> {
+    Err(CollocationError::NoIpopt)
 }
 
 /// The largest total vertical force (BW) over the nodes and midpoints at

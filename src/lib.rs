@@ -43,6 +43,8 @@ pub mod id;
 pub mod input;
 #[cfg(feature = "std")]
 pub mod interchange;
+#[cfg(feature = "ipopt")]
+pub mod ipopt;
 #[cfg(feature = "std")]
 pub mod motion;
 #[cfg(feature = "std")]

@@ -532,7 +532,7 @@ pub struct LandingOut {
     /// How the optimum was found: `shooting`, or `collocation` when the
     /// refinement converged.
     pub method: Method,
-    /// With `collocation`: the largest of ripopt's final primal
+    /// With `collocation`: the largest of the solver's final primal
     /// infeasibility, dual infeasibility and complementarity; null with
     /// shooting.
     pub kkt_residual: Option<f64>,
@@ -686,6 +686,7 @@ pub fn predict_command(
     starts: usize,
     evaluations: usize,
     method: Method,
+    solver: crate::collocation::Solver,
 ) -> Result<LandingOut, LandingError> {
     let inputs = Inputs::load(m, surface)?;
     let t0 = std::time::Instant::now();
@@ -703,15 +704,22 @@ pub fn predict_command(
     // A converged collocation's KKT residual is the evidence; else the
     // shooting result's starts are.
     let certified = method == Method::Collocation
-        && match crate::collocation::refine(&problem, &r.best.simulation) {
+        && match crate::collocation::refine_with(
+            &problem,
+            &r.best.simulation,
+            &crate::collocation::Settings {
+                solver,
+                ..Default::default()
+            },
+        ) {
             Ok(c) if c.converged => {
                 collocated(&mut out, &inputs, m, height, c);
                 true
             }
             Ok(c) => {
                 out.warnings.push(format!(
-                    "the collocation refinement did not converge (ripopt: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
-                    c.status, c.iterations, c.kkt_residual
+                    "the collocation refinement did not converge ({}: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
+                    c.solver.name(), c.status, c.iterations, c.kkt_residual
                 ));
                 false
             }
@@ -836,7 +844,8 @@ fn collocated(
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation (ripopt {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
+        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
+        c.solver.name(),
         c.status,
         c.kkt_residual,
         if c.bed_resistance_n.is_some() {
@@ -884,7 +893,15 @@ pub fn simulate_command(
     plan: Option<&std::path::Path>,
 ) -> Result<LandingOut, LandingError> {
     let Some(path) = plan else {
-        return predict_command(m, height, surface, 1, 300, Method::Shooting);
+        return predict_command(
+            m,
+            height,
+            surface,
+            1,
+            300,
+            Method::Shooting,
+            crate::collocation::Solver::Ripopt,
+        );
     };
     let inputs = Inputs::load(m, surface)?;
     let file = path.display().to_string();

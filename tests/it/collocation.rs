@@ -210,11 +210,7 @@ fn check_collocated(
         c.bed_resistance_n,
         c.max_set_m
     );
-    assert!(
-        c.status == "Optimal" || c.status == "Acceptable",
-        "status {}",
-        c.status
-    );
+    assert!(c.converged, "status {}", c.status);
     assert!(c.kkt_residual < 1e-4, "KKT residual {}", c.kkt_residual);
     let n = m.n();
     // The surface contacts: the load contacts (heel, toe) of the gymnast.
@@ -325,7 +321,11 @@ fn check_collocated(
 /// The gymnast on `surface` from 0.32 m, collocated on the coarse mesh
 /// from its nominal warm start: `first` on the result, then
 /// [`check_collocated`].
-fn solve_and_check(surface: &str, first: impl Fn(&collocation::Collocation)) {
+fn solve_and_check(
+    surface: &str,
+    solver: collocation::Solver,
+    first: impl Fn(&collocation::Collocation),
+) {
     let m = models::find("gymnast").unwrap();
     let inputs = Inputs::load(m, surface).unwrap();
     let height = 0.32;
@@ -333,9 +333,11 @@ fn solve_and_check(surface: &str, first: impl Fn(&collocation::Collocation)) {
     let problem = inputs.problem(m, height, 1, 1);
     let settings = Settings {
         mesh: COARSE,
+        solver,
         ..Settings::default()
     };
     let c = collocation::refine_with(&problem, &sim, &settings).unwrap();
+    assert_eq!(c.solver, solver);
     first(&c);
     check_collocated(m, &inputs, height, &sim, &c);
 }
@@ -349,7 +351,30 @@ fn solve_and_check(surface: &str, first: impl Fn(&collocation::Collocation)) {
 #[test]
 #[ignore = "about a minute in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
 fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
-    solve_and_check("competition", |_| {});
+    solve_and_check("competition", collocation::Solver::Ripopt, |_| {});
+}
+
+/// The same problem solved by Ipopt (a build with `--features ipopt`):
+/// the same checks, made here on its result, and the same local optimum
+/// as ripopt's within 1 % (both from the same warm start).
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "seconds in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+fn ipopt_collocates_the_same_landing() {
+    let peak = std::cell::Cell::new(0.0);
+    solve_and_check("competition", collocation::Solver::Ipopt, |c| {
+        assert!(c.status == "Solve_Succeeded", "{}", c.status);
+        peak.set(c.max_vertical_grf_bw);
+    });
+    solve_and_check("competition", collocation::Solver::Ripopt, |c| {
+        let rel = (peak.get() - c.max_vertical_grf_bw).abs() / c.max_vertical_grf_bw;
+        assert!(
+            rel < 0.01,
+            "Ipopt {} BW, ripopt {} BW",
+            peak.get(),
+            c.max_vertical_grf_bw
+        );
+    });
 }
 
 /// paper-c (an elastic layer on a plastic bed, Table 1 C) from 0.32 m on
@@ -363,7 +388,9 @@ fn a_collocated_landing_satisfies_its_dynamics_and_bounds_its_peak() {
 #[test]
 #[ignore = "minutes in a release build, too slow for debug: cargo test --release --test it collocation -- --include-ignored"]
 fn a_collocated_landing_on_a_plastic_bed_satisfies_its_dynamics_and_bounds_its_peak() {
-    solve_and_check("paper-c", |c| assert!(c.bed_resistance_n.is_some()));
+    solve_and_check("paper-c", collocation::Solver::Ripopt, |c| {
+        assert!(c.bed_resistance_n.is_some())
+    });
 }
 
 /// The central difference of `f` at `x` with the step `h`.

@@ -149,6 +149,10 @@ fn bad_landing_input_exits_2_and_names_it() {
             "simulate --model gymnast --height 0.5 --surface rigid --plan /dev/null/none.json",
             "--plan",
         ),
+        (
+            "predict --model gymnast --height 0.5 --surface rigid --solver ripopt",
+            "--solver applies to --method collocation only",
+        ),
         // A directory, and a device that never ends: read no further than
         // the cap, and say which limit.
         (
@@ -166,6 +170,29 @@ fn bad_landing_input_exits_2_and_names_it() {
         assert!(out.is_empty(), "{args}: printed {out}");
         assert!(err.contains(named), "{args}: {err}");
     }
+}
+
+/// `--solver ipopt` in a build without Ipopt exits 2 at once, saying how
+/// to build one, before any search.
+#[cfg(not(feature = "ipopt"))]
+#[test]
+fn ipopt_without_the_feature_exits_2_and_says_how_to_build_it() {
+    let (code, out, err) = run(&[
+        "predict",
+        "--model",
+        "gymnast",
+        "--height",
+        "0.5",
+        "--surface",
+        "rigid",
+        "--method",
+        "collocation",
+        "--solver",
+        "ipopt",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty(), "printed {out}");
+    assert!(err.contains("--features ipopt"), "{err}");
 }
 
 /// A strength file without an entry for one of the model's joints is
