@@ -1,9 +1,10 @@
 //! The optimal landing refined by direct collocation: the shooting
 //! optimum of [`crate::predict`] as the initial guess of an optimal-control
 //! problem over the whole trajectory, solved by the interior-point method
-//! of `ripopt` (Ipopt's algorithm: Wächter & Biegler 2006), whose KKT
-//! measures at the end are the evidence of (local) optimality the shooting
-//! search cannot give.
+//! of `ripopt` (Ipopt's algorithm: Wächter & Biegler 2006) or, in a build
+//! with the `ipopt` feature, by Ipopt itself ([`Solver`], [`crate::ipopt`]),
+//! whose KKT measures at the end are the evidence of (local) optimality
+//! the shooting search cannot give.
 //!
 //! The transcription is trapezoidal collocation (Betts, *Practical Methods
 //! for Optimal Control*, 2010, §4.5; Kelly 2017, "An introduction to
