@@ -2,7 +2,7 @@
 //! optimum of [`crate::predict`] as the initial guess of an optimal-control
 //! problem over the whole trajectory, solved by the interior-point method
 //! of `ripopt` (Ipopt's algorithm: Wächter & Biegler 2006) or, in a build
-//! with the `ipopt` feature, by Ipopt itself ([`Solver`], [`crate::ipopt`]),
+//! with the `ipopt` feature, by Ipopt itself ([`Solver`]; the module `ipopt`),
 //! whose KKT measures at the end are the evidence of (local) optimality
 //! the shooting search cannot give.
 //!
