@@ -932,7 +932,7 @@ pub fn simulate_command(
 /// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
 fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: bool) -> Vec<String> {
     let mut w = vec![
-        "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing), and the foot's contact under the rigid floor is an assumption (README, \"Landing on a mat within human strength\")".to_string(),
+        "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")".to_string(),
     ];
     if !feasible {
         w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
