@@ -865,17 +865,20 @@ impl Core<'_> {
             rd[r * nr + c] += rj[e];
         }
         // M·X = −(R_q·dq + R_v·dv + R_τ·dτ + R_L·dL) over z.
+        // Row by row: the direct columns, then each τ and load row of
+        // d(…)/dz scaled by its residual coefficient (most are zero).
         let mut x = vec![0.0; n * nz];
-        for r in 0..n {
-            for c in 0..nz {
-                let mut d = if c < 2 * n { rd[r * nr + c] } else { 0.0 };
-                for j in 0..nj {
-                    d += rd[r * nr + 3 * n + j] * tz[j * nz + c];
+        for (xr, rr) in x.chunks_exact_mut(nz).zip(rd.chunks_exact(nr)) {
+            for (d, &v) in xr.iter_mut().zip(&rr[..2 * n]) {
+                *d = -v;
+            }
+            let through = tz.chunks_exact(nz).chain(lz.chunks_exact(nz));
+            for (&w, row) in rr[3 * n..].iter().zip(through) {
+                if w != 0.0 {
+                    for (d, &v) in xr.iter_mut().zip(row) {
+                        *d -= w * v;
+                    }
                 }
-                for l in 0..nl {
-                    d += rd[r * nr + 3 * n + nj + l] * lz[l * nz + c];
-                }
-                x[r * nz + c] = -d;
             }
         }
         let mut mm = vec![0.0; n * n];
@@ -2347,21 +2350,31 @@ fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64], cols: usize) -> Option
             a[i * n + j] = s / d;
         }
     }
-    for c in 0..cols {
-        for i in 0..n {
-            let mut s = b[i * cols + c];
-            for k in 0..i {
-                s -= a[i * n + k] * b[k * cols + c];
+    // Forward and back substitution on whole rows of B (all its columns
+    // at once).
+    for i in 0..n {
+        let (done, rest) = b.split_at_mut(i * cols);
+        let bi = &mut rest[..cols];
+        for k in 0..i {
+            let l = a[i * n + k];
+            for (v, &u) in bi.iter_mut().zip(&done[k * cols..(k + 1) * cols]) {
+                *v -= l * u;
             }
-            b[i * cols + c] = s / a[i * n + i];
         }
-        for i in (0..n).rev() {
-            let mut s = b[i * cols + c];
-            for k in i + 1..n {
-                s -= a[k * n + i] * b[k * cols + c];
+        let d = a[i * n + i];
+        bi.iter_mut().for_each(|v| *v /= d);
+    }
+    for i in (0..n).rev() {
+        let (head, tail) = b.split_at_mut((i + 1) * cols);
+        let bi = &mut head[i * cols..];
+        for k in i + 1..n {
+            let l = a[k * n + i];
+            for (v, &u) in bi.iter_mut().zip(&tail[(k - i - 1) * cols..(k - i) * cols]) {
+                *v -= l * u;
             }
-            b[i * cols + c] = s / a[i * n + i];
         }
+        let d = a[i * n + i];
+        bi.iter_mut().for_each(|v| *v /= d);
     }
     Some(())
 }
