@@ -2141,7 +2141,7 @@ struct Solved {
 
 /// The problem solved by Ipopt with ripopt's `options` carried over (the
 /// tolerance, iterations, print level, initial barrier, its strategy,
-/// time limit, bound relaxation and Hessian); the complementarity is the
+/// wall-clock limit, bound relaxation and Hessian); the complementarity is the
 /// final barrier parameter μ (Ipopt's intermediate callback does not
 /// report it apart).
 #[cfg(feature = "ipopt")]
@@ -2165,14 +2165,6 @@ fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationE
                 "monotone"
             },
         ),
-        Opt::Num(
-            "max_cpu_time",
-            if options.max_wall_time > 0.0 {
-                options.max_wall_time
-            } else {
-                1e20
-            },
-        ),
         Opt::Num("bound_relax_factor", options.bound_relax_factor),
         Opt::Str(
             "hessian_approximation",
@@ -2183,7 +2175,8 @@ fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationE
             },
         ),
     ];
-    let r = crate::ipopt::solve(nlp, &opts).ok_or(CollocationError::Evaluation)?;
+    let r = crate::ipopt::solve(nlp, &opts, options.max_wall_time)
+        .ok_or(CollocationError::Evaluation)?;
     Ok(Solved {
         converged: r.converged(),
         status: r.status_name.to_string(),

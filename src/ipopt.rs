@@ -8,7 +8,10 @@
 //!
 //! Only this module touches the foreign interface. A callback's panic
 //! cannot cross it: every callback runs under `catch_unwind` and reports
-//! a failed evaluation instead.
+//! a failed evaluation instead. The sequential MUMPS that Ipopt uses
+//! keeps global state (two solves in two threads of one process abort it,
+//! as the tests here did before [`solve`] took a lock): one solve at a time
+//! per process.
 
 use ripopt::NlpProblem;
 use std::ffi::{c_char, c_int, c_void, CString};
@@ -162,6 +165,10 @@ struct Data<'a> {
     m: usize,
     iterations: usize,
     last: [f64; 3],
+    /// The wall-clock deadline (Ipopt's own `max_cpu_time` counts the CPU
+    /// time of every thread of the process).
+    deadline: Option<std::time::Instant>,
+    timed_out: bool,
 }
 
 /// Runs `f` on the user data; a panic or a size mismatch is a failed
@@ -314,19 +321,27 @@ extern "C" fn intermediate(
     _ls: Index,
     u: *mut c_void,
 ) -> Bool {
-    // Returning false would stop the solve: a failure here must not.
+    // Returning false stops the solve: past the deadline, and not on a
+    // failure here.
+    let mut go = true;
     with(u, |d| {
         d.iterations = iter.max(0) as usize;
         d.last = [inf_pr, inf_du, mu];
+        if d.deadline.is_some_and(|t| std::time::Instant::now() > t) {
+            d.timed_out = true;
+            go = false;
+        }
         true
     });
-    1
+    Bool::from(go)
 }
 
 /// Solves `nlp` from its initial point with Ipopt and the options
-/// `options`; `None` when Ipopt cannot even create the problem (sizes
-/// beyond its index type, or an option it does not know).
-pub fn solve(nlp: &dyn NlpProblem, options: &[Opt]) -> Option<Outcome> {
+/// `options` (an option Ipopt does not know: status `Invalid_Option`, no
+/// solve), stopping after `max_seconds` of wall-clock time (0: no limit;
+/// status `Maximum_WallTime_Exceeded`); `None` when Ipopt cannot even
+/// create the problem (sizes beyond its index type).
+pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<Outcome> {
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
     let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
     nlp.bounds(&mut xl, &mut xu);
@@ -339,6 +354,12 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt]) -> Option<Outcome> {
     for v in xu.iter_mut().chain(gu.iter_mut()) {
         *v = v.min(1e20);
     }
+    // One solve at a time (see the module's doc); a poisoned lock only
+    // means an earlier solve's callback panicked, which left no state.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let nj = Index::try_from(nlp.jacobian_structure().0.len()).ok()?;
     let nh = Index::try_from(nlp.hessian_structure().0.len()).ok()?;
     let mut x = vec![0.0; n];
@@ -388,6 +409,9 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt]) -> Option<Outcome> {
         m,
         iterations: 0,
         last: [f64::NAN; 3],
+        deadline: (max_seconds > 0.0)
+            .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(max_seconds)),
+        timed_out: false,
     };
     let status = if ok {
         // SAFETY: p is live, x has n entries, `data` outlives the solve.
@@ -412,7 +436,11 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt]) -> Option<Outcome> {
     Some(Outcome {
         x,
         status,
-        status_name: status_name(status),
+        status_name: if data.timed_out {
+            "Maximum_WallTime_Exceeded"
+        } else {
+            status_name(status)
+        },
         iterations: data.iterations,
         primal_infeasibility: data.last[0],
         dual_infeasibility: data.last[1],
@@ -513,7 +541,12 @@ mod tests {
 
     #[test]
     fn ipopt_solves_hock_schittkowski_71() {
-        let r = solve(&Hs071, &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)]).unwrap();
+        let r = solve(
+            &Hs071,
+            &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
+            0.0,
+        )
+        .unwrap();
         assert!(r.converged(), "{}", r.status_name);
         let want = [1.0, 4.7429996, 3.8211500, 1.3794083];
         for (x, w) in r.x.iter().zip(want) {
@@ -526,10 +559,23 @@ mod tests {
     }
 
     #[test]
+    fn the_wall_clock_limit_stops_the_solve() {
+        let r = solve(
+            &Hs071,
+            &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
+            1e-9,
+        )
+        .unwrap();
+        assert_eq!(r.status_name, "Maximum_WallTime_Exceeded");
+        assert!(!r.converged() && r.iterations == 0);
+    }
+
+    #[test]
     fn an_unknown_option_is_refused_not_solved() {
         let r = solve(
             &Hs071,
             &[Opt::Str("sb", "yes"), Opt::Num("no_such_option", 1.0)],
+            0.0,
         )
         .unwrap();
         assert_eq!(r.status_name, "Invalid_Option");
