@@ -229,6 +229,17 @@ pub enum Solver {
     Ipopt,
 }
 
+/// Where the collocation started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WarmStart {
+    /// The shooting search's optimum.
+    Shooting,
+    /// The search's nominal landing (`predict` falls back to it when the
+    /// shooting optimum is infeasible and its refinement fails).
+    Nominal,
+}
+
 impl Default for Solver {
     fn default() -> Solver {
         if cfg!(feature = "ipopt") {
@@ -308,6 +319,9 @@ pub struct Node {
 pub struct Collocation {
     /// The solver that ran.
     pub solver: Solver,
+    /// The warm start: the shooting optimum ([`refine_with`]'s) unless its
+    /// caller says otherwise.
+    pub warm_start: WarmStart,
     /// The solver's status (ripopt: `Optimal`, `Acceptable`,
     /// `MaxIterations`, …; Ipopt: `Solve_Succeeded`, …).
     pub status: String,
@@ -2096,6 +2110,7 @@ pub fn refine_with(
         .fold(0.0, f64::max);
     Ok(Collocation {
         solver: settings.solver,
+        warm_start: WarmStart::Shooting,
         status: r.status,
         converged,
         iterations: r.iterations,

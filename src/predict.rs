@@ -55,8 +55,9 @@ pub enum Method {
     Shooting,
     /// Shooting with a third of the budget, then the direct-collocation
     /// refinement of its optimum ([`crate::collocation::refine`]; a plastic
-    /// bed as its regularised slider); the shooting result, with a
-    /// warning, when the refinement fails.
+    /// bed as its regularised slider), of the nominal landing when that
+    /// optimum is infeasible and its refinement fails; the shooting
+    /// result, with a warning, when the refinement fails.
     Collocation,
 }
 
@@ -703,33 +704,61 @@ pub fn predict_command(
     out.starts_agreeing = r.starts_spread;
     // A converged collocation's KKT residual is the evidence; else the
     // shooting result's starts are.
-    let certified = method == Method::Collocation
-        && match crate::collocation::refine_with(
-            &problem,
-            &r.best.simulation,
-            &crate::collocation::Settings {
-                solver,
-                ..Default::default()
-            },
-        ) {
-            Ok(c) if c.converged => {
+    let certified = method == Method::Collocation && {
+        use crate::collocation::{refine_with, Settings, WarmStart};
+        let settings = Settings {
+            solver,
+            ..Default::default()
+        };
+        let mut tried = refine_with(&problem, &r.best.simulation, &settings);
+        let converged =
+            |t: &Result<crate::collocation::Collocation, _>| matches!(t, Ok(c) if c.converged);
+        // From an infeasible shooting result the refinement rarely
+        // converges (competition mat, 1.28 m): the nominal landing is the
+        // second warm start, and its plan the one reported.
+        let (mut second, mut from_nominal) = (None, false);
+        if !r.best.feasible && !converged(&tried) {
+            if let Ok(nominal) = problem.score(problem.nominal(), 1.0, true) {
+                let t = refine_with(&problem, &nominal.simulation, &settings);
+                if converged(&t) {
+                    tried = t;
+                    out.plan = nominal.plan;
+                    from_nominal = true;
+                } else {
+                    second = Some(t);
+                }
+            }
+        }
+        let failed = |t: &Result<crate::collocation::Collocation, _>| match t {
+            Ok(c) => format!(
+                "did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
+                c.solver.name(),
+                c.status,
+                c.iterations,
+                c.kkt_residual
+            ),
+            Err(e) => format!("was not run ({e})"),
+        };
+        match tried {
+            Ok(mut c) if c.converged => {
+                if from_nominal {
+                    c.warm_start = WarmStart::Nominal;
+                }
                 collocated(&mut out, &inputs, m, height, c);
                 true
             }
-            Ok(c) => {
+            t => {
+                let also = second.map_or(String::new(), |s| {
+                    format!(", and from the nominal landing it {}", failed(&s))
+                });
                 out.warnings.push(format!(
-                    "the collocation refinement did not converge ({}: {}, {} iterations, KKT residual {:.1e}): the shooting result stands",
-                    c.solver.name(), c.status, c.iterations, c.kkt_residual
+                    "the collocation refinement {}{also}: the shooting result stands",
+                    failed(&t)
                 ));
                 false
             }
-            Err(e) => {
-                out.warnings.push(format!(
-                    "the collocation refinement was not run ({e}): the shooting result stands"
-                ));
-                false
-            }
-        };
+        }
+    };
     if !certified && out.feasible {
         out.warnings
             .extend(unconfirmed(starts, &out.start_peaks_bw));
@@ -843,8 +872,15 @@ fn collocated(
         .collect();
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
+    out.strength_needed_factor = None;
+    let warm = match c.warm_start {
+        crate::collocation::WarmStart::Shooting => "the shooting optimum",
+        crate::collocation::WarmStart::Nominal => {
+            "the search's nominal landing (the shooting optimum was infeasible and its refinement did not converge)"
+        }
+    };
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from the shooting optimum ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that shooting warm start",
+        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that warm start",
         c.solver.name(),
         c.status,
         c.kkt_residual,

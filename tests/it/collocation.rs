@@ -377,6 +377,43 @@ fn ipopt_collocates_the_same_landing() {
     });
 }
 
+/// Where the shooting search finds no feasible landing (the competition
+/// mat from 1.28 m at a third of the budget) and the refinement of its
+/// best attempt does not converge, `predict --method collocation` refines
+/// the nominal landing instead: a converged, hence feasible, landing
+/// within strength, its plan the nominal one, said in the JSON and the
+/// warnings. About 100 s with Ipopt.
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "about 100 s in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+fn an_infeasible_shooting_result_is_refined_from_the_nominal_landing() {
+    use touchdown::predict::{predict_command, Method};
+    let m = models::find("gymnast").unwrap();
+    let out = predict_command(
+        m,
+        1.28,
+        "competition",
+        2,
+        3000,
+        Method::Collocation,
+        collocation::Solver::Ipopt,
+    )
+    .unwrap();
+    let c = out.collocation.as_ref().expect("a converged refinement");
+    assert_eq!(c.warm_start, collocation::WarmStart::Nominal);
+    assert!(out.feasible && c.converged && c.kkt_residual < 1e-6);
+    assert!(out.strength_needed_factor.is_none());
+    assert!(c.strength_utilization_max <= 1.0 + 1e-9);
+    let inputs = Inputs::load(m, "competition").unwrap();
+    let nominal = inputs.problem(m, 1.28, 1, 1).nominal();
+    assert_eq!(out.plan, nominal);
+    assert!(
+        out.warnings[0].contains("nominal landing"),
+        "{:?}",
+        out.warnings
+    );
+}
+
 /// paper-c (an elastic layer on a plastic bed, Table 1 C) from 0.32 m on
 /// the coarse mesh, the bed collocated with its regularised slider: the
 /// same checks as on the competition mat, the sets' defects among them.
