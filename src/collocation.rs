@@ -235,8 +235,8 @@ pub enum Solver {
 pub enum WarmStart {
     /// The shooting search's optimum.
     Shooting,
-    /// The search's nominal landing (`predict` falls back to it when the
-    /// shooting optimum is infeasible and its refinement fails).
+    /// The search's nominal landing (`predict` starts from it first when
+    /// the shooting optimum is infeasible).
     Nominal,
 }
 

@@ -55,9 +55,9 @@ pub enum Method {
     Shooting,
     /// Shooting with a third of the budget, then the direct-collocation
     /// refinement of its optimum ([`crate::collocation::refine`]; a plastic
-    /// bed as its regularised slider), of the nominal landing when that
-    /// optimum is infeasible and its refinement fails; the shooting
-    /// result, with a warning, when the refinement fails.
+    /// bed as its regularised slider); when that optimum is infeasible,
+    /// of the nominal landing first; the shooting result, with a warning,
+    /// when no refinement converges.
     Collocation,
 }
 
@@ -705,59 +705,59 @@ pub fn predict_command(
     // A converged collocation's KKT residual is the evidence; else the
     // shooting result's starts are.
     let certified = method == Method::Collocation && {
-        use crate::collocation::{refine_with, Settings, WarmStart};
+        use crate::collocation::{refine_with, Collocation, CollocationError, Settings, WarmStart};
         let settings = Settings {
             solver,
             ..Default::default()
         };
-        let mut tried = refine_with(&problem, &r.best.simulation, &settings);
-        let converged =
-            |t: &Result<crate::collocation::Collocation, _>| matches!(t, Ok(c) if c.converged);
-        // From an infeasible shooting result the refinement rarely
-        // converges (competition mat, 1.28 m): the nominal landing is the
-        // second warm start, and its plan the one reported.
-        let (mut second, mut from_nominal) = (None, false);
-        if !r.best.feasible && !converged(&tried) {
-            if let Ok(nominal) = problem.score(problem.nominal(), 1.0, true) {
-                let t = refine_with(&problem, &nominal.simulation, &settings);
-                if converged(&t) {
-                    tried = t;
-                    out.plan = nominal.plan;
-                    from_nominal = true;
-                } else {
-                    second = Some(t);
-                }
+        // The warm starts in turn until one converges: the shooting
+        // optimum; when that is infeasible, the search's nominal landing
+        // first (from the competition mat's infeasible 1.28 m attempt
+        // neither solver converged, from its nominal landing Ipopt did),
+        // its plan then the one reported.
+        let nominal = (!r.best.feasible)
+            .then(|| problem.score(problem.nominal(), 1.0, true).ok())
+            .flatten();
+        let mut starts: Vec<(WarmStart, &Scored)> = Vec::new();
+        starts.extend(nominal.as_ref().map(|s| (WarmStart::Nominal, s)));
+        starts.push((WarmStart::Shooting, &r.best));
+        let failed = |kind: WarmStart, t: &Result<Collocation, CollocationError>| {
+            let from = match kind {
+                WarmStart::Shooting => "from the shooting optimum",
+                WarmStart::Nominal => "from the nominal landing",
+            };
+            match t {
+                Ok(c) => format!(
+                    "{from} it did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
+                    c.solver.name(),
+                    c.status,
+                    c.iterations,
+                    c.kkt_residual
+                ),
+                Err(e) => format!("{from} it was not run ({e})"),
             }
-        }
-        let failed = |t: &Result<crate::collocation::Collocation, _>| match t {
-            Ok(c) => format!(
-                "did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
-                c.solver.name(),
-                c.status,
-                c.iterations,
-                c.kkt_residual
-            ),
-            Err(e) => format!("was not run ({e})"),
         };
-        match tried {
-            Ok(mut c) if c.converged => {
-                if from_nominal {
-                    c.warm_start = WarmStart::Nominal;
+        let mut failures = Vec::new();
+        let mut done = false;
+        for (kind, start) in starts {
+            match refine_with(&problem, &start.simulation, &settings) {
+                Ok(mut c) if c.converged => {
+                    c.warm_start = kind;
+                    out.plan = start.plan.clone();
+                    collocated(&mut out, &inputs, m, height, c);
+                    done = true;
+                    break;
                 }
-                collocated(&mut out, &inputs, m, height, c);
-                true
-            }
-            t => {
-                let also = second.map_or(String::new(), |s| {
-                    format!(", and from the nominal landing it {}", failed(&s))
-                });
-                out.warnings.push(format!(
-                    "the collocation refinement {}{also}: the shooting result stands",
-                    failed(&t)
-                ));
-                false
+                t => failures.push(failed(kind, &t)),
             }
         }
+        if !done {
+            out.warnings.push(format!(
+                "the collocation refinement failed ({}): the shooting result stands",
+                failures.join("; ")
+            ));
+        }
+        done
     };
     if !certified && out.feasible {
         out.warnings
@@ -876,7 +876,7 @@ fn collocated(
     let warm = match c.warm_start {
         crate::collocation::WarmStart::Shooting => "the shooting optimum",
         crate::collocation::WarmStart::Nominal => {
-            "the search's nominal landing (the shooting optimum was infeasible and its refinement did not converge)"
+            "the search's nominal landing (the shooting optimum was infeasible)"
         }
     };
     out.warnings = vec![format!(

@@ -378,14 +378,13 @@ fn ipopt_collocates_the_same_landing() {
 }
 
 /// Where the shooting search finds no feasible landing (the competition
-/// mat from 1.28 m at a third of the budget) and the refinement of its
-/// best attempt does not converge, `predict --method collocation` refines
-/// the nominal landing instead: a converged, hence feasible, landing
-/// within strength, its plan the nominal one, said in the JSON and the
-/// warnings. About 100 s with Ipopt.
+/// mat from 1.28 m at a third of the budget; the refinement of that
+/// attempt does not converge), `predict --method collocation` refines the
+/// nominal landing first: a converged, hence feasible, landing within
+/// strength, its plan the nominal one, said in the JSON and the warnings.
 #[cfg(feature = "ipopt")]
 #[test]
-#[ignore = "about 100 s in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+#[ignore = "about a minute in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
 fn an_infeasible_shooting_result_is_refined_from_the_nominal_landing() {
     use touchdown::predict::{predict_command, Method};
     let m = models::find("gymnast").unwrap();
