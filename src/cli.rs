@@ -243,9 +243,10 @@ enum Cmd {
         #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
         evaluations: u32,
         /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
-        /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that reports a KKT residual (a plastic bed
-        /// as a regularised slider), falling back to the shooting result with a warning when it
-        /// fails; not with --sweep.
+        /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that
+        /// reports a KKT residual (a plastic bed as a regularised slider; from the nominal landing
+        /// first when the shooting found no feasible one), falling back to the shooting result
+        /// with a warning when it fails; not with --sweep.
         #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with
