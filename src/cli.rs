@@ -428,8 +428,8 @@ pub enum CliError {
     PredictArgs,
     #[error("predict: --solver applies to --method collocation only")]
     SolverArgs,
-    #[error("predict --solver ipopt: this build has no Ipopt; build with `cargo build --release --features ipopt`, which links the system library libipopt (Debian: apt-get install coinor-libipopt-dev)")]
-    NoIpopt,
+    #[error("predict --solver ipopt: {0}")]
+    NoIpopt(crate::collocation::CollocationError),
 }
 
 impl CliError {
@@ -1073,7 +1073,11 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 Some(_) if method != crate::predict::Method::Collocation => {
                     return Err(CliError::SolverArgs)
                 }
-                Some(s) if !s.available() => return Err(CliError::NoIpopt),
+                Some(s) if !s.available() => {
+                    return Err(CliError::NoIpopt(
+                        crate::collocation::CollocationError::NoIpopt,
+                    ))
+                }
                 _ => {}
             }
             if sweep {

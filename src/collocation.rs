@@ -290,7 +290,7 @@ pub enum CollocationError {
     Evaluation,
     #[error("{0}")]
     Simulate(#[from] SimulateError),
-    #[error("this build has no Ipopt: build with `--features ipopt` (it links the system library libipopt; Debian: apt-get install coinor-libipopt-dev)")]
+    #[error("this build has no Ipopt: build with `cargo build --release --features ipopt`, which links the system library libipopt (Debian: apt-get install coinor-libipopt-dev)")]
     NoIpopt,
 }
 
@@ -628,7 +628,7 @@ impl Core<'_> {
         Some(total)
     }
 
-    /// A node's outputs (see [`Nlp::o_force`]) from its variables; the
+    /// A node's outputs (see [`Core::o_force`]) from its variables; the
     /// centre of mass, kinetic energy and momentum only when `ends` (the
     /// touchdown and final nodes, where they are constrained).
     fn node(&self, z: &[f64], ends: bool, out: &mut [f64], b: &mut Buf) -> bool {
@@ -796,7 +796,7 @@ impl Core<'_> {
     /// only the torque generators (scalar functions of a, ψ, ψ̇) and
     /// ∂(J·q̇)/∂q. The touchdown and
     /// final nodes, whose centre of mass, energy and momentum are
-    /// constrained too, by [`Nlp::block`].
+    /// constrained too, by [`Core::block`].
     fn block_exact(&self, k: usize, z: &[f64], b: &mut Buf) -> Option<Vec<f64>> {
         if k == 0 || k + 1 == self.nodes() {
             return self.block(k, z, b);
@@ -928,7 +928,7 @@ impl Core<'_> {
 
 impl Nlp<'_> {
     /// Every midpoint's force gradient over its (q, v, p) (2n + nb) at
-    /// `x` with the nodes' outputs `outs` ([`Nlp::force_gradient`]).
+    /// `x` with the nodes' outputs `outs` ([`Core::force_gradient`]).
     fn mid_gradients(&self, x: &[f64], outs: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
         let (core, nw) = (&self.core, 2 * self.n + self.nb);
         (0..self.nodes() - 1)
@@ -1223,7 +1223,7 @@ impl Core<'_> {
     /// `w` = (q, v, p) into `g`: the contact law in closed form
     /// ([`Surface::column_smooth_d`]; on a bed
     /// [`Surface::column_bed_smooth_d`], ∂F/∂p = −∂F/∂δ) through the
-    /// contact points' Jacobians ([`Nlp::contact_jacobians`]). Exact up to K's central
+    /// contact points' Jacobians ([`Core::contact_jacobians`]). Exact up to K's central
     /// differences, so that the Hessian's differences of it stay precise
     /// where the midpoint's q̇ carries h/8 times a stiff q̈.
     fn force_gradient(&self, w: &mut [f64], g: &mut [f64], b: &mut Buf) -> Option<()> {

@@ -163,6 +163,9 @@ struct Data<'a> {
     nlp: &'a dyn NlpProblem,
     n: usize,
     m: usize,
+    /// The Jacobian's and the Hessian's structures, asked of `nlp` once.
+    jacobian: (Vec<usize>, Vec<usize>),
+    hessian: (Vec<usize>, Vec<usize>),
     iterations: usize,
     last: [f64; 3],
     /// The wall-clock deadline (Ipopt's own `max_cpu_time` counts the CPU
@@ -234,7 +237,7 @@ extern "C" fn eval_g(
 }
 
 /// Writes a structure into Ipopt's row and column arrays.
-fn structure(rows: *mut Index, cols: *mut Index, (r, c): (Vec<usize>, Vec<usize>)) -> bool {
+fn structure(rows: *mut Index, cols: *mut Index, (r, c): &(Vec<usize>, Vec<usize>)) -> bool {
     // SAFETY: Ipopt's arrays have the number of entries it was told,
     // r.len().
     let (Some(ir), Some(jc)) = (unsafe { slice(rows, r.len()) }, unsafe {
@@ -242,7 +245,7 @@ fn structure(rows: *mut Index, cols: *mut Index, (r, c): (Vec<usize>, Vec<usize>
     }) else {
         return false;
     };
-    for (k, (&a, &b)) in r.iter().zip(&c).enumerate() {
+    for (k, (&a, &b)) in r.iter().zip(c).enumerate() {
         let (Ok(a), Ok(b)) = (Index::try_from(a), Index::try_from(b)) else {
             return false;
         };
@@ -265,7 +268,7 @@ extern "C" fn eval_jac_g(
 ) -> Bool {
     with(u, |d| {
         if values.is_null() {
-            return structure(rows, cols, d.nlp.jacobian_structure());
+            return structure(rows, cols, &d.jacobian);
         }
         // SAFETY: x has n entries, values nele.
         let (Some(x), Some(v)) = (unsafe { slice(x, d.n) }, unsafe {
@@ -293,7 +296,7 @@ extern "C" fn eval_h(
 ) -> Bool {
     with(u, |d| {
         if values.is_null() {
-            return structure(rows, cols, d.nlp.hessian_structure());
+            return structure(rows, cols, &d.hessian);
         }
         // SAFETY: x has n entries, lambda m, values nele.
         let (Some(x), Some(l), Some(v)) = (
@@ -360,8 +363,9 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<
     let _one = ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let nj = Index::try_from(nlp.jacobian_structure().0.len()).ok()?;
-    let nh = Index::try_from(nlp.hessian_structure().0.len()).ok()?;
+    let (jacobian, hessian) = (nlp.jacobian_structure(), nlp.hessian_structure());
+    let nj = Index::try_from(jacobian.0.len()).ok()?;
+    let nh = Index::try_from(hessian.0.len()).ok()?;
     let mut x = vec![0.0; n];
     nlp.initial_point(&mut x);
     // SAFETY: the arrays have the lengths given; Ipopt copies them.
@@ -407,6 +411,8 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<
         nlp,
         n,
         m,
+        jacobian,
+        hessian,
         iterations: 0,
         last: [f64::NAN; 3],
         deadline: (max_seconds > 0.0)

@@ -936,7 +936,7 @@ pub fn simulate_command(
             1,
             300,
             Method::Shooting,
-            crate::collocation::Solver::Ripopt,
+            crate::collocation::Solver::default(),
         );
     };
     let inputs = Inputs::load(m, surface)?;

@@ -177,19 +177,9 @@ fn bad_landing_input_exits_2_and_names_it() {
 #[cfg(not(feature = "ipopt"))]
 #[test]
 fn ipopt_without_the_feature_exits_2_and_says_how_to_build_it() {
-    let (code, out, err) = run(&[
-        "predict",
-        "--model",
-        "gymnast",
-        "--height",
-        "0.5",
-        "--surface",
-        "rigid",
-        "--method",
-        "collocation",
-        "--solver",
-        "ipopt",
-    ]);
+    let args =
+        "predict --model gymnast --height 0.5 --surface rigid --method collocation --solver ipopt";
+    let (code, out, err) = run(&args.split(' ').collect::<Vec<_>>());
     assert_eq!(code, 2, "{err}");
     assert!(out.is_empty(), "printed {out}");
     assert!(err.contains("--features ipopt"), "{err}");
