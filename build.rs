@@ -2,6 +2,8 @@
 //! (prost-build style: the derivation is a library call), and checks the
 //! physical dimension of the paper's printed formulas (20) and (23).
 //!
+//! With the `ipopt` feature it also finds libipopt (`link_ipopt`).
+//!
 //! Writes only into `OUT_DIR`. The reviewed copy in `generated/` is
 //! refreshed by `cargo run -p touchdown-derive -- generate-all`; the
 //! freshness test (`tests/it/fresh.rs`) fails when it is stale.
@@ -24,7 +26,34 @@ fn write(path: &Path, text: &str) {
     }
 }
 
+/// With the `ipopt` feature: libipopt's link directories from
+/// pkg-config, and a readable error where it is missing (instead of the
+/// linker's undefined symbols). Without pkg-config, the linker's default
+/// paths.
+fn link_ipopt() {
+    if std::env::var_os("CARGO_FEATURE_IPOPT").is_none() {
+        return;
+    }
+    println!("cargo:rerun-if-env-changed=PKG_CONFIG_PATH");
+    println!("cargo:rerun-if-env-changed=PKG_CONFIG_LIBDIR");
+    let Ok(out) = std::process::Command::new("pkg-config")
+        .args(["--libs-only-L", "ipopt"])
+        .output()
+    else {
+        return;
+    };
+    if !out.status.success() {
+        fail("the ipopt feature needs the system library libipopt, which pkg-config does not find (Debian: apt-get install coinor-libipopt-dev); build without --features ipopt to use ripopt alone");
+    }
+    for dir in String::from_utf8_lossy(&out.stdout).split_whitespace() {
+        if let Some(d) = dir.strip_prefix("-L") {
+            println!("cargo:rustc-link-search=native={d}");
+        }
+    }
+}
+
 fn main() {
+    link_ipopt();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out =
         PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_else(|| fail("OUT_DIR is not set")));
