@@ -100,6 +100,20 @@
 //! interval), and open loop from the touchdown state (which also drifts:
 //! a balancing body is unstable without feedback). Both peaks are
 //! compared with the collocated one.
+//!
+//! Where the restarted re-integration peaks more than
+//! [`REINTEGRATION_TOLERANCE`] above the collocated peak, the mesh is
+//! refined (with Ipopt; [`Solver::mesh_rounds`]): every interval whose
+//! re-integrated force exceeds what its nodes and midpoint see by more than
+//! [`MESH_TOLERANCE`] of the peak is split into √(excess / tolerance)
+//! equal pieces (2 to 4; the trapezoid's error falls with h²), the new
+//! nodes interpolated from the solution (cubic Hermite in q, v and the
+//! sets, linear in the activations), and the problem solved again from
+//! there, up to [`MESH_ROUNDS`] times (Betts 2010, §4.7, refines by the
+//! local error of the discretised dynamics; here the error that matters
+//! is the peak's). The optimiser can put force where the mesh is coarse
+//! (on the rigid floor the heel pads' stiff mode), so a refinement can
+//! move the hidden force to another interval: hence the rounds.
 
 use crate::models::Model;
 use crate::predict::{Problem, DURATION};
@@ -132,6 +146,14 @@ pub const REINTEGRATION_SPAN: f64 = 0.3;
 pub const REINTEGRATION_TOLERANCE: f64 = 0.05;
 /// The RK4 step of the re-integration (s).
 pub const REINTEGRATION_STEP: f64 = 2.0e-5;
+/// At most this many mesh refinements after the first solve, with Ipopt
+/// ([`Settings::mesh_rounds`], [`Solver::mesh_rounds`]).
+pub const MESH_ROUNDS: usize = 3;
+/// An interval is split when the largest force of its restarted
+/// re-integration exceeds the collocated force at its nodes and midpoint by
+/// more than this fraction of the collocated peak
+/// ([`Settings::mesh_tolerance`]).
+pub const MESH_TOLERANCE: f64 = 0.02;
 /// The central finite-difference step of the end nodes' blocks of the
 /// Jacobian and of the checks' references (relative, at least absolute:
 /// h = step·max(|z|, 1)).
@@ -215,6 +237,13 @@ pub struct Settings {
     pub jacobian_step: f64,
     /// The interior-point solver.
     pub solver: Solver,
+    /// How many times the mesh may be refined where the restarted
+    /// re-integration finds force the collocation does not see (0: the
+    /// graded mesh only).
+    pub mesh_rounds: usize,
+    /// The hidden force (fraction of the collocated peak) above which an
+    /// interval is split.
+    pub mesh_tolerance: f64,
 }
 
 /// The interior-point solver of the collocation (the default: Ipopt in a
@@ -258,6 +287,15 @@ impl Solver {
             Solver::Ipopt => "ipopt",
         }
     }
+    /// The mesh refinements it makes by default: [`MESH_ROUNDS`] with
+    /// Ipopt, none with ripopt, whose solves take minutes each (a
+    /// refinement would run into the wall-clock limit).
+    pub fn mesh_rounds(self) -> usize {
+        match self {
+            Solver::Ripopt => 0,
+            Solver::Ipopt => MESH_ROUNDS,
+        }
+    }
     /// Whether this build can run it.
     pub fn available(self) -> bool {
         self == Solver::Ripopt || cfg!(feature = "ipopt")
@@ -277,6 +315,8 @@ impl Default for Settings {
             max_seconds: MAX_SECONDS,
             jacobian_step: FD_STEP,
             solver: Solver::default(),
+            mesh_rounds: Solver::default().mesh_rounds(),
+            mesh_tolerance: MESH_TOLERANCE,
         }
     }
 }
@@ -328,8 +368,16 @@ pub struct Collocation {
     /// Whether the status is `Optimal` or `Acceptable`.
     pub converged: bool,
     pub iterations: usize,
+    /// Wall time of all the solves (s).
     pub solve_time_s: f64,
+    /// The mesh's intervals at the end, on the graded mesh before any
+    /// refinement, and the refinements made.
     pub intervals: usize,
+    pub graded_intervals: usize,
+    pub mesh_refinements: usize,
+    /// Why the last refinement's solve was not kept (its status), if one
+    /// failed: the landing is then the coarser mesh's.
+    pub refinement_failed: Option<String>,
     /// The peak bound s at the solution (BW and N).
     pub peak_bound_bw: f64,
     pub peak_bound_n: f64,
@@ -437,6 +485,7 @@ enum Dep {
 
 /// The collocation problem: what it is, without the caches of its
 /// evaluations (so that threads can share it).
+#[derive(Clone)]
 struct Core<'a> {
     m: &'static Model,
     surface: &'a Surface,
@@ -1994,17 +2043,24 @@ fn build<'a>(
     Ok(nlp)
 }
 
-/// [`refine`] with its settings.
+/// [`refine`] with its settings: the problem solved on the graded mesh,
+/// then, up to [`Settings::mesh_rounds`] times, every interval in which the
+/// restarted re-integration finds more force than the collocation sees
+/// ([`Settings::mesh_tolerance`]) split in two and the problem solved again
+/// from the last solution, interpolated (cubic Hermite in q, v and the
+/// sets, linear in the activations). A refinement that does not converge
+/// leaves the last converged solution standing, and says so
+/// ([`Collocation::refinement_failed`]).
 pub fn refine_with(
     problem: &Problem,
     warm: &Simulation,
     settings: &Settings,
 ) -> Result<Collocation, CollocationError> {
-    let nlp = build(problem, warm, settings)?;
-    let (m, n, nz, si) = (nlp.m, nlp.n, nlp.nz, nlp.s_index());
+    let mut nlp = build(problem, warm, settings)?;
+    let graded_intervals = nlp.nodes() - 1;
     let weight = nlp.weight;
-    let warm_peak = nlp.x_init[si];
-    let options = SolverOptions {
+    let warm_peak = nlp.x_init[nlp.s_index()];
+    let mut options = SolverOptions {
         hessian_approximation_lbfgs: !settings.exact_hessian,
         tol: settings.tolerance,
         max_iter: settings.max_iterations,
@@ -2022,87 +2078,84 @@ pub fn refine_with(
         ..SolverOptions::default()
     };
     let t0 = std::time::Instant::now();
-    let r = match settings.solver {
-        Solver::Ripopt => {
-            let r = ripopt::solve(&nlp, &options);
-            let d = &r.diagnostics;
-            Solved {
-                converged: matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable),
-                status: format!("{:?}", r.status),
-                iterations: r.iterations,
-                primal: d.final_primal_inf,
-                dual: d.final_dual_inf,
-                compl: d.final_compl,
-                x: r.x,
-            }
+    let mut r = solve(&nlp, &options, settings.solver)?;
+    let mut iterations = r.iterations;
+    let mut refinements = 0;
+    let mut refinement_failed = None;
+    let (x, assembled, replay) = loop {
+        let x = r.x.clone();
+        if !nlp.outputs(&x) {
+            return Err(CollocationError::Evaluation);
         }
-        Solver::Ipopt => with_ipopt(&nlp, &options)?,
+        let assembled = assemble(&nlp, &x);
+        let replay = reintegrate(&nlp, &x, &assembled.nodes);
+        let mismatch = (replay.restarted - replay.collocated) / replay.collocated;
+        if refinements == settings.mesh_rounds
+            || !r.converged
+            || mismatch.is_nan()
+            || mismatch <= REINTEGRATION_TOLERANCE
+        {
+            break (x, assembled, replay);
+        }
+        let split = hidden_force(&nlp, &x, &replay, settings.mesh_tolerance);
+        if split.is_empty() {
+            break (x, assembled, replay);
+        }
+        if settings.max_seconds > 0.0 {
+            let left = settings.max_seconds - t0.elapsed().as_secs_f64();
+            if left < 1.0 {
+                refinement_failed = Some("no time left for it".to_string());
+                break (x, assembled, replay);
+            }
+            options.max_wall_time = left;
+        }
+        // From a converged solution: the bounds hardly pushed (the
+        // activations at full strength stay there).
+        options.bound_push = REMESH_BOUND_PUSH;
+        options.bound_frac = REMESH_BOUND_PUSH;
+        options.slack_bound_push = REMESH_BOUND_PUSH;
+        options.slack_bound_frac = REMESH_BOUND_PUSH;
+        let finer = nlp.split(&x, &split);
+        let next = solve(&finer, &options, settings.solver)?;
+        iterations += next.iterations;
+        if !next.converged {
+            refinement_failed = Some(format!(
+                "{} after {} iterations on {} intervals",
+                next.status,
+                next.iterations,
+                finer.nodes() - 1
+            ));
+            break (x, assembled, replay);
+        }
+        nlp = finer;
+        r = next;
+        refinements += 1;
     };
     let solve_time = t0.elapsed().as_secs_f64();
-    let x = r.x.clone();
-    if !nlp.outputs(&x) {
-        return Err(CollocationError::Evaluation);
-    }
     let (max_bw, t_peak) = peak(&nlp, &x, f64::INFINITY);
     let converged = r.converged;
-    let mut nodes = Vec::with_capacity(nlp.nodes());
-    let mut max_defect: f64 = 0.0;
-    let mut util: f64 = 0.0;
-    {
-        let vals = nlp.values.borrow();
-        for (k, &t) in nlp.times.iter().enumerate() {
-            let z = &x[k * nz..(k + 1) * nz];
-            let (q, rest) = z.split_at(n);
-            let (v, rest) = rest.split_at(n);
-            let (a, p) = rest.split_at(nlp.nj);
-            let b = &mut *nlp.buf.borrow_mut();
-            let _ = nlp.dynamics(q, v, a, p, b);
-            util = a.iter().fold(util, |u, a| u.max(a.abs()));
-            nodes.push(Node {
-                t_s: t,
-                q: q.to_vec(),
-                qd: v.to_vec(),
-                activation: a.to_vec(),
-                moments_nm: b.tau.clone(),
-                grf_y_n: b.fy.clone(),
-                grf_x_n: b.fx.clone(),
-                depth_m: nlp
-                    .contacts
-                    .iter()
-                    .map(|&(c, _)| -b.pos[2 * c + 1])
-                    .collect(),
-                set_m: p.to_vec(),
-            });
-            if k + 1 < nlp.nodes() {
-                let h = nlp.times[k + 1] - t;
-                let z1 = &x[(k + 1) * nz..(k + 2) * nz];
-                for i in 0..n {
-                    let dq = z1[i] - z[i] - 0.5 * h * (z[n + i] + z1[n + i]);
-                    let dv =
-                        z1[n + i] - z[n + i] - 0.5 * h * (vals.outs[k][i] + vals.outs[k + 1][i]);
-                    max_defect = max_defect.max(dq.abs()).max(dv.abs());
-                }
-                let (zs, of) = (nlp.z_set(), nlp.o_flow());
-                for c in 0..nlp.nb {
-                    let dp = z1[zs + c]
-                        - z[zs + c]
-                        - 0.5 * h * (vals.outs[k][of + c] + vals.outs[k + 1][of + c]);
-                    max_defect = max_defect.max(dp.abs());
-                }
-            }
-        }
-    }
+    let Assembled {
+        nodes,
+        max_defect,
+        utilization: util,
+    } = assembled;
     let mut e = [0.0; 2];
     let last = &nodes[nodes.len() - 1];
-    let final_kinetic = if m.energy(&last.q, &last.qd, &mut e).is_ok() {
+    let final_kinetic = if nlp.m.energy(&last.q, &last.qd, &mut e).is_ok() {
         e[0]
     } else {
         f64::NAN
     };
     let kkt = r.primal.max(r.dual).max(r.compl);
     let shooting_peak_bw = warm.peak_vertical_grf_n / weight;
-    let peak_bound = x[si];
-    let (ri_peak, restarted_peak, restarted_interval, coll_peak) = reintegrate(&nlp, &x, &nodes);
+    let peak_bound = x[nlp.s_index()];
+    let Replay {
+        open: ri_peak,
+        restarted: restarted_peak,
+        worst: restarted_interval,
+        collocated: coll_peak,
+        ..
+    } = replay;
     let max_set = nodes[nodes.len() - 1]
         .set_m
         .iter()
@@ -2113,9 +2166,12 @@ pub fn refine_with(
         warm_start: WarmStart::Shooting,
         status: r.status,
         converged,
-        iterations: r.iterations,
+        iterations,
         solve_time_s: solve_time,
         intervals: nlp.nodes() - 1,
+        graded_intervals,
+        mesh_refinements: refinements,
+        refinement_failed,
         peak_bound_bw: peak_bound,
         peak_bound_n: peak_bound * weight,
         max_vertical_grf_n: max_bw * weight,
@@ -2140,6 +2196,178 @@ pub fn refine_with(
         max_set_m: max_set,
         nodes,
     })
+}
+
+/// The bound push and fraction, for the variables and the slacks, of a
+/// solve on a refined mesh (Ipopt's `bound_push`, `bound_frac`,
+/// `slack_bound_push`, `slack_bound_frac`; default 10⁻²): the initial point
+/// is a converged solution, interpolated. On the floor from 0.32 m the
+/// refinements took 512 iterations at 10⁻⁸, 613 at the default.
+const REMESH_BOUND_PUSH: f64 = 1e-8;
+
+/// The problem solved by `solver`.
+fn solve(nlp: &Nlp, options: &SolverOptions, solver: Solver) -> Result<Solved, CollocationError> {
+    Ok(match solver {
+        Solver::Ripopt => {
+            let r = ripopt::solve(nlp, options);
+            let d = &r.diagnostics;
+            Solved {
+                converged: matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable),
+                status: format!("{:?}", r.status),
+                iterations: r.iterations,
+                primal: d.final_primal_inf,
+                dual: d.final_dual_inf,
+                compl: d.final_compl,
+                x: r.x,
+            }
+        }
+        Solver::Ipopt => with_ipopt(nlp, options)?,
+    })
+}
+
+/// The collocated landing's nodes at `x` (its outputs evaluated), its
+/// largest unscaled defect and the largest |a|.
+struct Assembled {
+    nodes: Vec<Node>,
+    max_defect: f64,
+    utilization: f64,
+}
+
+fn assemble(nlp: &Nlp, x: &[f64]) -> Assembled {
+    let (n, nz) = (nlp.n, nlp.nz);
+    let mut nodes = Vec::with_capacity(nlp.nodes());
+    let mut max_defect: f64 = 0.0;
+    let mut util: f64 = 0.0;
+    let vals = nlp.values.borrow();
+    for (k, &t) in nlp.times.iter().enumerate() {
+        let z = &x[k * nz..(k + 1) * nz];
+        let (q, rest) = z.split_at(n);
+        let (v, rest) = rest.split_at(n);
+        let (a, p) = rest.split_at(nlp.nj);
+        let b = &mut *nlp.buf.borrow_mut();
+        let _ = nlp.dynamics(q, v, a, p, b);
+        util = a.iter().fold(util, |u, a| u.max(a.abs()));
+        nodes.push(Node {
+            t_s: t,
+            q: q.to_vec(),
+            qd: v.to_vec(),
+            activation: a.to_vec(),
+            moments_nm: b.tau.clone(),
+            grf_y_n: b.fy.clone(),
+            grf_x_n: b.fx.clone(),
+            depth_m: nlp
+                .contacts
+                .iter()
+                .map(|&(c, _)| -b.pos[2 * c + 1])
+                .collect(),
+            set_m: p.to_vec(),
+        });
+        if k + 1 < nlp.nodes() {
+            let h = nlp.times[k + 1] - t;
+            let z1 = &x[(k + 1) * nz..(k + 2) * nz];
+            for i in 0..n {
+                let dq = z1[i] - z[i] - 0.5 * h * (z[n + i] + z1[n + i]);
+                let dv = z1[n + i] - z[n + i] - 0.5 * h * (vals.outs[k][i] + vals.outs[k + 1][i]);
+                max_defect = max_defect.max(dq.abs()).max(dv.abs());
+            }
+            let (zs, of) = (nlp.z_set(), nlp.o_flow());
+            for c in 0..nlp.nb {
+                let dp = z1[zs + c]
+                    - z[zs + c]
+                    - 0.5 * h * (vals.outs[k][of + c] + vals.outs[k + 1][of + c]);
+                max_defect = max_defect.max(dp.abs());
+            }
+        }
+    }
+    Assembled {
+        nodes,
+        max_defect,
+        utilization: util,
+    }
+}
+
+/// The intervals in which the restarted re-integration's largest force
+/// exceeds the collocated force at the interval's nodes and midpoint by
+/// more than `tolerance` times the collocated peak (`x`'s outputs
+/// evaluated), each with the pieces to split it into: the trapezoid's
+/// error falls with the step's square, so √(excess / tolerance) of them,
+/// 2 to [`MAX_PIECES`].
+fn hidden_force(nlp: &Nlp, x: &[f64], replay: &Replay, tolerance: f64) -> Vec<(usize, usize)> {
+    let of = nlp.o_force();
+    let bar = tolerance * replay.collocated;
+    let outs = nlp.values.borrow().outs.clone();
+    let mut split = Vec::new();
+    for (k, &r) in replay.per_interval.iter().enumerate() {
+        let seen = outs[k][of].max(outs[k + 1][of]).max(
+            nlp.mid_force(&nlp.midpoint(x, &outs, k))
+                .unwrap_or(f64::NAN),
+        ) * nlp.weight;
+        let excess = r - seen;
+        if excess > bar {
+            let pieces = (excess / bar).sqrt().ceil() as usize;
+            split.push((k, pieces.clamp(2, MAX_PIECES)));
+        }
+    }
+    split
+}
+
+/// The most pieces one refinement splits an interval into.
+const MAX_PIECES: usize = 4;
+
+impl<'a> Nlp<'a> {
+    /// The same problem with the intervals `split` (ascending, each with
+    /// its number of equal pieces) split, its initial point `x` (outputs
+    /// evaluated) interpolated: the new nodes take the cubic Hermite
+    /// interpolant of q, v and the sets (from v, q̈ and ṗ at the ends) and
+    /// the linear one of the activations.
+    fn split(&self, x: &[f64], split: &[(usize, usize)]) -> Nlp<'a> {
+        let (n, nz, zs, of) = (self.n, self.nz, self.z_set(), self.o_flow());
+        let outs = self.values.borrow().outs.clone();
+        let added: usize = split.iter().map(|&(_, m)| m - 1).sum();
+        let mut times = Vec::with_capacity(self.nodes() + added);
+        let mut x_init = Vec::with_capacity((self.nodes() + added) * nz + 1);
+        let mut next = split.iter().peekable();
+        for (k, &t) in self.times.iter().enumerate() {
+            times.push(t);
+            x_init.extend_from_slice(&x[k * nz..(k + 1) * nz]);
+            let Some(&&(_, pieces)) = next.peek().filter(|&&&(i, _)| i == k) else {
+                continue;
+            };
+            next.next();
+            let h = self.times[k + 1] - t;
+            let (z0, z1) = (&x[k * nz..(k + 1) * nz], &x[(k + 1) * nz..(k + 2) * nz]);
+            for j in 1..pieces {
+                let th = j as f64 / pieces as f64;
+                let (t2, t3) = (th * th, th * th * th);
+                let (h00, h10) = (2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + th);
+                let (h01, h11) = (3.0 * t2 - 2.0 * t3, t3 - t2);
+                let hermite = |y0: f64, y1: f64, d0: f64, d1: f64| {
+                    h00 * y0 + h01 * y1 + h * (h10 * d0 + h11 * d1)
+                };
+                times.push(t + th * h);
+                x_init.extend((0..n).map(|i| hermite(z0[i], z1[i], z0[n + i], z1[n + i])));
+                x_init.extend(
+                    (0..n).map(|i| hermite(z0[n + i], z1[n + i], outs[k][i], outs[k + 1][i])),
+                );
+                x_init.extend((2 * n..zs).map(|i| z0[i] + th * (z1[i] - z0[i])));
+                x_init.extend((0..self.nb).map(|c| {
+                    hermite(z0[zs + c], z1[zs + c], outs[k][of + c], outs[k + 1][of + c])
+                }));
+            }
+        }
+        x_init.push(x[self.s_index()]);
+        let core = Core {
+            times,
+            x_init,
+            ..self.core.clone()
+        };
+        Nlp {
+            buf: RefCell::new(core.buf()),
+            values: RefCell::new(Values::default()),
+            jac: RefCell::new(Derivatives::default()),
+            core,
+        }
+    }
 }
 
 /// What either solver returns: the solution, its status, iterations and
@@ -2181,6 +2409,10 @@ fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationE
             },
         ),
         Opt::Num("bound_relax_factor", options.bound_relax_factor),
+        Opt::Num("bound_push", options.bound_push),
+        Opt::Num("bound_frac", options.bound_frac),
+        Opt::Num("slack_bound_push", options.slack_bound_push),
+        Opt::Num("slack_bound_frac", options.slack_bound_frac),
         Opt::Str(
             "hessian_approximation",
             if options.hessian_approximation_lbfgs {
@@ -2245,7 +2477,7 @@ fn peak(nlp: &Nlp, x: &[f64], span: f64) -> (f64, f64) {
 /// re-integrated peaks (N, open loop and restarted), the interval of the
 /// restarted peak (s) and the collocated peak over the same span (nodes
 /// and midpoints, N) at the solution `x` (its outputs evaluated).
-fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64) {
+fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
     let (n, nb) = (nlp.n, nlp.nb);
     let ny = 2 * n + nb;
     let span = REINTEGRATION_SPAN.min(DURATION);
@@ -2254,7 +2486,7 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64
     });
     // At most 10⁷ steps over the span (a 30 ns step): beyond, no replay.
     if !(1.0..=1e7).contains(&(span / step).ceil()) {
-        return (f64::NAN, f64::NAN, [f64::NAN; 2], f64::NAN);
+        return Replay::NONE;
     }
     let act = |t: f64| -> Vec<f64> {
         let k = nlp
@@ -2310,10 +2542,11 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64
             .collect()
     };
     if nodes.iter().any(|nd| nd.set_m.len() != nb) {
-        return (f64::NAN, f64::NAN, [f64::NAN; 2], f64::NAN);
+        return Replay::NONE;
     }
     let (mut open, mut restarted) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     let mut worst = [0.0; 2];
+    let mut per_interval = Vec::with_capacity(nodes.len());
     let mut y = state(0);
     for k in 0..nodes.len() - 1 {
         let (t0, t1) = (nlp.times[k], nlp.times[k + 1].min(span));
@@ -2323,6 +2556,7 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64
         open = open.max(across(&mut y, t0, t1).unwrap_or(f64::NAN));
         let mut yk = state(k);
         let r = across(&mut yk, t0, t1).unwrap_or(f64::NAN);
+        per_interval.push(r);
         // An interval that cannot be integrated (NaN) is left out, as
         // `f64::max` leaves it out of the open loop's peak.
         if r > restarted {
@@ -2331,8 +2565,37 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> (f64, f64, [f64; 2], f64
         }
     }
     // The collocated peak over the same span.
-    let coll = peak(nlp, x, span).0 * nlp.weight;
-    (open, restarted, worst, coll)
+    let collocated = peak(nlp, x, span).0 * nlp.weight;
+    Replay {
+        open,
+        restarted,
+        worst,
+        collocated,
+        per_interval,
+    }
+}
+
+/// What [`reintegrate`] finds (N): the open-loop replay's peak, the
+/// restarted replay's, the interval where that peaks (s), the collocated
+/// peak over the same span, and the restarted replay's largest force in
+/// each interval of the span (NaN where it cannot be integrated).
+struct Replay {
+    open: f64,
+    restarted: f64,
+    worst: [f64; 2],
+    collocated: f64,
+    per_interval: Vec<f64>,
+}
+
+impl Replay {
+    /// No replay (a step that would not fit, or sets of the wrong size).
+    const NONE: Replay = Replay {
+        open: f64::NAN,
+        restarted: f64::NAN,
+        worst: [f64::NAN; 2],
+        collocated: f64::NAN,
+        per_interval: Vec::new(),
+    };
 }
 
 /// Solves A·X = B in place for a symmetric positive definite `a` (n × n,

@@ -391,7 +391,10 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<
         return None;
     }
     let mut ok = true;
-    for o in options {
+    // No options file: Ipopt would read `ipopt.opt` from the working
+    // directory, so a stray file there would change the solve.
+    let no_file = Opt::Str("option_file_name", "");
+    for o in std::iter::once(&no_file).chain(options) {
         let key = |k: &str| CString::new(k).ok();
         // SAFETY: p is a live problem; the strings outlive the calls
         // (Ipopt copies them).
@@ -574,6 +577,31 @@ mod tests {
         .unwrap();
         assert_eq!(r.status_name, "Maximum_WallTime_Exceeded");
         assert!(!r.converged() && r.iterations == 0);
+    }
+
+    /// Ipopt reads `ipopt.opt` from the working directory unless told
+    /// not to: one there that allows no iteration must not stop the solve.
+    #[test]
+    fn an_options_file_in_the_working_directory_is_ignored() {
+        struct Gone(&'static str);
+        impl Drop for Gone {
+            fn drop(&mut self) {
+                let _ = std::fs::remove_file(self.0);
+            }
+        }
+        assert!(
+            !std::path::Path::new("ipopt.opt").exists(),
+            "an ipopt.opt is in the working directory"
+        );
+        std::fs::write("ipopt.opt", "max_iter 0\n").unwrap();
+        let _gone = Gone("ipopt.opt");
+        let r = solve(
+            &Hs071,
+            &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
+            0.0,
+        )
+        .unwrap();
+        assert!(r.converged(), "{}", r.status_name);
     }
 
     #[test]

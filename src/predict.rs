@@ -708,6 +708,7 @@ pub fn predict_command(
         use crate::collocation::{refine_with, Collocation, CollocationError, Settings, WarmStart};
         let settings = Settings {
             solver,
+            mesh_rounds: solver.mesh_rounds(),
             ..Default::default()
         };
         // The warm starts in turn until one converges: the shooting
@@ -879,8 +880,16 @@ fn collocated(
             "the search's nominal landing (the shooting optimum was infeasible)"
         }
     };
+    let mesh = if c.mesh_refinements > 0 {
+        format!(
+            ", its mesh refined {} times where the re-integration found force between the nodes ({} → {} intervals)",
+            c.mesh_refinements, c.graded_intervals, c.intervals
+        )
+    } else {
+        String::new()
+    };
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that warm start",
+        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that warm start",
         c.solver.name(),
         c.status,
         c.kkt_residual,
@@ -894,13 +903,24 @@ fn collocated(
         100.0 * c.reintegration_mismatch
     )];
     use crate::collocation::REINTEGRATION_TOLERANCE;
+    if let Some(why) = &c.refinement_failed {
+        out.warnings.push(format!(
+            "a refinement of the mesh failed ({why}): the landing is the one on the last mesh that converged ({} intervals)",
+            c.intervals
+        ));
+    }
     if c.interval_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(
-            "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %), in the interval {:.4}–{:.4} s: the mesh does not resolve the force there; do not read the collocated peak to better than that",
+            "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %), in the interval {:.4}–{:.4} s: the mesh does not resolve the force there; do not read the collocated peak to better than that{}",
             100.0 * c.interval_mismatch,
             100.0 * REINTEGRATION_TOLERANCE,
             c.restarted_peak_interval_s[0],
-            c.restarted_peak_interval_s[1]
+            c.restarted_peak_interval_s[1],
+            if c.solver == crate::collocation::Solver::Ripopt {
+                " (`--solver ipopt` refines the mesh there)"
+            } else {
+                ""
+            }
         ));
     } else if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
         out.warnings.push(format!(

@@ -212,12 +212,6 @@ fn check_collocated(
     );
     assert!(c.converged, "status {}", c.status);
     assert!(c.kkt_residual < 1e-4, "KKT residual {}", c.kkt_residual);
-    let n = m.n();
-    // The surface contacts: the load contacts (heel, toe) of the gymnast.
-    let contacts: Vec<usize> = (0..m.contacts.len())
-        .filter(|&k| m.contact_is_load[k])
-        .collect();
-    let share = 1.0 / contacts.len() as f64;
     let surface = &inputs.surface;
     let bed = surface.smooth_bed(m.total_mass, m.gravity, (2.0 * m.gravity * height).sqrt());
     assert_eq!(bed.is_some(), surface.bed.is_some());
@@ -226,48 +220,9 @@ fn check_collocated(
     let mut forces = Vec::new();
     for node in &c.nodes {
         assert!(node.activation.iter().all(|a| a.abs() <= 1.0 + 1e-9));
-        let (q, v) = (&node.q, &node.qd);
-        let mut pos = vec![0.0; 2 * m.contacts.len()];
-        let mut vel = vec![0.0; 2 * m.contacts.len()];
-        m.contact_positions(q, &mut pos).unwrap();
-        m.contact_velocities(q, v, &mut vel).unwrap();
-        let mut loads = vec![0.0; m.loads.len()];
-        let mut total = 0.0;
-        let mut flow = Vec::new();
-        assert_eq!(
-            node.set_m.len(),
-            if bed.is_some() { contacts.len() } else { 0 }
-        );
-        for (i, &k) in contacts.iter().enumerate() {
-            let (off, count) = m.contact_load_ranges[k];
-            assert_eq!(count, 3);
-            let (depth, rate) = (-pos[2 * k + 1], -vel[2 * k + 1]);
-            let f = match &bed {
-                Some(b) => {
-                    let (f, r) = surface.column_bed_smooth(b, share, depth, rate, node.set_m[i]);
-                    flow.push(r);
-                    f
-                }
-                None => surface.column_smooth(share, depth, rate),
-            };
-            loads[off] = surface.friction_smooth(share, f, vel[2 * k]);
-            loads[off + 1] = f;
-            total += f;
-        }
+        let (qdd, total, flow) = rates(m, inputs, bed.as_ref(), node, &node.set_m);
         forces.push(total);
         flows.push(flow);
-        let mut psi = vec![0.0; m.joint_moments.len()];
-        let mut psid = vec![0.0; m.joint_moments.len()];
-        m.joint_angles_of(q, &mut psi).unwrap();
-        m.joint_angles_of(v, &mut psid).unwrap();
-        let tau: Vec<f64> = inputs
-            .strength
-            .iter()
-            .enumerate()
-            .map(|(j, g)| g.acting_smooth(node.activation[j], 1.0, psi[j], psid[j]).0)
-            .collect();
-        let mut qdd = vec![0.0; n];
-        m.forward_dynamics(q, v, &tau, &loads, &mut qdd).unwrap();
         acc.push(qdd);
     }
     assert!(
@@ -318,6 +273,114 @@ fn check_collocated(
     );
 }
 
+/// The accelerations q̈, the total vertical force (N) and on a bed the
+/// sets' rates ṗ of the gymnast at `node`'s q, q̇ and activations with the
+/// sets `set`, from the generated forward dynamics under the smoothed
+/// contact, generator and bed (the surface contacts: its load contacts,
+/// heel and toe).
+fn rates(
+    m: &'static Model,
+    inputs: &Inputs,
+    bed: Option<&touchdown::surface::SmoothBed>,
+    node: &collocation::Node,
+    set: &[f64],
+) -> (Vec<f64>, f64, Vec<f64>) {
+    let n = m.n();
+    let contacts: Vec<usize> = (0..m.contacts.len())
+        .filter(|&k| m.contact_is_load[k])
+        .collect();
+    let share = 1.0 / contacts.len() as f64;
+    let surface = &inputs.surface;
+    let (q, v) = (&node.q, &node.qd);
+    let mut pos = vec![0.0; 2 * m.contacts.len()];
+    let mut vel = vec![0.0; 2 * m.contacts.len()];
+    m.contact_positions(q, &mut pos).unwrap();
+    m.contact_velocities(q, v, &mut vel).unwrap();
+    let mut loads = vec![0.0; m.loads.len()];
+    let mut total = 0.0;
+    let mut flow = Vec::new();
+    assert_eq!(set.len(), if bed.is_some() { contacts.len() } else { 0 });
+    for (i, &k) in contacts.iter().enumerate() {
+        let (off, count) = m.contact_load_ranges[k];
+        assert_eq!(count, 3);
+        let (depth, rate) = (-pos[2 * k + 1], -vel[2 * k + 1]);
+        let f = match bed {
+            Some(b) => {
+                let (f, r) = surface.column_bed_smooth(b, share, depth, rate, set[i]);
+                flow.push(r);
+                f
+            }
+            None => surface.column_smooth(share, depth, rate),
+        };
+        loads[off] = surface.friction_smooth(share, f, vel[2 * k]);
+        loads[off + 1] = f;
+        total += f;
+    }
+    let mut psi = vec![0.0; m.joint_moments.len()];
+    let mut psid = vec![0.0; m.joint_moments.len()];
+    m.joint_angles_of(q, &mut psi).unwrap();
+    m.joint_angles_of(v, &mut psid).unwrap();
+    let tau: Vec<f64> = inputs
+        .strength
+        .iter()
+        .enumerate()
+        .map(|(j, g)| g.acting_smooth(node.activation[j], 1.0, psi[j], psid[j]).0)
+        .collect();
+    let mut qdd = vec![0.0; n];
+    m.forward_dynamics(q, v, &tau, &loads, &mut qdd).unwrap();
+    (qdd, total, flow)
+}
+
+/// The largest vertical force (N) of a bed-less collocated landing
+/// re-integrated here, by RK4 with 2·10⁻⁵ s steps from every node's state
+/// over its interval through the first 0.3 s, the activations linear
+/// between the nodes (the collocation's own measure of what its mesh
+/// misses, `restarted_peak_n`, recomputed from the generated forward
+/// dynamics alone).
+#[cfg(feature = "ipopt")]
+fn restarted_peak(m: &'static Model, inputs: &Inputs, c: &Collocation) -> f64 {
+    assert!(inputs.surface.bed.is_none());
+    let n = m.n();
+    let mut best = f64::NEG_INFINITY;
+    let f = |t: f64, y: &[f64], w: &[&collocation::Node; 2]| {
+        let s = ((t - w[0].t_s) / (w[1].t_s - w[0].t_s)).clamp(0.0, 1.0);
+        let node = collocation::Node {
+            q: y[..n].to_vec(),
+            qd: y[n..].to_vec(),
+            activation: (w[0].activation.iter().zip(&w[1].activation))
+                .map(|(a, b)| a + s * (b - a))
+                .collect(),
+            ..w[0].clone()
+        };
+        let (qdd, total, _) = rates(m, inputs, None, &node, &[]);
+        let dy: Vec<f64> = y[n..].iter().chain(&qdd).copied().collect();
+        (dy, total)
+    };
+    for w in c.nodes.windows(2).take_while(|w| w[0].t_s < 0.3 - 1e-12) {
+        let w = [&w[0], &w[1]];
+        let (t0, t1) = (w[0].t_s, w[1].t_s.min(0.3));
+        let steps = ((t1 - t0) / 2e-5).ceil() as usize;
+        let h = (t1 - t0) / steps as f64;
+        let mut y: Vec<f64> = w[0].q.iter().chain(&w[0].qd).copied().collect();
+        let add = |y: &[f64], k: &[f64], c: f64| -> Vec<f64> {
+            y.iter().zip(k).map(|(y, k)| y + c * k).collect()
+        };
+        for i in 0..steps {
+            let t = t0 + i as f64 * h;
+            let (k1, f1) = f(t, &y, &w);
+            best = best.max(f1);
+            let (k2, _) = f(t + h / 2.0, &add(&y, &k1, h / 2.0), &w);
+            let (k3, _) = f(t + h / 2.0, &add(&y, &k2, h / 2.0), &w);
+            let (k4, _) = f(t + h, &add(&y, &k3, h), &w);
+            for j in 0..y.len() {
+                y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+        }
+        best = best.max(f(t1, &y, &w).1);
+    }
+    best
+}
+
 /// The gymnast on `surface` from 0.32 m, collocated on the coarse mesh
 /// from its nominal warm start: `first` on the result, then
 /// [`check_collocated`].
@@ -334,6 +397,7 @@ fn solve_and_check(
     let settings = Settings {
         mesh: COARSE,
         solver,
+        mesh_rounds: 0,
         ..Settings::default()
     };
     let c = collocation::refine_with(&problem, &sim, &settings).unwrap();
@@ -375,6 +439,60 @@ fn ipopt_collocates_the_same_landing() {
             c.max_vertical_grf_bw
         );
     });
+}
+
+/// On the rigid floor from 0.32 m the graded mesh misses force between
+/// its nodes (the heel pads' stiff mode): re-integrated here interval by
+/// interval, the shooting optimum's collocated landing peaks more than
+/// 5 % above its collocated peak. The refined mesh keeps the graded
+/// one's nodes and adds some, its landing passes [`check_collocated`],
+/// and re-integrated here it peaks within 5 % of its collocated peak.
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "about a minute in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
+    let m = models::find("gymnast").unwrap();
+    let inputs = Inputs::load(m, "rigid").unwrap();
+    let height = 0.32;
+    let problem = inputs.problem(m, height, 1000, 2);
+    let warm = problem.solve().unwrap().best.simulation;
+    let settings = |mesh_rounds| Settings {
+        solver: collocation::Solver::Ipopt,
+        mesh_rounds,
+        ..Settings::default()
+    };
+    let graded = collocation::refine_with(&problem, &warm, &settings(0)).unwrap();
+    let refined =
+        collocation::refine_with(&problem, &warm, &settings(collocation::MESH_ROUNDS)).unwrap();
+    let (g, r) = (
+        restarted_peak(m, &inputs, &graded),
+        restarted_peak(m, &inputs, &refined),
+    );
+    eprintln!(
+        "graded: {} intervals, collocated {:.0} N, re-integrated {g:.0} N; refined {} times: {} intervals, collocated {:.0} N, re-integrated {r:.0} N, {:?}",
+        graded.intervals,
+        graded.max_vertical_grf_n,
+        refined.mesh_refinements,
+        refined.intervals,
+        refined.max_vertical_grf_n,
+        refined.refinement_failed
+    );
+    assert!(graded.converged && graded.mesh_refinements == 0);
+    assert!(
+        g > 1.05 * graded.max_vertical_grf_n,
+        "the graded mesh misses nothing here"
+    );
+    assert!(refined.mesh_refinements >= 1 && refined.intervals > graded.intervals);
+    assert_eq!(refined.graded_intervals, graded.intervals);
+    for t in graded.nodes.iter().map(|n| n.t_s) {
+        assert!(refined.nodes.iter().any(|n| n.t_s == t), "node {t} s gone");
+    }
+    check_collocated(m, &inputs, height, &warm, &refined);
+    assert!(
+        r <= 1.05 * refined.max_vertical_grf_n,
+        "re-integrated {r} N against the collocated {} N",
+        refined.max_vertical_grf_n
+    );
 }
 
 /// Where the shooting search finds no feasible landing (the competition
