@@ -75,7 +75,8 @@
 //! through the nodes' outputs: every constraint is linear in its nodes'
 //! outputs but the midpoints' force, so the Hessian is each node's
 //! outputs' Hessians weighted by what the multipliers put on them (central
-//! differences of the exact node Jacobian) plus, per interval,
+//! differences of the exact node Jacobian; at the inner nodes none in the
+//! base's x nor in the activations: `Core::activation_block`) plus, per interval,
 //! λ·Aᵀ·∇²F·A (A the Hermite midpoint's Jacobian over both nodes, ∇²F by
 //! central differences of the closed-form force gradient: a
 //! finite-difference gradient there, multiplied by h/8 times a stiff q̈,
@@ -168,6 +169,11 @@ const BED_HESSIAN_STEP: f64 = 1e-6;
 /// The scale of the velocity defects (m/s²): they are divided by h_k and by
 /// this, so that a defect of 1 is an acceleration error of about g.
 const ACC_SCALE: f64 = 10.0;
+/// The second difference's step in an activation for τ_j''(a) (the
+/// smoothed switch's width is [`crate::strength::SMOOTH_ACTIVATION`],
+/// 0.02: a truncation of (h/0.02)²/12 ≈ 2·10⁻⁶ of it, a rounding of about
+/// 10⁻⁷ of its peak).
+const ACTIVATION_STEP: f64 = 1e-4;
 
 /// A graded mesh: [`Mesh::fine_step`] until [`Mesh::fine_span`], then
 /// steps growing by [`Mesh::growth`] up to [`Mesh::max_step`].
@@ -975,6 +981,65 @@ impl Core<'_> {
     }
 }
 
+impl Core<'_> {
+    /// Completes an inner node's Hessian block `block` (column i at
+    /// `block[c·nz + i]`, Σ_r w_r ∂²o_r/∂z_c∂z_i with the outputs' weights
+    /// `w`) where [`Nlp::lagrangian_hessian`] took no differences, from the
+    /// node's exact Jacobian `jac` at `z`: the base's x, in which every
+    /// output is linear (the surface is uniform in x), has a zero row and
+    /// column; an activation's column is its row (symmetry), taken by the
+    /// differences in the other variables, but between activations. Those
+    /// enter q̈ alone, through their own joint's moment τ_j(a_j) (q̈ is
+    /// linear in τ): ∂²q̈/∂a_j∂a_l = 0 for j ≠ l, and
+    /// ∂²q̈/∂a_j² = ∂q̈/∂a_j · τ_j''/τ_j', with τ_j' by the central difference
+    /// the Jacobian took and τ_j'' by a second difference.
+    fn activation_block(
+        &self,
+        k: usize,
+        z: &[f64],
+        w: &[f64],
+        jac: &[f64],
+        block: &mut [f64],
+        b: &mut Buf,
+    ) -> Option<()> {
+        debug_assert!(k > 0 && k + 1 < self.nodes());
+        let (n, nz, nj) = (self.n, self.nz, self.nj);
+        let (q, rest) = z.split_at(n);
+        let (v, rest) = rest.split_at(n);
+        let (a, p) = rest.split_at(nj);
+        self.dynamics(q, v, a, p, b)?;
+        let bx = n - 2;
+        for c in 0..nz {
+            block[c * nz + bx] = 0.0;
+            block[bx * nz + c] = 0.0;
+        }
+        let acts = 2 * n..2 * n + nj;
+        for i in acts.clone() {
+            for c in (0..nz).filter(|c| !acts.contains(c)) {
+                block[c * nz + i] = block[i * nz + c];
+            }
+            for c in acts.clone() {
+                block[c * nz + i] = 0.0;
+            }
+        }
+        for (j, g) in self.strength.iter().enumerate() {
+            let t = |a: f64| g.acting_smooth(a, 1.0, b.psi[j], b.psid[j]).0;
+            let aj = a[j];
+            let d1 = (t(aj + FD_STEP) - t(aj - FD_STEP)) / (2.0 * FD_STEP);
+            let h2 = ACTIVATION_STEP;
+            let d2 = (t(aj + h2) - 2.0 * t(aj) + t(aj - h2)) / (h2 * h2);
+            // τ_j' = 0 only where no strength is available (τ_j ≡ 0
+            // near a_j, and τ_j'' with it).
+            let col = 2 * n + j;
+            if d1 != 0.0 {
+                let s: f64 = (0..n).map(|r| w[r] * jac[r * nz + col]).sum();
+                block[col * nz + col] = s * d2 / d1;
+            }
+        }
+        Some(())
+    }
+}
+
 impl Nlp<'_> {
     /// Every midpoint's force gradient over its (q, v, p) (2n + nb) at
     /// `x` with the nodes' outputs `outs` ([`Core::force_gradient`]).
@@ -1317,7 +1382,7 @@ impl Nlp<'_> {
         if !self.jacobians(x) {
             return None;
         }
-        let (n, nz, no, nodes) = (self.n, self.nz, self.n_out(), self.nodes());
+        let (n, nz, nj, no, nodes) = (self.n, self.nz, self.nj, self.n_out(), self.nodes());
         let mut w = vec![0.0; nodes * no];
         let mut mid = vec![0.0; nodes - 1];
         self.walk(
@@ -1365,7 +1430,15 @@ impl Nlp<'_> {
                     }
                     let mut z = x[k * nz..(k + 1) * nz].to_vec();
                     let mut block = vec![0.0; nz * nz];
+                    // An inner node's block needs no differences in the
+                    // base's x (its outputs are linear in it) nor in the
+                    // activations (see `activation_block`).
+                    let inner = k > 0 && k + 1 < nodes;
+                    let skip = |i: usize| inner && (i == n - 2 || (2 * n..2 * n + nj).contains(&i));
                     for i in 0..nz {
+                        if skip(i) {
+                            continue;
+                        }
                         let zi = z[i];
                         let h = core.hessian_step * zi.abs().max(1.0);
                         z[i] = zi + h;
@@ -1382,6 +1455,9 @@ impl Nlp<'_> {
                             }
                             block[c * nz + i] += d / (2.0 * h);
                         }
+                    }
+                    if inner {
+                        core.activation_block(k, &z, wk, &blocks[k], &mut block, b)?;
                     }
                     Some(Some(block))
                 },
