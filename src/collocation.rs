@@ -132,6 +132,9 @@ pub const FINE_SPAN: f64 = 0.02;
 pub const GROWTH: f64 = 1.15;
 /// The largest mesh step (s).
 pub const MAX_STEP: f64 = 0.015;
+/// The largest step of the mesh a refinement starts from
+/// ([`Mesh::REFINED_START`]; s).
+pub const REFINED_START_STEP: f64 = 0.03;
 /// The solver's convergence tolerance (its scaled KKT error).
 pub const TOLERANCE: f64 = 1e-6;
 /// The solver's iteration limit.
@@ -192,6 +195,18 @@ impl Mesh {
         fine_span: FINE_SPAN,
         growth: GROWTH,
         max_step: MAX_STEP,
+    };
+    /// The mesh the refinements start from ([`Solver::mesh`]): the default
+    /// one with steps up to [`REFINED_START_STEP`] (95 intervals instead
+    /// of 123), its coarse steps refined where the re-integration finds
+    /// force between the nodes. With Ipopt on seven rows (floor 0.32,
+    /// 0.72, 1.28 m; competition 0.32, 0.72, 1.28 m; paper-c 0.32 m) it
+    /// took 12.6–28.0 s instead of 17.4–46.9 s, its peaks within 0.6 % of
+    /// the default mesh's but on the floor from 1.28 m (8.73 against
+    /// 8.33 BW: another local optimum).
+    pub const REFINED_START: Mesh = Mesh {
+        max_step: REFINED_START_STEP,
+        ..Mesh::DEFAULT
     };
 
     /// The node times over [0, `duration`].
@@ -302,6 +317,15 @@ impl Solver {
             Solver::Ipopt => MESH_ROUNDS,
         }
     }
+    /// The mesh it starts from by default: [`Mesh::REFINED_START`] where it
+    /// refines, else [`Mesh::DEFAULT`].
+    pub fn mesh(self) -> Mesh {
+        if self.mesh_rounds() > 0 {
+            Mesh::REFINED_START
+        } else {
+            Mesh::DEFAULT
+        }
+    }
     /// Whether this build can run it.
     pub fn available(self) -> bool {
         self == Solver::Ripopt || cfg!(feature = "ipopt")
@@ -311,7 +335,7 @@ impl Solver {
 impl Default for Settings {
     fn default() -> Settings {
         Settings {
-            mesh: Mesh::DEFAULT,
+            mesh: Solver::default().mesh(),
             tolerance: TOLERANCE,
             max_iterations: MAX_ITERATIONS,
             print_level: 0,

@@ -709,6 +709,7 @@ pub fn predict_command(
         let settings = Settings {
             solver,
             mesh_rounds: solver.mesh_rounds(),
+            mesh: solver.mesh(),
             ..Default::default()
         };
         // The warm starts in turn until one converges: the shooting

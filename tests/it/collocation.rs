@@ -458,6 +458,7 @@ fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
     let warm = problem.solve().unwrap().best.simulation;
     let settings = |mesh_rounds| Settings {
         solver: collocation::Solver::Ipopt,
+        mesh: collocation::Solver::Ipopt.mesh(),
         mesh_rounds,
         ..Settings::default()
     };
