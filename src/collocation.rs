@@ -398,7 +398,8 @@ pub struct Collocation {
     /// Whether the status is `Optimal` or `Acceptable`.
     pub converged: bool,
     pub iterations: usize,
-    /// Wall time of all the solves (s).
+    /// Wall time of all the solves and of the re-integrations between
+    /// them (s).
     pub solve_time_s: f64,
     /// The mesh's intervals at the end, on the graded mesh before any
     /// refinement, and the refinements made.
