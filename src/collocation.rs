@@ -143,7 +143,8 @@ pub const MAX_ITERATIONS: usize = 1500;
 pub const MAX_SECONDS: f64 = 300.0;
 /// The solver's initial barrier parameter.
 pub const MU_INIT: f64 = 1e-3;
-/// The span re-integrated after the solve (s).
+/// The span of the open-loop re-integration after the solve (s); the
+/// restarted one covers the whole landing.
 pub const REINTEGRATION_SPAN: f64 = 0.3;
 /// The re-integration's relative peak difference above which `predict`
 /// warns that the collocated peak is approximate.
@@ -201,8 +202,9 @@ impl Mesh {
     /// of 123), its coarse steps refined where the re-integration finds
     /// force between the nodes. With Ipopt on seven rows (floor 0.32,
     /// 0.72, 1.28 m; competition 0.32, 0.72, 1.28 m; paper-c 0.32 m) it
-    /// took 12.6–28.0 s instead of 17.4–46.9 s, its peaks within 0.6 % of
-    /// the default mesh's but on the floor from 1.28 m (8.73 against
+    /// took 12.6–28.0 s instead of 17.4–46.9 s (the restarted
+    /// re-integration then checked through 0.3 s), its peaks within 0.6 %
+    /// of the default mesh's but on the floor from 1.28 m (8.73 against
     /// 8.33 BW: another local optimum).
     pub const REFINED_START: Mesh = Mesh {
         max_step: REFINED_START_STEP,
@@ -442,7 +444,8 @@ pub struct Collocation {
     pub reintegrated_peak_n: f64,
     pub reintegration_mismatch: f64,
     /// The same with the re-integration restarted from every node's
-    /// state over its interval: what the mesh misses within one interval.
+    /// state over its interval, over the whole landing, against the
+    /// collocated peak: what the mesh misses within one interval.
     pub restarted_peak_n: f64,
     /// The mesh interval [t_k, t_k+1] (s) in which the restarted
     /// re-integration peaks: where a finer mesh or more peak-bound points
@@ -2255,6 +2258,7 @@ pub fn refine_with(
         restarted: restarted_peak,
         worst: restarted_interval,
         collocated: coll_peak,
+        collocated_span: coll_span_peak,
         ..
     } = replay;
     let max_set = nodes[nodes.len() - 1]
@@ -2289,7 +2293,7 @@ pub fn refine_with(
         strength_utilization_max: util,
         final_kinetic_j: final_kinetic,
         reintegrated_peak_n: ri_peak,
-        reintegration_mismatch: (ri_peak - coll_peak) / coll_peak,
+        reintegration_mismatch: (ri_peak - coll_span_peak) / coll_span_peak,
         restarted_peak_n: restarted_peak,
         restarted_peak_interval_s: restarted_interval,
         interval_mismatch: (restarted_peak - coll_peak) / coll_peak,
@@ -2569,15 +2573,17 @@ fn peak(nlp: &Nlp, x: &[f64], span: f64) -> (f64, f64) {
 /// The collocated landing re-integrated: RK4 with steps of at most
 /// [`REINTEGRATION_STEP`] (or, on a bed, a fifth of the slider's
 /// relaxation time [`SmoothBed::relaxation_time`] if shorter: RK4 is
-/// stable below 2.78 of it) over [`REINTEGRATION_SPAN`], the activations
+/// stable below 2.78 of it), the activations
 /// linear between the nodes, the same smoothed contact and regularised
 /// bed, the sets p states beside q and q̇; once open loop
-/// from the first node's state (errors accumulate, and a standing body
-/// is unstable open loop), once restarted from every node's state over
-/// its interval (what the mesh misses within one interval). The two
-/// re-integrated peaks (N, open loop and restarted), the interval of the
-/// restarted peak (s) and the collocated peak over the same span (nodes
-/// and midpoints, N) at the solution `x` (its outputs evaluated).
+/// from the first node's state over [`REINTEGRATION_SPAN`] (errors
+/// accumulate, and a standing body is unstable open loop), once restarted
+/// from every node's state over its interval, through the whole landing
+/// (what the mesh misses within one interval; a plateau of force can
+/// reach past the open loop's span). The two re-integrated peaks (N, open
+/// loop and restarted), the interval of the restarted peak (s) and the
+/// collocated peaks over the same spans (nodes and midpoints, N) at the
+/// solution `x` (its outputs evaluated).
 fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
     let (n, nb) = (nlp.n, nlp.nb);
     let ny = 2 * n + nb;
@@ -2585,8 +2591,8 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
     let step = nlp.bed.map_or(REINTEGRATION_STEP, |b| {
         REINTEGRATION_STEP.min(0.2 * b.relaxation_time())
     });
-    // At most 10⁷ steps over the span (a 30 ns step): beyond, no replay.
-    if !(1.0..=1e7).contains(&(span / step).ceil()) {
+    // At most 10⁷ steps over the landing (a 100 ns step): beyond, no replay.
+    if !(1.0..=1e7).contains(&(DURATION / step).ceil()) {
         return Replay::NONE;
     }
     let act = |t: f64| -> Vec<f64> {
@@ -2650,11 +2656,10 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
     let mut per_interval = Vec::with_capacity(nodes.len());
     let mut y = state(0);
     for k in 0..nodes.len() - 1 {
-        let (t0, t1) = (nlp.times[k], nlp.times[k + 1].min(span));
-        if t0 >= span - 1e-12 {
-            break;
+        let (t0, t1) = (nlp.times[k], nlp.times[k + 1]);
+        if t0 < span - 1e-12 {
+            open = open.max(across(&mut y, t0, t1.min(span)).unwrap_or(f64::NAN));
         }
-        open = open.max(across(&mut y, t0, t1).unwrap_or(f64::NAN));
         let mut yk = state(k);
         let r = across(&mut yk, t0, t1).unwrap_or(f64::NAN);
         per_interval.push(r);
@@ -2665,10 +2670,12 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
             worst = [t0, t1];
         }
     }
-    // The collocated peak over the same span.
-    let collocated = peak(nlp, x, span).0 * nlp.weight;
+    // The collocated peaks over the same spans.
+    let collocated = peak(nlp, x, f64::INFINITY).0 * nlp.weight;
+    let collocated_span = peak(nlp, x, span).0 * nlp.weight;
     Replay {
         open,
+        collocated_span,
         restarted,
         worst,
         collocated,
@@ -2676,12 +2683,14 @@ fn reintegrate(nlp: &Nlp, x: &[f64], nodes: &[Node]) -> Replay {
     }
 }
 
-/// What [`reintegrate`] finds (N): the open-loop replay's peak, the
-/// restarted replay's, the interval where that peaks (s), the collocated
-/// peak over the same span, and the restarted replay's largest force in
-/// each interval of the span (NaN where it cannot be integrated).
+/// What [`reintegrate`] finds (N): the open-loop replay's peak over
+/// [`REINTEGRATION_SPAN`] and the collocated peak there, the restarted
+/// replay's peak over the landing, the interval where that peaks (s), the
+/// collocated peak over the landing, and the restarted replay's largest
+/// force in each interval (NaN where it cannot be integrated).
 struct Replay {
     open: f64,
+    collocated_span: f64,
     restarted: f64,
     worst: [f64; 2],
     collocated: f64,
@@ -2692,6 +2701,7 @@ impl Replay {
     /// No replay (a step that would not fit, or sets of the wrong size).
     const NONE: Replay = Replay {
         open: f64::NAN,
+        collocated_span: f64::NAN,
         restarted: f64::NAN,
         worst: [f64::NAN; 2],
         collocated: f64::NAN,

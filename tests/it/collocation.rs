@@ -333,7 +333,7 @@ fn rates(
 
 /// The largest vertical force (N) of a bed-less collocated landing
 /// re-integrated here, by RK4 with 2·10⁻⁵ s steps from every node's state
-/// over its interval through the first 0.3 s, the activations linear
+/// over its interval through the whole landing, the activations linear
 /// between the nodes (the collocation's own measure of what its mesh
 /// misses, `restarted_peak_n`, recomputed from the generated forward
 /// dynamics alone).
@@ -356,9 +356,9 @@ fn restarted_peak(m: &'static Model, inputs: &Inputs, c: &Collocation) -> f64 {
         let dy: Vec<f64> = y[n..].iter().chain(&qdd).copied().collect();
         (dy, total)
     };
-    for w in c.nodes.windows(2).take_while(|w| w[0].t_s < 0.3 - 1e-12) {
+    for w in c.nodes.windows(2) {
         let w = [&w[0], &w[1]];
-        let (t0, t1) = (w[0].t_s, w[1].t_s.min(0.3));
+        let (t0, t1) = (w[0].t_s, w[1].t_s);
         let steps = ((t1 - t0) / 2e-5).ceil() as usize;
         let h = (t1 - t0) / steps as f64;
         let mut y: Vec<f64> = w[0].q.iter().chain(&w[0].qd).copied().collect();
