@@ -250,7 +250,8 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with
-        /// `--features ipopt`, else ripopt).
+        /// `--features ipopt`, else ripopt); ipopt also refines the mesh where the
+        /// re-integration finds force between its nodes.
         #[arg(long, value_enum)]
         solver: Option<crate::collocation::Solver>,
         /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
