@@ -1128,7 +1128,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             };
             let inputs =
                 format!("touchdown predict --model {name} --height {height} --surface {surface}");
-            let out = crate::predict::predict_command(
+            let out = crate::predict::predict_reporting(
                 m,
                 height,
                 &surface,
@@ -1136,6 +1136,11 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 evaluations as usize,
                 method,
                 solver.unwrap_or_default(),
+                &|line| {
+                    if !json {
+                        eprintln!("{line}");
+                    }
+                },
             )?;
             finite(&out, || inputs.clone())?;
             landing_text(o, &out, json);

@@ -2160,6 +2160,17 @@ pub fn refine_with(
     warm: &Simulation,
     settings: &Settings,
 ) -> Result<Collocation, CollocationError> {
+    refine_reporting(problem, warm, settings, &|_| {})
+}
+
+/// [`refine_with`], saying to `progress` a line per solve (its status,
+/// iterations, intervals and peak) and per refinement.
+pub fn refine_reporting(
+    problem: &Problem,
+    warm: &Simulation,
+    settings: &Settings,
+    progress: &dyn Fn(&str),
+) -> Result<Collocation, CollocationError> {
     let mut nlp = build(problem, warm, settings)?;
     let graded_intervals = nlp.nodes() - 1;
     let weight = nlp.weight;
@@ -2182,7 +2193,19 @@ pub fn refine_with(
         ..SolverOptions::default()
     };
     let t0 = std::time::Instant::now();
+    let said = |r: &Solved, nlp: &Nlp| {
+        progress(&format!(
+            "collocation ({}): {} after {} iterations on {} intervals, peak bound {:.3} BW, {:.1} s",
+            settings.solver.name(),
+            r.status,
+            r.iterations,
+            nlp.nodes() - 1,
+            r.x.get(nlp.s_index()).copied().unwrap_or(f64::NAN),
+            t0.elapsed().as_secs_f64()
+        ))
+    };
     let mut r = solve(&nlp, &options, settings.solver)?;
+    said(&r, &nlp);
     let mut iterations = r.iterations;
     let mut refinements = 0;
     let mut refinement_failed = None;
@@ -2220,7 +2243,15 @@ pub fn refine_with(
         options.slack_bound_push = REMESH_BOUND_PUSH;
         options.slack_bound_frac = REMESH_BOUND_PUSH;
         let finer = nlp.split(&x, &split);
+        progress(&format!(
+            "collocation: re-integrated, the landing peaks {:+.1} % above the collocated peak; {} intervals split ({} → {})",
+            100.0 * mismatch,
+            split.len(),
+            nlp.nodes() - 1,
+            finer.nodes() - 1
+        ));
         let next = solve(&finer, &options, settings.solver)?;
+        said(&next, &finer);
         iterations += next.iterations;
         if !next.converged {
             refinement_failed = Some(format!(

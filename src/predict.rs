@@ -689,6 +689,31 @@ pub fn predict_command(
     method: Method,
     solver: crate::collocation::Solver,
 ) -> Result<LandingOut, LandingError> {
+    predict_reporting(
+        m,
+        height,
+        surface,
+        starts,
+        evaluations,
+        method,
+        solver,
+        &|_| {},
+    )
+}
+
+/// [`predict_command`], saying to `progress` a line per collocation solve
+/// and mesh refinement ([`crate::collocation::refine_reporting`]).
+#[allow(clippy::too_many_arguments)]
+pub fn predict_reporting(
+    m: &'static Model,
+    height: f64,
+    surface: &str,
+    starts: usize,
+    evaluations: usize,
+    method: Method,
+    solver: crate::collocation::Solver,
+    progress: &dyn Fn(&str),
+) -> Result<LandingOut, LandingError> {
     let inputs = Inputs::load(m, surface)?;
     let t0 = std::time::Instant::now();
     let budget = match method {
@@ -705,7 +730,9 @@ pub fn predict_command(
     // A converged collocation's KKT residual is the evidence; else the
     // shooting result's starts are.
     let certified = method == Method::Collocation && {
-        use crate::collocation::{refine_with, Collocation, CollocationError, Settings, WarmStart};
+        use crate::collocation::{
+            refine_reporting, Collocation, CollocationError, Settings, WarmStart,
+        };
         let settings = Settings {
             solver,
             mesh_rounds: solver.mesh_rounds(),
@@ -742,7 +769,7 @@ pub fn predict_command(
         let mut failures = Vec::new();
         let mut done = false;
         for (kind, start) in starts {
-            match refine_with(&problem, &start.simulation, &settings) {
+            match refine_reporting(&problem, &start.simulation, &settings, progress) {
                 Ok(mut c) if c.converged => {
                     c.warm_start = kind;
                     out.plan = start.plan.clone();

@@ -505,9 +505,10 @@ fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
 #[test]
 #[ignore = "about a minute in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
 fn an_infeasible_shooting_result_is_refined_from_the_nominal_landing() {
-    use touchdown::predict::{predict_command, Method};
+    use touchdown::predict::{predict_reporting, Method};
     let m = models::find("gymnast").unwrap();
-    let out = predict_command(
+    let lines = std::cell::RefCell::new(Vec::new());
+    let out = predict_reporting(
         m,
         1.28,
         "competition",
@@ -515,8 +516,15 @@ fn an_infeasible_shooting_result_is_refined_from_the_nominal_landing() {
         3000,
         Method::Collocation,
         collocation::Solver::Ipopt,
+        &|line| lines.borrow_mut().push(line.to_string()),
     )
     .unwrap();
+    // A line per solve: the nominal landing's converged at once.
+    let lines = lines.into_inner();
+    assert!(
+        lines.len() == 1 && lines[0].starts_with("collocation (ipopt): Solve_Succeeded after"),
+        "{lines:?}"
+    );
     let c = out.collocation.as_ref().expect("a converged refinement");
     assert_eq!(c.warm_start, collocation::WarmStart::Nominal);
     assert!(out.feasible && c.converged && c.kkt_residual < 1e-6);
