@@ -1128,7 +1128,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             };
             let inputs =
                 format!("touchdown predict --model {name} --height {height} --surface {surface}");
-            let out = crate::predict::predict_reporting(
+            let out = crate::predict::predict_command(
                 m,
                 height,
                 &surface,

@@ -335,9 +335,18 @@ impl Solver {
 }
 
 impl Default for Settings {
+    /// [`Settings::for_solver`] of the build's default solver.
     fn default() -> Settings {
+        Settings::for_solver(Solver::default())
+    }
+}
+
+impl Settings {
+    /// The defaults for `solver`: its mesh ([`Solver::mesh`]) and its
+    /// refinements ([`Solver::mesh_rounds`]).
+    pub fn for_solver(solver: Solver) -> Settings {
         Settings {
-            mesh: Solver::default().mesh(),
+            mesh: solver.mesh(),
             tolerance: TOLERANCE,
             max_iterations: MAX_ITERATIONS,
             print_level: 0,
@@ -346,8 +355,8 @@ impl Default for Settings {
             adaptive_mu: true,
             max_seconds: MAX_SECONDS,
             jacobian_step: FD_STEP,
-            solver: Solver::default(),
-            mesh_rounds: Solver::default().mesh_rounds(),
+            solver,
+            mesh_rounds: solver.mesh_rounds(),
             mesh_tolerance: MESH_TOLERANCE,
         }
     }
@@ -568,6 +577,18 @@ struct Nlp<'a> {
     jac: RefCell<Derivatives>,
 }
 
+impl<'a> Nlp<'a> {
+    /// The problem `core` with empty caches.
+    fn new(core: Core<'a>) -> Nlp<'a> {
+        Nlp {
+            buf: RefCell::new(core.buf()),
+            values: RefCell::new(Values::default()),
+            jac: RefCell::new(Derivatives::default()),
+            core,
+        }
+    }
+}
+
 impl<'a> std::ops::Deref for Nlp<'a> {
     type Target = Core<'a>;
     fn deref(&self) -> &Core<'a> {
@@ -626,6 +647,15 @@ impl Core<'_> {
     /// The offset of the sets p in a node's variables.
     fn z_set(&self) -> usize {
         2 * self.n + self.nj
+    }
+    /// A node's activations among its variables.
+    fn activations(&self) -> std::ops::Range<usize> {
+        2 * self.n..self.z_set()
+    }
+    /// The base's x among a node's variables (the base's x and y are
+    /// q's last two coordinates).
+    fn base_x(&self) -> usize {
+        self.n - 2
     }
     /// The columns of a node's variables the contact forces depend on:
     /// q, v and the sets.
@@ -1034,14 +1064,15 @@ impl Core<'_> {
         let (n, nz, nj) = (self.n, self.nz, self.nj);
         let (q, rest) = z.split_at(n);
         let (v, rest) = rest.split_at(n);
-        let (a, p) = rest.split_at(nj);
-        self.dynamics(q, v, a, p, b)?;
-        let bx = n - 2;
+        let a = &rest[..nj];
+        self.m.joint_angles_of(q, &mut b.psi).ok()?;
+        self.m.joint_angles_of(v, &mut b.psid).ok()?;
+        let bx = self.base_x();
         for c in 0..nz {
             block[c * nz + bx] = 0.0;
             block[bx * nz + c] = 0.0;
         }
-        let acts = 2 * n..2 * n + nj;
+        let acts = self.activations();
         for i in acts.clone() {
             for c in (0..nz).filter(|c| !acts.contains(c)) {
                 block[c * nz + i] = block[i * nz + c];
@@ -1410,7 +1441,7 @@ impl Nlp<'_> {
         if !self.jacobians(x) {
             return None;
         }
-        let (n, nz, nj, no, nodes) = (self.n, self.nz, self.nj, self.n_out(), self.nodes());
+        let (n, nz, no, nodes) = (self.n, self.nz, self.n_out(), self.nodes());
         let mut w = vec![0.0; nodes * no];
         let mut mid = vec![0.0; nodes - 1];
         self.walk(
@@ -1462,9 +1493,8 @@ impl Nlp<'_> {
                     // base's x (its outputs are linear in it) nor in the
                     // activations (see `activation_block`).
                     let inner = k > 0 && k + 1 < nodes;
-                    let skip = |i: usize| inner && (i == n - 2 || (2 * n..2 * n + nj).contains(&i));
                     for i in 0..nz {
-                        if skip(i) {
+                        if inner && (i == core.base_x() || core.activations().contains(&i)) {
                             continue;
                         }
                         let zi = z[i];
@@ -2128,12 +2158,7 @@ fn build<'a>(
         x_init,
         jmap,
     };
-    let mut nlp = Nlp {
-        buf: RefCell::new(core.buf()),
-        values: RefCell::new(Values::default()),
-        jac: RefCell::new(Derivatives::default()),
-        core,
-    };
+    let mut nlp = Nlp::new(core);
     // The warm start's peak on the smoothed contact, nodes and midpoints.
     let x = nlp.x_init.clone();
     if !nlp.outputs(&x) {
@@ -2431,13 +2456,14 @@ fn assemble(nlp: &Nlp, x: &[f64]) -> Assembled {
 fn hidden_force(nlp: &Nlp, x: &[f64], replay: &Replay, tolerance: f64) -> Vec<(usize, usize)> {
     let of = nlp.o_force();
     let bar = tolerance * replay.collocated;
-    let outs = nlp.values.borrow().outs.clone();
+    let vals = nlp.values.borrow();
+    let outs = &vals.outs;
     let mut split = Vec::new();
     for (k, &r) in replay.per_interval.iter().enumerate() {
-        let seen = outs[k][of].max(outs[k + 1][of]).max(
-            nlp.mid_force(&nlp.midpoint(x, &outs, k))
-                .unwrap_or(f64::NAN),
-        ) * nlp.weight;
+        let seen = outs[k][of]
+            .max(outs[k + 1][of])
+            .max(nlp.mid_force(&nlp.midpoint(x, outs, k)).unwrap_or(f64::NAN))
+            * nlp.weight;
         let excess = r - seen;
         if excess > bar {
             let pieces = (excess / bar).sqrt().ceil() as usize;
@@ -2458,7 +2484,8 @@ impl<'a> Nlp<'a> {
     /// the linear one of the activations.
     fn split(&self, x: &[f64], split: &[(usize, usize)]) -> Nlp<'a> {
         let (n, nz, zs, of) = (self.n, self.nz, self.z_set(), self.o_flow());
-        let outs = self.values.borrow().outs.clone();
+        let vals = self.values.borrow();
+        let outs = &vals.outs;
         let added: usize = split.iter().map(|&(_, m)| m - 1).sum();
         let mut times = Vec::with_capacity(self.nodes() + added);
         let mut x_init = Vec::with_capacity((self.nodes() + added) * nz + 1);
@@ -2492,17 +2519,11 @@ impl<'a> Nlp<'a> {
             }
         }
         x_init.push(x[self.s_index()]);
-        let core = Core {
+        Nlp::new(Core {
             times,
             x_init,
             ..self.core.clone()
-        };
-        Nlp {
-            buf: RefCell::new(core.buf()),
-            values: RefCell::new(Values::default()),
-            jac: RefCell::new(Derivatives::default()),
-            core,
-        }
+        })
     }
 }
 

@@ -679,32 +679,11 @@ impl Inputs {
     }
 }
 
-/// `touchdown predict`: the optimal landing.
-pub fn predict_command(
-    m: &'static Model,
-    height: f64,
-    surface: &str,
-    starts: usize,
-    evaluations: usize,
-    method: Method,
-    solver: crate::collocation::Solver,
-) -> Result<LandingOut, LandingError> {
-    predict_reporting(
-        m,
-        height,
-        surface,
-        starts,
-        evaluations,
-        method,
-        solver,
-        &|_| {},
-    )
-}
-
-/// [`predict_command`], saying to `progress` a line per collocation solve
-/// and mesh refinement ([`crate::collocation::refine_reporting`]).
+/// `touchdown predict`: the optimal landing, saying to `progress` a line
+/// per collocation solve and mesh refinement
+/// ([`crate::collocation::refine_reporting`]).
 #[allow(clippy::too_many_arguments)]
-pub fn predict_reporting(
+pub fn predict_command(
     m: &'static Model,
     height: f64,
     surface: &str,
@@ -733,12 +712,7 @@ pub fn predict_reporting(
         use crate::collocation::{
             refine_reporting, Collocation, CollocationError, Settings, WarmStart,
         };
-        let settings = Settings {
-            solver,
-            mesh_rounds: solver.mesh_rounds(),
-            mesh: solver.mesh(),
-            ..Default::default()
-        };
+        let settings = Settings::for_solver(solver);
         // The warm starts in turn until one converges: the shooting
         // optimum; when that is infeasible, the search's nominal landing
         // first (from the competition mat's infeasible 1.28 m attempt
@@ -985,6 +959,7 @@ pub fn simulate_command(
             300,
             Method::Shooting,
             crate::collocation::Solver::default(),
+            &|_| {},
         );
     };
     let inputs = Inputs::load(m, surface)?;

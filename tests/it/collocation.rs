@@ -457,10 +457,8 @@ fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
     let problem = inputs.problem(m, height, 1000, 2);
     let warm = problem.solve().unwrap().best.simulation;
     let settings = |mesh_rounds| Settings {
-        solver: collocation::Solver::Ipopt,
-        mesh: collocation::Solver::Ipopt.mesh(),
         mesh_rounds,
-        ..Settings::default()
+        ..Settings::for_solver(collocation::Solver::Ipopt)
     };
     let graded = collocation::refine_with(&problem, &warm, &settings(0)).unwrap();
     let refined =
@@ -505,10 +503,10 @@ fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
 #[test]
 #[ignore = "about a minute in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
 fn an_infeasible_shooting_result_is_refined_from_the_nominal_landing() {
-    use touchdown::predict::{predict_reporting, Method};
+    use touchdown::predict::{predict_command, Method};
     let m = models::find("gymnast").unwrap();
     let lines = std::cell::RefCell::new(Vec::new());
-    let out = predict_reporting(
+    let out = predict_command(
         m,
         1.28,
         "competition",
