@@ -675,7 +675,13 @@ impl Inputs {
     }
     pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
         let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
-        LandingOut::new(m, &self.surface, height, s, &names, feet(m, &self.joints))
+        let mut out = LandingOut::new(m, &self.surface, height, s, &names, feet(m, &self.joints));
+        out.warnings.extend(beyond_general_strength(
+            &out.peak_joint_moments_nm_per_kg,
+            &self.joints,
+            out.feasible,
+        ));
+        out
     }
 }
 
@@ -939,6 +945,11 @@ fn collocated(
         feet(m, &inputs.joints),
         true,
     ));
+    out.warnings.extend(beyond_general_strength(
+        &out.peak_joint_moments_nm_per_kg,
+        &inputs.joints,
+        true,
+    ));
     out.collocation = Some(c);
 }
 
@@ -999,6 +1010,30 @@ fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: boo
     w.extend(beyond_measured(peak_bw, height, feasible));
     w.extend(beyond_heel_tolerance(peak_n, feet, feasible));
     w
+}
+
+/// Adult males' isometric knee extension strength at mid-range, the 95 %
+/// confidence interval (N·m/kg per leg; Šarabon et al. 2021,
+/// strength-and-mats.md §1).
+pub const KNEE_EXTENSION_ADULTS_NM_PER_KG: (f64, f64) = (2.92, 3.45);
+
+/// A warning when a feasible landing's knee moment, per leg, exceeds
+/// [`KNEE_EXTENSION_ADULTS_NM_PER_KG`]: within the strength file's elite
+/// gymnast, but beyond what adult men produce, so not a landing a general
+/// athlete could copy.
+pub fn beyond_general_strength(
+    peaks: &std::collections::BTreeMap<String, f64>,
+    joints: &[Joint],
+    feasible: bool,
+) -> Option<String> {
+    let knee = joints.iter().find(|j| j.name == "knee")?;
+    let per_leg = peaks.get("knee")? / knee.sides;
+    let (lo, hi) = KNEE_EXTENSION_ADULTS_NM_PER_KG;
+    (feasible && per_leg > hi).then(|| {
+        format!(
+            "the knee's peak moment, {per_leg:.1} N·m/kg per leg, exceeds adult men's isometric knee extension strength ({lo}–{hi} N·m/kg per leg at mid-range, Šarabon et al. 2021): it is within the strength file's elite gymnast (RBDL GymnastWholeBody, eccentric), whom this landing uses to the limit, not a landing a general athlete could make; measured 0.44 m drop landings show 1.9–2.2 N·m/kg"
+        )
+    })
 }
 
 /// The force (N) at which one heel broke under a high-rate axial load:

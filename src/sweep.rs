@@ -106,7 +106,7 @@ pub const DIFFERENCES: [&str; 5] = [
     "every row is one CMA-ES search over the plan family (and a second from a gentler landing above), not a proven optimum: its peak is a landing the model can make, an upper bound on the model's optimal peak; direct collocation (predict --method collocation --solver ipopt, its re-integration within 5 %) found peaks 17–66 % lower on six of seven rows, further below the measured landings",
     "the segments are rigid: the soft tissue and wobbling masses of a real body (which lower impact peaks) are lumped into the foot contact's stiffness and damping only",
     "the optimum minimises the peak force; gymnasts land to stick the landing, often stiffer, so measured peaks spread above the optimum",
-    "the strength data are one elite gymnast's (RBDL GymnastWholeBody, 69.6 kg) doubled for the lumped sides; the optimum presses against them and against the joint ranges, so it depends on both",
+    "the strength data are one elite gymnast's (RBDL GymnastWholeBody, 69.6 kg) doubled for the lumped sides; the optimum presses against them and against the joint ranges, so it depends on both; its knee moments, up to about 4 N·m/kg per leg, exceed adult men's measured isometric knee extension (2.92–3.45 N·m/kg per leg at mid-range, Šarabon et al. 2021): an elite gymnast's landings, not a general athlete's",
     "the heel pad under the rigid floor (stiffness, damping) and the competition mat's damping (fitted to a 24 kg impactor from an assumed 1.5 m) are assumptions of surface-spec/surfaces.toml, not measurements",
 ];
 

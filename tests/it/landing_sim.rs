@@ -730,3 +730,24 @@ fn a_shooting_result_without_agreeing_starts_says_so() {
         v["warnings"]
     );
 }
+
+/// A feasible landing whose knee moment, per leg, lies above adult men's
+/// measured isometric knee strength (Šarabon et al. 2021, 3.45 N·m/kg at
+/// the top of its interval) says so next to the number; below it, or for
+/// an infeasible attempt (which has its own warning), it does not. The
+/// gymnast lumps both legs in one knee.
+#[test]
+fn a_knee_moment_beyond_adult_strength_is_named_next_to_it() {
+    use touchdown::predict::{beyond_general_strength, Inputs, KNEE_EXTENSION_ADULTS_NM_PER_KG};
+    let m = touchdown::models::find("gymnast").unwrap();
+    let joints = Inputs::load(m, "rigid").unwrap().joints;
+    let sides = joints.iter().find(|j| j.name == "knee").unwrap().sides;
+    assert_eq!(sides, 2.0);
+    let hi = KNEE_EXTENSION_ADULTS_NM_PER_KG.1;
+    assert_eq!(hi, 3.45);
+    let peaks = |v: f64| std::collections::BTreeMap::from([("knee".to_string(), v)]);
+    let w = beyond_general_strength(&peaks(8.1), &joints, true).expect("8.1 N·m/kg on two legs");
+    assert!(w.contains("4.0 N·m/kg per leg"), "{w}");
+    assert!(beyond_general_strength(&peaks(6.8), &joints, true).is_none());
+    assert!(beyond_general_strength(&peaks(8.1), &joints, false).is_none());
+}
