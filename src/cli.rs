@@ -228,6 +228,14 @@ enum Cmd {
         /// measured landings beside them.
         #[arg(long)]
         sweep: bool,
+        /// With --sweep: the heights (m), comma-separated, each in [0.05, 10], ascending
+        /// (default 0.32,0.72,1.28,2,3,4,5).
+        #[arg(long, requires = "sweep", value_delimiter = ',', value_parser = drop_height, allow_negative_numbers = true)]
+        heights: Option<Vec<f64>>,
+        /// With --sweep: the surfaces, comma-separated (default every surface of
+        /// surface-spec/surfaces.toml: rigid,paper-a,paper-b,paper-c,competition).
+        #[arg(long, requires = "sweep", value_delimiter = ',')]
+        surfaces: Option<Vec<String>>,
         /// With --sweep: a report folder for sweep.md, sweep.json and the plots: a new directory
         /// (its parent must exist) or a previous sweep report, replaced atomically.
         #[arg(long, requires = "sweep")]
@@ -246,8 +254,10 @@ enum Cmd {
         /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that
         /// reports a KKT residual (a plastic bed as a regularised slider; from the nominal landing
         /// first when the shooting found no feasible one), falling back to the shooting result
-        /// with a warning when it fails; not with --sweep.
-        #[arg(long, value_enum, default_value = "shooting", conflicts_with = "sweep")]
+        /// with a warning when it fails. With --sweep: after the sweep's own searches (their
+        /// full budget), every row refined so, one after another (from the nominal landing alone
+        /// where the search found nothing feasible), the search's row standing where it fails.
+        #[arg(long, value_enum, default_value = "shooting")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with
         /// `--features ipopt`, else ripopt); ipopt also refines the mesh where the
@@ -425,6 +435,10 @@ pub enum CliError {
     },
     #[error(transparent)]
     Interchange(#[from] crate::interchange::InterchangeError),
+    #[error("predict --sweep --heights: {0:?} m are not ascending (each height is warm-started from the one below)")]
+    SweepHeights(Vec<f64>),
+    #[error("predict --sweep --surfaces: {0} is named twice")]
+    SweepSurfaces(String),
     #[error("predict: --height and --surface are required without --sweep")]
     PredictArgs,
     #[error("predict: --solver applies to --method collocation only")]
@@ -1061,6 +1075,8 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             height,
             surface,
             sweep,
+            heights,
+            surfaces,
             out,
             objective: _,
             starts,
@@ -1089,12 +1105,26 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 if let Some(p) = &out {
                     out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
                 }
+                let heights = heights.unwrap_or(crate::sweep::HEIGHTS.to_vec());
+                if heights.windows(2).any(|w| w[1] <= w[0]) {
+                    return Err(CliError::SweepHeights(heights));
+                }
+                let surfaces =
+                    surfaces.unwrap_or(crate::sweep::SURFACES.map(String::from).to_vec());
+                let surfaces: Vec<&str> = surfaces.iter().map(String::as_str).collect();
+                if let Some(twice) = (surfaces.iter().enumerate())
+                    .find_map(|(i, s)| surfaces[..i].contains(s).then_some(*s))
+                {
+                    return Err(CliError::SweepSurfaces(twice.into()));
+                }
+                let settings = crate::collocation::Settings::for_solver(solver.unwrap_or_default());
                 let r = crate::sweep::sweep(
                     m,
-                    &crate::sweep::HEIGHTS,
-                    &crate::sweep::SURFACES,
+                    &heights,
+                    &surfaces,
                     starts.unwrap_or(1) as usize,
                     evaluations as usize,
+                    (method == crate::predict::Method::Collocation).then_some(&settings),
                     &|line| {
                         if !json {
                             eprintln!("{line}");

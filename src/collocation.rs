@@ -288,7 +288,8 @@ pub enum WarmStart {
     /// The shooting search's optimum.
     Shooting,
     /// The search's nominal landing (`predict` starts from it first when
-    /// the shooting optimum is infeasible).
+    /// the shooting optimum is infeasible, after it when the optimum's
+    /// collocation fails: `predict::collocate`).
     Nominal,
 }
 
@@ -385,6 +386,9 @@ pub struct Node {
     pub activation: Vec<f64>,
     /// Joint moments (N·m), active and passive, in the model's joint order.
     pub moments_nm: Vec<f64>,
+    /// The strength available to the acting muscles per joint (N·m): the
+    /// smoothed generators' τ_max at the node ([`JointStrength::acting_smooth`](crate::strength::JointStrength::acting_smooth)).
+    pub strength_nm: Vec<f64>,
     /// Vertical force of each surface contact (N).
     pub grf_y_n: Vec<f64>,
     /// Friction of each surface contact (N).
@@ -470,6 +474,78 @@ pub struct Collocation {
     pub nodes: Vec<Node>,
 }
 
+impl Collocation {
+    /// The collocated landing as a [`Simulation`] of model `m` with the
+    /// joints' generators `strength`, one sample per node (for the
+    /// histories and plots that [`crate::simulate`] landings feed): the
+    /// peak over the nodes and midpoints, the centre of pressure from the
+    /// contacts' forces, the flexion angles from the generators.
+    pub fn simulation(
+        &self,
+        m: &'static Model,
+        strength: &[crate::strength::JointStrength],
+    ) -> Simulation {
+        let points: Vec<usize> = crate::simulate::surface_points(m).collect();
+        let mut pos = vec![0.0; 2 * m.contacts.len()];
+        let mut psi = vec![0.0; strength.len()];
+        let mut psid = vec![0.0; strength.len()];
+        let samples: Vec<crate::simulate::Sample> = self
+            .nodes
+            .iter()
+            .map(|x| {
+                let fy: f64 = x.grf_y_n.iter().sum();
+                let cop = (fy > 0.0 && m.contact_positions(&x.q, &mut pos).is_ok()).then(|| {
+                    points
+                        .iter()
+                        .zip(&x.grf_y_n)
+                        .map(|(&k, f)| f * pos[2 * k])
+                        .sum::<f64>()
+                        / fy
+                });
+                let angles = m.joint_angles_of(&x.q, &mut psi).is_ok()
+                    && m.joint_angles_of(&x.qd, &mut psid).is_ok();
+                crate::simulate::Sample {
+                    t_s: x.t_s,
+                    q: x.q.clone(),
+                    qd: x.qd.clone(),
+                    activation: x.activation.clone(),
+                    grf_y_n: x.grf_y_n.clone(),
+                    grf_x_n: x.grf_x_n.clone(),
+                    cop_m: cop,
+                    compression_m: x.depth_m.iter().copied().fold(0.0, f64::max),
+                    moments_nm: x.moments_nm.clone(),
+                    utilization: x.activation.iter().map(|a| a.abs().min(1.0)).collect(),
+                    strength_nm: x.strength_nm.clone(),
+                    flexion_rad: (strength.iter().enumerate())
+                        .map(|(j, g)| {
+                            if angles {
+                                g.flexion(psi[j], psid[j]).0
+                            } else {
+                                f64::NAN
+                            }
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        Simulation {
+            contacts: points.iter().map(|&k| m.contacts[k].to_string()).collect(),
+            peak_vertical_grf_n: self.max_vertical_grf_n,
+            time_to_peak_s: self.time_to_peak_s,
+            aborted: false,
+            max_compression_m: samples.iter().map(|s| s.compression_m).fold(0.0, f64::max),
+            range_violation_rad: 0.0,
+            bottoming_m: 0.0,
+            final_kinetic_j: self.final_kinetic_j,
+            final_balance_m: 0.0,
+            completed: true,
+            simulated_s: samples.last().map_or(0.0, |s| s.t_s),
+            steps: samples.len(),
+            samples,
+        }
+    }
+}
+
 /// A column's normal force (N), its derivatives over the depth (N/m) and
 /// the depth rate (N·s/m), and on a bed the set's rate ṗ (m/s) with dṗ/dF
 /// (∂F/∂p = −∂F/∂δ).
@@ -491,6 +567,8 @@ struct Buf {
     psid: Vec<f64>,
     loads: Vec<f64>,
     tau: Vec<f64>,
+    /// The strength available to each joint's acting muscles (N·m).
+    avail: Vec<f64>,
     acc: Vec<f64>,
     fy: Vec<f64>,
     fx: Vec<f64>,
@@ -608,6 +686,7 @@ impl Core<'_> {
             psid: vec![0.0; nj],
             loads: vec![0.0; self.m.loads.len()],
             tau: vec![0.0; nj],
+            avail: vec![0.0; nj],
             acc: vec![0.0; n],
             fy: vec![0.0; nc],
             fx: vec![0.0; nc],
@@ -727,14 +806,15 @@ impl Core<'_> {
     }
 
     /// q̈ at (q, v, a) and the sets `p` into `b.acc` (the moments into
-    /// `b.tau`, the sets' rates into `b.flow`); the total vertical force (N).
+    /// `b.tau`, the strength available to them into `b.avail`, the sets'
+    /// rates into `b.flow`); the total vertical force (N).
     fn dynamics(&self, q: &[f64], v: &[f64], a: &[f64], p: &[f64], b: &mut Buf) -> Option<f64> {
         let m = self.m;
         let total = self.contact(q, v, p, b)?;
         m.joint_angles_of(q, &mut b.psi).ok()?;
         m.joint_angles_of(v, &mut b.psid).ok()?;
         for (j, g) in self.strength.iter().enumerate() {
-            b.tau[j] = g.acting_smooth(a[j], 1.0, b.psi[j], b.psid[j]).0;
+            (b.tau[j], b.avail[j]) = g.acting_smooth(a[j], 1.0, b.psi[j], b.psid[j]);
         }
         m.forward_dynamics(q, v, &b.tau, &b.loads, &mut b.acc)
             .ok()?;
@@ -2414,6 +2494,7 @@ fn assemble(nlp: &Nlp, x: &[f64]) -> Assembled {
             qd: v.to_vec(),
             activation: a.to_vec(),
             moments_nm: b.tau.clone(),
+            strength_nm: b.avail.clone(),
             grf_y_n: b.fy.clone(),
             grf_x_n: b.fx.clone(),
             depth_m: nlp

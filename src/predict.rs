@@ -61,6 +61,16 @@ pub enum Method {
     Collocation,
 }
 
+impl Method {
+    /// Its name on the command line and in the JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Shooting => "shooting",
+            Method::Collocation => "collocation",
+        }
+    }
+}
+
 /// A predictive landing problem.
 #[derive(Clone)]
 pub struct Problem<'a> {
@@ -575,26 +585,6 @@ impl LandingOut {
                 .map(|x| x.utilization[j])
                 .fold(util, f64::max);
         }
-        // The history at about 1 ms intervals (and every sample in the first 20 ms).
-        let mut history = Vec::new();
-        let mut next = 0.0;
-        for x in &sim.samples {
-            let at_peak = x.t_s == sim.time_to_peak_s;
-            if x.t_s + 1e-12 < next && x.t_s > 0.02 && !at_peak {
-                continue;
-            }
-            next = x.t_s + 1e-3;
-            history.push(HistoryOut {
-                t_s: x.t_s,
-                grf_y_n: x.grf_y_n.iter().sum(),
-                grf_x_n: x.grf_x_n.iter().sum(),
-                cop_m: x.cop_m,
-                compression_m: x.compression_m,
-                moments_nm: named(joints, x.moments_nm.iter().copied()),
-                utilization: named(joints, x.utilization.iter().copied()),
-                contacts_grf_y_n: named(&sim.contacts, x.grf_y_n.iter().copied()),
-            });
-        }
         LandingOut {
             model: model.name.into(),
             height_m: height,
@@ -628,9 +618,34 @@ impl LandingOut {
             collocation: None,
             plan: s.plan.clone(),
             warnings: plausibility(s.peak_bw, sim.peak_vertical_grf_n, feet, height, s.feasible),
-            history,
+            history: history(sim, joints, 1e-3),
         }
     }
+}
+
+/// The history of a landing: every sample in the first 20 ms and at the
+/// peak, then one per `every` seconds (0: every sample).
+fn history(sim: &Simulation, joints: &[&str], every: f64) -> Vec<HistoryOut> {
+    let mut history = Vec::new();
+    let mut next = 0.0;
+    for x in &sim.samples {
+        let at_peak = x.t_s == sim.time_to_peak_s;
+        if x.t_s + 1e-12 < next && x.t_s > 0.02 && !at_peak {
+            continue;
+        }
+        next = x.t_s + every;
+        history.push(HistoryOut {
+            t_s: x.t_s,
+            grf_y_n: x.grf_y_n.iter().sum(),
+            grf_x_n: x.grf_x_n.iter().sum(),
+            cop_m: x.cop_m,
+            compression_m: x.compression_m,
+            moments_nm: named(joints, x.moments_nm.iter().copied()),
+            utilization: named(joints, x.utilization.iter().copied()),
+            contacts_grf_y_n: named(&sim.contacts, x.grf_y_n.iter().copied()),
+        });
+    }
+    history
 }
 
 /// What `simulate`, `predict` and the sweep load: the surface and the
@@ -715,58 +730,17 @@ pub fn predict_command(
     // A converged collocation's KKT residual is the evidence; else the
     // shooting result's starts are.
     let certified = method == Method::Collocation && {
-        use crate::collocation::{
-            refine_reporting, Collocation, CollocationError, Settings, WarmStart,
-        };
-        let settings = Settings::for_solver(solver);
-        // The warm starts in turn until one converges: the shooting
-        // optimum; when that is infeasible, the search's nominal landing
-        // first (from the competition mat's infeasible 1.28 m attempt
-        // neither solver converged, from its nominal landing Ipopt did),
-        // its plan then the one reported.
-        let nominal = (!r.best.feasible)
-            .then(|| problem.score(problem.nominal(), 1.0, true).ok())
-            .flatten();
-        let mut starts: Vec<(WarmStart, &Scored)> = Vec::new();
-        starts.extend(nominal.as_ref().map(|s| (WarmStart::Nominal, s)));
-        starts.push((WarmStart::Shooting, &r.best));
-        let failed = |kind: WarmStart, t: &Result<Collocation, CollocationError>| {
-            let from = match kind {
-                WarmStart::Shooting => "from the shooting optimum",
-                WarmStart::Nominal => "from the nominal landing",
-            };
-            match t {
-                Ok(c) => format!(
-                    "{from} it did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
-                    c.solver.name(),
-                    c.status,
-                    c.iterations,
-                    c.kkt_residual
-                ),
-                Err(e) => format!("{from} it was not run ({e})"),
+        let settings = crate::collocation::Settings::for_solver(solver);
+        match collocate(&problem, &r.best, &settings, true, progress) {
+            Ok(done) => {
+                out = collocated(&out, &inputs, m, height, done).0;
+                true
             }
-        };
-        let mut failures = Vec::new();
-        let mut done = false;
-        for (kind, start) in starts {
-            match refine_reporting(&problem, &start.simulation, &settings, progress) {
-                Ok(mut c) if c.converged => {
-                    c.warm_start = kind;
-                    out.plan = start.plan.clone();
-                    collocated(&mut out, &inputs, m, height, c);
-                    done = true;
-                    break;
-                }
-                t => failures.push(failed(kind, &t)),
+            Err(failed) => {
+                out.warnings.push(failed);
+                false
             }
         }
-        if !done {
-            out.warnings.push(format!(
-                "the collocation refinement failed ({}): the shooting result stands",
-                failures.join("; ")
-            ));
-        }
-        done
     };
     if !certified && out.feasible {
         out.warnings
@@ -813,77 +787,112 @@ pub fn unconfirmed(starts: usize, peaks: &[f64]) -> Option<String> {
     }
 }
 
-/// The output of a converged collocation: its peak, history, moments and
-/// KKT measures in place of the shooting's (the plan stays the shooting's
-/// warm start).
-fn collocated(
-    out: &mut LandingOut,
+/// A converged collocation of a searched landing ([`collocate`]).
+pub struct Collocated {
+    pub collocation: crate::collocation::Collocation,
+    /// The plan of its warm start.
+    pub plan: Plan,
+    /// The warm starts tried before it, each with why it failed.
+    pub failures: Vec<String>,
+}
+
+/// The direct collocation of a searched landing whose optimum is `best`
+/// ([`crate::collocation::refine_reporting`]), from its warm starts in
+/// turn until one converges: a feasible optimum first, then the search's
+/// nominal landing (on the rigid floor from 0.72 m the sweep's optimum,
+/// 7.2 BW, did not converge in 1500 iterations); for an infeasible
+/// optimum the nominal landing first (from the competition mat's
+/// infeasible 1.28 m attempt neither solver converged, from its nominal
+/// landing Ipopt did) and, if `infeasible_too`, then the optimum. The
+/// first that converges, its warm start named; else a warning saying why
+/// none did.
+pub fn collocate(
+    problem: &Problem,
+    best: &Scored,
+    settings: &crate::collocation::Settings,
+    infeasible_too: bool,
+    progress: &dyn Fn(&str),
+) -> Result<Collocated, String> {
+    use crate::collocation::{refine_reporting, WarmStart};
+    let mut starts: Vec<(WarmStart, &Scored)> = Vec::new();
+    if best.feasible {
+        starts.push((WarmStart::Shooting, best));
+    }
+    let nominal = problem.score(problem.nominal(), 1.0, true).ok();
+    starts.extend(nominal.as_ref().map(|s| (WarmStart::Nominal, s)));
+    if !best.feasible && (infeasible_too || starts.is_empty()) {
+        starts.push((WarmStart::Shooting, best));
+    }
+    let mut failures = Vec::new();
+    for (kind, start) in starts {
+        let from = match kind {
+            WarmStart::Shooting => "from the shooting optimum",
+            WarmStart::Nominal => "from the nominal landing",
+        };
+        match refine_reporting(problem, &start.simulation, settings, progress) {
+            Ok(mut c) if c.converged => {
+                c.warm_start = kind;
+                return Ok(Collocated {
+                    collocation: c,
+                    plan: start.plan.clone(),
+                    failures,
+                });
+            }
+            Ok(c) => failures.push(format!(
+                "{from} it did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
+                c.solver.name(),
+                c.status,
+                c.iterations,
+                c.kkt_residual
+            )),
+            Err(e) => failures.push(format!("{from} it was not run ({e})")),
+        }
+    }
+    Err(format!(
+        "the collocation refinement failed ({}): the shooting result stands",
+        failures.join("; ")
+    ))
+}
+
+/// The output of a converged collocation in place of the searched
+/// landing `searched`: the collocated landing's peak, history, moments
+/// and KKT measures ([`LandingOut::new`] of its nodes), the search's
+/// starts and evaluations, the warm start's plan, and its warnings; with
+/// the landing as a simulation (its nodes as samples).
+pub fn collocated(
+    searched: &LandingOut,
     inputs: &Inputs,
     m: &'static Model,
     height: f64,
-    c: crate::collocation::Collocation,
-) {
+    done: Collocated,
+) -> (LandingOut, Simulation) {
+    let Collocated {
+        collocation: c,
+        plan,
+        failures,
+    } = done;
+    let landing = Scored {
+        plan,
+        simulation: c.simulation(m, &inputs.strength),
+        peak_bw: c.max_vertical_grf_bw,
+        violation: 0.0,
+        feasible: true,
+    };
+    let mut out = inputs.out(m, height, &landing);
+    let simulation = landing.simulation;
+    // Every node: the collocated landing is its nodes.
     let names: Vec<&str> = inputs.joints.iter().map(|j| j.name.as_str()).collect();
-    let contacts: Vec<String> = crate::simulate::surface_points(m)
-        .map(|k| m.contacts[k].to_string())
-        .collect();
-    out.peak_vertical_grf_n = c.max_vertical_grf_n;
-    out.peak_vertical_grf_bw = c.max_vertical_grf_bw;
-    out.time_to_peak_s = c.time_to_peak_s;
-    out.peak_joint_moments_nm_per_kg = names
-        .iter()
-        .enumerate()
-        .map(|(j, n)| {
-            let peak = c
-                .nodes
-                .iter()
-                .map(|x| x.moments_nm[j].abs())
-                .fold(0.0, f64::max);
-            ((*n).to_string(), peak / m.total_mass)
-        })
-        .collect();
-    out.strength_utilization_max = c.strength_utilization_max;
-    out.max_mat_compression_m = c
-        .nodes
-        .iter()
-        .flat_map(|x| x.depth_m.iter().copied())
-        .fold(0.0, f64::max);
-    out.final_kinetic_j = c.final_kinetic_j;
-    out.feasible = true;
-    out.violation = 0.0;
-    out.range_violation_rad = 0.0;
-    out.completed = true;
-    out.cop_within_foot = c.nodes.iter().all(|x| x.grf_y_n.iter().all(|&f| f >= 0.0));
-    out.history = c
-        .nodes
-        .iter()
-        .map(|x| {
-            let fy: f64 = x.grf_y_n.iter().sum();
-            let mut pos = vec![0.0; 2 * m.contacts.len()];
-            let cop = (fy > 0.0 && m.contact_positions(&x.q, &mut pos).is_ok()).then(|| {
-                crate::simulate::surface_points(m)
-                    .zip(&x.grf_y_n)
-                    .map(|(k, f)| f * pos[2 * k])
-                    .sum::<f64>()
-                    / fy
-            });
-            HistoryOut {
-                t_s: x.t_s,
-                grf_y_n: fy,
-                grf_x_n: x.grf_x_n.iter().sum(),
-                cop_m: cop,
-                compression_m: x.depth_m.iter().copied().fold(0.0, f64::max),
-                moments_nm: named(&names, x.moments_nm.iter().copied()),
-                utilization: named(&names, x.activation.iter().map(|a| a.abs())),
-                contacts_grf_y_n: named(&contacts, x.grf_y_n.iter().copied()),
-            }
-        })
-        .collect();
+    out.history = history(&simulation, &names, 0.0);
+    out.start_peaks_bw = searched.start_peaks_bw.clone();
+    out.starts_agreeing = searched.starts_agreeing;
+    out.evaluations = searched.evaluations;
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
-    out.strength_needed_factor = None;
     let warm = match c.warm_start {
         crate::collocation::WarmStart::Shooting => "the shooting optimum",
+        crate::collocation::WarmStart::Nominal if searched.feasible => {
+            "the search's nominal landing (from the shooting optimum it did not converge)"
+        }
         crate::collocation::WarmStart::Nominal => {
             "the search's nominal landing (the shooting optimum was infeasible)"
         }
@@ -896,6 +905,13 @@ fn collocated(
     } else {
         String::new()
     };
+    // The plausibility checks of the collocated landing, not the search's
+    // caveat.
+    let plausible: Vec<String> = out
+        .warnings
+        .drain(..)
+        .filter(|w| w != SEARCH_CAVEAT)
+        .collect();
     out.warnings = vec![format!(
         "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that warm start",
         c.solver.name(),
@@ -910,15 +926,30 @@ fn collocated(
         100.0 * c.interval_mismatch,
         100.0 * c.reintegration_mismatch
     )];
+    if !failures.is_empty() {
+        out.warnings
+            .push(format!("before that, {}", failures.join("; ")));
+    }
+    out.warnings.extend(mesh_warnings(&c));
+    out.warnings.extend(plausible);
+    out.collocation = Some(c);
+    (out, simulation)
+}
+
+/// What a converged collocation's reader must know about its mesh: a
+/// refinement that failed, a re-integration beyond
+/// [`crate::collocation::REINTEGRATION_TOLERANCE`].
+pub fn mesh_warnings(c: &crate::collocation::Collocation) -> Vec<String> {
     use crate::collocation::REINTEGRATION_TOLERANCE;
+    let mut out = Vec::new();
     if let Some(why) = &c.refinement_failed {
-        out.warnings.push(format!(
+        out.push(format!(
             "a refinement of the mesh failed ({why}): the landing is the one on the last mesh that converged ({} intervals)",
             c.intervals
         ));
     }
     if c.interval_mismatch.abs() > REINTEGRATION_TOLERANCE {
-        out.warnings.push(format!(
+        out.push(format!(
             "the collocated landing, re-integrated from every node over its interval under its own activations, peaks {:+.1} % off the collocated peak (more than {:.0} %), in the interval {:.4}–{:.4} s: the mesh does not resolve the force there; do not read the collocated peak to better than that{}",
             100.0 * c.interval_mismatch,
             100.0 * REINTEGRATION_TOLERANCE,
@@ -931,26 +962,14 @@ fn collocated(
             }
         ));
     } else if c.reintegration_mismatch.abs() > REINTEGRATION_TOLERANCE {
-        out.warnings.push(format!(
+        out.push(format!(
             "the collocated landing replayed open loop from touchdown peaks {:+.1} % off the collocated peak (more than {:.0} %), interval by interval {:+.1} %: the mesh resolves the dynamics, the open-loop replay drifts (a balancing body is unstable without feedback)",
             100.0 * c.reintegration_mismatch,
             100.0 * REINTEGRATION_TOLERANCE,
             100.0 * c.interval_mismatch
         ));
     }
-    out.warnings
-        .extend(beyond_measured(c.max_vertical_grf_bw, height, true));
-    out.warnings.extend(beyond_heel_tolerance(
-        c.max_vertical_grf_n,
-        feet(m, &inputs.joints),
-        true,
-    ));
-    out.warnings.extend(beyond_general_strength(
-        &out.peak_joint_moments_nm_per_kg,
-        &inputs.joints,
-        true,
-    ));
-    out.collocation = Some(c);
+    out
 }
 
 /// `touchdown simulate`: a landing with a given plan (default: a short
@@ -1000,10 +1019,11 @@ pub fn simulate_command(
 
 /// Flags a peak outside measured landings: gymnasts' drop landings from
 /// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
+/// The first warning of a searched landing.
+const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")";
+
 fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: bool) -> Vec<String> {
-    let mut w = vec![
-        "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")".to_string(),
-    ];
+    let mut w = vec![SEARCH_CAVEAT.to_string()];
     if !feasible {
         w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
     }

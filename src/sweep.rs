@@ -8,10 +8,11 @@
 //! height each surface allows within strength; the values measured in
 //! gymnasts' landings beside them; and the plots.
 
+use crate::collocation::Settings;
 use crate::models::Model;
 use crate::predict::{
-    beyond_heel_tolerance, beyond_measured, feet, Inputs, LandingError, LandingOut, Prediction,
-    Problem,
+    beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, mesh_warnings, Inputs,
+    LandingError, LandingOut, Method, Prediction, Problem,
 };
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
@@ -43,6 +44,16 @@ pub struct Row {
     /// Feasible, but more on each foot than a heel bears before it breaks
     /// ([`crate::predict::HEEL_FRACTURE_N`]).
     pub beyond_heel_tolerance: bool,
+    /// How the row's landing was found: `shooting` (the search's), or
+    /// `collocation` when its direct collocation converged
+    /// (`predict --sweep --method collocation`).
+    pub method: Method,
+    /// With `collocation`: the solver's KKT residual, the search's own
+    /// peak (BW; `None` when it found no feasible landing), and the
+    /// re-integration's mismatch interval by interval (relative).
+    pub kkt_residual: Option<f64>,
+    pub searched_peak_bw: Option<f64>,
+    pub interval_mismatch: Option<f64>,
     pub evaluations: usize,
     pub solve_time_s: f64,
 }
@@ -101,6 +112,11 @@ pub struct SweepOut {
     pub landings: Vec<(LandingOut, Simulation)>,
 }
 
+/// What a collocated row is: with `--method collocation`, the first of
+/// the differences, in place of [`DIFFERENCES`]' first (the search's
+/// caveat) when every row is collocated, before it when some are not.
+pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the row's search (or its nominal landing where the search found nothing feasible): another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
+
 /// Why the model's optimal landings differ from measured ones.
 pub const DIFFERENCES: [&str; 5] = [
     "every row is one CMA-ES search over the plan family (and a second from a gentler landing above), not a proven optimum: its peak is a landing the model can make, an upper bound on the model's optimal peak; direct collocation (predict --method collocation --solver ipopt, its re-integration within 5 %) found peaks 17–66 % lower on six of seven rows, further below the measured landings",
@@ -111,36 +127,63 @@ pub const DIFFERENCES: [&str; 5] = [
 ];
 
 /// Runs the sweep: `evaluations` per CMA-ES start at the lowest height,
-/// half as many for the warm-started heights above; `progress` receives a
-/// line per landing solved.
+/// half as many for the warm-started heights above, then, with
+/// `collocation`, every landing refined by direct collocation
+/// ([`crate::predict::collocate`]: from the search's optimum, or from its
+/// nominal landing where it found nothing feasible), the collocated
+/// landing standing where it converges; `progress` receives a line per
+/// landing solved and per collocation solve.
 ///
-/// The surfaces are independent: they run in parallel (each surface's
-/// landings in order, warm-started up its heights; every search is seeded,
-/// so the result does not depend on the threads).
+/// Every surface is loaded before any search (an unknown one is named at
+/// once). The searches of the surfaces are independent: they run in
+/// parallel (each surface's landings in order, warm-started up its
+/// heights; every search is seeded, so the result does not depend on the
+/// threads). The collocations run one after another (Ipopt's solves take
+/// a process-wide lock; each evaluates its nodes in parallel).
 pub fn sweep(
     m: &'static Model,
     heights: &[f64],
     surfaces: &[&str],
     starts: usize,
     evaluations: usize,
+    collocation: Option<&Settings>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SweepOut, LandingError> {
     use rayon::prelude::*;
     let t0 = std::time::Instant::now();
-    let runs: Vec<Result<SurfaceRun, LandingError>> = surfaces
+    let inputs = surfaces
+        .iter()
+        .map(|&s| Inputs::load(m, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let runs: Vec<Result<SurfaceRun, LandingError>> = inputs
         .par_iter()
-        .map(|&surface| surface_run(m, heights, surface, starts, evaluations, progress))
+        .zip(surfaces)
+        .map(|(inputs, &surface)| {
+            surface_run(m, inputs, heights, surface, starts, evaluations, progress)
+        })
         .collect();
     let mut rows = Vec::new();
     let mut landings = Vec::new();
     let mut highest = BTreeMap::new();
     let mut warnings = Vec::new();
-    for (run, &surface) in runs.into_iter().zip(surfaces) {
+    for ((run, inputs), &surface) in runs.into_iter().zip(&inputs).zip(surfaces) {
         let run = run?;
-        rows.extend(run.rows);
-        landings.extend(run.landings);
-        warnings.extend(run.warnings);
-        highest.insert(surface.to_string(), run.top);
+        let landed = landed(m, inputs, surface, heights, run, collocation, progress);
+        rows.extend(landed.rows);
+        landings.extend(landed.landings);
+        warnings.extend(landed.warnings);
+        highest.insert(surface.to_string(), landed.top);
+    }
+    let mut differences = DIFFERENCES.to_vec();
+    let by_collocation = rows
+        .iter()
+        .filter(|r| r.method == Method::Collocation)
+        .count();
+    if by_collocation > 0 && by_collocation == rows.len() {
+        differences[0] = COLLOCATED;
+    } else if by_collocation > 0 {
+        // The search's caveat stays for the rows still the search's.
+        differences.insert(0, COLLOCATED);
     }
     Ok(SweepOut {
         model: m.name.into(),
@@ -149,15 +192,23 @@ pub fn sweep(
         rows,
         highest_feasible_height_m: highest,
         measured: MEASURED.to_vec(),
-        differences: DIFFERENCES.to_vec(),
+        differences,
         warnings,
         solve_time_s: t0.elapsed().as_secs_f64(),
         landings,
     })
 }
 
-/// One surface's landings of the sweep, up its heights.
+/// One surface's searches up its heights (and down again): per height
+/// the search and its time (s), and the warnings naming each height the
+/// search missed.
 struct SurfaceRun {
+    found: Vec<(Prediction, f64)>,
+    misses: Vec<(f64, String)>,
+}
+
+/// One surface's rows of the sweep.
+struct Landed {
     rows: Vec<Row>,
     landings: Vec<(LandingOut, Simulation)>,
     warnings: Vec<String>,
@@ -167,17 +218,14 @@ struct SurfaceRun {
 
 fn surface_run(
     m: &'static Model,
+    inputs: &Inputs,
     heights: &[f64],
     surface: &str,
     starts: usize,
     evaluations: usize,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SurfaceRun, LandingError> {
-    let mut rows = Vec::new();
-    let mut landings = Vec::new();
-    let mut warnings = Vec::new();
-    let inputs = Inputs::load(m, surface)?;
-    let feet = feet(m, &inputs.joints);
+    let mut missed = Vec::new();
     let problem = |h: f64, warm: bool| Problem {
         rescue_evaluations: evaluations,
         ..inputs.problem(
@@ -260,10 +308,10 @@ fn surface_run(
                     } else {
                         "no landing within strength".into()
                     };
-                    warnings.push(format!(
+                    missed.push((heights[i], format!(
                         "{surface}, {} m: {here}, yet {} m was landed at {top_bw:.2} BW, also searched from that landing: the search misses a better landing here",
                         heights[i], heights[j]
-                    ));
+                    )));
                 }
             }
         }
@@ -272,15 +320,74 @@ fn surface_run(
             above = Some(i);
         }
     }
+    Ok(SurfaceRun {
+        found,
+        misses: missed,
+    })
+}
+
+/// The rows of one surface's searches `run`, each refined by
+/// `collocation` if given.
+fn landed(
+    m: &'static Model,
+    inputs: &Inputs,
+    surface: &str,
+    heights: &[f64],
+    run: SurfaceRun,
+    collocation: Option<&Settings>,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Landed {
+    let mut rows: Vec<Row> = Vec::new();
+    let mut landings = Vec::new();
+    let mut warnings = Vec::new();
+    let feet = feet(m, &inputs.joints);
     let mut top = None;
-    for (&h, (r, time)) in heights.iter().zip(found) {
-        if r.best.feasible {
-            top = Some(h);
-        }
+    for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
         out.evaluations = r.evaluations;
         out.solve_time_s = time;
         out.strength_needed_factor = r.strength_needed;
+        let searched = r.best.feasible.then_some(r.best.peak_bw);
+        let mut sim = None;
+        if let Some(settings) = collocation {
+            // The search's misses are judged again below, on the rows.
+            let t = std::time::Instant::now();
+            let problem = inputs.problem(m, h, 0, 1);
+            let say = |l: &str| progress(&format!("{surface}, h = {h} m: {l}"));
+            match collocate(&problem, &r.best, settings, false, &say) {
+                Ok(done) => {
+                    let started = (!done.failures.is_empty()).then(|| {
+                        format!(
+                            "the collocation started from the nominal landing: {}",
+                            done.failures.join("; ")
+                        )
+                    });
+                    warnings.extend(
+                        (started.into_iter().chain(mesh_warnings(&done.collocation)))
+                            .map(|w| format!("{surface}, {h} m: {w}")),
+                    );
+                    let (o, s) = collocated(&out, inputs, m, h, done);
+                    let time = out.solve_time_s + t.elapsed().as_secs_f64();
+                    (out, sim) = (o, Some(s));
+                    out.solve_time_s = time;
+                }
+                Err(failed) => {
+                    warnings.push(format!("{surface}, {h} m: {failed}"));
+                    out.solve_time_s += t.elapsed().as_secs_f64();
+                }
+            }
+        }
+        if collocation.is_none() {
+            warnings.extend(
+                run.misses
+                    .iter()
+                    .filter(|(at, _)| *at == h)
+                    .map(|(_, w)| w.clone()),
+            );
+        }
+        if out.feasible {
+            top = Some(h);
+        }
         if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
             warnings.push(format!("{surface}, {h} m: {w}"));
         }
@@ -303,17 +410,62 @@ fn surface_run(
             max_mat_compression_m: ok(out.max_mat_compression_m),
             strength_needed_factor: out.strength_needed_factor,
             beyond_heel_tolerance: heel.is_some(),
+            method: out.method,
+            kkt_residual: out.kkt_residual,
+            searched_peak_bw: searched.filter(|_| out.method == Method::Collocation),
+            interval_mismatch: out.collocation.as_ref().map(|c| c.interval_mismatch),
             evaluations: out.evaluations,
             solve_time_s: out.solve_time_s,
         });
-        landings.push((out, r.best.simulation));
+        landings.push((out, sim.unwrap_or(r.best.simulation)));
     }
-    Ok(SurfaceRun {
+    if collocation.is_some() {
+        warnings.extend(harder_than_above(surface, &rows));
+    }
+    Landed {
         rows,
         landings,
         warnings,
         top,
-    })
+    }
+}
+
+/// The rows of one surface (ascending heights) that are infeasible or
+/// harder than a feasible row above them, each named with the gentlest
+/// such landing above: a body that lands a fall can land a shorter one,
+/// and should not need more force for it, so the row is a local optimum
+/// (collocation) or a miss (the search), not the model's optimum.
+pub fn harder_than_above(surface: &str, rows: &[Row]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, here) in rows.iter().enumerate() {
+        let p = here.peak_vertical_grf_bw.unwrap_or(f64::INFINITY);
+        let gentlest = rows[i + 1..]
+            .iter()
+            .filter_map(|x| x.peak_vertical_grf_bw.map(|q| (x, q)))
+            .filter(|&(_, q)| q < p)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((above, q)) = gentlest else { continue };
+        let how = |r: &Row| match r.method {
+            Method::Shooting => "by the search",
+            Method::Collocation => "by collocation",
+        };
+        let (landed, what) = match (here.peak_vertical_grf_bw, here.method) {
+            (None, _) => ("no landing within strength".to_string(), "a miss"),
+            (Some(p), Method::Collocation) => {
+                (format!("{p:.2} BW {}", how(here)), "a local optimum")
+            }
+            (Some(p), Method::Shooting) => {
+                (format!("{p:.2} BW {}", how(here)), "a miss of the search")
+            }
+        };
+        out.push(format!(
+            "{surface}, {} m: {landed}, yet {} m was landed at {q:.2} BW {}: {what} here, not the model's optimum",
+            here.height_m,
+            above.height_m,
+            how(above)
+        ));
+    }
+    out
 }
 
 impl SweepOut {
@@ -339,6 +491,10 @@ impl SweepOut {
         ];
         head.extend(joints.iter().map(|j| format!("{j} [N·m/kg]")));
         head.push("mat [mm]".into());
+        let collocated = self.rows.iter().any(|r| r.method == Method::Collocation);
+        if collocated {
+            head.extend(["method".into(), "KKT".into(), "search [BW]".into()]);
+        }
         let mut lines = vec![head];
         for r in &self.rows {
             let mut l = vec![
@@ -378,6 +534,20 @@ impl SweepOut {
                 )
             }));
             l.push(opt(r.max_mat_compression_m, 1e3, 1));
+            if collocated {
+                l.push(r.method.name().into());
+                l.push(
+                    r.kkt_residual
+                        .map_or_else(|| "—".into(), |k| format!("{k:.0e}")),
+                );
+                l.push(opt(
+                    r.searched_peak_bw.or(r
+                        .peak_vertical_grf_bw
+                        .filter(|_| r.method == Method::Shooting)),
+                    1.0,
+                    2,
+                ));
+            }
             lines.push(l);
         }
         let widths: Vec<usize> = (0..lines[0].len())
@@ -626,4 +796,61 @@ fn filmstrip(m: &'static Model, sim: &Simulation, title: &str) -> String {
         })
         .collect();
     stick_figures(title, m.segments, &frames)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(h: f64, peak: Option<f64>, method: Method) -> Row {
+        Row {
+            surface: "s".into(),
+            height_m: h,
+            feasible: peak.is_some(),
+            peak_vertical_grf_n: peak.map(|p| 780.0 * p),
+            peak_vertical_grf_bw: peak,
+            time_to_peak_s: peak.map(|_| 0.05),
+            peak_joint_moments_nm_per_kg: None,
+            strength_utilization_max: peak.map(|_| 1.0),
+            max_mat_compression_m: peak.map(|_| 0.1),
+            strength_needed_factor: None,
+            beyond_heel_tolerance: false,
+            method,
+            kkt_residual: None,
+            searched_peak_bw: None,
+            interval_mismatch: None,
+            evaluations: 1,
+            solve_time_s: 0.0,
+        }
+    }
+
+    /// A row infeasible or harder than a feasible row above it is named,
+    /// with the gentlest such landing and how each was found; a row no
+    /// harder than any above it, or with nothing feasible above, is not.
+    #[test]
+    fn a_row_harder_than_a_landing_above_it_is_named() {
+        use Method::{Collocation as C, Shooting as S};
+        let rows = [
+            row(0.32, Some(1.5), C),
+            row(0.72, Some(3.0), C),
+            row(1.28, Some(2.9), S),
+            row(2.0, None, S),
+            row(3.0, Some(2.5), C),
+            row(4.0, None, C),
+        ];
+        let w = harder_than_above("s", &rows);
+        assert_eq!(
+            w,
+            [
+                "s, 0.72 m: 3.00 BW by collocation, yet 3 m was landed at 2.50 BW by collocation: a local optimum here, not the model's optimum",
+                "s, 1.28 m: 2.90 BW by the search, yet 3 m was landed at 2.50 BW by collocation: a miss of the search here, not the model's optimum",
+                "s, 2 m: no landing within strength, yet 3 m was landed at 2.50 BW by collocation: a miss here, not the model's optimum",
+            ]
+        );
+        // Peaks rising with the height: nothing to name.
+        assert!(harder_than_above("s", &rows[..2]).is_empty());
+        assert!(
+            harder_than_above("s", &[row(0.32, Some(1.0), C), row(1.0, Some(1.0), S)]).is_empty()
+        );
+    }
 }

@@ -21,6 +21,11 @@ fn warm(m: &'static Model, inputs: &Inputs, height: f64) -> Simulation {
         .simulation
 }
 
+/// A landing's peak in body weights.
+fn bw(m: &'static Model, sim: &Simulation) -> f64 {
+    sim.peak_vertical_grf_n / (m.total_mass * m.gravity)
+}
+
 /// A coarse mesh for a debug build: 2 ms steps at the impact, to 50 ms.
 const COARSE: Mesh = Mesh {
     fine_step: 2e-3,
@@ -190,11 +195,10 @@ fn check_collocated(
     m: &'static Model,
     inputs: &Inputs,
     height: f64,
-    sim: &Simulation,
+    warm_peak: f64,
     c: &Collocation,
 ) {
     let weight = m.total_mass * m.gravity;
-    let warm_peak = sim.peak_vertical_grf_n / weight;
     eprintln!(
         "{}: {} in {} iterations, {:.1} s, KKT residual {:.1e}, peak {:.3} BW (bound {:.3}), warm start {warm_peak:.3} BW, largest defect {:.1e}, re-integration {:+.2} % open loop, {:+.2} % restarted per interval, bed R {:?} N, largest set {:.2e} m",
         inputs.surface.name,
@@ -403,7 +407,7 @@ fn solve_and_check(
     let c = collocation::refine_with(&problem, &sim, &settings).unwrap();
     assert_eq!(c.solver, solver);
     first(&c);
-    check_collocated(m, &inputs, height, &sim, &c);
+    check_collocated(m, &inputs, height, bw(m, &sim), &c);
 }
 
 /// The competition mat from 0.32 m on a coarse mesh: converged, within
@@ -486,7 +490,7 @@ fn a_refined_mesh_sees_the_force_the_graded_one_missed() {
     for t in graded.nodes.iter().map(|n| n.t_s) {
         assert!(refined.nodes.iter().any(|n| n.t_s == t), "node {t} s gone");
     }
-    check_collocated(m, &inputs, height, &warm, &refined);
+    check_collocated(m, &inputs, height, bw(m, &warm), &refined);
     assert!(
         r <= 1.05 * refined.max_vertical_grf_n,
         "re-integrated {r} N against the collocated {} N",
@@ -716,4 +720,75 @@ fn the_regularised_bed_derivatives_match_central_differences() {
         }
     }
     assert!(checked >= 100, "{checked} cases");
+}
+
+/// `predict --sweep --method collocation` on one row: the row is its
+/// collocated landing, which passes [`check_collocated`] (the defects
+/// from the generated forward dynamics, the strength, the peak bound)
+/// below the search's own peak; the landing the report plots is the
+/// collocated one, node by node, each joint's strength there the
+/// generator's own τ_max (`JointStrength::available`, the exact switch
+/// between extensors and flexors, where the activation is clear of it)
+/// and no moment beyond it; the table and the differences say so.
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "about a minute in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+fn a_collocated_sweep_row_is_its_collocated_landing() {
+    use touchdown::predict::Method;
+    let m = models::find("gymnast").unwrap();
+    let (height, surface) = (0.32, "competition");
+    let settings = Settings::for_solver(collocation::Solver::Ipopt);
+    let r = touchdown::sweep::sweep(m, &[height], &[surface], 1, 300, Some(&settings), &|_| {})
+        .unwrap();
+    let row = &r.rows[0];
+    assert_eq!(row.method, Method::Collocation, "{:?}", r.warnings);
+    let (out, sim) = &r.landings[0];
+    let c = out.collocation.as_ref().unwrap();
+    let inputs = Inputs::load(m, surface).unwrap();
+    let searched = row.searched_peak_bw.expect("the search found a landing");
+    check_collocated(m, &inputs, height, searched, c);
+    assert!(
+        c.kkt_residual <= collocation::TOLERANCE,
+        "{}",
+        c.kkt_residual
+    );
+    assert_eq!(row.kkt_residual, Some(c.kkt_residual));
+    assert_eq!(row.peak_vertical_grf_bw, Some(c.max_vertical_grf_bw));
+    assert!(
+        c.max_vertical_grf_bw < searched,
+        "{} against {searched}",
+        c.max_vertical_grf_bw
+    );
+    assert_eq!(sim.samples.len(), c.nodes.len());
+    let mut psi = vec![0.0; inputs.strength.len()];
+    let mut psid = vec![0.0; inputs.strength.len()];
+    let mut checked = 0;
+    for (s, n) in sim.samples.iter().zip(&c.nodes) {
+        assert_eq!((s.t_s, &s.q, &s.grf_y_n), (n.t_s, &n.q, &n.grf_y_n));
+        m.joint_angles_of(&n.q, &mut psi).unwrap();
+        m.joint_angles_of(&n.qd, &mut psid).unwrap();
+        for (j, g) in inputs.strength.iter().enumerate() {
+            let a = n.activation[j];
+            assert!(
+                s.moments_nm[j].abs() <= s.strength_nm[j] * (1.0 + 1e-9),
+                "t = {} s, joint {j}: |{}| N·m beyond the strength {} N·m",
+                s.t_s,
+                s.moments_nm[j],
+                s.strength_nm[j]
+            );
+            if a.abs() > 0.2 {
+                let exact = g.available(a, psi[j], psid[j]);
+                assert!(
+                    (s.strength_nm[j] - exact).abs() <= 1e-6 * exact,
+                    "t = {} s, joint {j}: strength {} N·m, the generator's {exact} N·m",
+                    s.t_s,
+                    s.strength_nm[j]
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > c.nodes.len(), "{checked} strengths checked");
+    assert!(r.table(false).contains("collocation"));
+    assert_eq!(r.differences[0], touchdown::sweep::COLLOCATED);
 }

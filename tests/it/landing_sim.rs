@@ -541,6 +541,24 @@ fn the_sweeps_arguments_are_checked() {
         ),
         ("predict --model gymnast", "--height"),
         ("predict --model nobody --sweep", "nobody"),
+        ("predict --model gymnast --heights 1", "--sweep"),
+        (
+            "predict --model gymnast --sweep --heights 0.72,0.32",
+            "not ascending",
+        ),
+        (
+            "predict --model gymnast --sweep --heights 0.32,-1",
+            "[0.05, 10]",
+        ),
+        // Every surface is named before any search.
+        (
+            "predict --model gymnast --sweep --surfaces rigid,nope",
+            "nope",
+        ),
+        (
+            "predict --model gymnast --sweep --surfaces rigid,rigid",
+            "twice",
+        ),
         // Refused before any work: the current directory is never replaced.
         ("predict --model gymnast --sweep --out .", "--out"),
     ] {
@@ -649,7 +667,7 @@ fn the_smooth_bed_reproduces_the_exact_bed_on_a_rigid_rod() {
 fn sweep_peaks_rise_with_height_or_are_named() {
     let m = models::find("gymnast").unwrap();
     let heights = [0.32, 0.72, 1.28, 2.0];
-    let r = touchdown::sweep::sweep(m, &heights, &["competition"], 1, 300, &|_| {}).unwrap();
+    let r = touchdown::sweep::sweep(m, &heights, &["competition"], 1, 300, None, &|_| {}).unwrap();
     assert_eq!(r.rows.len(), heights.len());
     let mut named = 0;
     for (i, here) in r.rows.iter().enumerate() {
