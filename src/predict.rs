@@ -804,8 +804,8 @@ pub struct Collocated {
 /// optimum the nominal landing first (from the competition mat's
 /// infeasible 1.28 m attempt neither solver converged, from its nominal
 /// landing Ipopt did) and, if `infeasible_too`, then the optimum. The
-/// first that converges, its warm start named; else a warning saying why
-/// none did.
+/// first that converges, and, where the search landed, below the search's
+/// peak, its warm start named; else a warning saying why none did.
 pub fn collocate(
     problem: &Problem,
     best: &Scored,
@@ -830,6 +830,20 @@ pub fn collocate(
             WarmStart::Nominal => "from the nominal landing",
         };
         match refine_reporting(problem, &start.simulation, settings, progress) {
+            // A converged start above the search's own feasible landing is
+            // a worse local optimum (on paper-c from 1.28 m the nominal
+            // landing converged at 7.17 BW, the search had landed 5.89 BW):
+            // the better landing stands.
+            Ok(c) if c.converged && best.feasible && c.max_vertical_grf_bw > best.peak_bw => {
+                failures.push(format!(
+                    "{from} it converged ({}: {}, {} iterations) at {:.2} BW, above the search's {:.2} BW: a worse local optimum",
+                    c.solver.name(),
+                    c.status,
+                    c.iterations,
+                    c.max_vertical_grf_bw,
+                    best.peak_bw
+                ))
+            }
             Ok(mut c) if c.converged => {
                 c.warm_start = kind;
                 return Ok(Collocated {
