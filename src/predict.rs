@@ -796,6 +796,19 @@ pub struct Collocated {
     pub failures: Vec<String>,
 }
 
+impl Collocated {
+    /// What its reader must know beyond its peak: the warm starts that
+    /// failed before it, and its mesh's warnings ([`mesh_warnings`]).
+    pub fn notes(&self) -> Vec<String> {
+        let before = (!self.failures.is_empty())
+            .then(|| format!("earlier warm starts failed: {}", self.failures.join("; ")));
+        before
+            .into_iter()
+            .chain(mesh_warnings(&self.collocation))
+            .collect()
+    }
+}
+
 /// The direct collocation of a searched landing whose optimum is `best`
 /// ([`crate::collocation::refine_reporting`]), from its warm starts in
 /// turn until one converges: a feasible optimum first, then the search's
@@ -880,10 +893,11 @@ pub fn collocated(
     height: f64,
     done: Collocated,
 ) -> (LandingOut, Simulation) {
+    let notes = done.notes();
     let Collocated {
         collocation: c,
         plan,
-        failures,
+        ..
     } = done;
     let landing = Scored {
         plan,
@@ -940,11 +954,7 @@ pub fn collocated(
         100.0 * c.interval_mismatch,
         100.0 * c.reintegration_mismatch
     )];
-    if !failures.is_empty() {
-        out.warnings
-            .push(format!("before that, {}", failures.join("; ")));
-    }
-    out.warnings.extend(mesh_warnings(&c));
+    out.warnings.extend(notes);
     out.warnings.extend(plausible);
     out.collocation = Some(c);
     (out, simulation)
@@ -1031,11 +1041,11 @@ pub fn simulate_command(
     Ok(out)
 }
 
-/// Flags a peak outside measured landings: gymnasts' drop landings from
-/// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
 /// The first warning of a searched landing.
 const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")";
 
+/// Flags a peak outside measured landings: gymnasts' drop landings from
+/// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
 fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: bool) -> Vec<String> {
     let mut w = vec![SEARCH_CAVEAT.to_string()];
     if !feasible {

@@ -11,8 +11,8 @@
 use crate::collocation::Settings;
 use crate::models::Model;
 use crate::predict::{
-    beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, mesh_warnings, Inputs,
-    LandingError, LandingOut, Method, Prediction, Problem,
+    beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, Inputs, LandingError,
+    LandingOut, Method, Prediction, Problem,
 };
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
@@ -204,7 +204,7 @@ pub fn sweep(
 /// search missed.
 struct SurfaceRun {
     found: Vec<(Prediction, f64)>,
-    misses: Vec<(f64, String)>,
+    misses: Vec<String>,
 }
 
 /// One surface's rows of the sweep.
@@ -308,10 +308,10 @@ fn surface_run(
                     } else {
                         "no landing within strength".into()
                     };
-                    missed.push((heights[i], format!(
+                    missed.push(format!(
                         "{surface}, {} m: {here}, yet {} m was landed at {top_bw:.2} BW, also searched from that landing: the search misses a better landing here",
                         heights[i], heights[j]
-                    )));
+                    ));
                 }
             }
         }
@@ -341,6 +341,11 @@ fn landed(
     let mut landings = Vec::new();
     let mut warnings = Vec::new();
     let feet = feet(m, &inputs.joints);
+    // The search's misses; with collocation the rows are judged again
+    // below, on their final landings.
+    if collocation.is_none() {
+        warnings.extend(run.misses);
+    }
     let mut top = None;
     for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
@@ -350,22 +355,13 @@ fn landed(
         let searched = r.best.feasible.then_some(r.best.peak_bw);
         let mut sim = None;
         if let Some(settings) = collocation {
-            // The search's misses are judged again below, on the rows.
             let t = std::time::Instant::now();
             let problem = inputs.problem(m, h, 0, 1);
             let say = |l: &str| progress(&format!("{surface}, h = {h} m: {l}"));
             match collocate(&problem, &r.best, settings, false, &say) {
                 Ok(done) => {
-                    let started = (!done.failures.is_empty()).then(|| {
-                        format!(
-                            "the collocation started from the nominal landing: {}",
-                            done.failures.join("; ")
-                        )
-                    });
-                    warnings.extend(
-                        (started.into_iter().chain(mesh_warnings(&done.collocation)))
-                            .map(|w| format!("{surface}, {h} m: {w}")),
-                    );
+                    let notes = done.notes().into_iter();
+                    warnings.extend(notes.map(|w| format!("{surface}, {h} m: {w}")));
                     let (o, s) = collocated(&out, inputs, m, h, done);
                     let time = out.solve_time_s + t.elapsed().as_secs_f64();
                     (out, sim) = (o, Some(s));
@@ -376,14 +372,6 @@ fn landed(
                     out.solve_time_s += t.elapsed().as_secs_f64();
                 }
             }
-        }
-        if collocation.is_none() {
-            warnings.extend(
-                run.misses
-                    .iter()
-                    .filter(|(at, _)| *at == h)
-                    .map(|(_, w)| w.clone()),
-            );
         }
         if out.feasible {
             top = Some(h);
