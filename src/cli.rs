@@ -255,8 +255,9 @@ enum Cmd {
         /// reports a KKT residual (a plastic bed as a regularised slider; from the nominal landing
         /// first when the shooting found no feasible one), falling back to the shooting result
         /// with a warning when it fails. With --sweep: after the sweep's own searches (their
-        /// full budget), every row refined so, one after another (from the nominal landing alone
-        /// where the search found nothing feasible), the search's row standing where it fails.
+        /// full budget), every row refined so, one after another, first from the collocated row
+        /// below (a continuation in height), then from the row's search (from the nominal landing
+        /// alone where the search found nothing feasible), the search's row standing where all fail.
         #[arg(long, value_enum, default_value = "shooting")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with

@@ -291,6 +291,10 @@ pub enum WarmStart {
     /// the shooting optimum is infeasible, after it when the optimum's
     /// collocation fails: `predict::collocate`).
     Nominal,
+    /// The collocated landing of the sweep's row below on the same surface
+    /// (a continuation in the drop height: `predict --sweep --method
+    /// collocation` starts there first).
+    Below,
 }
 
 impl Default for Solver {
@@ -299,6 +303,17 @@ impl Default for Solver {
             Solver::Ipopt
         } else {
             Solver::Ripopt
+        }
+    }
+}
+
+impl WarmStart {
+    /// Its name in the JSON and the sweep's table.
+    pub fn name(self) -> &'static str {
+        match self {
+            WarmStart::Shooting => "shooting",
+            WarmStart::Nominal => "nominal",
+            WarmStart::Below => "below",
         }
     }
 }

@@ -731,7 +731,7 @@ pub fn predict_command(
     // shooting result's starts are.
     let certified = method == Method::Collocation && {
         let settings = crate::collocation::Settings::for_solver(solver);
-        match collocate(&problem, &r.best, &settings, true, progress) {
+        match collocate(&problem, &r.best, None, &settings, true, progress) {
             Ok(done) => {
                 out = collocated(&out, &inputs, m, height, done).0;
                 true
@@ -811,7 +811,9 @@ impl Collocated {
 
 /// The direct collocation of a searched landing whose optimum is `best`
 /// ([`crate::collocation::refine_reporting`]), from its warm starts in
-/// turn until one converges: a feasible optimum first, then the search's
+/// turn until one converges: `below` first where given (the sweep's
+/// collocated landing of the height below on the same surface), then a
+/// feasible optimum, then the search's
 /// nominal landing (on the rigid floor from 0.72 m the sweep's optimum,
 /// 7.2 BW, did not converge in 1500 iterations); for an infeasible
 /// optimum the nominal landing first (from the competition mat's
@@ -822,27 +824,33 @@ impl Collocated {
 pub fn collocate(
     problem: &Problem,
     best: &Scored,
+    below: Option<&Simulation>,
     settings: &crate::collocation::Settings,
     infeasible_too: bool,
     progress: &dyn Fn(&str),
 ) -> Result<Collocated, String> {
     use crate::collocation::{refine_reporting, WarmStart};
-    let mut starts: Vec<(WarmStart, &Scored)> = Vec::new();
+    // Each start: its kind, its trajectory, the plan that names it (the
+    // row below's collocated landing has none of this height's: the
+    // search's plan stands for it).
+    let mut starts: Vec<(WarmStart, &Simulation, &Plan)> = Vec::new();
+    starts.extend(below.map(|b| (WarmStart::Below, b, &best.plan)));
     if best.feasible {
-        starts.push((WarmStart::Shooting, best));
+        starts.push((WarmStart::Shooting, &best.simulation, &best.plan));
     }
     let nominal = problem.score(problem.nominal(), 1.0, true).ok();
-    starts.extend(nominal.as_ref().map(|s| (WarmStart::Nominal, s)));
-    if !best.feasible && (infeasible_too || starts.is_empty()) {
-        starts.push((WarmStart::Shooting, best));
+    starts.extend((nominal.as_ref()).map(|s| (WarmStart::Nominal, &s.simulation, &s.plan)));
+    if !best.feasible && (infeasible_too || nominal.is_none()) {
+        starts.push((WarmStart::Shooting, &best.simulation, &best.plan));
     }
     let mut failures = Vec::new();
-    for (kind, start) in starts {
+    for (kind, simulation, plan) in starts {
         let from = match kind {
             WarmStart::Shooting => "from the shooting optimum",
             WarmStart::Nominal => "from the nominal landing",
+            WarmStart::Below => "from the collocated landing of the height below",
         };
-        match refine_reporting(problem, &start.simulation, settings, progress) {
+        match refine_reporting(problem, simulation, settings, progress) {
             // A converged start above the search's own feasible landing is
             // a worse local optimum (on paper-c from 1.28 m the nominal
             // landing converged at 7.17 BW, the search had landed 5.89 BW):
@@ -861,7 +869,7 @@ pub fn collocate(
                 c.warm_start = kind;
                 return Ok(Collocated {
                     collocation: c,
-                    plan: start.plan.clone(),
+                    plan: plan.clone(),
                     failures,
                 });
             }
@@ -924,6 +932,14 @@ pub fn collocated(
         crate::collocation::WarmStart::Nominal => {
             "the search's nominal landing (the shooting optimum was infeasible)"
         }
+        crate::collocation::WarmStart::Below => {
+            "the collocated landing of the height below (a continuation in the drop height)"
+        }
+    };
+    let plan_is = if c.warm_start == crate::collocation::WarmStart::Below {
+        "plan is this height's search (the warm start has none of this height)"
+    } else {
+        "plan is that warm start"
     };
     let mesh = if c.mesh_refinements > 0 {
         format!(
@@ -941,7 +957,7 @@ pub fn collocated(
         .filter(|w| w != SEARCH_CAVEAT)
         .collect();
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; plan is that warm start",
+        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; {plan_is}",
         c.solver.name(),
         c.status,
         c.kkt_residual,

@@ -54,6 +54,9 @@ pub struct Row {
     pub kkt_residual: Option<f64>,
     pub searched_peak_bw: Option<f64>,
     pub interval_mismatch: Option<f64>,
+    /// With `collocation`: where it started (the row's search, its
+    /// nominal landing, or the collocated row below).
+    pub warm_start: Option<crate::collocation::WarmStart>,
     pub evaluations: usize,
     pub solve_time_s: f64,
 }
@@ -115,7 +118,7 @@ pub struct SweepOut {
 /// What a collocated row is: with `--method collocation`, the first of
 /// the differences, in place of [`DIFFERENCES`]' first (the search's
 /// caveat) when every row is collocated, before it when some are not.
-pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the row's search (or its nominal landing where the search found nothing feasible): another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
+pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the collocated row below on the same surface (a continuation in the drop height), else from the row's search (or its nominal landing where the search found nothing feasible), the start named in the method column: another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
 
 /// Why the model's optimal landings differ from measured ones.
 pub const DIFFERENCES: [&str; 5] = [
@@ -129,9 +132,11 @@ pub const DIFFERENCES: [&str; 5] = [
 /// Runs the sweep: `evaluations` per CMA-ES start at the lowest height,
 /// half as many for the warm-started heights above, then, with
 /// `collocation`, every landing refined by direct collocation
-/// ([`crate::predict::collocate`]: from the search's optimum, or from its
-/// nominal landing where it found nothing feasible), the collocated
-/// landing standing where it converges; `progress` receives a line per
+/// ([`crate::predict::collocate`]: first from the collocated landing of
+/// the highest row below it on the same surface that converged, a
+/// continuation in the drop height; then from the search's optimum, or
+/// from its nominal landing where it found nothing feasible), the
+/// collocated landing standing where it converges; `progress` receives a line per
 /// landing solved and per collocation solve.
 ///
 /// Every surface is loaded before any search (an unknown one is named at
@@ -347,6 +352,9 @@ fn landed(
         warnings.extend(run.misses);
     }
     let mut top = None;
+    // The collocated landing of the highest row below that converged (a
+    // continuation in height).
+    let mut below: Option<Simulation> = None;
     for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
         out.evaluations = r.evaluations;
@@ -358,12 +366,13 @@ fn landed(
             let t = std::time::Instant::now();
             let problem = inputs.problem(m, h, 0, 1);
             let say = |l: &str| progress(&format!("{surface}, h = {h} m: {l}"));
-            match collocate(&problem, &r.best, settings, false, &say) {
+            match collocate(&problem, &r.best, below.as_ref(), settings, false, &say) {
                 Ok(done) => {
                     let notes = done.notes().into_iter();
                     warnings.extend(notes.map(|w| format!("{surface}, {h} m: {w}")));
                     let (o, s) = collocated(&out, inputs, m, h, done);
                     let time = out.solve_time_s + t.elapsed().as_secs_f64();
+                    below = Some(s.clone());
                     (out, sim) = (o, Some(s));
                     out.solve_time_s = time;
                 }
@@ -402,6 +411,7 @@ fn landed(
             kkt_residual: out.kkt_residual,
             searched_peak_bw: searched.filter(|_| out.method == Method::Collocation),
             interval_mismatch: out.collocation.as_ref().map(|c| c.interval_mismatch),
+            warm_start: out.collocation.as_ref().map(|c| c.warm_start),
             evaluations: out.evaluations,
             solve_time_s: out.solve_time_s,
         });
@@ -523,7 +533,10 @@ impl SweepOut {
             }));
             l.push(opt(r.max_mat_compression_m, 1e3, 1));
             if collocated {
-                l.push(r.method.name().into());
+                l.push(match r.warm_start {
+                    Some(w) => format!("{} from {}", r.method.name(), w.name()),
+                    None => r.method.name().into(),
+                });
                 l.push(
                     r.kkt_residual
                         .map_or_else(|| "—".into(), |k| format!("{k:.0e}")),
@@ -807,6 +820,7 @@ mod tests {
             kkt_residual: None,
             searched_peak_bw: None,
             interval_mismatch: None,
+            warm_start: None,
             evaluations: 1,
             solve_time_s: 0.0,
         }
@@ -840,5 +854,53 @@ mod tests {
         assert!(
             harder_than_above("s", &[row(0.32, Some(1.0), C), row(1.0, Some(1.0), S)]).is_empty()
         );
+    }
+
+    /// The method column names a collocated row's warm start; a searched
+    /// row is the search's.
+    #[test]
+    fn the_table_names_each_collocated_rows_start() {
+        use crate::collocation::WarmStart;
+        let mut rows = vec![
+            row(0.32, Some(1.5), Method::Collocation),
+            row(0.72, Some(2.3), Method::Collocation),
+            row(1.28, None, Method::Shooting),
+        ];
+        rows[0].warm_start = Some(WarmStart::Shooting);
+        rows[1].warm_start = Some(WarmStart::Below);
+        let out = SweepOut {
+            model: "m".into(),
+            heights_m: vec![0.32, 0.72, 1.28],
+            surfaces: vec!["s".into()],
+            rows,
+            highest_feasible_height_m: BTreeMap::new(),
+            measured: Vec::new(),
+            differences: Vec::new(),
+            warnings: Vec::new(),
+            solve_time_s: 0.0,
+            landings: Vec::new(),
+        };
+        let table = out.table(false);
+        let cells = |h: &str| -> Vec<String> {
+            let line = table
+                .lines()
+                .find(|l| l.starts_with("s ") && l.contains(h))
+                .unwrap();
+            line.split("  ")
+                .map(str::trim)
+                .filter(|c| !c.is_empty())
+                .map(String::from)
+                .collect()
+        };
+        assert!(
+            cells("0.32").contains(&"collocation from shooting".to_string()),
+            "{table}"
+        );
+        assert!(
+            cells("0.72").contains(&"collocation from below".to_string()),
+            "{table}"
+        );
+        assert!(cells("1.28").contains(&"shooting".to_string()), "{table}");
+        assert!(!table.contains("from nominal"), "{table}");
     }
 }

@@ -792,3 +792,68 @@ fn a_collocated_sweep_row_is_its_collocated_landing() {
     assert!(r.table(false).contains("collocation"));
     assert_eq!(r.differences[0], touchdown::sweep::COLLOCATED);
 }
+
+/// The sweep's collocation continues in the drop height: the competition
+/// mat's 0.72 m row starts from the collocated 0.32 m landing below it,
+/// converges to a landing that satisfies its own height's dynamics and
+/// bounds (`check_collocated`; the touchdown at √(2g·0.72 m), not the
+/// warm start's), below the search's peak where the search landed, and
+/// above the 0.32 m row's (a longer fall lands harder).
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "about two minutes in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
+fn a_collocated_sweep_row_continues_from_the_row_below() {
+    use touchdown::predict::Method;
+    let m = models::find("gymnast").unwrap();
+    let surface = "competition";
+    let heights = [0.32, 0.72];
+    let settings = Settings::for_solver(collocation::Solver::Ipopt);
+    let r =
+        touchdown::sweep::sweep(m, &heights, &[surface], 1, 300, Some(&settings), &|_| {}).unwrap();
+    let inputs = Inputs::load(m, surface).unwrap();
+    let (low, high) = (&r.landings[0].0, &r.landings[1].0);
+    assert_eq!(r.rows[0].method, Method::Collocation, "{:?}", r.warnings);
+    assert_eq!(r.rows[1].method, Method::Collocation, "{:?}", r.warnings);
+    let c = high.collocation.as_ref().unwrap();
+    assert_eq!(
+        c.warm_start,
+        collocation::WarmStart::Below,
+        "{:?}",
+        r.warnings
+    );
+    // With this small budget the search may find nothing feasible from
+    // 0.72 m: the row is then the continuation's alone.
+    let searched = r.rows[1].searched_peak_bw.unwrap_or(f64::INFINITY);
+    check_collocated(m, &inputs, heights[1], searched, c);
+    // The touchdown is this height's: the centre of mass falls at
+    // √(2g·0.72 m), not at the warm start's √(2g·0.32 m) (its velocity
+    // the derivative of its position along q̇, by central differences).
+    let n0 = &c.nodes[0];
+    let (mut up, mut down) = (vec![0.0; 2], vec![0.0; 2]);
+    let e = 1e-6;
+    let at = |sign: f64| -> Vec<f64> {
+        n0.q.iter()
+            .zip(&n0.qd)
+            .map(|(q, v)| q + sign * e * v)
+            .collect()
+    };
+    m.centre_of_mass(&at(1.0), &mut up).unwrap();
+    m.centre_of_mass(&at(-1.0), &mut down).unwrap();
+    let fall = (up[1] - down[1]) / (2.0 * e);
+    let want = -(2.0 * m.gravity * heights[1]).sqrt();
+    assert!(
+        (fall - want).abs() < 1e-4,
+        "touchdown at {fall} m/s, not {want} m/s"
+    );
+    let below = low.collocation.as_ref().unwrap().max_vertical_grf_bw;
+    assert!(
+        c.max_vertical_grf_bw > below && c.max_vertical_grf_bw < searched,
+        "{} BW from 0.72 m against {below} BW from 0.32 m and the search's {searched} BW",
+        c.max_vertical_grf_bw
+    );
+    assert!(
+        high.warnings[0].contains("the collocated landing of the height below"),
+        "{}",
+        high.warnings[0]
+    );
+}
