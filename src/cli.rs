@@ -256,8 +256,9 @@ enum Cmd {
         /// first when the shooting found no feasible one), falling back to the shooting result
         /// with a warning when it fails. With --sweep: after the sweep's own searches (their
         /// full budget), every row refined so, one after another, first from the collocated row
-        /// below (a continuation in height), then from the row's search (from the nominal landing
-        /// alone where the search found nothing feasible), the search's row standing where all fail.
+        /// below (a continuation in height), then from the row's search and then its nominal
+        /// landing (where the search found nothing feasible: from the nominal landing), the
+        /// search's row standing where all fail.
         #[arg(long, value_enum, default_value = "shooting")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with

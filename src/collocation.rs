@@ -308,7 +308,7 @@ impl Default for Solver {
 }
 
 impl WarmStart {
-    /// Its name in the JSON and the sweep's table.
+    /// Its name in the JSON (its serde name) and the sweep's table.
     pub fn name(self) -> &'static str {
         match self {
             WarmStart::Shooting => "shooting",
@@ -455,12 +455,17 @@ pub struct Collocation {
     pub kkt_residual: f64,
     /// The largest trapezoidal defect, unscaled (rad, m; rad/s, m/s).
     pub max_defect: f64,
-    /// The shooting optimum's peak (BW) as simulated (the exact contact).
+    /// The warm start's own peak (BW): the shooting optimum's or the
+    /// nominal landing's as simulated (the exact contact); from the row
+    /// below ([`WarmStart::Below`]) that row's collocated peak, at its own
+    /// lower height.
     pub shooting_peak_bw: f64,
     /// The warm start's peak (BW) on the smoothed contact, at the nodes
     /// and midpoints of the mesh.
     pub warm_smooth_peak_bw: f64,
-    /// Whether the refinement converged below the shooting peak.
+    /// Whether the refinement converged below the warm start's own peak
+    /// (`shooting_peak_bw`; from the row below a higher fall's peak seldom
+    /// is).
     pub improved: bool,
     /// The largest |a| (≤ 1: within strength).
     pub strength_utilization_max: f64,

@@ -816,7 +816,7 @@ impl Collocated {
 /// feasible optimum, then the search's
 /// nominal landing (on the rigid floor from 0.72 m the sweep's optimum,
 /// 7.2 BW, did not converge in 1500 iterations); for an infeasible
-/// optimum the nominal landing first (from the competition mat's
+/// optimum the nominal landing first after `below` (from the competition mat's
 /// infeasible 1.28 m attempt neither solver converged, from its nominal
 /// landing Ipopt did) and, if `infeasible_too`, then the optimum. The
 /// first that converges, and, where the search landed, below the search's
@@ -924,17 +924,18 @@ pub fn collocated(
     out.evaluations = searched.evaluations;
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
+    let peak = c.shooting_peak_bw;
     let warm = match c.warm_start {
-        crate::collocation::WarmStart::Shooting => "the shooting optimum",
-        crate::collocation::WarmStart::Nominal if searched.feasible => {
-            "the search's nominal landing (from the shooting optimum it did not converge)"
-        }
-        crate::collocation::WarmStart::Nominal => {
-            "the search's nominal landing (the shooting optimum was infeasible)"
-        }
-        crate::collocation::WarmStart::Below => {
-            "the collocated landing of the height below (a continuation in the drop height)"
-        }
+        crate::collocation::WarmStart::Shooting => format!("the shooting optimum ({peak:.2} BW)"),
+        crate::collocation::WarmStart::Nominal if searched.feasible => format!(
+            "the search's nominal landing ({peak:.2} BW; from the shooting optimum it did not converge)"
+        ),
+        crate::collocation::WarmStart::Nominal => format!(
+            "the search's nominal landing ({peak:.2} BW; the shooting optimum was infeasible)"
+        ),
+        crate::collocation::WarmStart::Below => format!(
+            "the collocated landing of the height below (a continuation in the drop height; its own peak there {peak:.2} BW)"
+        ),
     };
     let plan_is = if c.warm_start == crate::collocation::WarmStart::Below {
         "plan is this height's search (the warm start has none of this height)"
@@ -957,7 +958,7 @@ pub fn collocated(
         .filter(|w| w != SEARCH_CAVEAT)
         .collect();
     out.warnings = vec![format!(
-        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm} ({:.2} BW); re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; {plan_is}",
+        "the optimum is a local optimum of the direct collocation ({} {}, KKT residual {:.1e}{mesh}) on the smoothed contact (surface::column_smooth{}), started from {warm}; re-integrated interval by interval from the nodes its peak differs by {:+.1} %, open loop from touchdown by {:+.1} %; {plan_is}",
         c.solver.name(),
         c.status,
         c.kkt_residual,
@@ -966,7 +967,6 @@ pub fn collocated(
         } else {
             ""
         },
-        c.shooting_peak_bw,
         100.0 * c.interval_mismatch,
         100.0 * c.reintegration_mismatch
     )];

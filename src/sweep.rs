@@ -118,7 +118,7 @@ pub struct SweepOut {
 /// What a collocated row is: with `--method collocation`, the first of
 /// the differences, in place of [`DIFFERENCES`]' first (the search's
 /// caveat) when every row is collocated, before it when some are not.
-pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the collocated row below on the same surface (a continuation in the drop height), else from the row's search (or its nominal landing where the search found nothing feasible), the start named in the method column: another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
+pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the collocated landing of the highest row below on the same surface whose collocation stands (a continuation in the drop height; the lowest row has none), else from the row's search, else its nominal landing (only that where the search found nothing feasible), the start named in the method column: another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
 
 /// Why the model's optimal landings differ from measured ones.
 pub const DIFFERENCES: [&str; 5] = [
@@ -133,9 +133,10 @@ pub const DIFFERENCES: [&str; 5] = [
 /// half as many for the warm-started heights above, then, with
 /// `collocation`, every landing refined by direct collocation
 /// ([`crate::predict::collocate`]: first from the collocated landing of
-/// the highest row below it on the same surface that converged, a
-/// continuation in the drop height; then from the search's optimum, or
-/// from its nominal landing where it found nothing feasible), the
+/// the highest row below it on the same surface whose collocation stands,
+/// a continuation in the drop height; then from the search's optimum and
+/// its nominal landing, or from the nominal landing where it found nothing
+/// feasible), the
 /// collocated landing standing where it converges; `progress` receives a line per
 /// landing solved and per collocation solve.
 ///
@@ -352,8 +353,8 @@ fn landed(
         warnings.extend(run.misses);
     }
     let mut top = None;
-    // The collocated landing of the highest row below that converged (a
-    // continuation in height).
+    // The collocated landing of the highest row below whose collocation
+    // stands (converged, not above its search): a continuation in height.
     let mut below: Option<Simulation> = None;
     for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
@@ -864,13 +865,15 @@ mod tests {
         let mut rows = vec![
             row(0.32, Some(1.5), Method::Collocation),
             row(0.72, Some(2.3), Method::Collocation),
-            row(1.28, None, Method::Shooting),
+            row(1.28, Some(3.1), Method::Collocation),
+            row(2.0, None, Method::Shooting),
         ];
         rows[0].warm_start = Some(WarmStart::Shooting);
         rows[1].warm_start = Some(WarmStart::Below);
+        rows[2].warm_start = Some(WarmStart::Nominal);
         let out = SweepOut {
             model: "m".into(),
-            heights_m: vec![0.32, 0.72, 1.28],
+            heights_m: vec![0.32, 0.72, 1.28, 2.0],
             surfaces: vec!["s".into()],
             rows,
             highest_feasible_height_m: BTreeMap::new(),
@@ -881,16 +884,17 @@ mod tests {
             landings: Vec::new(),
         };
         let table = out.table(false);
+        // The cells of the row at height h (the second column).
         let cells = |h: &str| -> Vec<String> {
-            let line = table
-                .lines()
-                .find(|l| l.starts_with("s ") && l.contains(h))
-                .unwrap();
-            line.split("  ")
-                .map(str::trim)
-                .filter(|c| !c.is_empty())
-                .map(String::from)
-                .collect()
+            let split = |l: &str| -> Vec<String> {
+                l.split("  ")
+                    .map(str::trim)
+                    .filter(|c| !c.is_empty())
+                    .map(String::from)
+                    .collect()
+            };
+            let rows = table.lines().map(split);
+            rows.into_iter().find(|c| c.len() > 1 && c[1] == h).unwrap()
         };
         assert!(
             cells("0.32").contains(&"collocation from shooting".to_string()),
@@ -900,7 +904,14 @@ mod tests {
             cells("0.72").contains(&"collocation from below".to_string()),
             "{table}"
         );
-        assert!(cells("1.28").contains(&"shooting".to_string()), "{table}");
-        assert!(!table.contains("from nominal"), "{table}");
+        assert!(
+            cells("1.28").contains(&"collocation from nominal".to_string()),
+            "{table}"
+        );
+        assert!(cells("2").contains(&"shooting".to_string()), "{table}");
+        // The names are the JSON's.
+        for w in [WarmStart::Shooting, WarmStart::Nominal, WarmStart::Below] {
+            assert_eq!(serde_json::to_value(w).unwrap(), w.name());
+        }
     }
 }

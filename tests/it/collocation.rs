@@ -821,10 +821,24 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
         "{:?}",
         r.warnings
     );
+    assert_eq!(r.rows[1].warm_start, Some(collocation::WarmStart::Below));
+    assert!(r.table(false).contains("collocation from below"));
+    // The start was the row below's collocated landing, not its search:
+    // its own peak is that landing's.
+    let below = low.collocation.as_ref().unwrap().max_vertical_grf_bw;
+    assert!(
+        (c.shooting_peak_bw - below).abs() <= 1e-9 * below,
+        "started from a landing of {} BW, the row below's collocated peak is {below} BW",
+        c.shooting_peak_bw
+    );
     // With this small budget the search may find nothing feasible from
-    // 0.72 m: the row is then the continuation's alone.
-    let searched = r.rows[1].searched_peak_bw.unwrap_or(f64::INFINITY);
-    check_collocated(m, &inputs, heights[1], searched, c);
+    // 0.72 m (it did not, when this test was written): the row is then
+    // the continuation's alone, and there is no search's peak to be below.
+    let searched = r.rows[1].searched_peak_bw;
+    if searched.is_none() {
+        eprintln!("the search found nothing feasible from 0.72 m: no comparison with it");
+    }
+    check_collocated(m, &inputs, heights[1], searched.unwrap_or(f64::INFINITY), c);
     // The touchdown is this height's: the centre of mass falls at
     // √(2g·0.72 m), not at the warm start's √(2g·0.32 m) (its velocity
     // the derivative of its position along q̇, by central differences).
@@ -845,12 +859,18 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
         (fall - want).abs() < 1e-4,
         "touchdown at {fall} m/s, not {want} m/s"
     );
-    let below = low.collocation.as_ref().unwrap().max_vertical_grf_bw;
     assert!(
-        c.max_vertical_grf_bw > below && c.max_vertical_grf_bw < searched,
-        "{} BW from 0.72 m against {below} BW from 0.32 m and the search's {searched} BW",
+        c.max_vertical_grf_bw > below,
+        "{} BW from 0.72 m against {below} BW from 0.32 m",
         c.max_vertical_grf_bw
     );
+    if let Some(searched) = searched {
+        assert!(
+            c.max_vertical_grf_bw < searched,
+            "{} BW against the search's {searched} BW",
+            c.max_vertical_grf_bw
+        );
+    }
     assert!(
         high.warnings[0].contains("the collocated landing of the height below"),
         "{}",
