@@ -839,7 +839,11 @@ pub fn collocate(
         starts.push((WarmStart::Shooting, &best.simulation, &best.plan));
     }
     let nominal = problem.score(problem.nominal(), 1.0, true).ok();
-    starts.extend((nominal.as_ref()).map(|s| (WarmStart::Nominal, &s.simulation, &s.plan)));
+    starts.extend(
+        nominal
+            .as_ref()
+            .map(|s| (WarmStart::Nominal, &s.simulation, &s.plan)),
+    );
     if !best.feasible && (infeasible_too || nominal.is_none()) {
         starts.push((WarmStart::Shooting, &best.simulation, &best.plan));
     }
@@ -924,23 +928,25 @@ pub fn collocated(
     out.evaluations = searched.evaluations;
     out.method = Method::Collocation;
     out.kkt_residual = Some(c.kkt_residual);
+    use crate::collocation::WarmStart;
     let peak = c.shooting_peak_bw;
-    let warm = match c.warm_start {
-        crate::collocation::WarmStart::Shooting => format!("the shooting optimum ({peak:.2} BW)"),
-        crate::collocation::WarmStart::Nominal if searched.feasible => format!(
-            "the search's nominal landing ({peak:.2} BW; from the shooting optimum it did not converge)"
+    let (warm, plan_is) = match c.warm_start {
+        WarmStart::Shooting => (
+            format!("the shooting optimum ({peak:.2} BW)"),
+            "plan is that warm start",
         ),
-        crate::collocation::WarmStart::Nominal => format!(
-            "the search's nominal landing ({peak:.2} BW; the shooting optimum was infeasible)"
+        WarmStart::Nominal if searched.feasible => (
+            format!("the search's nominal landing ({peak:.2} BW; from the shooting optimum it did not converge)"),
+            "plan is that warm start",
         ),
-        crate::collocation::WarmStart::Below => format!(
-            "the collocated landing of the height below (a continuation in the drop height; its own peak there {peak:.2} BW)"
+        WarmStart::Nominal => (
+            format!("the search's nominal landing ({peak:.2} BW; the shooting optimum was infeasible)"),
+            "plan is that warm start",
         ),
-    };
-    let plan_is = if c.warm_start == crate::collocation::WarmStart::Below {
-        "plan is this height's search (the warm start has none of this height)"
-    } else {
-        "plan is that warm start"
+        WarmStart::Below => (
+            format!("the collocated landing of the height below (a continuation in the drop height; its own peak there {peak:.2} BW)"),
+            "plan is this height's search (the warm start has none of this height)",
+        ),
     };
     let mesh = if c.mesh_refinements > 0 {
         format!(

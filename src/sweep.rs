@@ -136,9 +136,9 @@ pub const DIFFERENCES: [&str; 5] = [
 /// the highest row below it on the same surface whose collocation stands,
 /// a continuation in the drop height; then from the search's optimum and
 /// its nominal landing, or from the nominal landing where it found nothing
-/// feasible), the
-/// collocated landing standing where it converges; `progress` receives a line per
-/// landing solved and per collocation solve.
+/// feasible), the collocated landing standing where it converges;
+/// `progress` receives a line per landing solved and per collocation
+/// solve.
 ///
 /// Every surface is loaded before any search (an unknown one is named at
 /// once). The searches of the surfaces are independent: they run in
@@ -169,7 +169,7 @@ pub fn sweep(
         })
         .collect();
     let mut rows = Vec::new();
-    let mut landings = Vec::new();
+    let mut landings: Vec<(LandingOut, Simulation)> = Vec::new();
     let mut highest = BTreeMap::new();
     let mut warnings = Vec::new();
     for ((run, inputs), &surface) in runs.into_iter().zip(&inputs).zip(surfaces) {
@@ -344,7 +344,7 @@ fn landed(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Landed {
     let mut rows: Vec<Row> = Vec::new();
-    let mut landings = Vec::new();
+    let mut landings: Vec<(LandingOut, Simulation)> = Vec::new();
     let mut warnings = Vec::new();
     let feet = feet(m, &inputs.joints);
     // The search's misses; with collocation the rows are judged again
@@ -353,9 +353,6 @@ fn landed(
         warnings.extend(run.misses);
     }
     let mut top = None;
-    // The collocated landing of the highest row below whose collocation
-    // stands (converged, not above its search): a continuation in height.
-    let mut below: Option<Simulation> = None;
     for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
         out.evaluations = r.evaluations;
@@ -367,13 +364,18 @@ fn landed(
             let t = std::time::Instant::now();
             let problem = inputs.problem(m, h, 0, 1);
             let say = |l: &str| progress(&format!("{surface}, h = {h} m: {l}"));
-            match collocate(&problem, &r.best, below.as_ref(), settings, false, &say) {
+            // The collocated landing of the highest row below whose
+            // collocation stands (converged, not above its search): a
+            // continuation in height.
+            let below = (landings.iter().rev())
+                .find(|(o, _)| o.method == Method::Collocation)
+                .map(|(_, s)| s);
+            match collocate(&problem, &r.best, below, settings, false, &say) {
                 Ok(done) => {
                     let notes = done.notes().into_iter();
                     warnings.extend(notes.map(|w| format!("{surface}, {h} m: {w}")));
                     let (o, s) = collocated(&out, inputs, m, h, done);
                     let time = out.solve_time_s + t.elapsed().as_secs_f64();
-                    below = Some(s.clone());
                     (out, sim) = (o, Some(s));
                     out.solve_time_s = time;
                 }
