@@ -617,10 +617,33 @@ impl LandingOut {
             kkt_residual: None,
             collocation: None,
             plan: s.plan.clone(),
-            warnings: plausibility(s.peak_bw, sim.peak_vertical_grf_n, feet, height, s.feasible),
+            warnings: plausibility(s.peak_bw, sim.peak_vertical_grf_n, feet, height, s.feasible)
+                .into_iter()
+                .chain(at_full_thickness(
+                    sim.max_compression_m,
+                    surface,
+                    s.feasible,
+                ))
+                .collect(),
             history: history(sim, joints, 1e-3),
         }
     }
+}
+
+/// The warning for a feasible landing that compresses the mat to within
+/// 1 % of its thickness ([`Surface::thickness`]), if it is one: the
+/// model's mat is linear to its bottom, a real foam stiffens steeply as it
+/// densifies before it, so the landing leans on the one part of the
+/// model that is least like a mat.
+pub fn at_full_thickness(compression_m: f64, surface: &Surface, feasible: bool) -> Option<String> {
+    let t = surface.thickness()?;
+    (feasible && compression_m >= 0.99 * t).then(|| {
+        format!(
+            "the mat is compressed to its full thickness ({:.0} of {:.0} mm): the landing uses all the mat the model has, elastic to its bottom; a real foam mat stiffens steeply as it densifies before that, so a real landing of this kind would peak higher",
+            1e3 * compression_m,
+            1e3 * t
+        )
+    })
 }
 
 /// The history of a landing: every sample in the first 20 ms and at the

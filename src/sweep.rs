@@ -11,8 +11,8 @@
 use crate::collocation::Settings;
 use crate::models::Model;
 use crate::predict::{
-    beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, Inputs, LandingError,
-    LandingOut, Method, Prediction, Problem,
+    at_full_thickness, beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, Inputs,
+    LandingError, LandingOut, Method, Prediction, Problem,
 };
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
@@ -391,6 +391,8 @@ fn landed(
         if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
             warnings.push(format!("{surface}, {h} m: {w}"));
         }
+        let bottom = at_full_thickness(out.max_mat_compression_m, &inputs.surface, out.feasible);
+        warnings.extend(bottom.map(|w| format!("{surface}, {h} m: {w}")));
         let heel = beyond_heel_tolerance(out.peak_vertical_grf_n, feet, out.feasible);
         if let Some(w) = &heel {
             warnings.push(format!("{surface}, {h} m: {w}"));

@@ -877,3 +877,26 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
         high.warnings[0]
     );
 }
+
+/// A landing that compresses the mat to its full thickness is flagged
+/// (the model's mat is linear-elastic to its 0.2 m bottom, a real foam
+/// stiffens before it): at 200 mm and within 1 % of it, not at 185 mm
+/// (the competition mat from 3 m), not when infeasible, and never on a
+/// surface without a thickness (paper-a's unlimited spring).
+#[test]
+fn a_landing_at_the_mats_full_thickness_is_flagged() {
+    use touchdown::predict::at_full_thickness;
+    let m = models::find("gymnast").unwrap();
+    let mat = Inputs::load(m, "competition").unwrap().surface;
+    let t = mat
+        .thickness()
+        .expect("the competition mat has a thickness");
+    assert!((t - 0.2).abs() < 1e-12, "{t} m");
+    let w = at_full_thickness(0.2000000001, &mat, true).expect("flagged");
+    assert!(w.contains("200 of 200 mm"), "{w}");
+    assert!(at_full_thickness(0.1985, &mat, true).is_some());
+    assert!(at_full_thickness(0.185, &mat, true).is_none());
+    assert!(at_full_thickness(0.2, &mat, false).is_none());
+    let spring = Inputs::load(m, "paper-a").unwrap().surface;
+    assert!(at_full_thickness(5.0, &spring, true).is_none());
+}
