@@ -258,7 +258,9 @@ enum Cmd {
         /// full budget), every row refined so, one after another, first from the collocated row
         /// below (a continuation in height), then from the row's search and then its nominal
         /// landing (where the search found nothing feasible: from the nominal landing), the
-        /// search's row standing where all fail.
+        /// search's row standing where all fail; then down again, a row infeasible or harder
+        /// than a feasible row above it collocated from the gentlest such landing, standing
+        /// where it converges lower.
         #[arg(long, value_enum, default_value = "shooting")]
         method: crate::predict::Method,
         /// The interior-point solver of --method collocation (default: ipopt in a build with

@@ -295,6 +295,10 @@ pub enum WarmStart {
     /// (a continuation in the drop height: `predict --sweep --method
     /// collocation` starts there first).
     Below,
+    /// The landing of a higher row on the same surface (the sweep's way
+    /// down, for a row infeasible or harder than a feasible row above it:
+    /// `predict::collocate_from_above`).
+    Above,
 }
 
 impl Default for Solver {
@@ -314,6 +318,7 @@ impl WarmStart {
             WarmStart::Shooting => "shooting",
             WarmStart::Nominal => "nominal",
             WarmStart::Below => "below",
+            WarmStart::Above => "above",
         }
     }
 }
@@ -458,7 +463,8 @@ pub struct Collocation {
     /// The warm start's own peak (BW): the shooting optimum's or the
     /// nominal landing's as simulated (the exact contact); from the row
     /// below ([`WarmStart::Below`]) that row's collocated peak, at its own
-    /// lower height.
+    /// lower height; from a row above ([`WarmStart::Above`]) that row's
+    /// peak, at its higher height.
     pub shooting_peak_bw: f64,
     /// The warm start's peak (BW) on the smoothed contact, at the nodes
     /// and midpoints of the mesh.

@@ -852,7 +852,7 @@ pub fn collocate(
     infeasible_too: bool,
     progress: &dyn Fn(&str),
 ) -> Result<Collocated, String> {
-    use crate::collocation::{refine_reporting, WarmStart};
+    use crate::collocation::WarmStart;
     // Each start: its kind, its trajectory, the plan that names it (the
     // row below's collocated landing has none of this height's: the
     // search's plan stands for it).
@@ -872,48 +872,87 @@ pub fn collocate(
     }
     let mut failures = Vec::new();
     for (kind, simulation, plan) in starts {
-        let from = match kind {
-            WarmStart::Shooting => "from the shooting optimum",
-            WarmStart::Nominal => "from the nominal landing",
-            WarmStart::Below => "from the collocated landing of the height below",
-        };
-        match refine_reporting(problem, simulation, settings, progress) {
-            // A converged start above the search's own feasible landing is
-            // a worse local optimum (on paper-c from 1.28 m the nominal
-            // landing converged at 7.17 BW, the search had landed 5.89 BW):
-            // the better landing stands.
-            Ok(c) if c.converged && best.feasible && c.max_vertical_grf_bw > best.peak_bw => {
-                failures.push(format!(
-                    "{from} it converged ({}: {}, {} iterations) at {:.2} BW, above the search's {:.2} BW: a worse local optimum",
-                    c.solver.name(),
-                    c.status,
-                    c.iterations,
-                    c.max_vertical_grf_bw,
-                    best.peak_bw
-                ))
-            }
-            Ok(mut c) if c.converged => {
-                c.warm_start = kind;
+        match start(problem, best, kind, simulation, settings, progress) {
+            Ok(collocation) => {
                 return Ok(Collocated {
-                    collocation: c,
+                    collocation,
                     plan: plan.clone(),
                     failures,
-                });
+                })
             }
-            Ok(c) => failures.push(format!(
-                "{from} it did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
-                c.solver.name(),
-                c.status,
-                c.iterations,
-                c.kkt_residual
-            )),
-            Err(e) => failures.push(format!("{from} it was not run ({e})")),
+            Err(why) => failures.push(why),
         }
     }
     Err(format!(
         "the collocation refinement failed ({}): the shooting result stands",
         failures.join("; ")
     ))
+}
+
+/// The direct collocation of a searched landing whose optimum is `best`
+/// from `above` alone, the landing of a higher fall on the same surface
+/// (the sweep's way down: a body that lands a fall can land a shorter
+/// one), the touchdown this height's; what [`collocate`] makes of each of
+/// its starts, the plan the search's.
+pub fn collocate_from_above(
+    problem: &Problem,
+    best: &Scored,
+    above: &Simulation,
+    settings: &crate::collocation::Settings,
+    progress: &dyn Fn(&str),
+) -> Result<Collocated, String> {
+    use crate::collocation::WarmStart;
+    let collocation = start(problem, best, WarmStart::Above, above, settings, progress)?;
+    Ok(Collocated {
+        collocation,
+        plan: best.plan.clone(),
+        failures: Vec::new(),
+    })
+}
+
+/// One warm start's collocation: the converged landing, its start named,
+/// unless, where the search landed, it is above the search's peak (a
+/// worse local optimum: on paper-c from 1.28 m the nominal landing
+/// converged at 7.17 BW, the search had landed 5.89 BW); else why not.
+fn start(
+    problem: &Problem,
+    best: &Scored,
+    kind: crate::collocation::WarmStart,
+    simulation: &Simulation,
+    settings: &crate::collocation::Settings,
+    progress: &dyn Fn(&str),
+) -> Result<crate::collocation::Collocation, String> {
+    use crate::collocation::{refine_reporting, WarmStart};
+    let from = match kind {
+        WarmStart::Shooting => "from the shooting optimum",
+        WarmStart::Nominal => "from the nominal landing",
+        WarmStart::Below => "from the collocated landing of the height below",
+        WarmStart::Above => "from the landing of the height above",
+    };
+    match refine_reporting(problem, simulation, settings, progress) {
+        Ok(c) if c.converged && best.feasible && c.max_vertical_grf_bw > best.peak_bw => {
+            Err(format!(
+                "{from} it converged ({}: {}, {} iterations) at {:.2} BW, above the search's {:.2} BW: a worse local optimum",
+                c.solver.name(),
+                c.status,
+                c.iterations,
+                c.max_vertical_grf_bw,
+                best.peak_bw
+            ))
+        }
+        Ok(mut c) if c.converged => {
+            c.warm_start = kind;
+            Ok(c)
+        }
+        Ok(c) => Err(format!(
+            "{from} it did not converge ({}: {}, {} iterations, KKT residual {:.1e})",
+            c.solver.name(),
+            c.status,
+            c.iterations,
+            c.kkt_residual
+        )),
+        Err(e) => Err(format!("{from} it was not run ({e})")),
+    }
 }
 
 /// The output of a converged collocation in place of the searched
@@ -968,6 +1007,10 @@ pub fn collocated(
         ),
         WarmStart::Below => (
             format!("the collocated landing of the height below (a continuation in the drop height; its own peak there {peak:.2} BW)"),
+            "plan is this height's search (the warm start has none of this height)",
+        ),
+        WarmStart::Above => (
+            format!("the landing of the height above (a continuation down in the drop height; its own peak there {peak:.2} BW)"),
             "plan is this height's search (the warm start has none of this height)",
         ),
     };

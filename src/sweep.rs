@@ -4,15 +4,18 @@
 //! the lowest height and warm-started from the previous feasible height's
 //! optimum above it (and afresh from the nominal start when that finds
 //! nothing feasible), then down again from the landing above wherever a
-//! height came out infeasible or harder than a higher one; the highest
+//! height came out infeasible or harder than a higher one (with
+//! `--method collocation`, the collocations too: up from the collocated
+//! row below, then down again from the gentlest landing above); the highest
 //! height each surface allows within strength; the values measured in
 //! gymnasts' landings beside them; and the plots.
 
 use crate::collocation::Settings;
 use crate::models::Model;
 use crate::predict::{
-    at_full_thickness, beyond_heel_tolerance, beyond_measured, collocate, collocated, feet, Inputs,
-    LandingError, LandingOut, Method, Prediction, Problem,
+    at_full_thickness, beyond_heel_tolerance, beyond_measured, collocate, collocate_from_above,
+    collocated, feet, Collocated, Inputs, LandingError, LandingOut, Method, Prediction, Problem,
+    Scored,
 };
 use crate::simulate::Simulation;
 use crate::svg::{line_plot, stick_figures, Frame, GroundForce, Plot, Reference, Series, Stroke};
@@ -55,7 +58,8 @@ pub struct Row {
     pub searched_peak_bw: Option<f64>,
     pub interval_mismatch: Option<f64>,
     /// With `collocation`: where it started (the row's search, its
-    /// nominal landing, or the collocated row below).
+    /// nominal landing, the collocated row below, or, on the way down, the
+    /// gentlest landing above).
     pub warm_start: Option<crate::collocation::WarmStart>,
     pub evaluations: usize,
     pub solve_time_s: f64,
@@ -118,7 +122,7 @@ pub struct SweepOut {
 /// What a collocated row is: with `--method collocation`, the first of
 /// the differences, in place of [`DIFFERENCES`]' first (the search's
 /// caveat) when every row is collocated, before it when some are not.
-pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the collocated landing of the highest row below on the same surface whose collocation stands (a continuation in the drop height; the lowest row has none), else from the row's search, else its nominal landing (only that where the search found nothing feasible), the start named in the method column: another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
+pub const COLLOCATED: &str = "a row by collocation is a local optimum of the direct collocation (its solver converged, its KKT residual in the table; with Ipopt its mesh refined where the re-integration found force between the nodes, a warning where it still differs by more than 5 %), warm-started from the collocated landing of the highest row below on the same surface whose collocation stands (a continuation in the drop height; the lowest row has none), else from the row's search, else its nominal landing (only that where the search found nothing feasible), the start named in the method column; then, down again, a row infeasible or harder than a feasible row above it is collocated from the gentlest such landing, which stands where it converges lower (\"from above\"): another start can end in another local optimum (from the nominal landing instead of the search's optimum Ipopt ended 1–24 % higher on four rows); its peak is on the smoothed contact, a plastic bed as the regularised slider";
 
 /// Why the model's optimal landings differ from measured ones.
 pub const DIFFERENCES: [&str; 5] = [
@@ -136,7 +140,11 @@ pub const DIFFERENCES: [&str; 5] = [
 /// the highest row below it on the same surface whose collocation stands,
 /// a continuation in the drop height; then from the search's optimum and
 /// its nominal landing, or from the nominal landing where it found nothing
-/// feasible), the collocated landing standing where it converges;
+/// feasible), the collocated landing standing where it converges; then,
+/// down again, every row infeasible or harder than a feasible row above it
+/// collocated from the gentlest such landing
+/// ([`crate::predict::collocate_from_above`]), standing where it converges
+/// lower;
 /// `progress` receives a line per landing solved and per collocation
 /// solve.
 ///
@@ -332,8 +340,48 @@ fn surface_run(
     })
 }
 
+/// One row of a surface on its way to the table: the search's landing,
+/// the row's output (collocated, where a collocation stands) and its
+/// landing, and what its reader must know of how it was found.
+struct Pending {
+    search: Scored,
+    searched: LandingOut,
+    out: LandingOut,
+    /// The collocated landing; `None`: the search's stands.
+    collocated: Option<Simulation>,
+    notes: Vec<String>,
+}
+
+impl Pending {
+    fn landing(&self) -> &Simulation {
+        self.collocated.as_ref().unwrap_or(&self.search.simulation)
+    }
+
+    /// Its peak (BW) where it is feasible.
+    fn peak(&self) -> Option<f64> {
+        self.out.feasible.then_some(self.out.peak_vertical_grf_bw)
+    }
+
+    /// The converged collocation `done` in place of its landing, `time`
+    /// (s) spent on top of what the row had taken.
+    fn collocate(&mut self, inputs: &Inputs, m: &'static Model, done: Collocated, time: f64) {
+        let h = self.searched.height_m;
+        self.notes = done.notes();
+        let total = self.out.solve_time_s + time;
+        let (out, sim) = collocated(&self.searched, inputs, m, h, done);
+        (self.out, self.collocated) = (out, Some(sim));
+        self.out.solve_time_s = total;
+    }
+}
+
 /// The rows of one surface's searches `run`, each refined by
-/// `collocation` if given.
+/// `collocation` if given: up the heights, each from the collocated row
+/// below first ([`collocate`]), then down again, every row infeasible or
+/// harder than a feasible row above it collocated from the gentlest such
+/// landing ([`gentlest_above`], [`collocate_from_above`]), which stands
+/// where it converges lower (a body that lands a fall can land a shorter
+/// one, and should not need more force for it: the search's way down,
+/// [`surface_run`], for the collocation).
 fn landed(
     m: &'static Model,
     inputs: &Inputs,
@@ -343,23 +391,19 @@ fn landed(
     collocation: Option<&Settings>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Landed {
-    let mut rows: Vec<Row> = Vec::new();
-    let mut landings: Vec<(LandingOut, Simulation)> = Vec::new();
-    let mut warnings = Vec::new();
-    let feet = feet(m, &inputs.joints);
-    // The search's misses; with collocation the rows are judged again
-    // below, on their final landings.
-    if collocation.is_none() {
-        warnings.extend(run.misses);
-    }
-    let mut top = None;
+    let mut pending: Vec<Pending> = Vec::new();
     for (&h, (r, time)) in heights.iter().zip(run.found) {
         let mut out = inputs.out(m, h, &r.best);
         out.evaluations = r.evaluations;
         out.solve_time_s = time;
         out.strength_needed_factor = r.strength_needed;
-        let searched = r.best.feasible.then_some(r.best.peak_bw);
-        let mut sim = None;
+        let mut row = Pending {
+            search: r.best,
+            searched: out.clone(),
+            out,
+            collocated: None,
+            notes: Vec::new(),
+        };
         if let Some(settings) = collocation {
             let t = std::time::Instant::now();
             let problem = inputs.problem(m, h, 0, 1);
@@ -367,27 +411,84 @@ fn landed(
             // The collocated landing of the highest row below whose
             // collocation stands (converged, not above its search): a
             // continuation in height.
-            let below = (landings.iter().rev())
-                .find(|(o, _)| o.method == Method::Collocation)
-                .map(|(_, s)| s);
-            match collocate(&problem, &r.best, below, settings, false, &say) {
-                Ok(done) => {
-                    let notes = done.notes().into_iter();
-                    warnings.extend(notes.map(|w| format!("{surface}, {h} m: {w}")));
-                    let (o, s) = collocated(&out, inputs, m, h, done);
-                    let time = out.solve_time_s + t.elapsed().as_secs_f64();
-                    (out, sim) = (o, Some(s));
-                    out.solve_time_s = time;
-                }
+            let below = pending.iter().rev().find_map(|p| p.collocated.as_ref());
+            match collocate(&problem, &row.search, below, settings, false, &say) {
+                Ok(done) => row.collocate(inputs, m, done, t.elapsed().as_secs_f64()),
                 Err(failed) => {
-                    warnings.push(format!("{surface}, {h} m: {failed}"));
-                    out.solve_time_s += t.elapsed().as_secs_f64();
+                    row.notes.push(failed);
+                    row.out.solve_time_s += t.elapsed().as_secs_f64();
                 }
             }
         }
-        if out.feasible {
-            top = Some(h);
+        pending.push(row);
+    }
+    if let Some(settings) = collocation {
+        for i in (0..pending.len()).rev() {
+            let peaks: Vec<Option<f64>> = pending.iter().map(Pending::peak).collect();
+            let Some((j, top_bw)) = gentlest_above(&peaks, i) else {
+                continue;
+            };
+            let (h, t) = (heights[i], std::time::Instant::now());
+            let say = |l: &str| {
+                progress(&format!(
+                    "{surface}, h = {h} m, from the {} m landing: {l}",
+                    heights[j]
+                ))
+            };
+            let problem = inputs.problem(m, h, 0, 1);
+            let (here, above) = pending.split_at_mut(j);
+            let row = &mut here[i];
+            let from = format!(
+                "on the way down from the {} m landing ({top_bw:.2} BW)",
+                heights[j]
+            );
+            match collocate_from_above(&problem, &row.search, above[0].landing(), settings, &say) {
+                Ok(done) if peaks[i].is_none_or(|p| done.collocation.max_vertical_grf_bw < p) => {
+                    let before = match peaks[i] {
+                        Some(p) => format!("{p:.2} BW"),
+                        None => "no landing within strength".into(),
+                    };
+                    row.collocate(inputs, m, done, t.elapsed().as_secs_f64());
+                    row.notes.insert(
+                        0,
+                        format!("collocated {from}, where the way up had found {before}"),
+                    );
+                }
+                Ok(done) => {
+                    row.notes.push(format!(
+                        "collocated {from} it converged at {:.2} BW, not below this row's {:.2} BW: the row stands",
+                        done.collocation.max_vertical_grf_bw,
+                        peaks[i].unwrap_or(f64::NAN)
+                    ));
+                    row.out.solve_time_s += t.elapsed().as_secs_f64();
+                }
+                Err(failed) => {
+                    row.notes.push(format!("collocated {from}: {failed}"));
+                    row.out.solve_time_s += t.elapsed().as_secs_f64();
+                }
+            }
         }
+    }
+    let feet = feet(m, &inputs.joints);
+    // The search's misses; with collocation the rows are judged again
+    // below, on their final landings.
+    let mut warnings = if collocation.is_none() {
+        run.misses
+    } else {
+        Vec::new()
+    };
+    let mut rows: Vec<Row> = Vec::new();
+    let mut landings: Vec<(LandingOut, Simulation)> = Vec::new();
+    for p in pending {
+        let Pending {
+            search,
+            searched: _,
+            out,
+            collocated,
+            notes,
+        } = p;
+        let h = out.height_m;
+        warnings.extend(notes.into_iter().map(|w| format!("{surface}, {h} m: {w}")));
         if let Some(w) = beyond_measured(out.peak_vertical_grf_bw, h, out.feasible) {
             warnings.push(format!("{surface}, {h} m: {w}"));
         }
@@ -398,6 +499,7 @@ fn landed(
             warnings.push(format!("{surface}, {h} m: {w}"));
         }
         let ok = |v| out.feasible.then_some(v);
+        let searched = search.feasible.then_some(search.peak_bw);
         rows.push(Row {
             surface: surface.into(),
             height_m: h,
@@ -420,17 +522,30 @@ fn landed(
             evaluations: out.evaluations,
             solve_time_s: out.solve_time_s,
         });
-        landings.push((out, sim.unwrap_or(r.best.simulation)));
+        landings.push((out, collocated.unwrap_or(search.simulation)));
     }
     if collocation.is_some() {
         warnings.extend(harder_than_above(surface, &rows));
     }
+    let top = rows.iter().rev().find(|r| r.feasible).map(|r| r.height_m);
     Landed {
         rows,
         landings,
         warnings,
         top,
     }
+}
+
+/// The row above row `i` (of one surface's rows' feasible peaks in BW,
+/// ascending heights) with the lowest peak, if it is below row `i`'s (any
+/// peak, where row `i` has none): a body that lands a fall can land a
+/// shorter one, and should not need more force for it.
+pub fn gentlest_above(peaks: &[Option<f64>], i: usize) -> Option<(usize, f64)> {
+    let here = peaks[i].unwrap_or(f64::INFINITY);
+    (i + 1..peaks.len())
+        .filter_map(|j| peaks[j].map(|p| (j, p)))
+        .filter(|&(_, p)| p < here)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// The rows of one surface (ascending heights) that are infeasible or
@@ -440,14 +555,12 @@ fn landed(
 /// (collocation) or a miss (the search), not the model's optimum.
 pub fn harder_than_above(surface: &str, rows: &[Row]) -> Vec<String> {
     let mut out = Vec::new();
+    let peaks: Vec<Option<f64>> = rows.iter().map(|r| r.peak_vertical_grf_bw).collect();
     for (i, here) in rows.iter().enumerate() {
-        let p = here.peak_vertical_grf_bw.unwrap_or(f64::INFINITY);
-        let gentlest = rows[i + 1..]
-            .iter()
-            .filter_map(|x| x.peak_vertical_grf_bw.map(|q| (x, q)))
-            .filter(|&(_, q)| q < p)
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((above, q)) = gentlest else { continue };
+        let Some((j, q)) = gentlest_above(&peaks, i) else {
+            continue;
+        };
+        let above = &rows[j];
         let how = |r: &Row| match r.method {
             Method::Shooting => "by the search",
             Method::Collocation => "by collocation",
@@ -861,6 +974,36 @@ mod tests {
         );
     }
 
+    /// The way down starts a row from the gentlest feasible landing above
+    /// it, not the nearest, where that is below the row's peak; a row
+    /// without a landing starts from any landing above; a row no harder
+    /// than every row above it, or the top row, has none.
+    #[test]
+    fn the_way_down_starts_from_the_gentlest_landing_above() {
+        let peaks = [Some(1.5), Some(3.0), Some(2.9), None, Some(2.5), None];
+        let from: Vec<_> = (0..peaks.len())
+            .map(|i| gentlest_above(&peaks, i))
+            .collect();
+        assert_eq!(
+            from,
+            [
+                None,
+                Some((4, 2.5)),
+                Some((4, 2.5)),
+                Some((4, 2.5)),
+                None,
+                None
+            ]
+        );
+        assert_eq!(
+            gentlest_above(&[Some(5.0), Some(4.0), Some(3.0)], 0),
+            Some((2, 3.0))
+        );
+        // An equal peak above is no gentler.
+        assert_eq!(gentlest_above(&[Some(2.0), Some(2.0)], 0), None);
+        assert_eq!(gentlest_above(&[None, None], 0), None);
+    }
+
     /// The method column names a collocated row's warm start; a searched
     /// row is the search's.
     #[test]
@@ -871,13 +1014,15 @@ mod tests {
             row(0.72, Some(2.3), Method::Collocation),
             row(1.28, Some(3.1), Method::Collocation),
             row(2.0, None, Method::Shooting),
+            row(3.0, Some(3.0), Method::Collocation),
         ];
         rows[0].warm_start = Some(WarmStart::Shooting);
         rows[1].warm_start = Some(WarmStart::Below);
         rows[2].warm_start = Some(WarmStart::Nominal);
+        rows[4].warm_start = Some(WarmStart::Above);
         let out = SweepOut {
             model: "m".into(),
-            heights_m: vec![0.32, 0.72, 1.28, 2.0],
+            heights_m: vec![0.32, 0.72, 1.28, 2.0, 3.0],
             surfaces: vec!["s".into()],
             rows,
             highest_feasible_height_m: BTreeMap::new(),
@@ -913,8 +1058,18 @@ mod tests {
             "{table}"
         );
         assert!(cells("2").contains(&"shooting".to_string()), "{table}");
+        assert!(
+            cells("3").contains(&"collocation from above".to_string()),
+            "{table}"
+        );
         // The names are the JSON's.
-        for w in [WarmStart::Shooting, WarmStart::Nominal, WarmStart::Below] {
+        let every = [
+            WarmStart::Shooting,
+            WarmStart::Nominal,
+            WarmStart::Below,
+            WarmStart::Above,
+        ];
+        for w in every {
             assert_eq!(serde_json::to_value(w).unwrap(), w.name());
         }
     }

@@ -793,12 +793,33 @@ fn a_collocated_sweep_row_is_its_collocated_landing() {
     assert_eq!(r.differences[0], touchdown::sweep::COLLOCATED);
 }
 
+/// The centre of mass's vertical velocity (m/s) at the collocation's
+/// first node: the derivative of its position along q̇, by central
+/// differences.
+fn touchdown_fall(m: &'static Model, c: &Collocation) -> f64 {
+    let n0 = &c.nodes[0];
+    let (mut up, mut down) = (vec![0.0; 2], vec![0.0; 2]);
+    let e = 1e-6;
+    let at = |sign: f64| -> Vec<f64> {
+        n0.q.iter()
+            .zip(&n0.qd)
+            .map(|(q, v)| q + sign * e * v)
+            .collect()
+    };
+    m.centre_of_mass(&at(1.0), &mut up).unwrap();
+    m.centre_of_mass(&at(-1.0), &mut down).unwrap();
+    (up[1] - down[1]) / (2.0 * e)
+}
+
 /// The sweep's collocation continues in the drop height: the competition
 /// mat's 0.72 m row starts from the collocated 0.32 m landing below it,
 /// converges to a landing that satisfies its own height's dynamics and
 /// bounds (`check_collocated`; the touchdown at √(2g·0.72 m), not the
 /// warm start's), below the search's peak where the search landed, and
-/// above the 0.32 m row's (a longer fall lands harder).
+/// above the 0.32 m row's (a longer fall lands harder). And down again:
+/// the 0.32 m problem started from that 0.72 m landing
+/// (`predict::collocate_from_above`, the sweep's way down) converges to a
+/// landing of 0.32 m, its touchdown at √(2g·0.32 m).
 #[cfg(feature = "ipopt")]
 #[test]
 #[ignore = "about two minutes in a release build: cargo test --release --features ipopt --test it collocation -- --include-ignored"]
@@ -840,20 +861,8 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
     }
     check_collocated(m, &inputs, heights[1], searched.unwrap_or(f64::INFINITY), c);
     // The touchdown is this height's: the centre of mass falls at
-    // √(2g·0.72 m), not at the warm start's √(2g·0.32 m) (its velocity
-    // the derivative of its position along q̇, by central differences).
-    let n0 = &c.nodes[0];
-    let (mut up, mut down) = (vec![0.0; 2], vec![0.0; 2]);
-    let e = 1e-6;
-    let at = |sign: f64| -> Vec<f64> {
-        n0.q.iter()
-            .zip(&n0.qd)
-            .map(|(q, v)| q + sign * e * v)
-            .collect()
-    };
-    m.centre_of_mass(&at(1.0), &mut up).unwrap();
-    m.centre_of_mass(&at(-1.0), &mut down).unwrap();
-    let fall = (up[1] - down[1]) / (2.0 * e);
+    // √(2g·0.72 m), not at the warm start's √(2g·0.32 m).
+    let fall = touchdown_fall(m, c);
     let want = -(2.0 * m.gravity * heights[1]).sqrt();
     assert!(
         (fall - want).abs() < 1e-4,
@@ -875,6 +884,39 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
         high.warnings[0].contains("the collocated landing of the height below"),
         "{}",
         high.warnings[0]
+    );
+    // Down again, from the 0.72 m collocated landing; the search's part
+    // played by the nominal landing (a converged start above its peak,
+    // where it lands, is refused).
+    let problem = inputs.problem(m, heights[0], 0, 1);
+    let nominal = problem.score(problem.nominal(), 1.0, true).unwrap();
+    let above = &r.landings[1].1;
+    let back =
+        touchdown::predict::collocate_from_above(&problem, &nominal, above, &settings, &|_| {})
+            .unwrap();
+    let d = &back.collocation;
+    assert_eq!(d.warm_start, collocation::WarmStart::Above);
+    assert!(
+        (d.shooting_peak_bw - c.max_vertical_grf_bw).abs() <= 1e-9 * c.max_vertical_grf_bw,
+        "started from a landing of {} BW, the 0.72 m landing's is {} BW",
+        d.shooting_peak_bw,
+        c.max_vertical_grf_bw
+    );
+    let bound = if nominal.feasible {
+        nominal.peak_bw
+    } else {
+        f64::INFINITY
+    };
+    check_collocated(m, &inputs, heights[0], bound, d);
+    let fall = touchdown_fall(m, d);
+    let want = -(2.0 * m.gravity * heights[0]).sqrt();
+    assert!(
+        (fall - want).abs() < 1e-4,
+        "touchdown at {fall} m/s, not {want} m/s"
+    );
+    eprintln!(
+        "0.32 m: {} BW up from its search, {} BW down from the 0.72 m landing",
+        below, d.max_vertical_grf_bw
     );
 }
 
