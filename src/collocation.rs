@@ -141,7 +141,22 @@ pub const TOLERANCE: f64 = 1e-6;
 pub const MAX_ITERATIONS: usize = 1500;
 /// The solver's wall-clock limit (s).
 pub const MAX_SECONDS: f64 = 300.0;
-/// The solver's initial barrier parameter.
+/// The solver's initial barrier parameter: ripopt's. Ipopt documents
+/// `mu_init` as used by its monotone strategy only, and under its adaptive
+/// one (ours) it is inert: the re-solves of refined meshes took the same
+/// iterations at 10⁻³, 10⁻⁵ and 10⁻⁷ (competition 0.32 m: 139; rigid
+/// 0.72 m: 870). Tried for those re-solves and not kept (competition
+/// 0.32 m, whose re-solve takes 139 iterations from the interpolated
+/// solution): Ipopt's `bound_mult_init_method` "mu-based" (bound
+/// multipliers μ/slack) 139 at μ = 10⁻⁶ and 199 at 10⁻⁸ (the floor from
+/// 0.72 m: 286 and a further refinement's 163, and 267, against 870); the
+/// coarser solution's multipliers carried to the refined mesh
+/// (`warm_start_init_point`; the defects' λ/m per piece, the new nodes'
+/// zero) 215 (the floor from 0.72 m: 550 over two refinements against
+/// 870 over one), 150 with the multipliers lifted to 10⁻⁵, 235 and 305 with
+/// the monotone barrier from μ = 10⁻⁶ and 10⁻⁸; the monotone barrier from
+/// 10⁻⁶ without them 152. The re-solve's iterations are the new mesh's,
+/// not its start's.
 pub const MU_INIT: f64 = 1e-3;
 /// The span of the open-loop re-integration after the solve (s); the
 /// restarted one covers the whole landing.
@@ -2312,7 +2327,8 @@ pub fn refine_reporting(
         max_iter: settings.max_iterations,
         print_level: settings.print_level,
         // A small initial barrier keeps the hundreds of peak constraints'
-        // barriers from pushing s far above the peak (s − F ≈ N·μ).
+        // barriers from pushing s far above the peak (s − F ≈ N·μ; ripopt:
+        // Ipopt's adaptive barrier ignores it, see MU_INIT).
         mu_init: settings.mu_init,
         mu_strategy_adaptive: settings.adaptive_mu,
         max_wall_time: settings.max_seconds,
