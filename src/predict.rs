@@ -757,6 +757,8 @@ pub fn predict_command(
         match collocate(&problem, &r.best, None, &settings, true, progress) {
             Ok(done) => {
                 out = collocated(&out, &inputs, m, height, done).0;
+                out.warnings
+                    .extend(continuation_hint(m.name, height, surface));
                 true
             }
             Err(failed) => {
@@ -771,6 +773,27 @@ pub fn predict_command(
     }
     out.solve_time_s = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// What a single collocated landing of `model` from `height` (m) on `surface` should
+/// say of its basin, above the sweep's lowest height: the collocation
+/// stays in its start's basin, and the sweep's continuation up the
+/// heights found gentler landings than a single `predict`'s own starts
+/// (competition mat, 1.28 m: 2.76 against 5.80 BW); the command that runs
+/// it up to this height.
+pub fn continuation_hint(model: &str, height: f64, surface: &str) -> Option<String> {
+    let lowest = crate::sweep::HEIGHTS[0];
+    (height > lowest).then(|| {
+        let below: Vec<String> = crate::sweep::HEIGHTS
+            .iter()
+            .filter(|&&h| h < height)
+            .map(|h| h.to_string())
+            .collect();
+        format!(
+            "a local optimum from this height's own starts: the collocated sweep, continued up the heights from {lowest} m, found gentler landings than a single predict on some rows (competition mat, 1.28 m: 2.76 against 5.80 BW); for that answer run `touchdown predict --model {model} --sweep --method collocation --surfaces {surface} --heights {},{height}`",
+            below.join(",")
+        )
+    })
 }
 
 /// Starts whose polished peaks differ by more than this (relative) do

@@ -796,6 +796,7 @@ fn a_collocated_sweep_row_is_its_collocated_landing() {
 /// The centre of mass's vertical velocity (m/s) at the collocation's
 /// first node: the derivative of its position along q̇, by central
 /// differences.
+#[cfg(feature = "ipopt")]
 fn touchdown_fall(m: &'static Model, c: &Collocation) -> f64 {
     let n0 = &c.nodes[0];
     let (mut up, mut down) = (vec![0.0; 2], vec![0.0; 2]);
@@ -941,4 +942,22 @@ fn a_landing_at_the_mats_full_thickness_is_flagged() {
     assert!(at_full_thickness(0.2, &mat, false).is_none());
     let spring = Inputs::load(m, "paper-a").unwrap().surface;
     assert!(at_full_thickness(5.0, &spring, true).is_none());
+}
+
+/// A single collocated landing above the sweep's lowest height says that
+/// the sweep's continuation may find a gentler one, and gives the command
+/// that runs it up to this height (its heights ascending, this one last);
+/// at the lowest height there is nothing below to continue from.
+#[test]
+fn a_single_collocated_landing_above_the_lowest_height_names_the_continuation() {
+    use touchdown::predict::continuation_hint;
+    assert_eq!(continuation_hint("gymnast", 0.32, "competition"), None);
+    assert_eq!(continuation_hint("gymnast", 0.2, "competition"), None);
+    let w = continuation_hint("gymnast", 1.28, "competition").unwrap();
+    assert!(
+        w.contains("touchdown predict --model gymnast --sweep --method collocation --surfaces competition --heights 0.32,0.72,1.28`"),
+        "{w}"
+    );
+    let w = continuation_hint("gymnast", 0.5, "paper-c").unwrap();
+    assert!(w.contains("--surfaces paper-c --heights 0.32,0.5`"), "{w}");
 }
