@@ -362,13 +362,19 @@ impl Pending {
         self.out.feasible.then_some(self.out.peak_vertical_grf_bw)
     }
 
-    /// The converged collocation `done` in place of its landing, `time`
-    /// (s) spent on top of what the row had taken.
-    fn collocate(&mut self, inputs: &Inputs, m: &'static Model, done: Collocated, time: f64) {
+    /// The converged collocation `done` in place of its landing, the time
+    /// since `t0` spent on top of what the row had taken.
+    fn collocate(
+        &mut self,
+        inputs: &Inputs,
+        m: &'static Model,
+        done: Collocated,
+        t0: std::time::Instant,
+    ) {
         let h = self.searched.height_m;
         self.notes = done.notes();
-        let total = self.out.solve_time_s + time;
         let (out, sim) = collocated(&self.searched, inputs, m, h, done);
+        let total = self.out.solve_time_s + t0.elapsed().as_secs_f64();
         (self.out, self.collocated) = (out, Some(sim));
         self.out.solve_time_s = total;
     }
@@ -413,7 +419,7 @@ fn landed(
             // continuation in height.
             let below = pending.iter().rev().find_map(|p| p.collocated.as_ref());
             match collocate(&problem, &row.search, below, settings, false, &say) {
-                Ok(done) => row.collocate(inputs, m, done, t.elapsed().as_secs_f64()),
+                Ok(done) => row.collocate(inputs, m, done, t),
                 Err(failed) => {
                     row.notes.push(failed);
                     row.out.solve_time_s += t.elapsed().as_secs_f64();
@@ -423,32 +429,24 @@ fn landed(
         pending.push(row);
     }
     if let Some(settings) = collocation {
-        for i in (0..pending.len()).rev() {
-            let peaks: Vec<Option<f64>> = pending.iter().map(Pending::peak).collect();
-            let Some((j, top_bw)) = gentlest_above(&peaks, i) else {
-                continue;
-            };
-            let (h, t) = (heights[i], std::time::Instant::now());
+        come_down(&mut pending, Pending::peak, |row, above, top_bw| {
+            let (h, t) = (row.searched.height_m, std::time::Instant::now());
+            let from_h = above.searched.height_m;
             let say = |l: &str| {
                 progress(&format!(
-                    "{surface}, h = {h} m, from the {} m landing: {l}",
-                    heights[j]
+                    "{surface}, h = {h} m, from the {from_h} m landing: {l}"
                 ))
             };
             let problem = inputs.problem(m, h, 0, 1);
-            let (here, above) = pending.split_at_mut(j);
-            let row = &mut here[i];
-            let from = format!(
-                "on the way down from the {} m landing ({top_bw:.2} BW)",
-                heights[j]
-            );
-            match collocate_from_above(&problem, &row.search, above[0].landing(), settings, &say) {
-                Ok(done) if peaks[i].is_none_or(|p| done.collocation.max_vertical_grf_bw < p) => {
-                    let before = match peaks[i] {
+            let from = format!("on the way down from the {from_h} m landing ({top_bw:.2} BW)");
+            let here = row.peak();
+            match collocate_from_above(&problem, &row.search, above.landing(), settings, &say) {
+                Ok(done) if stands(done.collocation.max_vertical_grf_bw, here) => {
+                    let before = match here {
                         Some(p) => format!("{p:.2} BW"),
                         None => "no landing within strength".into(),
                     };
-                    row.collocate(inputs, m, done, t.elapsed().as_secs_f64());
+                    row.collocate(inputs, m, done, t);
                     row.notes.insert(
                         0,
                         format!("collocated {from}, where the way up had found {before}"),
@@ -456,9 +454,9 @@ fn landed(
                 }
                 Ok(done) => {
                     row.notes.push(format!(
-                        "collocated {from} it converged at {:.2} BW, not below this row's {:.2} BW: the row stands",
+                        "collocated {from}, it converged at {:.2} BW, not below this row's {:.2} BW: the row stands",
                         done.collocation.max_vertical_grf_bw,
-                        peaks[i].unwrap_or(f64::NAN)
+                        here.unwrap_or(f64::NAN)
                     ));
                     row.out.solve_time_s += t.elapsed().as_secs_f64();
                 }
@@ -467,7 +465,7 @@ fn landed(
                     row.out.solve_time_s += t.elapsed().as_secs_f64();
                 }
             }
-        }
+        });
     }
     let feet = feet(m, &inputs.joints);
     // The search's misses; with collocation the rows are judged again
@@ -534,6 +532,33 @@ fn landed(
         warnings,
         top,
     }
+}
+
+/// The way down over one surface's `rows` (ascending heights): from the
+/// top row down, `again(row, above, its peak)` for every row that
+/// [`gentlest_above`] gives a landing to start from, on the rows' feasible
+/// peaks (BW) as they stand then, so that a row replaced on the way down
+/// is a start for the rows below it.
+fn come_down<T>(
+    rows: &mut [T],
+    peak: impl Fn(&T) -> Option<f64>,
+    mut again: impl FnMut(&mut T, &T, f64),
+) {
+    for i in (0..rows.len()).rev() {
+        let peaks: Vec<Option<f64>> = rows.iter().map(&peak).collect();
+        if let Some((j, top_bw)) = gentlest_above(&peaks, i) {
+            // i < j: gentlest_above looks above i only.
+            let (here, above) = rows.split_at_mut(j);
+            again(&mut here[i], &above[0], top_bw);
+        }
+    }
+}
+
+/// Whether a landing of `new_bw` found on the way down stands in place of
+/// a row's peak `here` (`None`: the row has no feasible landing): only a
+/// lower one.
+fn stands(new_bw: f64, here: Option<f64>) -> bool {
+    here.is_none_or(|p| new_bw < p)
 }
 
 /// The row above row `i` (of one surface's rows' feasible peaks in BW,
@@ -972,6 +997,49 @@ mod tests {
         assert!(
             harder_than_above("s", &[row(0.32, Some(1.0), C), row(1.0, Some(1.0), S)]).is_empty()
         );
+    }
+
+    /// The way down goes from the top row down, each row from the
+    /// gentlest landing above it as the rows stand then: a row landed on
+    /// the way down is the start of the rows below it; only a lower
+    /// landing stands.
+    #[test]
+    fn the_way_down_goes_row_by_row_from_the_top() {
+        // Rows at 0.32, 1.28, 2, 3 and 4 m: 1.28, 2 and 3 m harder than a
+        // row above (2 m infeasible); the collocation from above lands each
+        // row at 0.9 of its start's peak.
+        let mut rows = vec![Some(1.5), Some(3.4), None, Some(3.2), Some(3.0)];
+        let mut calls = Vec::new();
+        come_down(
+            &mut rows,
+            |p| *p,
+            |row, above, top| {
+                assert_eq!(Some(top), *above);
+                calls.push((row.unwrap_or(f64::NAN), top));
+                let new = 0.9 * top;
+                if stands(new, *row) {
+                    *row = Some(new);
+                }
+            },
+        );
+        // 3 m from 4 m's 3.0 (2.7), the infeasible 2 m from that 2.7,
+        // the gentlest above it then (2.43), 1.28 m from the 2.43 (2.187);
+        // the 0.32 m row is gentler than every row above it.
+        let expect = [1.5, 0.9 * 0.9 * 0.9 * 3.0, 0.9 * 0.9 * 3.0, 0.9 * 3.0, 3.0];
+        for (got, want) in rows.iter().zip(expect) {
+            assert!((got.unwrap() - want).abs() < 1e-12, "{rows:?}");
+        }
+        let starts: Vec<f64> = calls.iter().map(|c| c.1).collect();
+        assert_eq!(calls.len(), 3, "{calls:?}");
+        assert!(
+            calls[0].0 == 3.2 && calls[1].0.is_nan() && calls[2].0 == 3.4,
+            "{calls:?}"
+        );
+        for (got, want) in starts.iter().zip([3.0, 0.9 * 3.0, 0.9 * 0.9 * 3.0]) {
+            assert!((got - want).abs() < 1e-12, "{calls:?}");
+        }
+        assert!(stands(2.0, None) && stands(2.0, Some(2.5)));
+        assert!(!stands(2.5, Some(2.5)) && !stands(3.0, Some(2.5)));
     }
 
     /// The way down starts a row from the gentlest feasible landing above
