@@ -617,14 +617,7 @@ impl LandingOut {
             kkt_residual: None,
             collocation: None,
             plan: s.plan.clone(),
-            warnings: plausibility(s.peak_bw, sim.peak_vertical_grf_n, feet, height, s.feasible)
-                .into_iter()
-                .chain(at_full_thickness(
-                    sim.max_compression_m,
-                    surface,
-                    s.feasible,
-                ))
-                .collect(),
+            warnings: plausibility(s, surface, feet, height),
             history: history(sim, joints, 1e-3),
         }
     }
@@ -1155,15 +1148,24 @@ pub fn simulate_command(
 /// The first warning of a searched landing.
 const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")";
 
-/// Flags a peak outside measured landings: gymnasts' drop landings from
-/// 0.32–1.28 m peak at 3.9–11 body weights (McNitt-Gray 1993).
-fn plausibility(peak_bw: f64, peak_n: f64, feet: f64, height: f64, feasible: bool) -> Vec<String> {
+/// A searched landing's warnings: the search's caveat, its infeasibility,
+/// and what a reader must know beside its numbers: a peak outside
+/// measured landings (gymnasts' drop landings from 0.32–1.28 m peak at
+/// 3.9–11 body weights, McNitt-Gray 1993), beyond a heel's tolerance, or
+/// the mat at its full thickness.
+fn plausibility(s: &Scored, surface: &Surface, feet: f64, height: f64) -> Vec<String> {
+    let (sim, feasible) = (&s.simulation, s.feasible);
     let mut w = vec![SEARCH_CAVEAT.to_string()];
     if !feasible {
         w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
     }
-    w.extend(beyond_measured(peak_bw, height, feasible));
-    w.extend(beyond_heel_tolerance(peak_n, feet, feasible));
+    w.extend(beyond_measured(s.peak_bw, height, feasible));
+    w.extend(beyond_heel_tolerance(
+        sim.peak_vertical_grf_n,
+        feet,
+        feasible,
+    ));
+    w.extend(at_full_thickness(sim.max_compression_m, surface, feasible));
     w
 }
 

@@ -793,11 +793,11 @@ fn a_collocated_sweep_row_is_its_collocated_landing() {
     assert_eq!(r.differences[0], touchdown::sweep::COLLOCATED);
 }
 
-/// The centre of mass's vertical velocity (m/s) at the collocation's
-/// first node: the derivative of its position along q̇, by central
-/// differences.
+/// Asserts that the collocation touches down from `height` (m): the
+/// centre of mass's vertical velocity at its first node, the derivative
+/// of its position along q̇ by central differences, is −√(2gh).
 #[cfg(feature = "ipopt")]
-fn touchdown_fall(m: &'static Model, c: &Collocation) -> f64 {
+fn assert_touchdown_from(m: &'static Model, c: &Collocation, height: f64) {
     let n0 = &c.nodes[0];
     let (mut up, mut down) = (vec![0.0; 2], vec![0.0; 2]);
     let e = 1e-6;
@@ -809,7 +809,12 @@ fn touchdown_fall(m: &'static Model, c: &Collocation) -> f64 {
     };
     m.centre_of_mass(&at(1.0), &mut up).unwrap();
     m.centre_of_mass(&at(-1.0), &mut down).unwrap();
-    (up[1] - down[1]) / (2.0 * e)
+    let fall = (up[1] - down[1]) / (2.0 * e);
+    let want = -(2.0 * m.gravity * height).sqrt();
+    assert!(
+        (fall - want).abs() < 1e-4,
+        "touchdown at {fall} m/s, not {want} m/s"
+    );
 }
 
 /// The sweep's collocation continues in the drop height: the competition
@@ -863,12 +868,7 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
     check_collocated(m, &inputs, heights[1], searched.unwrap_or(f64::INFINITY), c);
     // The touchdown is this height's: the centre of mass falls at
     // √(2g·0.72 m), not at the warm start's √(2g·0.32 m).
-    let fall = touchdown_fall(m, c);
-    let want = -(2.0 * m.gravity * heights[1]).sqrt();
-    assert!(
-        (fall - want).abs() < 1e-4,
-        "touchdown at {fall} m/s, not {want} m/s"
-    );
+    assert_touchdown_from(m, c, heights[1]);
     assert!(
         c.max_vertical_grf_bw > below,
         "{} BW from 0.72 m against {below} BW from 0.32 m",
@@ -909,12 +909,7 @@ fn a_collocated_sweep_row_continues_from_the_row_below() {
         f64::INFINITY
     };
     check_collocated(m, &inputs, heights[0], bound, d);
-    let fall = touchdown_fall(m, d);
-    let want = -(2.0 * m.gravity * heights[0]).sqrt();
-    assert!(
-        (fall - want).abs() < 1e-4,
-        "touchdown at {fall} m/s, not {want} m/s"
-    );
+    assert_touchdown_from(m, d, heights[0]);
     eprintln!(
         "0.32 m: {} BW up from its search, {} BW down from the 0.72 m landing",
         below, d.max_vertical_grf_bw
