@@ -382,6 +382,43 @@ fn id_process() {
     assert!(status.success());
 }
 
+/// The collocation's derivatives on the 95-interval mesh Ipopt starts from
+/// (`Mesh::REFINED_START`), competition mat, 0.72 m, at the nominal
+/// landing: what one interior-point iteration asks of our code besides the
+/// factorisation (both in parallel over the nodes, on every core).
+mod collocation {
+    use touchdown::collocation::{self, Mesh, Settings};
+    use touchdown::models;
+    use touchdown::predict::Inputs;
+
+    fn with_probe(f: impl FnOnce(&mut collocation::Probe)) {
+        let m = models::find("gymnast").unwrap();
+        let inputs = Inputs::load(m, "competition").unwrap();
+        let problem = inputs.problem(m, 0.72, 1, 1);
+        let warm = problem
+            .score(problem.nominal(), 1.0, true)
+            .unwrap()
+            .simulation;
+        let settings = Settings {
+            mesh: Mesh::REFINED_START,
+            ..Settings::default()
+        };
+        let lambda = |r: usize| ((r * 7919) % 13) as f64 / 6.0 - 1.0;
+        let mut p = collocation::probe(&problem, &warm, &settings, &lambda).unwrap();
+        f(&mut p);
+    }
+
+    #[divan::bench(sample_count = 20, sample_size = 1)]
+    fn jacobian(bencher: divan::Bencher) {
+        with_probe(|p| bencher.bench_local(|| p.jacobian().map(|v| v[0])));
+    }
+
+    #[divan::bench(sample_count = 20, sample_size = 1)]
+    fn hessian(bencher: divan::Bencher) {
+        with_probe(|p| bencher.bench_local(|| p.hessian().map(|v| v[0])));
+    }
+}
+
 mod landing {
     use touchdown::models;
     use touchdown::predict::Inputs;

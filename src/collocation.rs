@@ -62,11 +62,14 @@
 //! from the generated residual Jacobian ∂r/∂(q, q̇, q̈, τ, loads) (so
 //! M·dq̈ = −∂r/∂(q, q̇, τ, loads)·d(…), solved by Cholesky), the contact
 //! law and friction in closed form ([`Surface::column_smooth_d`],
-//! [`Surface::friction_smooth_d`]), the contact points' Jacobian from the
-//! generated velocities; on a bed the slider in closed form too
+//! [`Surface::friction_smooth_d`]), the contact points' Jacobian J from the
+//! generated `contact_jacobians`; on a bed the slider in closed form too
 //! ([`Surface::column_bed_smooth_d`]: ∂F/∂p = −∂F/∂δ, and the set's rate
 //! dṗ = σ((F − R)/ε)/(η·ε)·dF, σ the logistic); central differences
-//! remain only for the torque generators (scalar functions of a, ψ, ψ̇) and for ∂(J·q̇)/∂q. The two
+//! remain only for the torque generators (scalar functions of a, ψ, ψ̇) and
+//! for ∂(J·q̇)/∂q, which is J's derivative along q̇ (the points' second
+//! derivatives are symmetric): one difference of J, not one per
+//! coordinate. No evaluation allocates but for its result. The two
 //! end nodes, whose centre of mass, energy and momentum are constrained
 //! too, take central differences of the node's evaluation. The midpoints'
 //! force gradient is the closed-form contact law through the same
@@ -187,7 +190,14 @@ const HESSIAN_STEP: f64 = 3e-6;
 const BED_HESSIAN_STEP: f64 = 1e-6;
 /// The scale of the velocity defects (m/s²): they are divided by h_k and by
 /// this, so that a defect of 1 is an acceleration error of about g.
-const ACC_SCALE: f64 = 10.0;
+pub const ACC_SCALE: f64 = 10.0;
+/// The largest violation of any constraint (unscaled, as the NLP states
+/// it: a q defect over h_k in m/s or rad/s, a q̇ defect over h_k·[`ACC_SCALE`])
+/// that a converged solve may leave (Ipopt's and ripopt's
+/// `constr_viol_tol`, their default, set explicitly): the scaled KKT
+/// error [`TOLERANCE`] alone would let a stiff row, which Ipopt's
+/// gradient-based scaling shrinks, keep more.
+pub const CONSTRAINT_TOLERANCE: f64 = 1e-4;
 /// The second difference's step in an activation for τ_j''(a) (the
 /// smoothed switch's width is [`crate::strength::SMOOTH_ACTIVATION`],
 /// 0.02: a truncation of (h/0.02)²/12 ≈ 2·10⁻⁶ of it, a rounding of about
@@ -282,7 +292,34 @@ pub struct Settings {
     /// The hidden force (fraction of the collocated peak) above which an
     /// interval is split.
     pub mesh_tolerance: f64,
+    /// Ipopt stops a solve whose primal infeasibility stayed above
+    /// `.1` for `.0` iterations in a row ([`STALL_ITERATIONS`],
+    /// [`STALL_INFEASIBILITY`]; `None`: never; ripopt has no such rule).
+    pub stall: Option<(usize, f64)>,
 }
+
+/// How many iterations in a row a collocation solve may stay above
+/// [`STALL_INFEASIBILITY`] before Ipopt is stopped (status
+/// `Infeasibility_Stalled`). In the Ipopt logs of two sweeps and a single
+/// `predict` (every iteration printed; `predict --sweep --method
+/// collocation` on paper-b and on the competition mat, 38,040 iterations
+/// in 36 solves), none of the 19 solves that converged had more than 94
+/// iterations in a row above it, while 11 of the 17 starts that failed
+/// (15 at the 1500-iteration limit) spent over 490 there, most of them
+/// from their start (the stiff contact's defects at 10²–10⁵): the rule
+/// would have stopped those 11 after 400–631 iterations, 10,769
+/// iterations (about 18 min) that the sweep's next start can use
+/// instead. (At 10 instead of
+/// 100, one converged solve had 253 iterations in a row above it: too
+/// close.) The logs print the unscaled violation; the rule sees what
+/// Ipopt 3.11's intermediate callback gets, the violation of its scaled
+/// problem, which is no larger (its gradient-based row scaling only
+/// shrinks rows), so the rule stops no solve sooner than this analysis
+/// says, and some later or not at all.
+pub const STALL_ITERATIONS: usize = 400;
+/// The primal infeasibility (the largest constraint violation, of Ipopt's
+/// scaled problem) of [`STALL_ITERATIONS`].
+pub const STALL_INFEASIBILITY: f64 = 100.0;
 
 /// The interior-point solver of the collocation (the default: Ipopt in a
 /// build with the `ipopt` feature, else ripopt).
@@ -394,6 +431,7 @@ impl Settings {
             solver,
             mesh_rounds: solver.mesh_rounds(),
             mesh_tolerance: MESH_TOLERANCE,
+            stall: Some((STALL_ITERATIONS, STALL_INFEASIBILITY)),
         }
     }
 }
@@ -615,6 +653,37 @@ struct Buf {
     fx: Vec<f64>,
     /// The set's rate ṗ of each surface contact (m/s; 0 without a bed).
     flow: Vec<f64>,
+    /// The node Jacobian's intermediate arrays ([`Core::block_exact`]),
+    /// sized once per buffer so that no evaluation allocates.
+    scratch: Scratch,
+}
+
+/// [`Core::block_exact`]'s and [`Core::force_gradient`]'s working arrays
+/// (row-major; n coordinates, nz node variables, nq = 2 × the model's
+/// contact points, nl loads, nj joints, nb sets), zeroed where an
+/// evaluation relies on zeros.
+struct Scratch {
+    /// ∂(x, y)/∂q of every contact point (nq × n), and at q ± s·q̇.
+    jc: Vec<f64>,
+    jp: Vec<f64>,
+    jm: Vec<f64>,
+    /// ∂(J·q̇)/∂q (nq × n).
+    kc: Vec<f64>,
+    /// q ± s·q̇ (n).
+    qq: Vec<f64>,
+    /// d(loads)/dz (nl × nz), d(total vertical force)/dz (nz), dṗ/dz
+    /// (nb × nz), dτ/dz (nj × nz).
+    lz: Vec<f64>,
+    fz: Vec<f64>,
+    pz: Vec<f64>,
+    tz: Vec<f64>,
+    /// The generated residual Jacobian's values, and dense (n × (3n + nj +
+    /// nl)).
+    rj: Vec<f64>,
+    rd: Vec<f64>,
+    /// dq̈/dz (n × nz) and the mass matrix (n × n).
+    x: Vec<f64>,
+    mm: Vec<f64>,
 }
 
 /// Every node's outputs at `x`, and whether all could be evaluated.
@@ -732,6 +801,25 @@ impl Core<'_> {
             fy: vec![0.0; nc],
             fx: vec![0.0; nc],
             flow: vec![0.0; nc],
+            scratch: {
+                let (nq, nz) = (2 * nl, self.nz);
+                let nr = 3 * n + nj + self.m.loads.len();
+                Scratch {
+                    jc: vec![0.0; nq * n],
+                    jp: vec![0.0; nq * n],
+                    jm: vec![0.0; nq * n],
+                    kc: vec![0.0; nq * n],
+                    qq: vec![0.0; n],
+                    lz: vec![0.0; self.m.loads.len() * nz],
+                    fz: vec![0.0; nz],
+                    pz: vec![0.0; self.nb * nz],
+                    tz: vec![0.0; nj * nz],
+                    rj: vec![0.0; self.m.residual_jacobian_rows.len()],
+                    rd: vec![0.0; n * nr],
+                    x: vec![0.0; n * nz],
+                    mm: vec![0.0; n * n],
+                }
+            },
         }
     }
     fn nodes(&self) -> usize {
@@ -983,37 +1071,34 @@ impl Core<'_> {
         Some(jk)
     }
 
-    /// The contact points' Jacobian J = ∂(ẋ, ẏ)/∂q̇ (2C × n, row-major,
-    /// exact: the generated velocities at unit rates) and K = ∂(J·q̇)/∂q
-    /// (by central differences of the generated velocities) at (q, v).
-    fn contact_jacobians(
-        &self,
-        q: &[f64],
-        v: &[f64],
-        jc: &mut [f64],
-        kc: &mut [f64],
-    ) -> Option<()> {
-        let (m, n) = (self.m, self.n);
-        let nq = 2 * m.contacts.len();
-        let mut unit = vec![0.0; n];
-        let (mut vp, mut vm) = (vec![0.0; nq], vec![0.0; nq]);
-        let mut qq = q.to_vec();
-        for i in 0..n {
-            unit.fill(0.0);
-            unit[i] = 1.0;
-            m.contact_velocities(q, &unit, &mut vp).ok()?;
-            for r in 0..nq {
-                jc[r * n + i] = vp[r];
-            }
-            let h = FD_STEP * q[i].abs().max(1.0);
-            qq[i] = q[i] + h;
-            m.contact_velocities(&qq, v, &mut vp).ok()?;
-            qq[i] = q[i] - h;
-            m.contact_velocities(&qq, v, &mut vm).ok()?;
-            qq[i] = q[i];
-            for r in 0..nq {
-                kc[r * n + i] = (vp[r] - vm[r]) / (2.0 * h);
-            }
+    /// The contact points' Jacobian J = ∂(x, y)/∂q = ∂(ẋ, ẏ)/∂q̇ (2C × n,
+    /// row-major, exact: the generated `contact_jacobians`) into `s.jc`,
+    /// and K = ∂(J·q̇)/∂q at (q, v) into `s.kc`. The points' second
+    /// derivatives are symmetric, so K's column k, Σ_i ∂²p/∂q_i∂q_k·q̇_i,
+    /// is the derivative of J's column k along q̇: K = dJ(q + σ·q̇)/dσ at 0,
+    /// one central difference of J (a step of [`FD_STEP`]·max(|q|∞, 1)
+    /// in q) instead of one per coordinate.
+    fn contact_jacobians(&self, q: &[f64], v: &[f64], s: &mut Scratch) -> Option<()> {
+        let m = self.m;
+        m.contact_jacobians(q, &mut s.jc).ok()?;
+        let speed = v.iter().fold(0.0_f64, |a, &x| a.max(x.abs()));
+        if speed == 0.0 {
+            // J·q̇ is 0 at every q.
+            s.kc.fill(0.0);
+            return Some(());
+        }
+        let size = q.iter().fold(1.0_f64, |a, &x| a.max(x.abs()));
+        let h = FD_STEP * size / speed;
+        for (d, (&qi, &vi)) in s.qq.iter_mut().zip(q.iter().zip(v)) {
+            *d = qi + h * vi;
+        }
+        m.contact_jacobians(&s.qq, &mut s.jp).ok()?;
+        for (d, (&qi, &vi)) in s.qq.iter_mut().zip(q.iter().zip(v)) {
+            *d = qi - h * vi;
+        }
+        m.contact_jacobians(&s.qq, &mut s.jm).ok()?;
+        for (k, (&p, &n)) in s.kc.iter_mut().zip(s.jp.iter().zip(&s.jm)) {
+            *k = (p - n) / (2.0 * h);
         }
         Some(())
     }
@@ -1028,31 +1113,43 @@ impl Core<'_> {
     /// ([`Surface::column_bed_smooth_d`]: ∂F/∂p = −∂F/∂δ, the rows of the
     /// sets' rates dṗ = σ((F − R)/ε)/(η·ε)·dF), and by central differences
     /// only the torque generators (scalar functions of a, ψ, ψ̇) and
-    /// ∂(J·q̇)/∂q. The touchdown and
+    /// ∂(J·q̇)/∂q (one difference along q̇, [`Core::contact_jacobians`]);
+    /// no allocation but the result's. The touchdown and
     /// final nodes, whose centre of mass, energy and momentum are
     /// constrained too, by [`Core::block`].
     fn block_exact(&self, k: usize, z: &[f64], b: &mut Buf) -> Option<Vec<f64>> {
+        let mut jk = vec![0.0; self.n_out() * self.nz];
+        self.block_exact_into(k, z, b, &mut jk)?;
+        Some(jk)
+    }
+
+    /// [`Core::block_exact`] into `jk` (n_out × nz), without allocating
+    /// at an inner node.
+    fn block_exact_into(&self, k: usize, z: &[f64], b: &mut Buf, jk: &mut [f64]) -> Option<()> {
         if k == 0 || k + 1 == self.nodes() {
-            return self.block(k, z, b);
+            jk.copy_from_slice(&self.block(k, z, b)?);
+            return Some(());
         }
         let m = self.m;
-        let (n, nz, nj, no) = (self.n, self.nz, self.nj, self.n_out());
+        let (n, nz, nj) = (self.n, self.nz, self.nj);
         let (q, rest) = z.split_at(n);
         let (v, rest) = rest.split_at(n);
         let (a, p) = rest.split_at(nj);
         self.dynamics(q, v, a, p, b)?;
         let nl = m.loads.len();
-        let nq = 2 * m.contacts.len();
+        let s = &mut b.scratch;
         // ∂(contact velocities)/∂q̇ = J (the positions' Jacobian), and
-        // ∂(J·q̇)/∂q by central differences.
-        let mut jc = vec![0.0; nq * n];
-        let mut kc = vec![0.0; nq * n];
-        self.contact_jacobians(q, v, &mut jc, &mut kc)?;
+        // ∂(J·q̇)/∂q.
+        self.contact_jacobians(q, v, s)?;
+        let (jc, kc) = (&s.jc[..], &s.kc[..]);
         // d(loads)/dz (nl × nz) and d(total vertical force)/dz.
-        let mut lz = vec![0.0; nl * nz];
-        let mut fz = vec![0.0; nz];
+        let lz = &mut s.lz[..];
+        lz.fill(0.0);
+        let fz = &mut s.fz[..];
+        fz.fill(0.0);
         // d(ṗ)/dz of each set (nb × nz): dṗ/dF times the column's dF.
-        let mut pz = vec![0.0; self.nb * nz];
+        let pz = &mut s.pz[..];
+        pz.fill(0.0);
         let zs = self.z_set();
         for (kk, &(c, off)) in self.contacts.iter().enumerate() {
             let (y, x) = (2 * c + 1, 2 * c);
@@ -1082,7 +1179,8 @@ impl Core<'_> {
             }
         }
         // d(τ)/dz (nj × nz): the generators by central differences.
-        let mut tz = vec![0.0; nj * nz];
+        let tz = &mut s.tz[..];
+        tz.fill(0.0);
         for (j, g) in self.strength.iter().enumerate() {
             let t = |a: f64, p: f64, r: f64| g.acting_smooth(a, 1.0, p, r).0;
             let (aj, pj, rj) = (a[j], b.psi[j], b.psid[j]);
@@ -1100,10 +1198,11 @@ impl Core<'_> {
         }
         // The residual's Jacobian, dense: columns q, q̇, q̈, τ, loads.
         let nr = 3 * n + nj + nl;
-        let mut rj = vec![0.0; m.residual_jacobian_rows.len()];
-        m.residual_jacobian([q, v, &b.acc, &b.tau, &b.loads], &mut rj)
+        let rj = &mut s.rj[..];
+        m.residual_jacobian([q, v, &b.acc, &b.tau, &b.loads], rj)
             .ok()?;
-        let mut rd = vec![0.0; n * nr];
+        let rd = &mut s.rd[..];
+        rd.fill(0.0);
         for (e, (&r, &c)) in m
             .residual_jacobian_rows
             .iter()
@@ -1115,7 +1214,8 @@ impl Core<'_> {
         // M·X = −(R_q·dq + R_v·dv + R_τ·dτ + R_L·dL) over z.
         // Row by row: the direct columns, then each τ and load row of
         // d(…)/dz scaled by its residual coefficient (most are zero).
-        let mut x = vec![0.0; n * nz];
+        let x = &mut s.x[..];
+        x.fill(0.0);
         for (xr, rr) in x.chunks_exact_mut(nz).zip(rd.chunks_exact(nr)) {
             for (d, &v) in xr.iter_mut().zip(&rr[..2 * n]) {
                 *d = -v;
@@ -1129,15 +1229,15 @@ impl Core<'_> {
                 }
             }
         }
-        let mut mm = vec![0.0; n * n];
+        let mm = &mut s.mm[..];
         for r in 0..n {
             for c in 0..n {
                 mm[r * n + c] = rd[r * nr + 2 * n + c];
             }
         }
-        cholesky_solve(&mut mm, n, &mut x, nz)?;
-        let mut jk = vec![0.0; no * nz];
-        jk[..n * nz].copy_from_slice(&x);
+        cholesky_solve(mm, n, x, nz)?;
+        jk.fill(0.0);
+        jk[..n * nz].copy_from_slice(x);
         for c in 0..nz {
             jk[self.o_force() * nz + c] = fz[c] / self.weight;
         }
@@ -1155,8 +1255,8 @@ impl Core<'_> {
             }
         }
         let of = self.o_flow();
-        jk[of * nz..(of + self.nb) * nz].copy_from_slice(&pz);
-        jk.iter().all(|d| d.is_finite()).then_some(jk)
+        jk[of * nz..(of + self.nb) * nz].copy_from_slice(pz);
+        jk.iter().all(|d| d.is_finite()).then_some(())
     }
 }
 
@@ -1522,13 +1622,11 @@ impl Core<'_> {
     /// where the midpoint's q̇ carries h/8 times a stiff q̈.
     fn force_gradient(&self, w: &mut [f64], g: &mut [f64], b: &mut Buf) -> Option<()> {
         let n = self.n;
-        let nq = 2 * self.m.contacts.len();
         let (q, rest) = w.split_at(n);
         let (v, p) = rest.split_at(n);
-        let mut jc = vec![0.0; nq * n];
-        let mut kc = vec![0.0; nq * n];
-        self.contact_jacobians(q, v, &mut jc, &mut kc)?;
         self.contact(q, v, p, b)?;
+        self.contact_jacobians(q, v, &mut b.scratch)?;
+        let (jc, kc) = (&b.scratch.jc[..], &b.scratch.kc[..]);
         g.fill(0.0);
         for (kk, &(c, _)) in self.contacts.iter().enumerate() {
             let y = 2 * c + 1;
@@ -1610,6 +1708,7 @@ impl Nlp<'_> {
                     }
                     let mut z = x[k * nz..(k + 1) * nz].to_vec();
                     let mut block = vec![0.0; nz * nz];
+                    let (mut jp, mut jm) = (vec![0.0; no * nz], vec![0.0; no * nz]);
                     // An inner node's block needs no differences in the
                     // base's x (its outputs are linear in it) nor in the
                     // activations (see `activation_block`).
@@ -1621,9 +1720,9 @@ impl Nlp<'_> {
                         let zi = z[i];
                         let h = core.hessian_step * zi.abs().max(1.0);
                         z[i] = zi + h;
-                        let jp = core.block_exact(k, &z, b)?;
+                        core.block_exact_into(k, &z, b, &mut jp)?;
                         z[i] = zi - h;
-                        let jm = core.block_exact(k, &z, b)?;
+                        core.block_exact_into(k, &z, b, &mut jm)?;
                         z[i] = zi;
                         for c in 0..nz {
                             let mut d = 0.0;
@@ -2118,6 +2217,61 @@ pub fn block_check(
     Ok(worst)
 }
 
+/// The collocation's problem built once at its warm start, for timing its
+/// derivatives (`cargo bench`, `collocation/*`): what one interior-point
+/// iteration asks of our code besides the factorisation.
+pub struct Probe<'a> {
+    nlp: Nlp<'a>,
+    x: Vec<f64>,
+    lambda: Vec<f64>,
+    jacobian: Vec<f64>,
+    hessian: Vec<f64>,
+}
+
+/// [`Probe`] of `problem` at `warm` (the multipliers `lambda(row)`).
+pub fn probe<'a>(
+    problem: &'a Problem,
+    warm: &Simulation,
+    settings: &Settings,
+    lambda: &dyn Fn(usize) -> f64,
+) -> Result<Probe<'a>, CollocationError> {
+    let nlp = build(problem, warm, settings)?;
+    let x = nlp.x_init.clone();
+    let lambda = (0..nlp.num_constraints()).map(lambda).collect();
+    let jacobian = vec![0.0; nlp.jacobian_structure().0.len()];
+    let hessian = vec![0.0; nlp.hessian_structure().0.len()];
+    Ok(Probe {
+        nlp,
+        x,
+        lambda,
+        jacobian,
+        hessian,
+    })
+}
+
+impl Probe<'_> {
+    /// The constraint Jacobian at the warm start, the nodes' blocks
+    /// evaluated anew (a new point each call, as in an iteration).
+    pub fn jacobian(&mut self) -> Option<&[f64]> {
+        self.nlp.jac.borrow_mut().x.clear();
+        self.nlp
+            .jacobian_values(&self.x, true, &mut self.jacobian)
+            .then_some(&self.jacobian[..])
+    }
+    /// The Lagrangian's Hessian at the warm start (its node and interval
+    /// blocks by differences of the exact node Jacobians and force
+    /// gradients; the node Jacobians at the point itself cached).
+    pub fn hessian(&mut self) -> Option<&[f64]> {
+        self.nlp
+            .hessian_values(&self.x, true, 1.0, &self.lambda, &mut self.hessian)
+            .then_some(&self.hessian[..])
+    }
+    /// Number of variables and of intervals.
+    pub fn size(&self) -> (usize, usize) {
+        (self.nlp.num_variables(), self.nlp.nodes() - 1)
+    }
+}
+
 /// Linear interpolation of the warm start's samples at `t`: (q, q̇, a).
 fn warm_at(sim: &Simulation, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let s = &sim.samples;
@@ -2337,6 +2491,7 @@ pub fn refine_reporting(
         // The activations' bounds |a| ≤ 1 are strength: relaxed by at most
         // 1e-10, not Ipopt's 1e-8.
         bound_relax_factor: 1e-10,
+        constr_viol_tol: CONSTRAINT_TOLERANCE,
         ..SolverOptions::default()
     };
     let t0 = std::time::Instant::now();
@@ -2351,7 +2506,7 @@ pub fn refine_reporting(
             t0.elapsed().as_secs_f64()
         ))
     };
-    let mut r = solve(&nlp, &options, settings.solver)?;
+    let mut r = solve(&nlp, &options, settings)?;
     said(&r, &nlp);
     let mut iterations = r.iterations;
     let mut refinements = 0;
@@ -2397,7 +2552,7 @@ pub fn refine_reporting(
             nlp.nodes() - 1,
             finer.nodes() - 1
         ));
-        let next = solve(&finer, &options, settings.solver)?;
+        let next = solve(&finer, &options, settings)?;
         said(&next, &finer);
         iterations += next.iterations;
         if !next.converged {
@@ -2488,9 +2643,14 @@ pub fn refine_reporting(
 /// refinements took 512 iterations at 10⁻⁸, 613 at the default.
 const REMESH_BOUND_PUSH: f64 = 1e-8;
 
-/// The problem solved by `solver`.
-fn solve(nlp: &Nlp, options: &SolverOptions, solver: Solver) -> Result<Solved, CollocationError> {
-    Ok(match solver {
+/// The problem solved by `settings.solver` (Ipopt with the stall rule of
+/// `settings.stall`).
+fn solve(
+    nlp: &Nlp,
+    options: &SolverOptions,
+    settings: &Settings,
+) -> Result<Solved, CollocationError> {
+    Ok(match settings.solver {
         Solver::Ripopt => {
             let r = ripopt::solve(nlp, options);
             let d = &r.diagnostics;
@@ -2504,7 +2664,7 @@ fn solve(nlp: &Nlp, options: &SolverOptions, solver: Solver) -> Result<Solved, C
                 x: r.x,
             }
         }
-        Solver::Ipopt => with_ipopt(nlp, options)?,
+        Solver::Ipopt => with_ipopt(nlp, options, settings.stall)?,
     })
 }
 
@@ -2668,12 +2828,17 @@ struct Solved {
 /// final barrier parameter μ (Ipopt's intermediate callback does not
 /// report it apart).
 #[cfg(feature = "ipopt")]
-fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationError> {
+fn with_ipopt(
+    nlp: &Nlp,
+    options: &SolverOptions,
+    stall: Option<(usize, f64)>,
+) -> Result<Solved, CollocationError> {
     use crate::ipopt::Opt;
     let opts = [
         // No banner on stdout (it would break --json).
         Opt::Str("sb", "yes"),
         Opt::Num("tol", options.tol),
+        Opt::Num("constr_viol_tol", options.constr_viol_tol),
         Opt::Int(
             "max_iter",
             i32::try_from(options.max_iter).unwrap_or(i32::MAX),
@@ -2702,8 +2867,11 @@ fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationE
             },
         ),
     ];
-    let r = crate::ipopt::solve(nlp, &opts, options.max_wall_time)
-        .ok_or(CollocationError::Evaluation)?;
+    let limits = crate::ipopt::Limits {
+        seconds: options.max_wall_time,
+        stall,
+    };
+    let r = crate::ipopt::solve(nlp, &opts, limits).ok_or(CollocationError::Evaluation)?;
     Ok(Solved {
         converged: r.converged(),
         status: r.status_name.to_string(),
@@ -2716,7 +2884,11 @@ fn with_ipopt(nlp: &Nlp, options: &SolverOptions) -> Result<Solved, CollocationE
 }
 
 #[cfg(not(feature = "ipopt"))]
-fn with_ipopt(_: &Nlp, _: &SolverOptions) -> Result<Solved, CollocationError> {
+fn with_ipopt(
+    _: &Nlp,
+    _: &SolverOptions,
+    _: Option<(usize, f64)>,
+) -> Result<Solved, CollocationError> {
     Err(CollocationError::NoIpopt)
 }
 

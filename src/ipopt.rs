@@ -117,9 +117,11 @@ pub struct Outcome {
     pub status: i32,
     pub status_name: &'static str,
     pub iterations: usize,
-    /// The last iteration's primal infeasibility (of the problem as
-    /// stated), dual infeasibility (scaled) and barrier parameter μ, as
-    /// Ipopt prints them.
+    /// The last iteration's primal and dual infeasibility and barrier
+    /// parameter μ, as Ipopt 3.11 passes them to its intermediate
+    /// callback: of its scaled problem (a collocation that reported 8·10⁻⁷
+    /// here left an unscaled defect row at 3.2·10⁻⁵, within
+    /// `constr_viol_tol`, its row scaled down by its stiff gradient).
     pub primal_infeasibility: f64,
     pub dual_infeasibility: f64,
     pub mu: f64,
@@ -172,6 +174,25 @@ struct Data<'a> {
     /// time of every thread of the process).
     deadline: Option<std::time::Instant>,
     timed_out: bool,
+    /// The stall rule ([`Limits::stall`]) and the last iteration within
+    /// its infeasibility.
+    stall: Option<(usize, f64)>,
+    last_feasible: usize,
+    stalled: bool,
+}
+
+/// When [`solve`] stops before Ipopt would.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Limits {
+    /// Wall-clock seconds (0: no limit; status `Maximum_WallTime_Exceeded`).
+    pub seconds: f64,
+    /// (k, v): stop once k iterations in a row had a primal infeasibility
+    /// (the callback's, see [`Outcome::primal_infeasibility`]) above v,
+    /// iteration 0 included (status `Infeasibility_Stalled`): an
+    /// interior point that long that far from the constraints has, in the
+    /// collocation's logs, never come back (see
+    /// [`crate::collocation::STALL_ITERATIONS`]).
+    pub stall: Option<(usize, f64)>,
 }
 
 /// Runs `f` on the user data; a panic or a size mismatch is a failed
@@ -334,6 +355,15 @@ extern "C" fn intermediate(
             d.timed_out = true;
             go = false;
         }
+        if let Some((k, v)) = d.stall {
+            // NaN counts as infeasible.
+            if inf_pr <= v {
+                d.last_feasible = d.iterations;
+            } else if d.iterations >= d.last_feasible + k {
+                d.stalled = true;
+                go = false;
+            }
+        }
         true
     });
     Bool::from(go)
@@ -341,10 +371,10 @@ extern "C" fn intermediate(
 
 /// Solves `nlp` from its initial point with Ipopt and the options
 /// `options` (an option Ipopt does not know: status `Invalid_Option`, no
-/// solve), stopping after `max_seconds` of wall-clock time (0: no limit;
-/// status `Maximum_WallTime_Exceeded`); `None` when Ipopt cannot even
+/// solve), stopping at the `limits`; `None` when Ipopt cannot even
 /// create the problem (sizes beyond its index type).
-pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<Outcome> {
+pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], limits: Limits) -> Option<Outcome> {
+    let max_seconds = limits.seconds;
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
     let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
     nlp.bounds(&mut xl, &mut xu);
@@ -421,6 +451,9 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<
         deadline: (max_seconds > 0.0)
             .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(max_seconds)),
         timed_out: false,
+        stall: limits.stall,
+        last_feasible: 0,
+        stalled: false,
     };
     let status = if ok {
         // SAFETY: p is live, x has n entries, `data` outlives the solve.
@@ -447,6 +480,8 @@ pub fn solve(nlp: &dyn NlpProblem, options: &[Opt], max_seconds: f64) -> Option<
         status,
         status_name: if data.timed_out {
             "Maximum_WallTime_Exceeded"
+        } else if data.stalled {
+            "Infeasibility_Stalled"
         } else {
             status_name(status)
         },
@@ -553,7 +588,7 @@ mod tests {
         let r = solve(
             &Hs071,
             &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
-            0.0,
+            Limits::default(),
         )
         .unwrap();
         assert!(r.converged(), "{}", r.status_name);
@@ -572,11 +607,32 @@ mod tests {
         let r = solve(
             &Hs071,
             &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
-            1e-9,
+            Limits {
+                seconds: 1e-9,
+                ..Limits::default()
+            },
         )
         .unwrap();
         assert_eq!(r.status_name, "Maximum_WallTime_Exceeded");
         assert!(!r.converged() && r.iterations == 0);
+    }
+
+    /// HS071 starts off its constraints (Σx² = 52, not 40) and meets them
+    /// only as it converges: a stall rule of two iterations above 10⁻¹²
+    /// stops it at iteration 2; one of 50 iterations lets it converge.
+    #[test]
+    fn the_stall_rule_stops_a_solve_that_stays_off_its_constraints() {
+        let opts = [Opt::Str("sb", "yes"), Opt::Int("print_level", 0)];
+        let limits = |k| Limits {
+            stall: Some((k, 1e-12)),
+            ..Limits::default()
+        };
+        let r = solve(&Hs071, &opts, limits(2)).unwrap();
+        assert_eq!(r.status_name, "Infeasibility_Stalled");
+        assert!(!r.converged() && r.iterations == 2, "{}", r.iterations);
+        let r = solve(&Hs071, &opts, limits(50)).unwrap();
+        assert!(r.converged(), "{}", r.status_name);
+        assert!(r.iterations < 50);
     }
 
     /// Ipopt reads `ipopt.opt` from the working directory unless told
@@ -598,7 +654,7 @@ mod tests {
         let r = solve(
             &Hs071,
             &[Opt::Str("sb", "yes"), Opt::Int("print_level", 0)],
-            0.0,
+            Limits::default(),
         )
         .unwrap();
         assert!(r.converged(), "{}", r.status_name);
@@ -609,7 +665,7 @@ mod tests {
         let r = solve(
             &Hs071,
             &[Opt::Str("sb", "yes"), Opt::Num("no_such_option", 1.0)],
-            0.0,
+            Limits::default(),
         )
         .unwrap();
         assert_eq!(r.status_name, "Invalid_Option");

@@ -92,7 +92,7 @@ pub struct LandingMap {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 13;
+const EOM_FUNCTIONS: usize = 14;
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -106,6 +106,7 @@ const CONTACT_VELOCITIES: usize = 9;
 const JOINT_ANGLES: usize = 10;
 const SEGMENT_ENDS: usize = 11;
 const LANDING_STATE: usize = 12;
+const CONTACT_JACOBIANS: usize = 13;
 
 /// Why an evaluation of the equations of motion failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -212,6 +213,14 @@ impl Model {
         out: &mut [f64],
     ) -> Result<(), EvalError> {
         self.eom(CONTACT_VELOCITIES, &[q, qd], out)
+    }
+    /// The Jacobian ∂(x, y)/∂q of every contact point (the generated
+    /// `contact_jacobians`), row-major: row 2·c + axis (axis 0 for x, 1 for
+    /// y) of contact c in [`Model::contacts`] order, one column per
+    /// coordinate (m per unit of the coordinate).
+    #[inline]
+    pub fn contact_jacobians(&self, q: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.eom(CONTACT_JACOBIANS, &[q], out)
     }
     /// In one pass (the generated `landing_state`), flattened into `out`
     /// (4·C + 5 values, C the contact points): every contact point's (x, y)
@@ -365,6 +374,11 @@ impl<const A: usize, const B: usize> Flat for [[f64; A]; B] {
         self.as_flattened()
     }
 }
+impl<const A: usize, const B: usize, const C: usize> Flat for [[[f64; A]; B]; C] {
+    fn flat(&self) -> &[f64] {
+        self.as_flattened().as_flattened()
+    }
+}
 
 macro_rules! registry {
     ($($m:ident,)*) => {
@@ -447,6 +461,7 @@ macro_rules! registry {
                 eom_fn!($m::joint_angles; q),
                 eom_fn!($m::segment_ends; q),
                 eom_fn!($m::landing_state; q, qd; parts),
+                eom_fn!($m::contact_jacobians; q),
             ],
         },)*];
     };

@@ -144,7 +144,9 @@ impl JointStrength {
     /// [`JointStrength::acting`] made smooth in `a` for direct collocation:
     /// the switch between the extensors' and the flexors' τ_max at a = 0
     /// (a kink of the moment in a) becomes the blend w·τ_ext + (1 − w)·τ_flex
-    /// with w = ½(1 + tanh(a/[`SMOOTH_ACTIVATION`])), which differs from
+    /// with w = ½(1 + tanh(a/[`SMOOTH_ACTIVATION`])) (evaluated as the
+    /// logistic 1/(1 + e^(−2a/[`SMOOTH_ACTIVATION`])), the same function
+    /// at a third of tanh's cost), which differs from
     /// the switch only where |a| ≲ 2·[`SMOOTH_ACTIVATION`] (a moment below
     /// 4 % of τ_max). The passive moment is left out: the collocation
     /// keeps the joints within their ranges, where it vanishes, and its
@@ -152,7 +154,7 @@ impl JointStrength {
     #[inline]
     pub fn acting_smooth(&self, a: f64, scale: f64, psi: f64, psi_rate: f64) -> (f64, f64) {
         let (theta, omega) = self.flexion(psi, psi_rate);
-        let w = 0.5 * (1.0 + libm::tanh(a / SMOOTH_ACTIVATION));
+        let w = 1.0 / (1.0 + exp(-2.0 * a / SMOOTH_ACTIVATION));
         let available = scale
             * (w * self.extensors.max_moment(theta, -omega)
                 + (1.0 - w) * self.flexors.max_moment(theta, omega));

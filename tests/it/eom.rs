@@ -472,3 +472,46 @@ fn the_landing_state_in_one_pass_is_the_kinematics_and_momentum() {
         }
     }
 }
+
+#[test]
+fn the_contact_jacobians_are_the_positions_derivatives() {
+    // Every column of ∂(x, y)/∂q against central differences of the
+    // generated contact positions in that coordinate, and J·q̇ against
+    // the generated velocities.
+    for m in MODELS {
+        let n = m.n();
+        let c2 = 2 * m.contacts.len();
+        let mut rng = Rng(0x2545_F491_4F6C_DD1D ^ n as u64);
+        let o = oracle(m);
+        for k in 0..200 {
+            let (q, qd, _) = rng.state(o.body.n);
+            let mut jac = vec![0.0; c2 * n];
+            m.contact_jacobians(&q, &mut jac).unwrap();
+            let h = 1e-6;
+            for i in 0..n {
+                let at = |sgn: f64| {
+                    let mut qh = q.clone();
+                    qh[i] += sgn * h;
+                    let mut p = vec![0.0; c2];
+                    m.contact_positions(&qh, &mut p).unwrap();
+                    p
+                };
+                let (p1, p0) = (at(1.0), at(-1.0));
+                let fd: Vec<f64> = p1
+                    .iter()
+                    .zip(&p0)
+                    .map(|(a, b)| (a - b) / (2.0 * h))
+                    .collect();
+                let col: Vec<f64> = (0..c2).map(|r| jac[r * n + i]).collect();
+                let r = rel(&col, &fd);
+                assert!(r <= 1e-6, "{} state {k}: column {i} off by {r:e}", m.name);
+            }
+            let mut vel = vec![0.0; c2];
+            m.contact_velocities(&q, &qd, &mut vel).unwrap();
+            let jv: Vec<f64> = (0..c2)
+                .map(|r| (0..n).map(|i| jac[r * n + i] * qd[i]).sum())
+                .collect();
+            assert!(rel(&jv, &vel) <= 1e-12, "{} state {k}: J·q̇", m.name);
+        }
+    }
+}
