@@ -309,13 +309,12 @@ pub struct Settings {
 /// from their start (the stiff contact's defects at 10²–10⁵): the rule
 /// would have stopped those 11 after 400–631 iterations, 10,769
 /// iterations (about 18 min) that the sweep's next start can use
-/// instead. (At 10 instead of
-/// 100, one converged solve had 253 iterations in a row above it: too
-/// close.) The logs print the unscaled violation; the rule sees what
-/// Ipopt 3.11's intermediate callback gets, the violation of its scaled
-/// problem, which is no larger (its gradient-based row scaling only
-/// shrinks rows), so the rule stops no solve sooner than this analysis
-/// says, and some later or not at all.
+/// instead. (At 10 instead of 100, one converged solve had 253
+/// iterations in a row above it: too close.) The logs print the unscaled
+/// violation; the rule sees what Ipopt 3.11's intermediate callback gets,
+/// the violation of its scaled problem, which is no larger (its
+/// gradient-based row scaling only shrinks rows), so the rule stops no
+/// solve sooner than this analysis says, and some later or not at all.
 pub const STALL_ITERATIONS: usize = 400;
 /// The primal infeasibility (the largest constraint violation, of Ipopt's
 /// scaled problem) of [`STALL_ITERATIONS`].
