@@ -311,10 +311,14 @@ pub struct Settings {
 /// iterations (about 18 min) that the sweep's next start can use
 /// instead. (At 10 instead of 100, one converged solve had 253
 /// iterations in a row above it: too close.) The logs print the unscaled
-/// violation; the rule sees what Ipopt 3.11's intermediate callback gets,
-/// the violation of its scaled problem, which is no larger (its
-/// gradient-based row scaling only shrinks rows), so the rule stops no
-/// solve sooner than this analysis says, and some later or not at all.
+/// violation of the constraints; the rule sees what Ipopt 3.11's
+/// intermediate callback gets, the infeasibility of its scaled problem
+/// with the inequalities' slacks, which can differ from it either way
+/// (rows scaled down by their gradients, an inequality's slack residual
+/// in place of its bound's violation): the logs are the evidence for the
+/// thresholds; the release tests (a start stopped at 955 iterations that
+/// ran to its limit without the rule) and the paper-b sweep in the README
+/// check the rule as built.
 pub const STALL_ITERATIONS: usize = 400;
 /// The primal infeasibility (the largest constraint violation, of Ipopt's
 /// scaled problem) of [`STALL_ITERATIONS`].
