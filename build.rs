@@ -54,7 +54,15 @@ fn link_ipopt() {
 
 fn main() {
     link_ipopt();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The manifest directory as cargo passes it to this run, not as it
+    // was when this script was compiled: a build script's binary can be
+    // reused for another checkout sharing the target directory (a global
+    // CARGO_TARGET_DIR), which would then read the first checkout's specs.
+    let root = PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR")
+            .unwrap_or_else(|| fail("CARGO_MANIFEST_DIR is not set")),
+    );
+    let root = root.as_path();
     let out =
         PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_else(|| fail("OUT_DIR is not set")));
     let gens = Builder::new()
