@@ -666,13 +666,14 @@ struct Buf {
 /// contact points, nl loads, nj joints, nb sets), zeroed where an
 /// evaluation relies on zeros.
 struct Scratch {
-    /// ∂(x, y)/∂q of every contact point (nq × n), and at q ± s·q̇.
+    /// ∂(x, y)/∂q of every contact point (nq × n), and at q ± h·q̇
+    /// ([`Core::contact_jacobians`]).
     jc: Vec<f64>,
     jp: Vec<f64>,
     jm: Vec<f64>,
     /// ∂(J·q̇)/∂q (nq × n).
     kc: Vec<f64>,
-    /// q ± s·q̇ (n).
+    /// q ± h·q̇ (n).
     qq: Vec<f64>,
     /// d(loads)/dz (nl × nz), d(total vertical force)/dz (nz), dṗ/dz
     /// (nb × nz), dτ/dz (nj × nz).
@@ -687,6 +688,30 @@ struct Scratch {
     /// dq̈/dz (n × nz) and the mass matrix (n × n).
     x: Vec<f64>,
     mm: Vec<f64>,
+}
+
+impl Scratch {
+    /// The arrays sized for `core`'s model and node variables.
+    fn new(core: &Core) -> Scratch {
+        let (n, nz, nj) = (core.n, core.nz, core.nj);
+        let (nq, nl) = (2 * core.m.contacts.len(), core.m.loads.len());
+        let nr = 3 * n + nj + nl;
+        Scratch {
+            jc: vec![0.0; nq * n],
+            jp: vec![0.0; nq * n],
+            jm: vec![0.0; nq * n],
+            kc: vec![0.0; nq * n],
+            qq: vec![0.0; n],
+            lz: vec![0.0; nl * nz],
+            fz: vec![0.0; nz],
+            pz: vec![0.0; core.nb * nz],
+            tz: vec![0.0; nj * nz],
+            rj: vec![0.0; core.m.residual_jacobian_rows.len()],
+            rd: vec![0.0; n * nr],
+            x: vec![0.0; n * nz],
+            mm: vec![0.0; n * n],
+        }
+    }
 }
 
 /// Every node's outputs at `x`, and whether all could be evaluated.
@@ -804,25 +829,7 @@ impl Core<'_> {
             fy: vec![0.0; nc],
             fx: vec![0.0; nc],
             flow: vec![0.0; nc],
-            scratch: {
-                let (nq, nz) = (2 * nl, self.nz);
-                let nr = 3 * n + nj + self.m.loads.len();
-                Scratch {
-                    jc: vec![0.0; nq * n],
-                    jp: vec![0.0; nq * n],
-                    jm: vec![0.0; nq * n],
-                    kc: vec![0.0; nq * n],
-                    qq: vec![0.0; n],
-                    lz: vec![0.0; self.m.loads.len() * nz],
-                    fz: vec![0.0; nz],
-                    pz: vec![0.0; self.nb * nz],
-                    tz: vec![0.0; nj * nz],
-                    rj: vec![0.0; self.m.residual_jacobian_rows.len()],
-                    rd: vec![0.0; n * nr],
-                    x: vec![0.0; n * nz],
-                    mm: vec![0.0; n * n],
-                }
-            },
+            scratch: Scratch::new(self),
         }
     }
     fn nodes(&self) -> usize {
@@ -2268,10 +2275,6 @@ impl Probe<'_> {
         self.nlp
             .hessian_values(&self.x, true, 1.0, &self.lambda, &mut self.hessian)
             .then_some(&self.hessian[..])
-    }
-    /// Number of variables and of intervals.
-    pub fn size(&self) -> (usize, usize) {
-        (self.nlp.num_variables(), self.nlp.nodes() - 1)
     }
 }
 
