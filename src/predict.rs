@@ -807,7 +807,7 @@ pub fn spread(peaks: &[f64]) -> Option<f64> {
 /// it lacks it: fewer than two of the `starts` found a feasible landing,
 /// or their peaks `peaks` (BW) spread by more than [`AGREEMENT`].
 pub fn unconfirmed(starts: usize, peaks: &[f64]) -> Option<String> {
-    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes with ripopt, 15–55 s with `--solver ipopt` in a build with `--features ipopt`, its mesh refined until its re-integration holds), and it found peaks 17–66 % below the shooting's on six of seven rows (README, \"Landing on a mat within human strength\")";
+    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes with ripopt, 16–60 s with `--solver ipopt` in a build with `--features ipopt`, its mesh refined until its re-integration holds), and it found peaks 17–66 % below the shooting's on six of seven rows (docs/landing.md, \"Single collocations beside the search\")";
     let list = peaks
         .iter()
         .map(|p| format!("{p:.2}"))
@@ -1146,7 +1146,7 @@ pub fn simulate_command(
 }
 
 /// The first warning of a searched landing.
-const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (README, \"Landing on a mat within human strength\")";
+const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (docs/landing.md)";
 
 /// A searched landing's warnings: the search's caveat, its infeasibility,
 /// and what a reader must know beside its numbers: a peak outside
