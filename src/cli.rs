@@ -31,255 +31,299 @@ pub struct Cli {
 enum Cmd {
     /// Reproduce the paper: every table beside our values, the discrepancy
     /// table, and a report folder (Markdown + SVG plots).
-    Paper {
-        /// Report folder: a new directory (its parent must exist) or a previous report, replaced
-        /// atomically (see the README, Hardening).
-        #[arg(long, default_value = "target/touchdown-report")]
-        out: PathBuf,
-        /// Model whose M_i and geometry stand beside the paper's.
-        #[arg(long, default_value = "gymnast")]
-        model: String,
-        /// Print the whole report as JSON on stdout instead of the tables (the keys of report.json:
-        /// table1, leg_fit, max_squat_m, mass_coefficients, optimum, moments_knm,
-        /// moments_physical_knm, discrepancies; see the README); the report folder is written as well.
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Paper(PaperArgs),
     /// Touchdown of the straightened gymnast on a mat (eqs 1, 3–5).
-    Mat {
-        /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
-        #[arg(long, value_parser = height, allow_negative_numbers = true)]
-        height: f64,
-        /// Weight (kN), in [0.01, 100].
-        #[arg(long, value_parser = weight, allow_negative_numbers = true)]
-        weight_kn: f64,
-        /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
-        #[arg(long, value_parser = stiffness, allow_negative_numbers = true)]
-        stiffness_kn_per_m: Option<f64>,
-        /// Elastic limit ℓ (m), in [1e-6, 10] (omit for unlimited pliability).
-        #[arg(long, value_parser = length, allow_negative_numbers = true)]
-        elastic_limit: Option<f64>,
-        /// Plastic deformation Δ (m), in [1e-6, 10].
-        #[arg(long, value_parser = length, allow_negative_numbers = true)]
-        plastic: Option<f64>,
-        /// Gravitational acceleration g [m/s²], in [0.1, 100].
-        #[arg(long, value_parser = gravity, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
-        gravity: f64,
-        /// Print JSON on stdout: height_m, weight_kn, mass_kg, touchdown_speed_m_per_s, elastic {…},
-        /// plastic {…}, reaction_kn, compression_m, duration_s, and history [{t_s, compression_m,
-        /// reaction_kn}] at 51 instants.
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Mat(MatArgs),
     /// The optimal touchdown on a rigid floor in both formulations.
-    Optimize {
-        /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
-        #[arg(long)]
-        model: String,
-        /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
-        #[arg(long, value_parser = height, allow_negative_numbers = true)]
-        height: f64,
-        /// Deepest squat Ȳ2 (m) (default: what the spec's leg limits allow).
-        #[arg(long, value_parser = length, allow_negative_numbers = true)]
-        max_squat: Option<f64>,
-        /// Print JSON on stdout: model, height_m, touchdown_speed_m_per_s, max_squat_m, paper and
-        /// physical {reaction_kn, squat_depth_m, c1, c2, peak_time_s, …}, lower_bound_kn, and moments
-        /// at the physical optimum (null for --model paper).
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Optimize(OptimizeArgs),
     /// Ground reaction and joint moments from a state (q, q̇, q̈) in JSON.
-    Inverse {
-        /// A generated model with a reaction contact (see `touchdown models`).
-        #[arg(long)]
-        model: String,
-        /// JSON file {"q": {coordinate: value}, "qd": {…}, "qdd": {…}} in rad, m, s.
-        #[arg(long)]
-        state: PathBuf,
-        /// Print JSON on stdout: {"model", "unknowns": [{"name", "value", "unit"}]} in the order of
-        /// `touchdown models` (R_x, R_y, M_g, then the joint moments).
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Inverse(InverseArgs),
     /// Forward dynamics: q̈ from a state (q, q̇) and the joint moments and
     /// contact loads, in JSON.
-    Forward {
-        /// A generated model (see `touchdown models`).
-        #[arg(long)]
-        model: String,
-        /// JSON file {"q": {coordinate: value}, "qd": {…}, "unknowns": {name: value}} in rad, m, s, N, N·m;
-        /// "unknowns" names joint moments and contact loads (those `inverse` returns, and the load
-        /// contacts' NAME_fx, NAME_fy, NAME_m); a name left out carries no load.
-        #[arg(long)]
-        state: PathBuf,
-        /// Print JSON on stdout: {"model", "qdd": [{"name", "value", "unit"}]} in the coordinate order
-        /// of `touchdown models`.
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Forward(ForwardArgs),
     /// Kinetic and potential energy, momenta and the centre of mass of a state (q, q̇) in JSON.
-    Energy {
-        /// A generated model (see `touchdown models`).
-        #[arg(long)]
-        model: String,
-        /// JSON file {"q": {coordinate: value}, "qd": {…}} in rad, m, s.
-        #[arg(long)]
-        state: PathBuf,
-        /// Print JSON on stdout: model, kinetic_j, potential_j, total_j, centre_of_mass_m [x, y],
-        /// linear_momentum_kg_m_per_s [x, y], angular_momentum_origin_kg_m2_per_s,
-        /// angular_momentum_com_kg_m2_per_s.
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Energy(EnergyArgs),
     /// The models the build generated from model-spec/.
-    Models {
-        /// Print JSON on stdout: [{"name", "spec", "coordinates", "unknowns", "joint_moments", "loads",
-        /// "total_mass_kg", "operations"}].
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Models(ModelsArgs),
     /// Inverse dynamics of a recorded motion (OpenSim's Inverse Dynamics
     /// tool): joint moments and base residuals per frame, in OpenSim's .sto
     /// layout.
     Id(IdArgs),
     /// Write a model as OpenSim .osim, MuJoCo MJCF or URDF.
-    Export {
-        /// A generated model (see `touchdown models`).
-        #[arg(long)]
-        model: String,
-        /// The file format: osim (OpenSim 4), mjcf (MuJoCo), urdf.
-        #[arg(long, value_enum)]
-        format: crate::interchange::Format,
-        /// A new file, or one a previous `touchdown export` wrote (default: standard output).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print JSON on stdout: {"model", "format", "out", "text"} (`out`: the file written, or null).
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Export(ExportArgs),
     /// Read a planar OpenSim model (.osim) into a spec (TOML for model-spec/).
-    Import {
-        /// The .osim file.
-        file: PathBuf,
-        /// A new file, or one a previous `touchdown import` wrote (default: standard output).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print JSON on stdout: {"file", "out", "spec"} (`spec`: the TOML text; `out`: the file written, or null).
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Import(ImportArgs),
     /// Simulate a landing: the body falls from a height onto a surface, its joint moments from
     /// torque generators within human strength driven by an activation plan.
-    Simulate {
-        /// A generated model with strength data (strength-spec/MODEL.toml).
-        #[arg(long)]
-        model: String,
-        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
-        #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
-        height: f64,
-        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
-        #[arg(long)]
-        surface: String,
-        /// A plan (JSON: {"posture", "rates", "nodes", "activation", "target", "gains", "gain_scale",
-        /// "balance"}, as `predict --json` prints under "plan"; all but posture, nodes and activation
-        /// may be omitted); default: the plan a short `predict` finds.
-        #[arg(long)]
-        plan: Option<PathBuf>,
-        /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Simulate(SimulateArgs),
     /// The optimal landing: the activation plan that minimises the peak vertical ground reaction
     /// on a surface, within human strength (CMA-ES over the touchdown posture and rates, target
     /// angles, gains and their time course); with --sweep, over every height and surface.
-    Predict {
-        /// A generated model with strength data (strength-spec/MODEL.toml).
-        #[arg(long)]
-        model: String,
-        /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
-        #[arg(long, value_parser = drop_height, allow_negative_numbers = true, required_unless_present = "sweep", conflicts_with = "sweep")]
-        height: Option<f64>,
-        /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition);
-        /// not with --sweep.
-        #[arg(long, required_unless_present = "sweep", conflicts_with = "sweep")]
-        surface: Option<String>,
-        /// Sweep h = 0.32, 0.72, 1.28, 2, 3, 4, 5 m on every surface (warm-started from the
-        /// height below): the table, the highest height within strength per surface, the
-        /// measured landings beside them.
-        #[arg(long)]
-        sweep: bool,
-        /// With --sweep: the heights (m), comma-separated, each in [0.05, 10], ascending
-        /// (default 0.32,0.72,1.28,2,3,4,5).
-        #[arg(long, requires = "sweep", value_delimiter = ',', value_parser = drop_height, allow_negative_numbers = true)]
-        heights: Option<Vec<f64>>,
-        /// With --sweep: the surfaces, comma-separated (default every surface of
-        /// surface-spec/surfaces.toml: rigid,paper-a,paper-b,paper-c,competition).
-        #[arg(long, requires = "sweep", value_delimiter = ',')]
-        surfaces: Option<Vec<String>>,
-        /// With --sweep: a report folder for sweep.md, sweep.json and the plots: a new directory
-        /// (its parent must exist) or a previous sweep report, replaced atomically.
-        #[arg(long, requires = "sweep")]
-        out: Option<PathBuf>,
-        /// What to minimise: the peak vertical ground reaction.
-        #[arg(long, value_enum, default_value = "peak-grf")]
-        objective: Objective,
-        /// Independent CMA-ES starts, in [1, 8] (default 2; 1 with --sweep).
-        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
-        starts: Option<u8>,
-        /// Function evaluations per start, in [50, 20000] (with --sweep: at the lowest height;
-        /// half as many above it).
-        #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
-        evaluations: u32,
-        /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
-        /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that
-        /// reports a KKT residual (a plastic bed as a regularised slider; from the nominal landing
-        /// first when the shooting found no feasible one), falling back to the shooting result
-        /// with a warning when it fails. With --sweep: after the sweep's own searches (their
-        /// full budget), every row refined so, one after another, first from the collocated row
-        /// below (a continuation in height), then from the row's search and then its nominal
-        /// landing (where the search found nothing feasible: from the nominal landing), the
-        /// search's row standing where all fail; then down again, a row infeasible or harder
-        /// than a feasible row above it collocated from the gentlest such landing, standing
-        /// where it converges lower.
-        #[arg(long, value_enum, default_value = "shooting")]
-        method: crate::predict::Method,
-        /// The interior-point solver of --method collocation (default: ipopt in a build with
-        /// `--features ipopt`, else ripopt); ipopt also refines the mesh where the
-        /// re-integration finds force between its nodes.
-        #[arg(long, value_enum)]
-        solver: Option<crate::collocation::Solver>,
-        /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
-        /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
-        /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
-        /// shooting), collocation {status, iterations, ...} (null with shooting), plan, history [...]
-        /// (see the README);
-        /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
-        /// measured, differences, warnings, solve_time_s.
-        ///
-        /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
-        #[arg(long)]
-        json: bool,
-    },
+    Predict(PredictArgs),
+}
+
+/// The arguments of `touchdown paper`.
+#[derive(clap::Args, Debug)]
+struct PaperArgs {
+    /// Report folder: a new directory (its parent must exist) or a previous report, replaced
+    /// atomically (see the README, Hardening).
+    #[arg(long, default_value = "target/touchdown-report")]
+    out: PathBuf,
+    /// Model whose M_i and geometry stand beside the paper's.
+    #[arg(long, default_value = "gymnast")]
+    model: String,
+    /// Print the whole report as JSON on stdout instead of the tables (the keys of report.json:
+    /// table1, leg_fit, max_squat_m, mass_coefficients, optimum, moments_knm,
+    /// moments_physical_knm, discrepancies; see the README); the report folder is written as well.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown mat`.
+#[derive(clap::Args, Debug)]
+struct MatArgs {
+    /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
+    #[arg(long, value_parser = height, allow_negative_numbers = true)]
+    height: f64,
+    /// Weight (kN), in [0.01, 100].
+    #[arg(long, value_parser = weight, allow_negative_numbers = true)]
+    weight_kn: f64,
+    /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
+    #[arg(long, value_parser = stiffness, allow_negative_numbers = true)]
+    stiffness_kn_per_m: Option<f64>,
+    /// Elastic limit ℓ (m), in [1e-6, 10] (omit for unlimited pliability).
+    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    elastic_limit: Option<f64>,
+    /// Plastic deformation Δ (m), in [1e-6, 10].
+    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    plastic: Option<f64>,
+    /// Gravitational acceleration g [m/s²], in [0.1, 100].
+    #[arg(long, value_parser = gravity, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
+    gravity: f64,
+    /// Print JSON on stdout: height_m, weight_kn, mass_kg, touchdown_speed_m_per_s, elastic {…},
+    /// plastic {…}, reaction_kn, compression_m, duration_s, and history [{t_s, compression_m,
+    /// reaction_kn}] at 51 instants.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown optimize`.
+#[derive(clap::Args, Debug)]
+struct OptimizeArgs {
+    /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
+    #[arg(long)]
+    model: String,
+    /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
+    #[arg(long, value_parser = height, allow_negative_numbers = true)]
+    height: f64,
+    /// Deepest squat Ȳ2 (m) (default: what the spec's leg limits allow).
+    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    max_squat: Option<f64>,
+    /// Print JSON on stdout: model, height_m, touchdown_speed_m_per_s, max_squat_m, paper and
+    /// physical {reaction_kn, squat_depth_m, c1, c2, peak_time_s, …}, lower_bound_kn, and moments
+    /// at the physical optimum (null for --model paper).
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown inverse`.
+#[derive(clap::Args, Debug)]
+struct InverseArgs {
+    /// A generated model with a reaction contact (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// JSON file {"q": {coordinate: value}, "qd": {…}, "qdd": {…}} in rad, m, s.
+    #[arg(long)]
+    state: PathBuf,
+    /// Print JSON on stdout: {"model", "unknowns": [{"name", "value", "unit"}]} in the order of
+    /// `touchdown models` (R_x, R_y, M_g, then the joint moments).
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown forward`.
+#[derive(clap::Args, Debug)]
+struct ForwardArgs {
+    /// A generated model (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// JSON file {"q": {coordinate: value}, "qd": {…}, "unknowns": {name: value}} in rad, m, s, N, N·m;
+    /// "unknowns" names joint moments and contact loads (those `inverse` returns, and the load
+    /// contacts' NAME_fx, NAME_fy, NAME_m); a name left out carries no load.
+    #[arg(long)]
+    state: PathBuf,
+    /// Print JSON on stdout: {"model", "qdd": [{"name", "value", "unit"}]} in the coordinate order
+    /// of `touchdown models`.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown energy`.
+#[derive(clap::Args, Debug)]
+struct EnergyArgs {
+    /// A generated model (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// JSON file {"q": {coordinate: value}, "qd": {…}} in rad, m, s.
+    #[arg(long)]
+    state: PathBuf,
+    /// Print JSON on stdout: model, kinetic_j, potential_j, total_j, centre_of_mass_m [x, y],
+    /// linear_momentum_kg_m_per_s [x, y], angular_momentum_origin_kg_m2_per_s,
+    /// angular_momentum_com_kg_m2_per_s.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown models`.
+#[derive(clap::Args, Debug)]
+struct ModelsArgs {
+    /// Print JSON on stdout: [{"name", "spec", "coordinates", "unknowns", "joint_moments", "loads",
+    /// "total_mass_kg", "operations"}].
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown export`.
+#[derive(clap::Args, Debug)]
+struct ExportArgs {
+    /// A generated model (see `touchdown models`).
+    #[arg(long)]
+    model: String,
+    /// The file format: osim (OpenSim 4), mjcf (MuJoCo), urdf.
+    #[arg(long, value_enum)]
+    format: crate::interchange::Format,
+    /// A new file, or one a previous `touchdown export` wrote (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON on stdout: {"model", "format", "out", "text"} (`out`: the file written, or null).
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown import`.
+#[derive(clap::Args, Debug)]
+struct ImportArgs {
+    /// The .osim file.
+    file: PathBuf,
+    /// A new file, or one a previous `touchdown import` wrote (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON on stdout: {"file", "out", "spec"} (`spec`: the TOML text; `out`: the file written, or null).
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown simulate`.
+#[derive(clap::Args, Debug)]
+struct SimulateArgs {
+    /// A generated model with strength data (strength-spec/MODEL.toml).
+    #[arg(long)]
+    model: String,
+    /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
+    #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
+    height: f64,
+    /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
+    #[arg(long)]
+    surface: String,
+    /// A plan (JSON: {"posture", "rates", "nodes", "activation", "target", "gains", "gain_scale",
+    /// "balance"}, as `predict --json` prints under "plan"; all but posture, nodes and activation
+    /// may be omitted); default: the plan a short `predict` finds.
+    #[arg(long)]
+    plan: Option<PathBuf>,
+    /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The arguments of `touchdown predict`.
+#[derive(clap::Args, Debug)]
+struct PredictArgs {
+    /// A generated model with strength data (strength-spec/MODEL.toml).
+    #[arg(long)]
+    model: String,
+    /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
+    #[arg(long, value_parser = drop_height, allow_negative_numbers = true, required_unless_present = "sweep", conflicts_with = "sweep")]
+    height: Option<f64>,
+    /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition);
+    /// not with --sweep.
+    #[arg(long, required_unless_present = "sweep", conflicts_with = "sweep")]
+    surface: Option<String>,
+    /// Sweep h = 0.32, 0.72, 1.28, 2, 3, 4, 5 m on every surface (warm-started from the
+    /// height below): the table, the highest height within strength per surface, the
+    /// measured landings beside them.
+    #[arg(long)]
+    sweep: bool,
+    /// With --sweep: the heights (m), comma-separated, each in [0.05, 10], ascending
+    /// (default 0.32,0.72,1.28,2,3,4,5).
+    #[arg(long, requires = "sweep", value_delimiter = ',', value_parser = drop_height, allow_negative_numbers = true)]
+    heights: Option<Vec<f64>>,
+    /// With --sweep: the surfaces, comma-separated (default every surface of
+    /// surface-spec/surfaces.toml: rigid,paper-a,paper-b,paper-c,competition).
+    #[arg(long, requires = "sweep", value_delimiter = ',')]
+    surfaces: Option<Vec<String>>,
+    /// With --sweep: a report folder for sweep.md, sweep.json and the plots: a new directory
+    /// (its parent must exist) or a previous sweep report, replaced atomically.
+    #[arg(long, requires = "sweep")]
+    out: Option<PathBuf>,
+    /// What to minimise: the peak vertical ground reaction.
+    #[arg(long, value_enum, default_value = "peak-grf")]
+    objective: Objective,
+    /// Independent CMA-ES starts, in [1, 8] (default 2; 1 with --sweep).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+    starts: Option<u8>,
+    /// Function evaluations per start, in [50, 20000] (with --sweep: at the lowest height;
+    /// half as many above it).
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(50..=20000))]
+    evaluations: u32,
+    /// shooting: CMA-ES over the plan; collocation: shooting with a third of the evaluations,
+    /// then a direct-collocation refinement (ripopt, or Ipopt with --solver ipopt) that
+    /// reports a KKT residual (a plastic bed as a regularised slider; from the nominal landing
+    /// first when the shooting found no feasible one), falling back to the shooting result
+    /// with a warning when it fails. With --sweep: after the sweep's own searches (their
+    /// full budget), every row refined so, one after another, first from the collocated row
+    /// below (a continuation in height), then from the row's search and then its nominal
+    /// landing (where the search found nothing feasible: from the nominal landing), the
+    /// search's row standing where all fail; then down again, a row infeasible or harder
+    /// than a feasible row above it collocated from the gentlest such landing, standing
+    /// where it converges lower.
+    #[arg(long, value_enum, default_value = "shooting")]
+    method: crate::predict::Method,
+    /// The interior-point solver of --method collocation (default: ipopt in a build with
+    /// `--features ipopt`, else ripopt); ipopt also refines the mesh where the
+    /// re-integration finds force between its nodes.
+    #[arg(long, value_enum)]
+    solver: Option<crate::collocation::Solver>,
+    /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
+    /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
+    /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
+    /// shooting), collocation {status, iterations, ...} (null with shooting), plan, history [...]
+    /// (see the README);
+    /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
+    /// measured, differences, warnings, solve_time_s.
+    ///
+    /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
+    #[arg(long)]
+    json: bool,
 }
 
 /// What `predict` minimises.
@@ -585,17 +629,17 @@ impl Cli {
     /// Whether the command asked for JSON (then errors are JSON too).
     pub fn json(&self) -> bool {
         match &self.cmd {
-            Cmd::Paper { json, .. }
-            | Cmd::Mat { json, .. }
-            | Cmd::Optimize { json, .. }
-            | Cmd::Inverse { json, .. }
-            | Cmd::Forward { json, .. }
-            | Cmd::Energy { json, .. }
-            | Cmd::Export { json, .. }
-            | Cmd::Import { json, .. }
-            | Cmd::Simulate { json, .. }
-            | Cmd::Predict { json, .. }
-            | Cmd::Models { json } => *json,
+            Cmd::Paper(a) => a.json,
+            Cmd::Mat(a) => a.json,
+            Cmd::Optimize(a) => a.json,
+            Cmd::Inverse(a) => a.json,
+            Cmd::Forward(a) => a.json,
+            Cmd::Energy(a) => a.json,
+            Cmd::Export(a) => a.json,
+            Cmd::Import(a) => a.json,
+            Cmd::Simulate(a) => a.json,
+            Cmd::Predict(a) => a.json,
+            Cmd::Models(a) => a.json,
             Cmd::Id(a) => a.json,
         }
     }
@@ -613,575 +657,618 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     let mut buf = String::new();
     let o = &mut buf;
     let result: Result<(), CliError> = match cli.cmd {
-        Cmd::Paper {
-            out,
-            model: name,
-            json,
-        } => {
-            let out_err = |error: OutError| CliError::Out {
-                arg: out.display().to_string(),
-                error,
-            };
-            // Refuse a bad --out before the work, and again when writing.
-            out_dir::check(&out).map_err(|e| out_err(e.into()))?;
-            let m = model(&name)?;
-            let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
-                name: name.clone(),
-                error,
-            })?;
-            finite(&rep, || format!("touchdown paper --model {name}"))?;
-            let written = rep.write(&out).map_err(out_err)?;
-            if let Some((p, e)) = written.leftover {
-                eprintln!(
-                    "warning: the previous report, moved to {}, could not be removed: {e}",
-                    p.display()
-                );
-            }
-            if json {
-                push_json(o, &report::json(&rep));
-            } else {
-                o.push_str(&rep.text());
-                say!(o, "\nreport written to {}/report.md", out.display());
-            }
-            Ok(())
-        }
-        Cmd::Mat {
-            height,
-            weight_kn,
-            stiffness_kn_per_m,
-            elastic_limit,
-            plastic,
-            gravity,
-            json,
-        } => {
-            let fall = Fall {
-                mass: weight_kn * 1e3 / gravity,
-                height,
-                gravity,
-            };
-            let mat = Mat {
-                stiffness: stiffness_kn_per_m.map(|c| c * 1e3),
-                elastic_limit,
-                plastic,
-            };
-            let r = touchdown(fall, mat).map_err(CliError::Mat)?;
-            let out = MatOut::from(&r, weight_kn);
-            finite(&out, || {
-                let opt = |flag: &str, v: Option<f64>| {
-                    v.map_or(String::new(), |v| format!(" {flag} {v}"))
-                };
-                format!(
-                    "touchdown mat --height {height} --weight-kn {weight_kn}{}{}{} --gravity {gravity}",
-                    opt("--stiffness-kn-per-m", stiffness_kn_per_m),
-                    opt("--elastic-limit", elastic_limit),
-                    opt("--plastic", plastic)
-                )
-            })?;
-            if json {
-                push_json(o, &out);
-            } else {
-                say!(
-                    o,
-                    "V1 = {:.4} m/s, mass {:.3} kg",
-                    out.touchdown_speed_m_per_s,
-                    out.mass_kg
-                );
-                if let Some(e) = &out.elastic {
-                    say!(o, "elastic phase: deformation {:.4} m, peak {:.3} kN, mean {:.3} kN, {:.4} s, exit speed {:.4} m/s", e.deformation_m, e.peak_reaction_kn, e.mean_reaction_kn, e.duration_s, e.exit_speed_m_per_s);
-                }
-                if let Some(p) = &out.plastic {
-                    say!(o, "plastic phase: deformation {:.4} m, mean reaction {:.3} kN, {:.4} s, entry speed {:.4} m/s", p.deformation_m, p.mean_reaction_kn, p.duration_s, p.entry_speed_m_per_s);
-                }
-                say!(
-                    o,
-                    "ground reaction {:.3} kN, total compression {:.4} m, contact {:.4} s",
-                    out.reaction_kn,
-                    out.compression_m,
-                    out.duration_s
-                );
-            }
-            Ok(())
-        }
-        Cmd::Optimize {
-            model: name,
-            height,
-            max_squat,
-            json,
-        } => {
-            let (body, m) = if name == "paper" {
-                let g = model("gymnast")?;
-                let lim = body_from_model(g)
-                    .map_err(|error| CliError::Model {
-                        name: name.clone(),
-                        error,
-                    })?
-                    .limits;
-                (paper::fitted_body(lim).0, None)
-            } else {
-                let m = model(&name)?;
-                (
-                    body_from_model(m).map_err(|error| CliError::Model {
-                        name: name.clone(),
-                        error,
-                    })?,
-                    Some(m),
-                )
-            };
-            let hi = body.max_squat();
-            let squat = match max_squat {
-                Some(v) if !(MIN_SQUAT..=hi).contains(&v) => {
-                    return Err(CliError::Squat {
-                        value: v,
-                        lo: MIN_SQUAT,
-                        hi,
-                    })
-                }
-                Some(v) => v,
-                None => hi,
-            };
-            let out = analysis::optimize(&name, m, body, height, squat);
-            finite(&out, || {
-                format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
-            })?;
-            if json {
-                push_json(o, &out);
-            } else {
-                say!(
-                    o,
-                    "model {}, h = {} m, V1 = {:.4} m/s, Ȳ2 = {:.4} m",
-                    out.model,
-                    out.height_m,
-                    out.touchdown_speed_m_per_s,
-                    out.max_squat_m
-                );
-                for (label, s) in [
-                    ("(i) paper's formulation", &out.paper),
-                    ("(ii) physical formulation", &out.physical),
-                ] {
-                    say!(o, "{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
-                    if !s.feasible {
-                        say!(o, "  no feasible landing: the best point violates its constraints by {:.3e}", s.constraint_violation);
-                    }
-                }
-                say!(
-                    o,
-                    "bound Mg(1 + h/d) at d = {:.4} m: {:.4} kN",
-                    out.physical.squat_depth_m,
-                    out.lower_bound_kn
-                );
-                if let Some(mo) = &out.moments {
-                    say!(
-                        o,
-                        "at the physical optimum: R_x = {:.4} kN, R_y = {:.4} kN",
-                        mo.rx_kn,
-                        mo.ry_kn
-                    );
-                    let (wj, ws) = mo.name_widths();
-                    for j in &mo.joints {
-                        let per_side = j
-                            .per_side_knm
-                            .map_or(String::new(), |v| format!(" (per side {v:.4} kN·m)"));
-                        say!(
-                            o,
-                            "  {:<wj$}{:<ws$}{:>10.4} kN·m{per_side}",
-                            j.joint,
-                            j.symbol,
-                            j.total_knm
-                        );
-                    }
-                }
-            }
-            Ok(())
-        }
-        Cmd::Inverse {
-            model: name,
-            state,
-            json,
-        } => {
-            let m = model(&name)?;
-            let file = state.display().to_string();
-            let state_err = |error| CliError::State {
-                file: file.clone(),
-                error,
-            };
-            let text = read_state(&state).map_err(state_err)?;
-            let (q, qd, qdd) = parse_state(m, &text).map_err(state_err)?;
-            if !m.has_closed_form() {
-                return Err(CliError::Model {
-                    name,
-                    error: analysis::ModelError::NoClosedForm,
-                });
-            }
-            let mut u = vec![0.0; m.n()];
-            m.inverse_dynamics(&q, &qd, &qdd, &mut u)
-                .expect("lengths checked");
-            let out = InverseOut {
-                model: m.name.into(),
-                unknowns: m
-                    .unknowns
-                    .iter()
-                    .zip(m.unknown_units)
-                    .zip(&u)
-                    .map(|((n, unit), v)| UnknownOut {
-                        name: (*n).into(),
-                        value: *v,
-                        unit: (*unit).into(),
-                    })
-                    .collect(),
-            };
-            finite(&out, || {
-                format!("touchdown inverse --model {name} --state {file}")
-            })?;
-            if json {
-                push_json(o, &out);
-            } else {
-                for x in &out.unknowns {
-                    say!(o, "{:<12}{:>16.6} {}", x.name, x.value, x.unit);
-                }
-            }
-            Ok(())
-        }
-        Cmd::Forward {
-            model: name,
-            state,
-            json,
-        } => {
-            let m = model(&name)?;
-            let file = state.display().to_string();
-            let state_err = |error| CliError::State {
-                file: file.clone(),
-                error,
-            };
-            let text = read_state(&state).map_err(state_err)?;
-            let [q, qd, tau, loads] = parse_forward_state(m, &text).map_err(state_err)?;
-            let mut qdd = vec![0.0; m.n()];
-            m.forward_dynamics(&q, &qd, &tau, &loads, &mut qdd)
-                .map_err(|_| CliError::Singular {
-                    file: file.clone(),
-                    model: m.name,
-                })?;
-            let out = ForwardOut {
-                model: m.name.into(),
-                qdd: m
-                    .coordinates
-                    .iter()
-                    .zip(m.coordinate_units)
-                    .zip(&qdd)
-                    .map(|((n, unit), v)| UnknownOut {
-                        name: (*n).into(),
-                        value: *v,
-                        unit: format!("{unit}/s^2"),
-                    })
-                    .collect(),
-            };
-            finite(&out, || {
-                format!("touchdown forward --model {name} --state {file}")
-            })?;
-            if json {
-                push_json(o, &out);
-            } else {
-                for x in &out.qdd {
-                    say!(
-                        o,
-                        "{:<12}{:>16.6} {}",
-                        format!("{}''", x.name),
-                        x.value,
-                        x.unit
-                    );
-                }
-            }
-            Ok(())
-        }
-        Cmd::Energy {
-            model: name,
-            state,
-            json,
-        } => {
-            let m = model(&name)?;
-            let file = state.display().to_string();
-            let state_err = |error| CliError::State {
-                file: file.clone(),
-                error,
-            };
-            let text = read_state(&state).map_err(state_err)?;
-            let [q, qd] = parse_energy_state(m, &text).map_err(state_err)?;
-            let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
-            let lengths = "lengths checked by parse_energy_state";
-            m.energy(&q, &qd, &mut e).expect(lengths);
-            m.momentum(&q, &qd, &mut p).expect(lengths);
-            m.centre_of_mass(&q, &mut c).expect(lengths);
-            let about_com = p[2] - (c[0] * p[1] - c[1] * p[0]);
-            let out = EnergyOut {
-                model: m.name.into(),
-                kinetic_j: e[0],
-                potential_j: e[1],
-                total_j: e[0] + e[1],
-                centre_of_mass_m: [c[0], c[1]],
-                linear_momentum_kg_m_per_s: [p[0], p[1]],
-                angular_momentum_origin_kg_m2_per_s: p[2],
-                angular_momentum_com_kg_m2_per_s: about_com,
-            };
-            finite(&out, || {
-                format!("touchdown energy --model {name} --state {file}")
-            })?;
-            if json {
-                push_json(o, &out);
-            } else {
-                say!(o, "kinetic energy T          {:>14.6} J", out.kinetic_j);
-                say!(o, "potential energy V        {:>14.6} J", out.potential_j);
-                say!(o, "T + V                     {:>14.6} J", out.total_j);
-                say!(
-                    o,
-                    "centre of mass (x, y)     {:>14.6} {:>14.6} m",
-                    c[0],
-                    c[1]
-                );
-                say!(
-                    o,
-                    "linear momentum (x, y)    {:>14.6} {:>14.6} kg·m/s",
-                    p[0],
-                    p[1]
-                );
-                say!(
-                    o,
-                    "angular momentum, origin  {:>14.6} kg·m²/s (counter-clockwise)",
-                    p[2]
-                );
-                say!(
-                    o,
-                    "angular momentum, CM      {:>14.6} kg·m²/s (counter-clockwise)",
-                    about_com
-                );
-            }
-            Ok(())
-        }
-        Cmd::Models { json } => {
-            let list: Vec<ModelOut> = models::MODELS
-                .iter()
-                .map(|m| ModelOut {
-                    name: m.name.into(),
-                    spec: m.spec.into(),
-                    coordinates: m.coordinates.iter().map(|s| s.to_string()).collect(),
-                    unknowns: m.unknowns.iter().map(|s| s.to_string()).collect(),
-                    joint_moments: m.joint_moments.iter().map(|s| s.to_string()).collect(),
-                    loads: m.loads.iter().map(|s| s.to_string()).collect(),
-                    total_mass_kg: m.total_mass,
-                    operations: m.operations,
-                })
-                .collect();
-            finite(&list, || "touchdown models".into())?;
-            if json {
-                push_json(o, &list);
-            } else {
-                for m in &list {
-                    say!(
-                        o,
-                        "{:<14}{:<32} {} coordinates, {:.2} kg, {} ops",
-                        m.name,
-                        m.spec,
-                        m.coordinates.len(),
-                        m.total_mass_kg,
-                        m.operations
-                    );
-                }
-            }
-            Ok(())
-        }
-        Cmd::Id(args) => run_id(args, o),
-        Cmd::Export {
-            model: name,
-            format,
-            out,
-            json,
-        } => {
-            let m = model(&name)?;
-            let text = crate::interchange::export(m, format);
-            if json {
-                let mut sink = String::new();
-                if let Some(path) = out.as_deref() {
-                    write_or_print(
-                        &mut sink,
-                        Some(path),
-                        &text,
-                        format.marker(),
-                        "touchdown export",
-                    )?;
-                }
-                push_json(
-                    o,
-                    &serde_json::json!({
-                        "model": m.name,
-                        "format": format!("{format:?}").to_lowercase(),
-                        "out": out.as_ref().map(|p| p.display().to_string()),
-                        "text": text,
-                    }),
-                );
-                Ok(())
-            } else {
-                write_or_print(
-                    o,
-                    out.as_deref(),
-                    &text,
-                    format.marker(),
-                    "touchdown export",
-                )
-            }
-        }
-        Cmd::Import { file, out, json } => {
-            let text = crate::interchange::import_file(&file)?;
-            if json {
-                let mut sink = String::new();
-                if let Some(path) = out.as_deref() {
-                    write_or_print(
-                        &mut sink,
-                        Some(path),
-                        &text,
-                        crate::interchange::TOML_MARKER,
-                        "touchdown import",
-                    )?;
-                }
-                push_json(
-                    o,
-                    &serde_json::json!({
-                        "file": file.display().to_string(),
-                        "out": out.as_ref().map(|p| p.display().to_string()),
-                        "spec": text,
-                    }),
-                );
-                Ok(())
-            } else {
-                write_or_print(
-                    o,
-                    out.as_deref(),
-                    &text,
-                    crate::interchange::TOML_MARKER,
-                    "touchdown import",
-                )
-            }
-        }
-        Cmd::Simulate {
-            model: name,
-            height,
-            surface,
-            plan,
-            json,
-        } => {
-            let m = model(&name)?;
-            let inputs =
-                format!("touchdown simulate --model {name} --height {height} --surface {surface}");
-            let out = crate::predict::simulate_command(m, height, &surface, plan.as_deref())?;
-            finite(&out, || inputs.clone())?;
-            landing_text(o, &out, json);
-            Ok(())
-        }
-        Cmd::Predict {
-            model: name,
-            height,
-            surface,
-            sweep,
-            heights,
-            surfaces,
-            out,
-            objective: _,
-            starts,
-            evaluations,
-            method,
-            solver,
-            json,
-        } => {
-            let m = model(&name)?;
-            match solver {
-                Some(_) if method != crate::predict::Method::Collocation => {
-                    return Err(CliError::SolverArgs)
-                }
-                Some(s) if !s.available() => {
-                    return Err(CliError::NoIpopt(
-                        crate::collocation::CollocationError::NoIpopt,
-                    ))
-                }
-                _ => {}
-            }
-            if sweep {
-                let out_err = |p: &PathBuf| {
-                    let arg = p.display().to_string();
-                    move |error: OutError| CliError::Out { arg, error }
-                };
-                if let Some(p) = &out {
-                    out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
-                }
-                let heights = heights.unwrap_or(crate::sweep::HEIGHTS.to_vec());
-                if heights.windows(2).any(|w| w[1] <= w[0]) {
-                    return Err(CliError::SweepHeights(heights));
-                }
-                let surfaces =
-                    surfaces.unwrap_or(crate::sweep::SURFACES.map(String::from).to_vec());
-                let surfaces: Vec<&str> = surfaces.iter().map(String::as_str).collect();
-                if let Some(twice) = (surfaces.iter().enumerate())
-                    .find_map(|(i, s)| surfaces[..i].contains(s).then_some(*s))
-                {
-                    return Err(CliError::SweepSurfaces(twice.into()));
-                }
-                let settings = crate::collocation::Settings::for_solver(solver.unwrap_or_default());
-                let r = crate::sweep::sweep(
-                    m,
-                    &heights,
-                    &surfaces,
-                    starts.unwrap_or(1) as usize,
-                    evaluations as usize,
-                    (method == crate::predict::Method::Collocation).then_some(&settings),
-                    &|line| {
-                        if !json {
-                            eprintln!("{line}");
-                        }
-                    },
-                )?;
-                finite(&r, || format!("touchdown predict --model {name} --sweep"))?;
-                if let Some(p) = &out {
-                    let files = r.files(m);
-                    let refs: Vec<(&str, &[u8])> = files
-                        .iter()
-                        .map(|(n, t)| (n.as_str(), t.as_bytes()))
-                        .collect();
-                    out_dir::check(p)
-                        .map_err(|e| out_err(p)(e.into()))?
-                        .write(&refs)
-                        .map_err(out_err(p))?;
-                }
-                if json {
-                    push_json(o, &r);
-                } else {
-                    o.push_str(&r.text(false));
-                    if let Some(p) = &out {
-                        say!(o, "sweep report written to {}/sweep.md", p.display());
-                    }
-                }
-                return Ok(buf);
-            }
-            let (Some(height), Some(surface)) = (height, surface) else {
-                return Err(CliError::PredictArgs);
-            };
-            let inputs =
-                format!("touchdown predict --model {name} --height {height} --surface {surface}");
-            let out = crate::predict::predict_command(
-                m,
-                height,
-                &surface,
-                starts.unwrap_or(2) as usize,
-                evaluations as usize,
-                method,
-                solver.unwrap_or_default(),
-                &|line| {
-                    if !json {
-                        eprintln!("{line}");
-                    }
-                },
-            )?;
-            finite(&out, || inputs.clone())?;
-            landing_text(o, &out, json);
-            Ok(())
-        }
+        Cmd::Paper(a) => paper(a, o),
+        Cmd::Mat(a) => mat(a, o),
+        Cmd::Optimize(a) => optimize(a, o),
+        Cmd::Inverse(a) => inverse(a, o),
+        Cmd::Forward(a) => forward(a, o),
+        Cmd::Energy(a) => energy(a, o),
+        Cmd::Models(a) => models(a, o),
+        Cmd::Id(a) => id(a, o),
+        Cmd::Export(a) => export(a, o),
+        Cmd::Import(a) => import(a, o),
+        Cmd::Simulate(a) => simulate(a, o),
+        Cmd::Predict(a) => predict(a, o),
     };
     result.map(|()| buf)
+}
+
+/// `touchdown paper`.
+fn paper(a: PaperArgs, o: &mut String) -> Result<(), CliError> {
+    let PaperArgs {
+        out,
+        model: name,
+        json,
+    } = a;
+    let out_err = |error: OutError| CliError::Out {
+        arg: out.display().to_string(),
+        error,
+    };
+    // Refuse a bad --out before the work, and again when writing.
+    out_dir::check(&out).map_err(|e| out_err(e.into()))?;
+    let m = model(&name)?;
+    let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
+        name: name.clone(),
+        error,
+    })?;
+    finite(&rep, || format!("touchdown paper --model {name}"))?;
+    let written = rep.write(&out).map_err(out_err)?;
+    if let Some((p, e)) = written.leftover {
+        eprintln!(
+            "warning: the previous report, moved to {}, could not be removed: {e}",
+            p.display()
+        );
+    }
+    if json {
+        push_json(o, &report::json(&rep));
+    } else {
+        o.push_str(&rep.text());
+        say!(o, "\nreport written to {}/report.md", out.display());
+    }
+    Ok(())
+}
+
+/// `touchdown mat`.
+fn mat(a: MatArgs, o: &mut String) -> Result<(), CliError> {
+    let MatArgs {
+        height,
+        weight_kn,
+        stiffness_kn_per_m,
+        elastic_limit,
+        plastic,
+        gravity,
+        json,
+    } = a;
+    let fall = Fall {
+        mass: weight_kn * 1e3 / gravity,
+        height,
+        gravity,
+    };
+    let mat = Mat {
+        stiffness: stiffness_kn_per_m.map(|c| c * 1e3),
+        elastic_limit,
+        plastic,
+    };
+    let r = touchdown(fall, mat).map_err(CliError::Mat)?;
+    let out = MatOut::from(&r, weight_kn);
+    finite(&out, || {
+        let opt = |flag: &str, v: Option<f64>| v.map_or(String::new(), |v| format!(" {flag} {v}"));
+        format!(
+            "touchdown mat --height {height} --weight-kn {weight_kn}{}{}{} --gravity {gravity}",
+            opt("--stiffness-kn-per-m", stiffness_kn_per_m),
+            opt("--elastic-limit", elastic_limit),
+            opt("--plastic", plastic)
+        )
+    })?;
+    if json {
+        push_json(o, &out);
+    } else {
+        say!(
+            o,
+            "V1 = {:.4} m/s, mass {:.3} kg",
+            out.touchdown_speed_m_per_s,
+            out.mass_kg
+        );
+        if let Some(e) = &out.elastic {
+            say!(o, "elastic phase: deformation {:.4} m, peak {:.3} kN, mean {:.3} kN, {:.4} s, exit speed {:.4} m/s", e.deformation_m, e.peak_reaction_kn, e.mean_reaction_kn, e.duration_s, e.exit_speed_m_per_s);
+        }
+        if let Some(p) = &out.plastic {
+            say!(o, "plastic phase: deformation {:.4} m, mean reaction {:.3} kN, {:.4} s, entry speed {:.4} m/s", p.deformation_m, p.mean_reaction_kn, p.duration_s, p.entry_speed_m_per_s);
+        }
+        say!(
+            o,
+            "ground reaction {:.3} kN, total compression {:.4} m, contact {:.4} s",
+            out.reaction_kn,
+            out.compression_m,
+            out.duration_s
+        );
+    }
+    Ok(())
+}
+
+/// `touchdown optimize`.
+fn optimize(a: OptimizeArgs, o: &mut String) -> Result<(), CliError> {
+    let OptimizeArgs {
+        model: name,
+        height,
+        max_squat,
+        json,
+    } = a;
+    let (body, m) = if name == "paper" {
+        let g = model("gymnast")?;
+        let lim = body_from_model(g)
+            .map_err(|error| CliError::Model {
+                name: name.clone(),
+                error,
+            })?
+            .limits;
+        (paper::fitted_body(lim).0, None)
+    } else {
+        let m = model(&name)?;
+        (
+            body_from_model(m).map_err(|error| CliError::Model {
+                name: name.clone(),
+                error,
+            })?,
+            Some(m),
+        )
+    };
+    let hi = body.max_squat();
+    let squat = match max_squat {
+        Some(v) if !(MIN_SQUAT..=hi).contains(&v) => {
+            return Err(CliError::Squat {
+                value: v,
+                lo: MIN_SQUAT,
+                hi,
+            })
+        }
+        Some(v) => v,
+        None => hi,
+    };
+    let out = analysis::optimize(&name, m, body, height, squat);
+    finite(&out, || {
+        format!("touchdown optimize --model {name} --height {height} --max-squat {squat}")
+    })?;
+    if json {
+        push_json(o, &out);
+    } else {
+        say!(
+            o,
+            "model {}, h = {} m, V1 = {:.4} m/s, Ȳ2 = {:.4} m",
+            out.model,
+            out.height_m,
+            out.touchdown_speed_m_per_s,
+            out.max_squat_m
+        );
+        for (label, s) in [
+            ("(i) paper's formulation", &out.paper),
+            ("(ii) physical formulation", &out.physical),
+        ] {
+            say!(o, "{label}: peak R_Y = {:.4} kN at t = {:.4} s; Y2 = {:.4} m, C1 = {:.4}, C2 = {:.4}; CM speed at contact {:.4} m/s; min R_Y {:.4} kN", s.reaction_kn, s.peak_time_s, s.squat_depth_m, s.c1, s.c2, s.cm_velocity_at_contact_m_per_s, s.min_reaction_kn);
+            if !s.feasible {
+                say!(
+                    o,
+                    "  no feasible landing: the best point violates its constraints by {:.3e}",
+                    s.constraint_violation
+                );
+            }
+        }
+        say!(
+            o,
+            "bound Mg(1 + h/d) at d = {:.4} m: {:.4} kN",
+            out.physical.squat_depth_m,
+            out.lower_bound_kn
+        );
+        if let Some(mo) = &out.moments {
+            say!(
+                o,
+                "at the physical optimum: R_x = {:.4} kN, R_y = {:.4} kN",
+                mo.rx_kn,
+                mo.ry_kn
+            );
+            let (wj, ws) = mo.name_widths();
+            for j in &mo.joints {
+                let per_side = j
+                    .per_side_knm
+                    .map_or(String::new(), |v| format!(" (per side {v:.4} kN·m)"));
+                say!(
+                    o,
+                    "  {:<wj$}{:<ws$}{:>10.4} kN·m{per_side}",
+                    j.joint,
+                    j.symbol,
+                    j.total_knm
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown inverse`.
+fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
+    let InverseArgs {
+        model: name,
+        state,
+        json,
+    } = a;
+    let m = model(&name)?;
+    let file = state.display().to_string();
+    let state_err = |error| CliError::State {
+        file: file.clone(),
+        error,
+    };
+    let text = read_state(&state).map_err(state_err)?;
+    let (q, qd, qdd) = parse_state(m, &text).map_err(state_err)?;
+    if !m.has_closed_form() {
+        return Err(CliError::Model {
+            name,
+            error: analysis::ModelError::NoClosedForm,
+        });
+    }
+    let mut u = vec![0.0; m.n()];
+    m.inverse_dynamics(&q, &qd, &qdd, &mut u)
+        .expect("lengths checked");
+    let out = InverseOut {
+        model: m.name.into(),
+        unknowns: m
+            .unknowns
+            .iter()
+            .zip(m.unknown_units)
+            .zip(&u)
+            .map(|((n, unit), v)| UnknownOut {
+                name: (*n).into(),
+                value: *v,
+                unit: (*unit).into(),
+            })
+            .collect(),
+    };
+    finite(&out, || {
+        format!("touchdown inverse --model {name} --state {file}")
+    })?;
+    if json {
+        push_json(o, &out);
+    } else {
+        for x in &out.unknowns {
+            say!(o, "{:<12}{:>16.6} {}", x.name, x.value, x.unit);
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown forward`.
+fn forward(a: ForwardArgs, o: &mut String) -> Result<(), CliError> {
+    let ForwardArgs {
+        model: name,
+        state,
+        json,
+    } = a;
+    let m = model(&name)?;
+    let file = state.display().to_string();
+    let state_err = |error| CliError::State {
+        file: file.clone(),
+        error,
+    };
+    let text = read_state(&state).map_err(state_err)?;
+    let [q, qd, tau, loads] = parse_forward_state(m, &text).map_err(state_err)?;
+    let mut qdd = vec![0.0; m.n()];
+    m.forward_dynamics(&q, &qd, &tau, &loads, &mut qdd)
+        .map_err(|_| CliError::Singular {
+            file: file.clone(),
+            model: m.name,
+        })?;
+    let out = ForwardOut {
+        model: m.name.into(),
+        qdd: m
+            .coordinates
+            .iter()
+            .zip(m.coordinate_units)
+            .zip(&qdd)
+            .map(|((n, unit), v)| UnknownOut {
+                name: (*n).into(),
+                value: *v,
+                unit: format!("{unit}/s^2"),
+            })
+            .collect(),
+    };
+    finite(&out, || {
+        format!("touchdown forward --model {name} --state {file}")
+    })?;
+    if json {
+        push_json(o, &out);
+    } else {
+        for x in &out.qdd {
+            say!(
+                o,
+                "{:<12}{:>16.6} {}",
+                format!("{}''", x.name),
+                x.value,
+                x.unit
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown energy`.
+fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
+    let EnergyArgs {
+        model: name,
+        state,
+        json,
+    } = a;
+    let m = model(&name)?;
+    let file = state.display().to_string();
+    let state_err = |error| CliError::State {
+        file: file.clone(),
+        error,
+    };
+    let text = read_state(&state).map_err(state_err)?;
+    let [q, qd] = parse_energy_state(m, &text).map_err(state_err)?;
+    let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
+    let lengths = "lengths checked by parse_energy_state";
+    m.energy(&q, &qd, &mut e).expect(lengths);
+    m.momentum(&q, &qd, &mut p).expect(lengths);
+    m.centre_of_mass(&q, &mut c).expect(lengths);
+    let about_com = p[2] - (c[0] * p[1] - c[1] * p[0]);
+    let out = EnergyOut {
+        model: m.name.into(),
+        kinetic_j: e[0],
+        potential_j: e[1],
+        total_j: e[0] + e[1],
+        centre_of_mass_m: [c[0], c[1]],
+        linear_momentum_kg_m_per_s: [p[0], p[1]],
+        angular_momentum_origin_kg_m2_per_s: p[2],
+        angular_momentum_com_kg_m2_per_s: about_com,
+    };
+    finite(&out, || {
+        format!("touchdown energy --model {name} --state {file}")
+    })?;
+    if json {
+        push_json(o, &out);
+    } else {
+        say!(o, "kinetic energy T          {:>14.6} J", out.kinetic_j);
+        say!(o, "potential energy V        {:>14.6} J", out.potential_j);
+        say!(o, "T + V                     {:>14.6} J", out.total_j);
+        say!(
+            o,
+            "centre of mass (x, y)     {:>14.6} {:>14.6} m",
+            c[0],
+            c[1]
+        );
+        say!(
+            o,
+            "linear momentum (x, y)    {:>14.6} {:>14.6} kg·m/s",
+            p[0],
+            p[1]
+        );
+        say!(
+            o,
+            "angular momentum, origin  {:>14.6} kg·m²/s (counter-clockwise)",
+            p[2]
+        );
+        say!(
+            o,
+            "angular momentum, CM      {:>14.6} kg·m²/s (counter-clockwise)",
+            about_com
+        );
+    }
+    Ok(())
+}
+
+/// `touchdown models`.
+fn models(a: ModelsArgs, o: &mut String) -> Result<(), CliError> {
+    let ModelsArgs { json } = a;
+    let list: Vec<ModelOut> = models::MODELS
+        .iter()
+        .map(|m| ModelOut {
+            name: m.name.into(),
+            spec: m.spec.into(),
+            coordinates: m.coordinates.iter().map(|s| s.to_string()).collect(),
+            unknowns: m.unknowns.iter().map(|s| s.to_string()).collect(),
+            joint_moments: m.joint_moments.iter().map(|s| s.to_string()).collect(),
+            loads: m.loads.iter().map(|s| s.to_string()).collect(),
+            total_mass_kg: m.total_mass,
+            operations: m.operations,
+        })
+        .collect();
+    finite(&list, || "touchdown models".into())?;
+    if json {
+        push_json(o, &list);
+    } else {
+        for m in &list {
+            say!(
+                o,
+                "{:<14}{:<32} {} coordinates, {:.2} kg, {} ops",
+                m.name,
+                m.spec,
+                m.coordinates.len(),
+                m.total_mass_kg,
+                m.operations
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `touchdown export`.
+fn export(a: ExportArgs, o: &mut String) -> Result<(), CliError> {
+    let ExportArgs {
+        model: name,
+        format,
+        out,
+        json,
+    } = a;
+    let m = model(&name)?;
+    let text = crate::interchange::export(m, format);
+    if json {
+        let mut sink = String::new();
+        if let Some(path) = out.as_deref() {
+            write_or_print(
+                &mut sink,
+                Some(path),
+                &text,
+                format.marker(),
+                "touchdown export",
+            )?;
+        }
+        push_json(
+            o,
+            &serde_json::json!({
+                "model": m.name,
+                "format": format!("{format:?}").to_lowercase(),
+                "out": out.as_ref().map(|p| p.display().to_string()),
+                "text": text,
+            }),
+        );
+        Ok(())
+    } else {
+        write_or_print(
+            o,
+            out.as_deref(),
+            &text,
+            format.marker(),
+            "touchdown export",
+        )
+    }
+}
+
+/// `touchdown import`.
+fn import(a: ImportArgs, o: &mut String) -> Result<(), CliError> {
+    let ImportArgs { file, out, json } = a;
+    let text = crate::interchange::import_file(&file)?;
+    if json {
+        let mut sink = String::new();
+        if let Some(path) = out.as_deref() {
+            write_or_print(
+                &mut sink,
+                Some(path),
+                &text,
+                crate::interchange::TOML_MARKER,
+                "touchdown import",
+            )?;
+        }
+        push_json(
+            o,
+            &serde_json::json!({
+                "file": file.display().to_string(),
+                "out": out.as_ref().map(|p| p.display().to_string()),
+                "spec": text,
+            }),
+        );
+        Ok(())
+    } else {
+        write_or_print(
+            o,
+            out.as_deref(),
+            &text,
+            crate::interchange::TOML_MARKER,
+            "touchdown import",
+        )
+    }
+}
+
+/// `touchdown simulate`.
+fn simulate(a: SimulateArgs, o: &mut String) -> Result<(), CliError> {
+    let SimulateArgs {
+        model: name,
+        height,
+        surface,
+        plan,
+        json,
+    } = a;
+    let m = model(&name)?;
+    let inputs = format!("touchdown simulate --model {name} --height {height} --surface {surface}");
+    let out = crate::predict::simulate_command(m, height, &surface, plan.as_deref())?;
+    finite(&out, || inputs.clone())?;
+    landing_text(o, &out, json);
+    Ok(())
+}
+
+/// `touchdown predict`.
+fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
+    let PredictArgs {
+        model: name,
+        height,
+        surface,
+        sweep,
+        heights,
+        surfaces,
+        out,
+        objective: _,
+        starts,
+        evaluations,
+        method,
+        solver,
+        json,
+    } = a;
+    let m = model(&name)?;
+    match solver {
+        Some(_) if method != crate::predict::Method::Collocation => {
+            return Err(CliError::SolverArgs)
+        }
+        Some(s) if !s.available() => {
+            return Err(CliError::NoIpopt(
+                crate::collocation::CollocationError::NoIpopt,
+            ))
+        }
+        _ => {}
+    }
+    if sweep {
+        let out_err = |p: &PathBuf| {
+            let arg = p.display().to_string();
+            move |error: OutError| CliError::Out { arg, error }
+        };
+        if let Some(p) = &out {
+            out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
+        }
+        let heights = heights.unwrap_or(crate::sweep::HEIGHTS.to_vec());
+        if heights.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(CliError::SweepHeights(heights));
+        }
+        let surfaces = surfaces.unwrap_or(crate::sweep::SURFACES.map(String::from).to_vec());
+        let surfaces: Vec<&str> = surfaces.iter().map(String::as_str).collect();
+        if let Some(twice) =
+            (surfaces.iter().enumerate()).find_map(|(i, s)| surfaces[..i].contains(s).then_some(*s))
+        {
+            return Err(CliError::SweepSurfaces(twice.into()));
+        }
+        let settings = crate::collocation::Settings::for_solver(solver.unwrap_or_default());
+        let r = crate::sweep::sweep(
+            m,
+            &heights,
+            &surfaces,
+            starts.unwrap_or(1) as usize,
+            evaluations as usize,
+            (method == crate::predict::Method::Collocation).then_some(&settings),
+            &|line| {
+                if !json {
+                    eprintln!("{line}");
+                }
+            },
+        )?;
+        finite(&r, || format!("touchdown predict --model {name} --sweep"))?;
+        if let Some(p) = &out {
+            let files = r.files(m);
+            let refs: Vec<(&str, &[u8])> = files
+                .iter()
+                .map(|(n, t)| (n.as_str(), t.as_bytes()))
+                .collect();
+            out_dir::check(p)
+                .map_err(|e| out_err(p)(e.into()))?
+                .write(&refs)
+                .map_err(out_err(p))?;
+        }
+        if json {
+            push_json(o, &r);
+        } else {
+            o.push_str(&r.text(false));
+            if let Some(p) = &out {
+                say!(o, "sweep report written to {}/sweep.md", p.display());
+            }
+        }
+        return Ok(());
+    }
+    let (Some(height), Some(surface)) = (height, surface) else {
+        return Err(CliError::PredictArgs);
+    };
+    let inputs = format!("touchdown predict --model {name} --height {height} --surface {surface}");
+    let out = crate::predict::predict_command(
+        m,
+        height,
+        &surface,
+        starts.unwrap_or(2) as usize,
+        evaluations as usize,
+        method,
+        solver.unwrap_or_default(),
+        &|line| {
+            if !json {
+                eprintln!("{line}");
+            }
+        },
+    )?;
+    finite(&out, || inputs.clone())?;
+    landing_text(o, &out, json);
+    Ok(())
 }
 
 /// The text or JSON of a simulated or predicted landing.
@@ -1294,7 +1381,7 @@ fn write_or_print(
 
 /// `touchdown id`: checks every output path first, then reads, computes
 /// and writes.
-fn run_id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
+fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
     use crate::id;
     let m = model(&a.model)?;
     let out_err = |p: &std::path::Path| {
