@@ -864,6 +864,25 @@ fn optimize(a: OptimizeArgs, o: &mut String) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The `--state` file of `inverse`, `forward` and `energy` read and
+/// parsed by `parse` for the model `name`: the model, the file's name and
+/// the parsed state; an error names the file.
+fn state_of<T>(
+    name: &str,
+    state: &std::path::Path,
+    parse: impl FnOnce(&Model, &str) -> Result<T, StateError>,
+) -> Result<(&'static Model, String, T), CliError> {
+    let m = model(name)?;
+    let file = state.display().to_string();
+    let parsed = read_state(state)
+        .and_then(|text| parse(m, &text))
+        .map_err(|error| CliError::State {
+            file: file.clone(),
+            error,
+        })?;
+    Ok((m, file, parsed))
+}
+
 /// `touchdown inverse`.
 fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
     let InverseArgs {
@@ -871,14 +890,7 @@ fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let m = model(&name)?;
-    let file = state.display().to_string();
-    let state_err = |error| CliError::State {
-        file: file.clone(),
-        error,
-    };
-    let text = read_state(&state).map_err(state_err)?;
-    let (q, qd, qdd) = parse_state(m, &text).map_err(state_err)?;
+    let (m, file, (q, qd, qdd)) = state_of(&name, &state, parse_state)?;
     if !m.has_closed_form() {
         return Err(CliError::Model {
             name,
@@ -922,14 +934,7 @@ fn forward(a: ForwardArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let m = model(&name)?;
-    let file = state.display().to_string();
-    let state_err = |error| CliError::State {
-        file: file.clone(),
-        error,
-    };
-    let text = read_state(&state).map_err(state_err)?;
-    let [q, qd, tau, loads] = parse_forward_state(m, &text).map_err(state_err)?;
+    let (m, file, [q, qd, tau, loads]) = state_of(&name, &state, parse_forward_state)?;
     let mut qdd = vec![0.0; m.n()];
     m.forward_dynamics(&q, &qd, &tau, &loads, &mut qdd)
         .map_err(|_| CliError::Singular {
@@ -976,14 +981,7 @@ fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let m = model(&name)?;
-    let file = state.display().to_string();
-    let state_err = |error| CliError::State {
-        file: file.clone(),
-        error,
-    };
-    let text = read_state(&state).map_err(state_err)?;
-    let [q, qd] = parse_energy_state(m, &text).map_err(state_err)?;
+    let (m, file, [q, qd]) = state_of(&name, &state, parse_energy_state)?;
     let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
     let lengths = "lengths checked by parse_energy_state";
     m.energy(&q, &qd, &mut e).expect(lengths);
