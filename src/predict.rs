@@ -807,7 +807,7 @@ pub fn spread(peaks: &[f64]) -> Option<f64> {
 /// it lacks it: fewer than two of the `starts` found a feasible landing,
 /// or their peaks `peaks` (BW) spread by more than [`AGREEMENT`].
 pub fn unconfirmed(starts: usize, peaks: &[f64]) -> Option<String> {
-    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes with ripopt, 16–60 s with `--solver ipopt` in a build with `--features ipopt`, its mesh refined until its re-integration holds), and it found peaks 17–66 % below the shooting's on six of seven rows (docs/landing.md, \"Single collocations beside the search\")";
+    const REMEDY: &str = "`--method collocation` reports a KKT residual instead (minutes with ripopt, 16–60 s for the five-rod gymnast with `--solver ipopt` in a build with `--features ipopt`, its mesh refined until its re-integration holds), and it found peaks 17–66 % below the shooting's on six of seven rows (docs/landing.md, \"Single collocations beside the search\")";
     let list = peaks
         .iter()
         .map(|p| format!("{p:.2}"))
