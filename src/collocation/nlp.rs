@@ -1088,19 +1088,22 @@ impl Nlp<'_> {
         let mut low = vec![0.0; nodes * nz * nz];
         let core = &self.core;
         let (outs, blocks) = (&vals.outs[..], &jac.blocks[..]);
-        // Σ_r w_kr ∇²o_kr, column by column, each node's block in parallel.
+        // Σ_r w_kr ∇²o_kr, column by column, each node's block in parallel
+        // (each thread's buffers and arrays allocated once, not per node).
         let node_blocks: Option<Vec<Option<Vec<f64>>>> = (0..nodes)
             .into_par_iter()
             .map_init(
-                || core.buf(),
-                |b, k| {
+                || {
+                    let jp = vec![0.0; no * nz];
+                    (core.buf(), vec![0.0; nz], jp.clone(), jp)
+                },
+                |(b, z, jp, jm), k| {
                     let wk = &w[k * no..(k + 1) * no];
                     if wk.iter().all(|&v| v == 0.0) {
                         return Some(None);
                     }
-                    let mut z = x[k * nz..(k + 1) * nz].to_vec();
+                    z.copy_from_slice(&x[k * nz..(k + 1) * nz]);
                     let mut block = vec![0.0; nz * nz];
-                    let (mut jp, mut jm) = (vec![0.0; no * nz], vec![0.0; no * nz]);
                     // An inner node's block needs no differences in the
                     // base's x (its outputs are linear in it) nor in the
                     // activations (see `activation_block`).
@@ -1112,9 +1115,9 @@ impl Nlp<'_> {
                         let zi = z[i];
                         let h = core.hessian_step * zi.abs().max(1.0);
                         z[i] = zi + h;
-                        core.block_exact_into(k, &z, b, &mut jp)?;
+                        core.block_exact_into(k, z, b, jp)?;
                         z[i] = zi - h;
-                        core.block_exact_into(k, &z, b, &mut jm)?;
+                        core.block_exact_into(k, z, b, jm)?;
                         z[i] = zi;
                         for c in 0..nz {
                             let mut d = 0.0;
@@ -1127,7 +1130,7 @@ impl Nlp<'_> {
                         }
                     }
                     if inner {
-                        core.activation_block(k, &z, wk, &blocks[k], &mut block, b)?;
+                        core.activation_block(k, z, wk, &blocks[k], &mut block, b)?;
                     }
                     Some(Some(block))
                 },
@@ -1148,22 +1151,24 @@ impl Nlp<'_> {
         let interval_blocks: Option<Vec<Option<Vec<f64>>>> = (0..nodes - 1)
             .into_par_iter()
             .map_init(
-                || core.buf(),
-                |b, k| {
+                || {
+                    let (g, a) = (vec![0.0; m2], vec![0.0; m2 * wa]);
+                    let hf = vec![0.0; m2 * m2];
+                    (core.buf(), g.clone(), g, hf, a.clone(), a)
+                },
+                |(b, gm, gp, hf, a, ha), k| {
                     if mid[k] == 0.0 {
                         return Some(None);
                     }
-                    let (mut gm, mut gp) = (vec![0.0; m2], vec![0.0; m2]);
-                    let mut hf = vec![0.0; m2 * m2];
                     let h = core.times[k + 1] - core.times[k];
                     let mut wv = core.midpoint(x, outs, k);
                     for i in 0..m2 {
                         let wi = wv[i];
                         let step = core.hessian_step * wi.abs().max(1.0);
                         wv[i] = wi + step;
-                        core.force_gradient(&mut wv, &mut gp, b)?;
+                        core.force_gradient(&mut wv, gp, b)?;
                         wv[i] = wi - step;
-                        core.force_gradient(&mut wv, &mut gm, b)?;
+                        core.force_gradient(&mut wv, gm, b)?;
                         wv[i] = wi;
                         for r in 0..m2 {
                             hf[r * m2 + i] = (gp[r] - gm[r]) / (2.0 * step);
@@ -1177,7 +1182,7 @@ impl Nlp<'_> {
                         }
                     }
                     // A: rows (q_mid, v_mid, p_mid), columns (z_k, z_k+1).
-                    let mut a = vec![0.0; m2 * wa];
+                    a.fill(0.0);
                     for l in 0..nb {
                         let rp = (2 * n + l) * wa;
                         a[rp + zs + l] = 0.5;
@@ -1200,8 +1205,7 @@ impl Nlp<'_> {
                             a[rv + nz + c] -= h / 8.0 * blocks[k + 1][i * nz + c];
                         }
                     }
-                    // ha = ∇²F·A, then λ·Aᵀ·ha.
-                    let mut ha = vec![0.0; m2 * wa];
+                    // ha = ∇²F·A (every entry written), then λ·Aᵀ·ha.
                     for r in 0..m2 {
                         for c in 0..wa {
                             ha[r * wa + c] = (0..m2).map(|l| hf[r * m2 + l] * a[l * wa + c]).sum();
