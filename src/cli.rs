@@ -85,22 +85,22 @@ struct PaperArgs {
 #[derive(clap::Args, Debug)]
 struct MatArgs {
     /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
-    #[arg(long, value_parser = height, allow_negative_numbers = true)]
+    #[arg(long, value_parser = height, allow_hyphen_values = true)]
     height: f64,
     /// Weight (kN), in [0.01, 100].
-    #[arg(long, value_parser = weight, allow_negative_numbers = true)]
+    #[arg(long, value_parser = weight, allow_hyphen_values = true)]
     weight_kn: f64,
     /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
-    #[arg(long, value_parser = stiffness, allow_negative_numbers = true)]
+    #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
     stiffness_kn_per_m: Option<f64>,
     /// Elastic limit ℓ (m), in [1e-6, 10] (omit for unlimited pliability).
-    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    #[arg(long, value_parser = length, allow_hyphen_values = true)]
     elastic_limit: Option<f64>,
     /// Plastic deformation Δ (m), in [1e-6, 10].
-    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    #[arg(long, value_parser = length, allow_hyphen_values = true)]
     plastic: Option<f64>,
     /// Gravitational acceleration g [m/s²], in [0.1, 100].
-    #[arg(long, value_parser = gravity, allow_negative_numbers = true, default_value_t = paper::GRAVITY)]
+    #[arg(long, value_parser = gravity, allow_hyphen_values = true, default_value_t = paper::GRAVITY)]
     gravity: f64,
     /// Print JSON on stdout: height_m, weight_kn, mass_kg, touchdown_speed_m_per_s, elastic {…},
     /// plastic {…}, reaction_kn, compression_m, duration_s, and history [{t_s, compression_m,
@@ -118,10 +118,10 @@ struct OptimizeArgs {
     #[arg(long)]
     model: String,
     /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
-    #[arg(long, value_parser = height, allow_negative_numbers = true)]
+    #[arg(long, value_parser = height, allow_hyphen_values = true)]
     height: f64,
     /// Deepest squat Ȳ2 (m) (default: what the spec's leg limits allow).
-    #[arg(long, value_parser = length, allow_negative_numbers = true)]
+    #[arg(long, value_parser = length, allow_hyphen_values = true)]
     max_squat: Option<f64>,
     /// Print JSON on stdout: model, height_m, touchdown_speed_m_per_s, max_squat_m, paper and
     /// physical {reaction_kn, squat_depth_m, c1, c2, peak_time_s, …}, lower_bound_kn, and moments
@@ -238,7 +238,7 @@ struct SimulateArgs {
     #[arg(long)]
     model: String,
     /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
-    #[arg(long, value_parser = drop_height, allow_negative_numbers = true)]
+    #[arg(long, value_parser = drop_height, allow_hyphen_values = true)]
     height: f64,
     /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition).
     #[arg(long)]
@@ -262,7 +262,7 @@ struct PredictArgs {
     #[arg(long)]
     model: String,
     /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
-    #[arg(long, value_parser = drop_height, allow_negative_numbers = true, required_unless_present = "sweep", conflicts_with = "sweep")]
+    #[arg(long, value_parser = drop_height, allow_hyphen_values = true, required_unless_present = "sweep", conflicts_with = "sweep")]
     height: Option<f64>,
     /// A surface of surface-spec/surfaces.toml (rigid, paper-a, paper-b, paper-c, competition);
     /// not with --sweep.
@@ -275,7 +275,7 @@ struct PredictArgs {
     sweep: bool,
     /// With --sweep: the heights (m), comma-separated, each in [0.05, 10], ascending
     /// (default 0.32,0.72,1.28,2,3,4,5).
-    #[arg(long, requires = "sweep", value_delimiter = ',', value_parser = drop_height, allow_negative_numbers = true)]
+    #[arg(long, requires = "sweep", value_delimiter = ',', value_parser = drop_height, allow_hyphen_values = true)]
     heights: Option<Vec<f64>>,
     /// With --sweep: the surfaces, comma-separated (default every surface of
     /// surface-spec/surfaces.toml: rigid,paper-a,paper-b,paper-c,competition).
@@ -355,14 +355,17 @@ pub struct IdArgs {
     /// Measured loads in OpenSim's external-loads layout (.mot/.sto/.csv, SI: N, m, N·m, ground frame).
     #[arg(long)]
     loads: Option<PathBuf>,
-    /// OpenSim's ExternalLoads setup (.xml): its datafile and its ExternalForces (applied_to_body, identifiers; expressed in the ground), instead of --loads.
+    /// OpenSim's ExternalLoads setup (.xml): its datafile (beside the setup or below it) and its ExternalForces (applied_to_body, identifiers; expressed in the ground), instead of --loads.
     #[arg(long, conflicts_with = "loads")]
     external_loads: Option<PathBuf>,
+    /// Let the ExternalLoads setup's <datafile> name any file (an absolute path, `..`), not only one beside the setup or below it.
+    #[arg(long, requires = "external_loads")]
+    datafile_anywhere: bool,
     /// SEG=PREFIX: the load PREFIX_force_v{x,y}, PREFIX_force_p{x,y}, PREFIX_torque_z acts on segment SEG (repeatable).
     #[arg(long, value_parser = apply_arg)]
     apply: Vec<crate::id::Apply>,
-    /// Low-pass cut-off (Hz) of the coordinates before differentiation: a fourth-order zero-lag Butterworth; -1: none (OpenSim's default).
-    #[arg(long, allow_negative_numbers = true, default_value_t = -1.0)]
+    /// Low-pass cut-off (Hz) of the coordinates before differentiation, in (0, 10^6] and below the Nyquist frequency: a fourth-order zero-lag Butterworth; -1: none (OpenSim's default).
+    #[arg(long, value_parser = lowpass_arg, allow_hyphen_values = true, default_value = "-1")]
     lowpass: f64,
     /// `gcv`: q̇, q̈ from the quintic smoothing spline with the smoothing chosen by generalized cross-validation per coordinate (GCVSPL's mode), instead of the interpolating spline.
     #[arg(long, value_parser = ["gcv"])]
@@ -386,6 +389,20 @@ pub struct IdArgs {
     #[arg(long)]
     json: bool,
 }
+
+/// The upper end of `--lowpass` (Hz).
+pub const LOWPASS_MAX_HZ: f64 = 1e6;
+
+/// `--lowpass`: -1 (none, as in OpenSim's setups) or a cut-off in (0, 10^6] Hz.
+fn lowpass_arg(s: &str) -> Result<f64, RangeError> {
+    if s.trim().parse::<f64>() == Ok(-1.0) {
+        return Ok(-1.0);
+    }
+    in_range(s, 0.0, LOWPASS_MAX_HZ, true, "Hz (or -1: none)")
+}
+
+/// The most heights `predict --sweep --heights` takes (a row costs 2–60 s).
+pub const MAX_HEIGHTS: usize = 32;
 
 fn apply_arg(s: &str) -> Result<crate::id::Apply, String> {
     match s.split_once('=') {
@@ -485,6 +502,16 @@ pub enum CliError {
     Interchange(#[from] crate::interchange::InterchangeError),
     #[error("predict --sweep --heights: {0:?} m are not ascending (each height is warm-started from the one below)")]
     SweepHeights(Vec<f64>),
+    #[error("{arg}: {given} values given; at most {max} are taken")]
+    TooMany {
+        arg: &'static str,
+        given: usize,
+        max: usize,
+    },
+    #[error("--out {out} and --plot {plot} name the same path; give the table and the plots each a place of its own")]
+    SamePath { out: String, plot: String },
+    #[error("--external-loads {setup}: the data file it names: {reason}")]
+    DataFile { setup: String, reason: String },
     #[error("predict --sweep --surfaces: {0} is named twice")]
     SweepSurfaces(String),
     #[error("predict: --height and --surface are required without --sweep")]
@@ -525,6 +552,8 @@ pub enum StateError {
     Read(#[source] std::io::Error),
     #[error("is a directory, not a state file")]
     Directory,
+    #[error("is {0}, not a regular file (touchdown reads only regular files, so that it never waits on a pipe or reads an endless device)")]
+    Special(&'static str),
     #[error(
         "is larger than {} bytes (1 MiB), the limit of a state file",
         STATE_CAP
@@ -575,12 +604,13 @@ pub enum StateError {
 }
 
 /// Reads a state file: at most [`STATE_CAP`] bytes of UTF-8 text, from a
-/// regular file or anything else that can be read (a pipe, `/dev/stdin`).
+/// regular file (a pipe or a device is refused unread).
 pub fn read_state(path: &std::path::Path) -> Result<String, StateError> {
     use crate::input::{read_capped, ReadError};
     read_capped(path, STATE_CAP).map_err(|e| match e {
         ReadError::Io(e) => StateError::Read(e),
         ReadError::Directory => StateError::Directory,
+        ReadError::Special(what) => StateError::Special(what),
         ReadError::TooLarge => StateError::TooLarge,
         ReadError::NotUtf8 { offset, .. } => StateError::NotUtf8(offset),
     })
@@ -673,6 +703,20 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     result.map(|()| buf)
 }
 
+/// Tells on stderr what a report's writing cleaned up after a crashed
+/// run, and an old report it could not remove.
+fn tell(written: &out_dir::Written) {
+    for n in &written.notes {
+        eprintln!("note: {n}");
+    }
+    if let Some((p, e)) = &written.leftover {
+        eprintln!(
+            "warning: the previous report, moved to {}, could not be removed: {e}",
+            p.display()
+        );
+    }
+}
+
 /// `touchdown paper`.
 fn paper(a: PaperArgs, o: &mut String) -> Result<(), CliError> {
     let PaperArgs {
@@ -693,12 +737,7 @@ fn paper(a: PaperArgs, o: &mut String) -> Result<(), CliError> {
     })?;
     finite(&rep, || format!("touchdown paper --model {name}"))?;
     let written = rep.write(&out).map_err(out_err)?;
-    if let Some((p, e)) = written.leftover {
-        eprintln!(
-            "warning: the previous report, moved to {}, could not be removed: {e}",
-            p.display()
-        );
-    }
+    tell(&written);
     if json {
         push_json(o, &report::json(&rep));
     } else {
@@ -1200,6 +1239,13 @@ fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
             out_dir::check(p).map_err(|e| out_err(p)(e.into()))?;
         }
         let heights = heights.unwrap_or(crate::sweep::HEIGHTS.to_vec());
+        if heights.len() > MAX_HEIGHTS {
+            return Err(CliError::TooMany {
+                arg: "predict --sweep --heights",
+                given: heights.len(),
+                max: MAX_HEIGHTS,
+            });
+        }
         if heights.windows(2).any(|w| w[1] <= w[0]) {
             return Err(CliError::SweepHeights(heights));
         }
@@ -1231,10 +1277,11 @@ fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
                 .iter()
                 .map(|(n, t)| (n.as_str(), t.as_bytes()))
                 .collect();
-            out_dir::check(p)
+            let written = out_dir::check(p)
                 .map_err(|e| out_err(p)(e.into()))?
                 .write(&refs)
                 .map_err(out_err(p))?;
+            tell(&written);
         }
         if json {
             push_json(o, &r);
@@ -1386,6 +1433,14 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         let arg = p.display().to_string();
         move |error: crate::out_file::FileError| CliError::OutFile { arg, error }
     };
+    if let (Some(out), Some(plot)) = (&a.out, &a.plot) {
+        if same_path(out, plot) {
+            return Err(CliError::SamePath {
+                out: out.display().to_string(),
+                plot: plot.display().to_string(),
+            });
+        }
+    }
     if let Some(p) = &a.out {
         crate::out_file::check(p, id::MARKER, "touchdown id").map_err(|e| out_err(p)(e.into()))?;
     }
@@ -1397,20 +1452,24 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
     }
     let motion = crate::motion::read_table(&a.motion).map_err(id::IdError::from)?;
     let mut apply = a.apply.clone();
-    let loads_file = match &a.external_loads {
-        Some(x) => {
-            let (data, forces) = id::read_external_loads(x)?;
-            apply.extend(forces);
-            Some(data)
+    let loads = match (&a.external_loads, &a.loads) {
+        (Some(x), _) => {
+            let setup = id::read_external_loads(x, a.datafile_anywhere)?;
+            apply.extend(setup.forces);
+            // The data file was named by the setup, not by the user: its
+            // errors quote none of its text.
+            let table =
+                crate::motion::read_table(&setup.datafile).map_err(|e| CliError::DataFile {
+                    setup: x.display().to_string(),
+                    reason: e.redacted(),
+                })?;
+            Some(table)
         }
-        None => a.loads.clone(),
-    };
-    let loads = match &loads_file {
-        Some(p) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
-        None => None,
+        (None, Some(p)) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
+        (None, None) => None,
     };
     let opts = id::Options {
-        lowpass_hz: (a.lowpass >= 0.0).then_some(a.lowpass),
+        lowpass_hz: (a.lowpass > 0.0).then_some(a.lowpass),
         smooth_gcv: a.smooth.is_some(),
         convention: a.convention,
         per_kg: a.per_kg,
@@ -1428,10 +1487,11 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
             arg: p.display().to_string(),
             error: e.into(),
         })?;
-        dir.write(&refs).map_err(|error| CliError::Out {
+        let written = dir.write(&refs).map_err(|error| CliError::Out {
             arg: p.display().to_string(),
             error,
         })?;
+        tell(&written);
     }
     if let Some(p) = &a.out {
         crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
@@ -1455,6 +1515,17 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// Whether two paths name the same place: equal as given, or once the
+/// existing parent directories are resolved.
+fn same_path(a: &std::path::Path, b: &std::path::Path) -> bool {
+    let norm = |p: &std::path::Path| {
+        let name = p.file_name().map(|n| n.to_os_string());
+        let parent = crate::out_path::parent_of(p);
+        (std::fs::canonicalize(&parent).unwrap_or(parent), name)
+    };
+    a == b || norm(a) == norm(b)
 }
 
 /// q, q̇, q̈ in the model's coordinate order.

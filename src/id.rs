@@ -66,6 +66,17 @@ pub struct Apply {
     pub force_id: String,
     pub point_id: String,
     pub torque_id: String,
+    /// Where the load was declared, for its errors.
+    pub origin: Origin,
+}
+
+/// Where a measured load was declared.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// `--apply SEG=PREFIX`.
+    Argument,
+    /// An `<ExternalForce>` of an ExternalLoads setup: the file and its line.
+    Setup { file: String, line: u32 },
 }
 
 impl Apply {
@@ -77,74 +88,156 @@ impl Apply {
             force_id: format!("{prefix}_force_v"),
             point_id: format!("{prefix}_force_p"),
             torque_id: format!("{prefix}_torque_"),
+            origin: Origin::Argument,
         }
     }
+}
+
+/// The measured loads of an ExternalLoads setup: its data file and its
+/// ExternalForces.
+#[derive(Clone, Debug)]
+pub struct ExternalLoads {
+    pub datafile: std::path::PathBuf,
+    pub forces: Vec<Apply>,
 }
 
 /// Reads OpenSim's ExternalLoads setup (`<ExternalLoads><objects>
 /// <ExternalForce>` with `applied_to_body`, `force_expressed_in_body`,
 /// `point_expressed_in_body`, `force_identifier`, `point_identifier`,
-/// `torque_identifier`, and `<datafile>`): the data file (relative to the
-/// setup's directory) and the loads. Forces and points must be expressed in
-/// the ground.
+/// `torque_identifier`, and `<datafile>`): the data file and the loads.
+/// Forces and points must be expressed in the ground.
+///
+/// The data file is resolved inside the setup's directory: a relative path
+/// without `..`, and (links followed) still inside that directory, unless
+/// `anywhere` (`--datafile-anywhere`) allows any path.
 pub fn read_external_loads(
     path: &std::path::Path,
-) -> Result<(std::path::PathBuf, Vec<Apply>), IdError> {
+    anywhere: bool,
+) -> Result<ExternalLoads, IdError> {
     let file = path.display().to_string();
     let text = crate::motion::read_text(path)?;
+    let setup = parse_external_loads(&file, &text)?;
+    let datafile = resolve_datafile(path, &setup.datafile, anywhere).map_err(|why| {
+        IdError::ExternalLoads {
+            file: file.clone(),
+            line: setup.datafile_line,
+            what: format!("<datafile>: {why}"),
+        }
+    })?;
+    Ok(ExternalLoads {
+        datafile,
+        forces: setup.forces,
+    })
+}
+
+/// An ExternalLoads setup as its text says it: the `<datafile>` as written
+/// and its line, and the enabled ExternalForces.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub datafile: String,
+    pub datafile_line: u32,
+    pub forces: Vec<Apply>,
+}
+
+/// Parses the text of an ExternalLoads setup; `file` names it in errors.
+pub fn parse_external_loads(file: &str, text: &str) -> Result<Setup, IdError> {
     let bad = |line: u32, what: String| IdError::ExternalLoads {
-        file: file.clone(),
+        file: file.to_string(),
         line,
         what,
     };
-    let doc =
-        roxmltree::Document::parse(&text).map_err(|e| bad(e.pos().row, format!("not XML: {e}")))?;
-    let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    let doc = crate::xml::parse(text).map_err(|e| bad(e.line, format!("not XML: {}", e.reason)))?;
+    let lines = crate::xml::Lines::new(text);
+    let line = |n: roxmltree::Node| lines.of(n);
     let el = doc
         .descendants()
         .find(|n| n.has_tag_name("ExternalLoads"))
         .ok_or_else(|| bad(1, "no <ExternalLoads> element".into()))?;
-    let text_of = |n: roxmltree::Node, tag: &str| {
-        n.children()
-            .find(|c| c.has_tag_name(tag))
-            .map(|c| c.text().unwrap_or("").trim().to_string())
-    };
-    let data = text_of(el, "datafile")
-        .filter(|d| !d.is_empty())
-        .ok_or_else(|| bad(line(el), "no <datafile>".into()))?;
-    let data = path
-        .parent()
-        .unwrap_or(std::path::Path::new("."))
-        .join(data);
-    let mut applies = Vec::new();
+    fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+        n.children().find(|c| c.has_tag_name(tag))
+    }
+    let text_of = |n: roxmltree::Node, tag: &str| child(n, tag).map(crate::xml::text_of);
+    let data_el = child(el, "datafile").filter(|d| !crate::xml::text_of(*d).is_empty());
+    let data_el = data_el.ok_or_else(|| bad(line(el), "no <datafile>".into()))?;
+    let mut forces = Vec::new();
     for f in el.descendants().filter(|n| n.has_tag_name("ExternalForce")) {
         let name = f.attribute("name").unwrap_or("").to_string();
+        let shown = crate::motion::quoted(&name);
         if text_of(f, "isDisabled").is_some_and(|t| t == "true") {
             continue;
         }
         let get = |tag: &str| {
             text_of(f, tag)
                 .filter(|t| !t.is_empty())
-                .ok_or_else(|| bad(line(f), format!("ExternalForce {name}: no <{tag}>")))
+                .ok_or_else(|| bad(line(f), format!("ExternalForce {shown}: no <{tag}>")))
         };
         for tag in ["force_expressed_in_body", "point_expressed_in_body"] {
             let frame = text_of(f, tag).unwrap_or_else(|| "ground".into());
             if frame != "ground" {
-                return Err(bad(line(f), format!("ExternalForce {name}: <{tag}> is {frame}; only loads expressed in the ground are read")));
+                return Err(bad(line(f), format!("ExternalForce {shown}: <{tag}> is {}; only loads expressed in the ground are read", crate::motion::quoted(&frame))));
             }
         }
-        applies.push(Apply {
+        forces.push(Apply {
             segment: get("applied_to_body")?,
             prefix: name.clone(),
             force_id: get("force_identifier")?,
             point_id: get("point_identifier")?,
             torque_id: text_of(f, "torque_identifier").unwrap_or_default(),
+            origin: Origin::Setup {
+                file: file.to_string(),
+                line: line(f),
+            },
         });
     }
-    if applies.is_empty() {
+    if forces.is_empty() {
         return Err(bad(line(el), "no <ExternalForce>".into()));
     }
-    Ok((data, applies))
+    Ok(Setup {
+        datafile: crate::xml::text_of(data_el),
+        datafile_line: line(data_el),
+        forces,
+    })
+}
+
+/// The data file `name` of the setup `setup`: inside the setup's directory
+/// unless `anywhere`.
+fn resolve_datafile(
+    setup: &std::path::Path,
+    name: &str,
+    anywhere: bool,
+) -> Result<std::path::PathBuf, String> {
+    use std::path::{Component, Path};
+    let dir = setup.parent().unwrap_or(Path::new("."));
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let data = Path::new(name);
+    if anywhere {
+        return Ok(dir.join(data));
+    }
+    let outside = || {
+        format!(
+            "{} is outside the setup's directory {}; a data file is read only beside the setup or below it (--datafile-anywhere allows any path)",
+            crate::motion::quoted(name),
+            dir.display()
+        )
+    };
+    if !data
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+    {
+        return Err(outside());
+    }
+    let joined = dir.join(data);
+    // Links followed: the file itself must still be below the directory.
+    if let (Ok(d), Ok(f)) = (std::fs::canonicalize(dir), std::fs::canonicalize(&joined)) {
+        if !f.starts_with(&d) {
+            return Err(outside());
+        }
+    }
+    Ok(joined)
 }
 
 /// Options of `touchdown id`.
@@ -537,15 +630,27 @@ struct Load {
 fn resolve_loads(m: &Model, loads: &Table, apply: &[Apply]) -> Result<Vec<Load>, IdError> {
     let mut out = Vec::new();
     for a in apply {
-        let arg = format!("{}={}", a.segment, a.prefix);
-        let segment = m.segment(&a.segment).ok_or_else(|| IdError::Apply {
-            arg: arg.clone(),
-            reason: format!(
+        let segment = m.segment(&a.segment).ok_or_else(|| {
+            let reason = format!(
                 "`{}` is not a segment of model {}; segments: {}",
-                a.segment,
+                crate::motion::quoted(&a.segment),
                 m.name,
                 m.segments.join(", ")
-            ),
+            );
+            match &a.origin {
+                Origin::Argument => IdError::Apply {
+                    arg: format!("{}={}", a.segment, a.prefix),
+                    reason,
+                },
+                Origin::Setup { file, line } => IdError::ExternalLoads {
+                    file: file.clone(),
+                    line: *line,
+                    what: format!(
+                        "ExternalForce {}: <applied_to_body> {reason}",
+                        crate::motion::quoted(&a.prefix)
+                    ),
+                },
+            }
         })?;
         let want = [
             format!("{}x", a.force_id),

@@ -59,6 +59,9 @@ pub mod predict;
 pub mod report;
 #[cfg(feature = "std")]
 pub mod simulate;
+#[cfg(feature = "std")]
+#[path = "../derive/src/spec/names.rs"]
+mod spec_names;
 pub mod strength;
 #[cfg(feature = "std")]
 pub mod surface;
@@ -66,3 +69,5 @@ pub mod surface;
 mod svg;
 #[cfg(feature = "std")]
 pub mod sweep;
+#[cfg(feature = "std")]
+pub mod xml;

@@ -56,6 +56,8 @@ pub enum TableError {
     },
     #[error("{file}: is a directory, not a table file")]
     Directory { file: String },
+    #[error("{file}: is {what}, not a regular file (touchdown reads only regular files, so that it never waits on a pipe or reads an endless device)")]
+    Special { file: String, what: &'static str },
     #[error("{file}: is larger than {TABLE_CAP} bytes (64 MiB), the limit of a table file")]
     TooLarge { file: String },
     #[error("{file}:{line}: is not UTF-8 text")]
@@ -146,6 +148,60 @@ pub enum TableError {
     },
 }
 
+/// A text of a file for a message: at most 64 characters, control
+/// characters escaped (no text can end a line or move the terminal).
+pub fn quoted(t: &str) -> String {
+    let mut s: String = t.chars().take(64).flat_map(char::escape_debug).collect();
+    if t.chars().nth(64).is_some() {
+        s.push('…');
+    }
+    s
+}
+
+impl TableError {
+    /// The message without any text of the file (for a file the user did
+    /// not name: the data file an ExternalLoads setup points to).
+    pub fn redacted(&self) -> String {
+        use TableError as E;
+        match self {
+            E::Read { .. }
+            | E::Directory { .. }
+            | E::Special { .. }
+            | E::TooLarge { .. }
+            | E::NotUtf8 { .. }
+            | E::NoEndheader { .. }
+            | E::NoLabels { .. }
+            | E::HeaderCount { .. }
+            | E::Cells { .. }
+            | E::NotIncreasing { .. } => self.to_string(),
+            E::NoTime { file, line, .. } => {
+                format!("{file}:{line}:1: the first column is not `time`")
+            }
+            E::Duplicate {
+                file, line, col, ..
+            } => format!("{file}:{line}:{col}: a column label appears twice"),
+            E::HeaderValue {
+                file, line, key, ..
+            } => format!("{file}:{line}: `{key}` is not a number of rows or columns"),
+            E::InDegrees { file, line, .. } => {
+                format!("{file}:{line}: inDegrees is neither yes nor no")
+            }
+            E::LabelUnit {
+                file, line, col, ..
+            } => format!("{file}:{line}:{col}: a label's unit is not rad, deg, m or s"),
+            E::Empty {
+                file, line, col, ..
+            } => format!("{file}:{line}:{col}: an empty cell"),
+            E::Number {
+                file, line, col, ..
+            } => format!("{file}:{line}:{col}: a cell is not a number"),
+            E::NotFinite {
+                file, line, col, ..
+            } => format!("{file}:{line}:{col}: a cell is not a finite number"),
+        }
+    }
+}
+
 /// Reads at most [`TABLE_CAP`] bytes of a file as UTF-8 text.
 pub fn read_text(path: &Path) -> Result<String, TableError> {
     use crate::input::{read_capped, ReadError};
@@ -153,6 +209,7 @@ pub fn read_text(path: &Path) -> Result<String, TableError> {
     read_capped(path, TABLE_CAP).map_err(|e| match e {
         ReadError::Io(source) => TableError::Read { file, source },
         ReadError::Directory => TableError::Directory { file },
+        ReadError::Special(what) => TableError::Special { file, what },
         ReadError::TooLarge => TableError::TooLarge { file },
         ReadError::NotUtf8 { line, .. } => TableError::NotUtf8 { file, line },
     })
@@ -195,8 +252,8 @@ fn label_unit(
                 file: file.into(),
                 line,
                 col,
-                label: label.into(),
-                unit: unit.into(),
+                label: quoted(label),
+                unit: quoted(unit),
             })
         }
     };
@@ -231,7 +288,7 @@ pub fn parse_table(file: &str, text: &str, csv: bool) -> Result<Table, TableErro
                             return Err(TableError::InDegrees {
                                 file: f(),
                                 line: ln,
-                                value: v.into(),
+                                value: quoted(v),
                             })
                         }
                     })
@@ -245,7 +302,7 @@ pub fn parse_table(file: &str, text: &str, csv: bool) -> Result<Table, TableErro
                         } else {
                             "nColumns"
                         },
-                        value: v.into(),
+                        value: quoted(v),
                         what: "rows or columns",
                     })?;
                     if k.contains("ow") {
@@ -291,18 +348,19 @@ pub fn parse_table(file: &str, text: &str, csv: bool) -> Result<Table, TableErro
     };
     let mut names = Vec::new();
     let mut units = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for (i, raw) in split(labels) {
         let (name, unit) = if csv {
             label_unit(file, label_line, i + 1, &raw)?
         } else {
             (raw.clone(), None)
         };
-        if names.contains(&name) {
+        if !seen.insert(name.clone()) {
             return Err(TableError::Duplicate {
                 file: f(),
                 line: label_line,
                 col: i + 1,
-                name,
+                name: quoted(&name),
             });
         }
         names.push(name);
@@ -314,7 +372,7 @@ pub fn parse_table(file: &str, text: &str, csv: bool) -> Result<Table, TableErro
             return Err(TableError::NoTime {
                 file: f(),
                 line: label_line,
-                found: other.cloned().unwrap_or_default(),
+                found: quoted(other.map_or("", String::as_str)),
             })
         }
     }
@@ -363,23 +421,23 @@ pub fn parse_table(file: &str, text: &str, csv: bool) -> Result<Table, TableErro
                     file: f(),
                     line: ln,
                     col: c + 1,
-                    name: names[c].clone(),
+                    name: quoted(&names[c]),
                 });
             }
             let v: f64 = text.parse().map_err(|_| TableError::Number {
                 file: f(),
                 line: ln,
                 col: c + 1,
-                name: names[c].clone(),
-                text: (*text).into(),
+                name: quoted(&names[c]),
+                text: quoted(text),
             })?;
             if !v.is_finite() {
                 return Err(TableError::NotFinite {
                     file: f(),
                     line: ln,
                     col: c + 1,
-                    name: names[c].clone(),
-                    text: (*text).into(),
+                    name: quoted(&names[c]),
+                    text: quoted(text),
                 });
             }
             if c == 0 {
@@ -467,8 +525,22 @@ pub fn write_sto(
     let _ = writeln!(s, "nRows={}", time.len());
     let _ = writeln!(s, "nColumns={}", labels.len() + 1);
     let _ = writeln!(s, "inDegrees=no");
+    // A header value (a file name) with a newline would end the header
+    // early: control characters are written escaped.
+    let escaped = |t: &str| -> String {
+        t.chars()
+            .flat_map(|c| {
+                let e: Vec<char> = if c.is_control() {
+                    c.escape_default().collect()
+                } else {
+                    vec![c]
+                };
+                e
+            })
+            .collect()
+    };
     for (k, v) in header {
-        let _ = writeln!(s, "{k}={v}");
+        let _ = writeln!(s, "{}={}", escaped(k), escaped(v));
     }
     s.push_str("endheader\ntime");
     for l in labels {

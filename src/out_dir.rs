@@ -11,12 +11,18 @@
 //! regular file, a directory without the marker or with a file the marker
 //! does not list, and a path whose parent does not exist.
 //!
-//! The swap never removes the old report before the new one is in place:
-//! the new files go into a fresh sibling directory (made with `create_dir`,
-//! so it is never one that already existed), the old report is renamed into
-//! a second fresh sibling, the new one is renamed to the target, and only
-//! then is the old one removed. On any failure the new files are removed
-//! and the old report is put back.
+//! The swap never removes the old report before the new one is in place,
+//! and a crash at any moment leaves a complete report, old or new, at the
+//! target: the new files go into a fresh sibling directory (made with
+//! `create_dir`, so it is never one that already existed), which is then
+//! exchanged with the target in one atomic step (Linux's
+//! `renameat2(RENAME_EXCHANGE)`), and only then is the old report (now in
+//! the sibling) removed. Where the exchange is missing, the old report is
+//! renamed into a second fresh sibling before the new one is renamed to
+//! the target; a crash between the two leaves the old report in that
+//! sibling, and the next run puts it back. Every run first removes what a
+//! crashed run left beside the target ([`recover`]) and says so. On any
+//! failure the new files are removed and the old report is put back.
 
 use crate::out_path::{
     check_parent, fresh_sibling, parent_of, ParentError, SiblingError, TEMP_TRIES,
@@ -121,6 +127,8 @@ pub struct Written {
     pub replaced: bool,
     /// The old report if it could not be removed after the swap.
     pub leftover: Option<(PathBuf, io::Error)>,
+    /// What was cleaned up after a crashed earlier run, for the user.
+    pub notes: Vec<String>,
 }
 
 fn io_err<'a>(step: &'static str, path: &'a Path) -> impl FnOnce(io::Error) -> OutError + 'a {
@@ -278,14 +286,9 @@ impl OutDir {
     }
 
     /// Writes `files` (plain names, no separators) and the marker as the
-    /// target directory, swapping out a previous report atomically.
+    /// target directory, swapping out a previous report atomically; first
+    /// cleans up after a crashed earlier run ([`recover`]).
     pub fn write(&self, files: &[(&str, &[u8])]) -> Result<Written, OutError> {
-        // The target may have changed since `check`: check again, and
-        // insist on the same answer.
-        let again = check(&self.target)?;
-        if again.replaces != self.replaces {
-            return Err(OutError::Refused(Refusal::Changed));
-        }
         for (name, _) in files {
             let plain = matches!(Path::new(name).components().collect::<Vec<_>>()[..], [Component::Normal(n)] if n == OsStr::new(name));
             if !plain || *name == MARKER {
@@ -296,12 +299,22 @@ impl OutDir {
                 });
             }
         }
+        let (notes, restored) = recover(&self.parent, &self.name);
+        // The target may have changed since `check`: check again, and
+        // insist on the same answer unless the recovery put a report back.
+        let again = check(&self.target)?;
+        if again.replaces != self.replaces && !restored {
+            return Err(OutError::Refused(Refusal::Changed));
+        }
         let stage = self.fresh_sibling("new")?;
         let staged = (|| {
             let mut marker = String::from(MARKER_FIRST_LINE);
-            for (name, bytes) in files {
+            for (i, (name, bytes)) in files.iter().enumerate() {
                 let p = stage.join(name);
                 write_new(&p, bytes).map_err(io_err("writing", &p))?;
+                if i == 0 {
+                    crash_point("staging");
+                }
                 marker.push('\n');
                 marker.push_str(name);
             }
@@ -313,36 +326,68 @@ impl OutDir {
             let _ = fs::remove_dir_all(&stage);
             return Err(e);
         }
-        if !self.replaces {
-            return match fs::rename(&stage, &self.target) {
-                Ok(()) => Ok(Written {
+        crash_point("staged");
+        let mut written = if again.replaces {
+            self.swap(&stage)?
+        } else {
+            match rename_new(&stage, &self.target) {
+                Ok(()) => Written {
                     replaced: false,
                     leftover: None,
-                }),
+                    notes: Vec::new(),
+                },
                 Err(e) => {
                     let _ = fs::remove_dir_all(&stage);
-                    Err(io_err("moving the new report to", &self.target)(e))
+                    return Err(io_err("moving the new report to", &self.target)(e));
                 }
-            };
+            }
+        };
+        written.notes.splice(0..0, notes);
+        Ok(written)
+    }
+
+    /// Puts the complete report `stage` in place of the previous one: one
+    /// atomic exchange of the two directories where the system has it
+    /// (Linux's `renameat2(RENAME_EXCHANGE)`), so that a crash at any
+    /// moment leaves one complete report at the target; elsewhere two
+    /// renames, the old report kept in a holder the next run restores from.
+    fn swap(&self, stage: &Path) -> Result<Written, OutError> {
+        match exchange(stage, &self.target) {
+            Ok(()) => {
+                crash_point("swapped");
+                // `stage` now holds the previous report.
+                let leftover = remove_report(stage).err().map(|e| (stage.to_path_buf(), e));
+                return Ok(Written {
+                    replaced: true,
+                    leftover,
+                    notes: Vec::new(),
+                });
+            }
+            Err(e) if exchange_unsupported(&e) => {}
+            Err(e) => {
+                let _ = fs::remove_dir_all(stage);
+                return Err(io_err("swapping the new report with", &self.target)(e));
+            }
         }
         let holder = match self.fresh_sibling("old") {
             Ok(h) => h,
             Err(e) => {
-                let _ = fs::remove_dir_all(&stage);
+                let _ = fs::remove_dir_all(stage);
                 return Err(e);
             }
         };
         let backup = holder.join("report");
         if let Err(e) = fs::rename(&self.target, &backup) {
-            let _ = fs::remove_dir_all(&stage);
+            let _ = fs::remove_dir_all(stage);
             let _ = fs::remove_dir(&holder);
             return Err(io_err(
                 "moving the previous report aside from",
                 &self.target,
             )(e));
         }
-        if let Err(source) = fs::rename(&stage, &self.target) {
-            let _ = fs::remove_dir_all(&stage);
+        crash_point("aside");
+        if let Err(source) = fs::rename(stage, &self.target) {
+            let _ = fs::remove_dir_all(stage);
             return match fs::rename(&backup, &self.target) {
                 Ok(()) => {
                     let _ = fs::remove_dir(&holder);
@@ -355,12 +400,190 @@ impl OutDir {
                 }),
             };
         }
+        crash_point("swapped");
         let leftover = fs::remove_dir_all(&holder).err().map(|e| (holder, e));
         Ok(Written {
             replaced: true,
             leftover,
+            notes: Vec::new(),
         })
     }
+}
+
+/// The test hook of the crash-injection test (`tests/it/hostile_io.rs`):
+/// with `TOUCHDOWN_TEST_CRASH_AT` set to a step's name the process aborts
+/// there, as a kill would stop it. The steps: `staging` (one file of the
+/// new report written), `staged` (all written), `aside` (the old report
+/// moved to its holder: the two-rename swap only), `swapped`, `removing`
+/// (the old report's marker removed, its files not yet).
+fn crash_point(step: &str) {
+    if std::env::var_os("TOUCHDOWN_TEST_CRASH_AT").is_some_and(|v| v == step) {
+        std::process::abort();
+    }
+}
+
+/// Removes a report directory, its marker first: a removal cut short
+/// leaves no directory that looks like a whole report.
+fn remove_report(dir: &Path) -> io::Result<()> {
+    fs::remove_file(dir.join(MARKER))?;
+    crash_point("removing");
+    fs::remove_dir_all(dir)
+}
+
+/// Atomically exchanges two directories (Linux).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let ca = std::ffi::CString::new(a.as_os_str().as_bytes())?;
+    let cb = std::ffi::CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: both are valid NUL-terminated paths that live across the call.
+    let r = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_: &Path, _: &Path) -> io::Result<()> {
+    Err(io::Error::from(io::ErrorKind::Unsupported))
+}
+
+/// Whether the exchange failed because the system or the file system
+/// lacks it (then the two-rename swap is used).
+fn exchange_unsupported(e: &io::Error) -> bool {
+    e.kind() == io::ErrorKind::Unsupported
+        || matches!(e.raw_os_error(), Some(c) if c == libc::EINVAL || c == libc::ENOSYS || c == libc::EOPNOTSUPP)
+}
+
+/// Renames the new report to a target that must not exist: Linux's
+/// `RENAME_NOREPLACE` (a plain rename would replace an empty directory
+/// made there meanwhile); elsewhere a plain rename.
+fn rename_new(from: &Path, to: &Path) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let ca = std::ffi::CString::new(from.as_os_str().as_bytes())?;
+        let cb = std::ffi::CString::new(to.as_os_str().as_bytes())?;
+        // SAFETY: both are valid NUL-terminated paths that live across the call.
+        let r = unsafe {
+            libc::renameat2(
+                libc::AT_FDCWD,
+                ca.as_ptr(),
+                libc::AT_FDCWD,
+                cb.as_ptr(),
+                libc::RENAME_NOREPLACE,
+            )
+        };
+        if r == 0 {
+            return Ok(());
+        }
+        let e = io::Error::last_os_error();
+        if !exchange_unsupported(&e) {
+            return Err(e);
+        }
+    }
+    fs::rename(from, to)
+}
+
+/// Whether the process `pid` is running (Linux: `/proc/PID`; elsewhere
+/// assumed running, so that nothing of another run is touched).
+fn alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// The leftovers of a crashed run beside the target `name` in `parent`:
+/// `.NAME.touchdown-new-PID-N` (a new report being written, or after the
+/// exchange the previous one being removed) and `.NAME.touchdown-old-PID-N`
+/// (the two-rename swap's holder of the previous report), whose process
+/// PID is no longer running. Each is removed, except that a holder is put
+/// back as the target where the target is missing (the crash came between
+/// the two renames). Returns what was done, for the user, and whether a
+/// report was put back. Nothing else is touched: a leftover must be a
+/// real directory holding only regular files (a holder: its `report`
+/// directory of them).
+pub fn recover(parent: &Path, name: &OsStr) -> (Vec<String>, bool) {
+    let mut notes = Vec::new();
+    let mut restored = false;
+    let Ok(entries) = fs::read_dir(parent) else {
+        return (notes, restored);
+    };
+    let mut prefix = OsString::from(".");
+    prefix.push(name);
+    prefix.push(".touchdown-");
+    let prefix = prefix.to_string_lossy().into_owned();
+    let mut found: Vec<(String, PathBuf)> = Vec::new();
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = n.strip_prefix(&prefix) else {
+            continue;
+        };
+        let mut parts = rest.split('-');
+        let (Some(kind), Some(pid), Some(k), None) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            continue;
+        };
+        let (Ok(pid), true) = (pid.parse::<u32>(), k.parse::<u32>().is_ok()) else {
+            continue;
+        };
+        if (kind == "new" || kind == "old") && !alive(pid) {
+            found.push((kind.to_string(), e.path()));
+        }
+    }
+    found.sort();
+    let target = parent.join(name);
+    for (kind, path) in found {
+        let shown = path.display();
+        if kind == "new" {
+            if only_files(&path) && fs::remove_dir_all(&path).is_ok() {
+                notes.push(format!("removed {shown}, left by a run of touchdown that stopped while writing a report"));
+            }
+            continue;
+        }
+        let report = path.join("report");
+        let holder_ok = fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir())
+            && fs::read_dir(&path).is_ok_and(|d| d.flatten().all(|e| e.file_name() == "report"))
+            && only_files(&report);
+        if !holder_ok {
+            continue;
+        }
+        if fs::symlink_metadata(&target).is_err() {
+            if fs::rename(&report, &target).is_ok() {
+                let _ = fs::remove_dir(&path);
+                restored = true;
+                notes.push(format!("restored the previous report to {} from {shown}, where a run of touchdown that stopped while replacing it had left it", target.display()));
+            }
+        } else if fs::remove_dir_all(&path).is_ok() {
+            notes.push(format!("removed {shown}, the previous report a run of touchdown that stopped had left beside the new one"));
+        }
+    }
+    (notes, restored)
+}
+
+/// Whether `dir` is a real directory (not a link) holding only regular files.
+fn only_files(dir: &Path) -> bool {
+    fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir())
+        && fs::read_dir(dir).is_ok_and(|d| {
+            d.flatten()
+                .all(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        })
 }
 
 /// Writes a file that must not exist yet.

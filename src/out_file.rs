@@ -25,6 +25,8 @@ pub enum FileRefusal {
     Empty,
     #[error("does not end in a file name")]
     NotAName,
+    #[error("ends in a path separator, which names a directory; give a file name (no trailing /)")]
+    TrailingSeparator,
     #[error("its parent directory {0} does not exist; touchdown creates only the file itself")]
     NoParent(String),
     #[error("its parent {0} is not a directory")]
@@ -71,6 +73,15 @@ pub fn check(path: &Path, marker: &str, by: &'static str) -> Result<bool, FileRe
     }
     if !matches!(path.components().next_back(), Some(Component::Normal(_))) {
         return Err(FileRefusal::NotAName);
+    }
+    // `new.sto/` names a directory to be, not a file.
+    if path
+        .as_os_str()
+        .as_encoded_bytes()
+        .last()
+        .is_some_and(|&b| std::path::is_separator(b as char))
+    {
+        return Err(FileRefusal::TrailingSeparator);
     }
     check_parent(&parent_of(path)).map_err(|e| match e {
         ParentError::Missing(p) => FileRefusal::NoParent(p),

@@ -1131,6 +1131,7 @@ pub fn simulate_command(
         plan_err(match e {
             ReadError::Io(e) => e.to_string(),
             ReadError::Directory => "is a directory, not a plan file".into(),
+            ReadError::Special(what) => ReadError::special_phrase(what),
             ReadError::TooLarge => {
                 format!("is larger than {PLAN_CAP} bytes (1 MiB), the limit of a plan file")
             }

@@ -25,6 +25,7 @@ use std::cell::Cell;
 /// (the muscles' own stiffness and short-latency reflexes, in the simplest
 /// form), and b the balance feedback at the foot's joint ([`Plan::balance`]). The moment is then a·τ_max: within strength by construction.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Plan {
     /// Segment angles φ at touchdown (rad), in segment order (a foot at
     /// φ = 90° lands flat, heel and toe at once; below, toe first).

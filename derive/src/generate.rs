@@ -93,7 +93,27 @@ pub fn render_path(spec: &str, path: &Path) -> Result<Generated, GenerateError> 
         path: path.to_path_buf(),
         source,
     };
+    // A FIFO would block the open, a device never end: only a regular
+    // file is read (checked on the name, then on what was opened).
+    let not_regular = |m: &std::fs::Metadata| {
+        (!m.is_file()).then(|| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                if m.is_dir() {
+                    "is a directory, not a spec file"
+                } else {
+                    "is not a regular file (a FIFO, a device or a socket); a spec is read only from a regular file"
+                },
+            ))
+        })
+    };
+    if let Some(e) = std::fs::metadata(path).ok().as_ref().and_then(not_regular) {
+        return Err(e);
+    }
     let file = std::fs::File::open(path).map_err(io)?;
+    if let Some(e) = file.metadata().ok().as_ref().and_then(not_regular) {
+        return Err(e);
+    }
     let mut bytes = Vec::new();
     file.take(MAX_SPEC_BYTES as u64 + 1)
         .read_to_end(&mut bytes)

@@ -72,8 +72,16 @@ fn emit(text: &str) {
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }
 
+/// Prints an error on stderr as clap prints its own: every line of it
+/// (one per error of a spec) starting with `error: `.
+fn report(msg: impl std::fmt::Display) {
+    for line in msg.to_string().lines() {
+        eprintln!("error: {line}");
+    }
+}
+
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("{msg}");
+    report(msg);
     ExitCode::from(2)
 }
 
@@ -121,7 +129,7 @@ fn main() -> ExitCode {
                 Ok(())
             }
             Err(e @ GenerateError::Stale { .. }) => {
-                eprintln!("{e}");
+                report(e);
                 return ExitCode::from(1);
             }
             Err(e) => Err(e),

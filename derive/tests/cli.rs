@@ -191,3 +191,29 @@ fn a_spec_with_load_contacts_only_is_generated() {
     assert!(code_text.contains("pub fn forward_dynamics"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every line of an error starts with `error: `, as clap's own do, and a
+/// FIFO or a device is refused unread (a FIFO would block the open).
+#[test]
+fn errors_start_with_error_and_special_files_are_refused_unread() {
+    let (code, _, err) = run(&["audit", "tests/data/fail/zero-mass.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.lines().all(|l| l.starts_with("error: ")), "{err}");
+    let (code, _, err) = run(&["audit", "no-such-spec.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.starts_with("error: no-such-spec.toml: "), "{err}");
+    let (code, _, err) = run(&["audit", "/dev/zero"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/dev/zero: is not a regular file"), "{err}");
+    let fifo = std::env::temp_dir().join(format!("touchdown-derive-fifo-{}", std::process::id()));
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let (code, _, err) = run(&["audit", &fifo.to_string_lossy()]);
+        let _ = std::fs::remove_file(&fifo);
+        assert_eq!(code, 2);
+        assert!(err.contains("is not a regular file (a FIFO"), "{err}");
+    }
+}

@@ -456,7 +456,10 @@ fn state_files_that_are_not_small_utf8_json_are_refused() {
     fs::write(sb.path("latin1.json"), latin1).unwrap();
     let before = snapshot(&sb.0);
     let cases: [(String, &str); 6] = [
-        ("/dev/zero".into(), "larger than 1048576 bytes (1 MiB)"),
+        (
+            "/dev/zero".into(),
+            "is a character device, not a regular file",
+        ),
         (sb.s("dir"), "is a directory"),
         (sb.s("padded.json"), "larger than 1048576 bytes"),
         (sb.s("huge.json"), "larger than 1048576 bytes"),

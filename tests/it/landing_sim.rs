@@ -153,15 +153,14 @@ fn bad_landing_input_exits_2_and_names_it() {
             "predict --model gymnast --height 0.5 --surface rigid --solver ripopt",
             "--solver applies to --method collocation only",
         ),
-        // A directory, and a device that never ends: read no further than
-        // the cap, and say which limit.
+        // A directory, and a device that never ends: refused unread.
         (
             "simulate --model gymnast --height 0.5 --surface rigid --plan /tmp",
             "is a directory",
         ),
         (
             "simulate --model gymnast --height 0.5 --surface rigid --plan /dev/zero",
-            "larger than 1048576 bytes",
+            "is a character device, not a regular file",
         ),
     ] {
         let a: Vec<&str> = args.split(' ').collect();

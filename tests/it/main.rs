@@ -7,6 +7,7 @@ mod dynamics;
 mod eom;
 mod fresh;
 mod hostile_cli;
+mod hostile_io;
 mod landing_sim;
 mod mats;
 mod motion_cli;
