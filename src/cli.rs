@@ -62,13 +62,19 @@ enum Cmd {
     Predict(PredictArgs),
 }
 
+/// `touchdown paper`'s report folder when `--out` is not given.
+pub const DEFAULT_REPORT: &str = "target/touchdown-report";
+/// Its parent, created where it is missing.
+const DEFAULT_REPORT_PARENT: &str = "target";
+
 /// The arguments of `touchdown paper`.
 #[derive(clap::Args, Debug)]
 struct PaperArgs {
     /// Report folder: a new directory (its parent must exist) or a previous report, replaced
-    /// atomically (see the README, Hardening).
-    #[arg(long, default_value = "target/touchdown-report")]
-    out: PathBuf,
+    /// atomically (docs/limits.md); default target/touchdown-report, whose parent target/ is
+    /// created where it is missing.
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Model whose M_i and geometry stand beside the paper's.
     #[arg(long, default_value = "gymnast")]
     model: String,
@@ -87,8 +93,8 @@ struct MatArgs {
     /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
     #[arg(long, value_parser = height, allow_hyphen_values = true)]
     height: f64,
-    /// Weight (kN), in [0.01, 100].
-    #[arg(long, value_parser = weight, allow_hyphen_values = true)]
+    /// Weight (kN), in [0.01, 100]; default the paper's gymnast, 0.78 kN (Table 1).
+    #[arg(long, value_parser = weight, allow_hyphen_values = true, default_value_t = paper::WEIGHT_KN)]
     weight_kn: f64,
     /// Elastic stiffness C [kN/m], in [0.001, 1e6] (omit for a plastic surface).
     #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
@@ -189,8 +195,14 @@ struct EnergyArgs {
 /// The arguments of `touchdown models`.
 #[derive(clap::Args, Debug)]
 struct ModelsArgs {
-    /// Print JSON on stdout: [{"name", "spec", "coordinates", "unknowns", "joint_moments", "loads",
-    /// "total_mass_kg", "operations"}].
+    /// Print a state file of model NAME that `inverse`, `forward` and `energy` all accept: every
+    /// coordinate under q, qd, qdd (rad, m and their rates), every joint moment and load under
+    /// unknowns (N, N·m), all zero; each command uses what it needs and notes what it ignores.
+    #[arg(long, value_name = "NAME")]
+    template: Option<String>,
+    /// Print JSON on stdout: [{"name", "spec", "coordinates", "coordinate_units",
+    /// "coordinate_meanings", "unknowns", "joint_moments", "loads", "total_mass_kg", "operations"}];
+    /// with --template, the state file.
     ///
     /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
     #[arg(long)]
@@ -245,7 +257,8 @@ struct SimulateArgs {
     surface: String,
     /// A plan (JSON: {"posture", "rates", "nodes", "activation", "target", "gains", "gain_scale",
     /// "balance"}, as `predict --json` prints under "plan"; all but posture, nodes and activation
-    /// may be omitted); default: the plan a short `predict` finds.
+    /// may be omitted, and an unknown key is an error); default: the nominal plan (upright
+    /// touchdown, moderate stiffness), one evaluation and no search.
     #[arg(long)]
     plan: Option<PathBuf>,
     /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
@@ -403,6 +416,10 @@ fn lowpass_arg(s: &str) -> Result<f64, RangeError> {
 
 /// The most heights `predict --sweep --heights` takes (a row costs 2–60 s).
 pub const MAX_HEIGHTS: usize = 32;
+
+/// The most measured loads of `id` (`--apply` and an ExternalLoads
+/// setup's enabled ExternalForces together); a force plate gives one.
+pub const MAX_LOADS: usize = 64;
 
 fn apply_arg(s: &str) -> Result<crate::id::Apply, String> {
     match s.split_once('=') {
@@ -724,18 +741,37 @@ fn paper(a: PaperArgs, o: &mut String) -> Result<(), CliError> {
         model: name,
         json,
     } = a;
+    // The default report's parent is made where it is missing (the
+    // installed binary, or a checkout built into another CARGO_TARGET_DIR),
+    // once the report is computed; a given --out's parent must exist.
+    let make_parent = out.is_none() && std::fs::symlink_metadata(DEFAULT_REPORT_PARENT).is_err();
+    let out = out.unwrap_or_else(|| PathBuf::from(DEFAULT_REPORT));
     let out_err = |error: OutError| CliError::Out {
         arg: out.display().to_string(),
         error,
     };
     // Refuse a bad --out before the work, and again when writing.
-    out_dir::check(&out).map_err(|e| out_err(e.into()))?;
+    if !make_parent {
+        out_dir::check(&out).map_err(|e| out_err(e.into()))?;
+    }
     let m = model(&name)?;
     let rep = analysis::reproduce(m).map_err(|error| CliError::Report {
         name: name.clone(),
         error,
     })?;
     finite(&rep, || format!("touchdown paper --model {name}"))?;
+    if make_parent {
+        match std::fs::create_dir(DEFAULT_REPORT_PARENT) {
+            Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => {
+                return Err(out_err(OutError::Io {
+                    step: "creating",
+                    path: DEFAULT_REPORT_PARENT.into(),
+                    source: e,
+                }))
+            }
+            _ => {}
+        }
+    }
     let written = rep.write(&out).map_err(out_err)?;
     tell(&written);
     if json {
@@ -909,16 +945,32 @@ fn optimize(a: OptimizeArgs, o: &mut String) -> Result<(), CliError> {
 fn state_of<T>(
     name: &str,
     state: &std::path::Path,
+    command: &str,
+    used: &[&str],
     parse: impl FnOnce(&Model, &str) -> Result<T, StateError>,
 ) -> Result<(&'static Model, String, T), CliError> {
     let m = model(name)?;
     let file = state.display().to_string();
-    let parsed = read_state(state)
-        .and_then(|text| parse(m, &text))
-        .map_err(|error| CliError::State {
-            file: file.clone(),
-            error,
-        })?;
+    let text = read_state(state).map_err(|error| CliError::State {
+        file: file.clone(),
+        error,
+    })?;
+    let parsed = parse(m, &text).map_err(|error| CliError::State {
+        file: file.clone(),
+        error,
+    })?;
+    let ignored = ignored_state_keys(&text, used);
+    if !ignored.is_empty() {
+        eprintln!(
+            "note: --state {file}: {} not used by {command}",
+            ignored
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(" and ")
+                + if ignored.len() == 1 { " is" } else { " are" }
+        );
+    }
     Ok((m, file, parsed))
 }
 
@@ -929,7 +981,8 @@ fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let (m, file, (q, qd, qdd)) = state_of(&name, &state, parse_state)?;
+    let (m, file, (q, qd, qdd)) =
+        state_of(&name, &state, "inverse", &["q", "qd", "qdd"], parse_state)?;
     if !m.has_closed_form() {
         return Err(CliError::Model {
             name,
@@ -973,7 +1026,13 @@ fn forward(a: ForwardArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let (m, file, [q, qd, tau, loads]) = state_of(&name, &state, parse_forward_state)?;
+    let (m, file, [q, qd, tau, loads]) = state_of(
+        &name,
+        &state,
+        "forward",
+        &["q", "qd", "unknowns"],
+        parse_forward_state,
+    )?;
     let mut qdd = vec![0.0; m.n()];
     m.forward_dynamics(&q, &qd, &tau, &loads, &mut qdd)
         .map_err(|_| CliError::Singular {
@@ -1020,7 +1079,7 @@ fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
         state,
         json,
     } = a;
-    let (m, file, [q, qd]) = state_of(&name, &state, parse_energy_state)?;
+    let (m, file, [q, qd]) = state_of(&name, &state, "energy", &["q", "qd"], parse_energy_state)?;
     let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
     let lengths = "lengths checked by parse_energy_state";
     m.energy(&q, &qd, &mut e).expect(lengths);
@@ -1074,12 +1133,32 @@ fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
 
 /// `touchdown models`.
 fn models(a: ModelsArgs, o: &mut String) -> Result<(), CliError> {
-    let ModelsArgs { json } = a;
+    let ModelsArgs { template, json } = a;
+    if let Some(name) = template {
+        let m = model(&name)?;
+        // Written by hand to keep the model's order (a JSON map sorts).
+        let zeros = |names: &[&str]| -> String {
+            let items: Vec<String> = names.iter().map(|n| format!("    \"{n}\": 0")).collect();
+            format!("{{\n{}\n  }}", items.join(",\n"))
+        };
+        let unknowns: Vec<&str> = m.joint_moments.iter().chain(m.loads).copied().collect();
+        say!(
+            o,
+            "{{\n  \"q\": {},\n  \"qd\": {},\n  \"qdd\": {},\n  \"unknowns\": {}\n}}",
+            zeros(m.coordinates),
+            zeros(m.coordinates),
+            zeros(m.coordinates),
+            zeros(&unknowns)
+        );
+        return Ok(());
+    }
     let list: Vec<ModelOut> = models::MODELS
         .iter()
         .map(|m| ModelOut {
             name: m.name.into(),
             spec: m.spec.into(),
+            coordinate_units: m.coordinate_units.iter().map(|s| s.to_string()).collect(),
+            coordinate_meanings: (0..m.n()).map(|k| coordinate_meaning(m, k)).collect(),
             coordinates: m.coordinates.iter().map(|s| s.to_string()).collect(),
             unknowns: m.unknowns.iter().map(|s| s.to_string()).collect(),
             joint_moments: m.joint_moments.iter().map(|s| s.to_string()).collect(),
@@ -1102,9 +1181,44 @@ fn models(a: ModelsArgs, o: &mut String) -> Result<(), CliError> {
                 m.total_mass_kg,
                 m.operations
             );
+            let width = m.coordinates.iter().map(|c| c.len()).max().unwrap_or(0);
+            for ((c, u), meaning) in m
+                .coordinates
+                .iter()
+                .zip(&m.coordinate_units)
+                .zip(&m.coordinate_meanings)
+            {
+                say!(o, "  {c:<width$} [{u}]  {meaning}");
+            }
+            say!(o, "  unknowns of inverse: {}", m.unknowns.join(", "));
+            if !m.loads.is_empty() {
+                say!(o, "  loads (inputs of forward): {}", m.loads.join(", "));
+            }
         }
+        say!(o, "\n`touchdown models --template NAME` prints a state file for inverse, forward and energy.");
     }
     Ok(())
+}
+
+/// What coordinate `k` of `m` means, with its sign (docs/spec-format.md,
+/// "Conventions").
+fn coordinate_meaning(m: &Model, k: usize) -> String {
+    let nseg = m.segments.len();
+    if k < nseg {
+        let (from, to) = if m.direction[k] > 0.0 {
+            ("up", "above")
+        } else {
+            ("down", "below")
+        };
+        format!(
+            "the {} segment's angle from the vertical ({from}: its distal end {to} its proximal joint at 0), growing as its distal end moves forward (+x)",
+            m.segments[k]
+        )
+    } else if k == nseg {
+        "the base point's horizontal position, forward (+x) positive".into()
+    } else {
+        "the base point's height, up (+y) positive".into()
+    }
 }
 
 /// `touchdown export`.
@@ -1468,6 +1582,13 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         (None, Some(p)) => Some(crate::motion::read_table(p).map_err(id::IdError::from)?),
         (None, None) => None,
     };
+    if apply.len() > MAX_LOADS {
+        return Err(CliError::TooMany {
+            arg: "id: the measured loads (--apply and the setup's ExternalForces)",
+            given: apply.len(),
+            max: MAX_LOADS,
+        });
+    }
     let opts = id::Options {
         lowpass_hz: (a.lowpass > 0.0).then_some(a.lowpass),
         smooth_gcv: a.smooth.is_some(),
@@ -1563,7 +1684,7 @@ impl<'de, V: serde::Deserialize<'de>> serde::Deserialize<'de> for Strict<V> {
 /// Parses a state file against the model's coordinates; every value must
 /// be a finite number within [`STATE_BOUNDS`].
 pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, StateError> {
-    let v = state_object(text, &["q", "qd", "qdd"], "q, qd, qdd")?;
+    let v = state_object(text)?;
     let [q, qd, qdd] = coordinate_vectors(m, &v, 3)?
         .try_into()
         .map_err(|_| StateError::Missing("qdd"))?;
@@ -1572,17 +1693,29 @@ pub fn parse_state(m: &Model, text: &str) -> Result<StateVectors, StateError> {
 
 type StateObject = BTreeMap<String, Strict<serde_json::Value>>;
 
-fn state_object(
-    text: &str,
-    keys: &[&str],
-    expected: &'static str,
-) -> Result<StateObject, StateError> {
+/// The keys of a state file; each command uses some of them and ignores
+/// the others (one file serves inverse, forward and energy).
+pub const STATE_KEYS: [&str; 4] = ["q", "qd", "qdd", "unknowns"];
+
+fn state_object(text: &str) -> Result<StateObject, StateError> {
     let Strict(v): Strict<Strict<serde_json::Value>> =
         serde_json::from_str(text).map_err(StateError::Json)?;
-    if let Some(k) = v.keys().find(|k| !keys.contains(&k.as_str())) {
-        return Err(StateError::UnknownKey(k.clone(), expected));
+    if let Some(k) = v.keys().find(|k| !STATE_KEYS.contains(&k.as_str())) {
+        return Err(StateError::UnknownKey(k.clone(), "q, qd, qdd, unknowns"));
     }
     Ok(v)
+}
+
+/// The keys of a state file's text that a command using `used` ignores.
+pub fn ignored_state_keys(text: &str, used: &[&str]) -> Vec<String> {
+    serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(text)
+        .map(|v| {
+            v.keys()
+                .filter(|k| !used.contains(&k.as_str()))
+                .cloned()
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// The largest joint moment or contact load (N or N·m) a state may give.
@@ -1638,7 +1771,7 @@ fn coordinate_vectors(
 
 /// A state for `forward`: q, q̇, the joint moments τ and the contact loads.
 pub fn parse_forward_state(m: &Model, text: &str) -> Result<[Vec<f64>; 4], StateError> {
-    let v = state_object(text, &["q", "qd", "unknowns"], "q, qd, unknowns")?;
+    let v = state_object(text)?;
     let [q, qd]: [Vec<f64>; 2] = coordinate_vectors(m, &v, 2)?
         .try_into()
         .map_err(|_| StateError::Missing("qd"))?;
@@ -1700,7 +1833,7 @@ pub fn parse_forward_state(m: &Model, text: &str) -> Result<[Vec<f64>; 4], State
 
 /// A state for `energy`: q and q̇.
 pub fn parse_energy_state(m: &Model, text: &str) -> Result<[Vec<f64>; 2], StateError> {
-    let v = state_object(text, &["q", "qd"], "q, qd")?;
+    let v = state_object(text)?;
     coordinate_vectors(m, &v, 2)?
         .try_into()
         .map_err(|_| StateError::Missing("qd"))
@@ -1742,6 +1875,8 @@ struct ModelOut {
     name: String,
     spec: String,
     coordinates: Vec<String>,
+    coordinate_units: Vec<String>,
+    coordinate_meanings: Vec<String>,
     unknowns: Vec<String>,
     joint_moments: Vec<String>,
     loads: Vec<String>,

@@ -629,6 +629,12 @@ struct Load {
 
 fn resolve_loads(m: &Model, loads: &Table, apply: &[Apply]) -> Result<Vec<Load>, IdError> {
     let mut out = Vec::new();
+    let index: std::collections::HashMap<&str, usize> = loads
+        .names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
     for a in apply {
         let segment = m.segment(&a.segment).ok_or_else(|| {
             let reason = format!(
@@ -662,7 +668,7 @@ fn resolve_loads(m: &Model, loads: &Table, apply: &[Apply]) -> Result<Vec<Load>,
         let mut columns = [usize::MAX; 5];
         let mut missing = Vec::new();
         for (i, w) in want.iter().enumerate() {
-            match loads.names.iter().position(|n| n == w) {
+            match index.get(w.as_str()).copied() {
                 Some(c) => columns[i] = c,
                 // An ExternalForce without a torque identifier has no free torque.
                 None if i == 4 && a.torque_id.is_empty() => {}

@@ -1,6 +1,6 @@
 //! The one place the runtime writes a directory: `--out DIR`.
 //!
-//! The rules (README, "Hardening"): touchdown writes into a new directory
+//! The rules (`docs/limits.md`): touchdown writes into a new directory
 //! or replaces a directory that holds a previous touchdown report and
 //! nothing else, recognised by its marker file [`MARKER`], whose first line
 //! is [`MARKER_FIRST_LINE`] and whose other lines list the files it wrote.

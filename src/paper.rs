@@ -14,6 +14,8 @@ use crate::landing::{extremum, Body};
 pub const GRAVITY: f64 = 9.81;
 /// The gymnast's mass (kg) (weight 0.78 kN at g = 9.81 m/s²).
 pub const MASS: f64 = 79.5;
+/// The gymnast's weight as Table 1 prints it (kN): `touchdown mat`'s default.
+pub const WEIGHT_KN: f64 = 0.78;
 /// Printed M1..M4, in technical units (kgf·s², i.e. ×g for kg·m).
 pub const PRINTED_M: [f64; 4] = [1.68, 0.264, 0.939, 0.122];
 /// Printed bounds C̄1, C̄2.

@@ -1100,27 +1100,35 @@ pub fn mesh_warnings(c: &crate::collocation::Collocation) -> Vec<String> {
     out
 }
 
-/// `touchdown simulate`: a landing with a given plan (default: a short
-/// `predict`'s).
+/// The note of a `simulate` without `--plan`.
+pub const NOMINAL_NOTE: &str = "no --plan: simulated the nominal plan (upright touchdown, the joints yielding under moderate stiffness), one evaluation and no search; `touchdown predict` finds the optimal landing and prints its plan under \"plan\"";
+
+/// The note of a `simulate --plan FILE`.
+const GIVEN_PLAN_NOTE: &str = "simulated the plan given (one evaluation, no search)";
+
+/// `touchdown simulate`: one landing with a given plan, or the nominal
+/// plan ([`Problem::nominal`]) without one; no search runs, so the search's
+/// caveat gives way to a note of which plan was simulated.
 pub fn simulate_command(
     m: &'static Model,
     height: f64,
     surface: &str,
     plan: Option<&std::path::Path>,
 ) -> Result<LandingOut, LandingError> {
-    let Some(path) = plan else {
-        return predict_command(
-            m,
-            height,
-            surface,
-            1,
-            300,
-            Method::Shooting,
-            crate::collocation::Solver::default(),
-            &|_| {},
-        );
-    };
     let inputs = Inputs::load(m, surface)?;
+    let simulated = |plan: Plan, note: &str| -> Result<LandingOut, LandingError> {
+        let t0 = std::time::Instant::now();
+        let s = inputs.problem(m, height, 1, 1).score(plan, 1.0, true)?;
+        let mut out = inputs.out(m, height, &s);
+        out.solve_time_s = t0.elapsed().as_secs_f64();
+        out.warnings.retain(|w| w != SEARCH_CAVEAT);
+        out.warnings.insert(0, note.to_string());
+        Ok(out)
+    };
+    let Some(path) = plan else {
+        let nominal = inputs.problem(m, height, 1, 1).nominal();
+        return simulated(nominal, NOMINAL_NOTE);
+    };
     let file = path.display().to_string();
     let plan_err = |message: String| LandingError::Plan {
         file: file.clone(),
@@ -1139,11 +1147,15 @@ pub fn simulate_command(
         })
     })?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
-    let t0 = std::time::Instant::now();
-    let s = inputs.problem(m, height, 1, 1).score(plan, 1.0, true)?;
-    let mut out = inputs.out(m, height, &s);
-    out.solve_time_s = t0.elapsed().as_secs_f64();
-    Ok(out)
+    simulated(plan, GIVEN_PLAN_NOTE).map_err(|e| match e {
+        // The plan's own faults are the plan file's.
+        LandingError::Simulate(
+            e @ (SimulateError::PlanShape { .. }
+            | SimulateError::PlanNodes { .. }
+            | SimulateError::PlanValue { .. }),
+        ) => plan_err(e.to_string()),
+        e => e,
+    })
 }
 
 /// The first warning of a searched landing.

@@ -205,11 +205,12 @@ fn header<'a>(cx: &Ctx<'a>, model: Node<'a>) -> Result<Header, InterchangeError>
             format!("gravity {gravity:?} m/s^2: only gravity along -y is planar"),
         ));
     }
-    if -gravity[1] > GRAVITY_MAX {
+    let g = -gravity[1];
+    if g > GRAVITY_MAX || (g != 0.0 && g < SMALLEST) {
         return Err(cx.limit(
             at,
             format!("gravity {} m/s^2", figure(-gravity[1])),
-            format!("at most {GRAVITY_MAX} m/s^2"),
+            format!("0 or [{SMALLEST}, {GRAVITY_MAX}] m/s^2"),
         ));
     }
     Ok(Header {
@@ -814,11 +815,10 @@ fn names<'a>(
         let at = notes.angles.get(body.name.as_str()).map_or(j.node, |a| a.0);
         check_name(cx, at, "the angle", &angle[b], false, Some(&mut space))?;
         if let Some((n, lo, hi)) = notes.limits.get(body.name.as_str()) {
-            let ok = lo.is_finite()
-                && hi.is_finite()
-                && lo.abs() <= LIMIT_MAX_RAD
-                && hi.abs() <= LIMIT_MAX_RAD
-                && lo < hi;
+            let fits = |x: f64| {
+                x.is_finite() && x.abs() <= LIMIT_MAX_RAD && (x == 0.0 || x.abs() >= SMALLEST)
+            };
+            let ok = fits(*lo) && fits(*hi) && lo < hi;
             if !ok {
                 return Err(cx.limit(
                     *n,
@@ -828,7 +828,7 @@ fn names<'a>(
                         figure(*lo),
                         figure(*hi)
                     ),
-                    format!("finite, increasing, within ±{LIMIT_MAX_RAD} rad"),
+                    format!("increasing, 0 or [{SMALLEST}, {LIMIT_MAX_RAD}] rad in magnitude"),
                 ));
             }
         }

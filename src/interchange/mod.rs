@@ -120,6 +120,26 @@ fn joint_index(m: &Model, seg: usize) -> usize {
     m.joint_segments.iter().position(|&s| s == seg).unwrap_or(0)
 }
 
+/// A path or text as XML character data (`&`, `<`, `>` escaped).
+fn xml_text(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// A path or text inside an XML comment, which may not hold `--`: every
+/// `-` after a `-` is written as `_`.
+fn xml_comment(t: &str) -> String {
+    let mut s = String::with_capacity(t.len());
+    let mut prev = ' ';
+    for c in t.chars() {
+        let c = if c == '-' && prev == '-' { '_' } else { c };
+        s.push(if c.is_control() { ' ' } else { c });
+        prev = c;
+    }
+    s
+}
+
 /// The `touchdown-spec` comment: names OpenSim has no place for.
 fn spec_comment(m: &Model) -> String {
     let mut s = String::from("<!-- touchdown-spec");
@@ -187,7 +207,7 @@ fn export_osim(m: &Model) -> String {
     let _ = writeln!(
         s,
         "    <credits>touchdown export of {} (planar: the x-y plane, rotations about +z)</credits>",
-        m.spec
+        xml_text(m.spec)
     );
     let _ = writeln!(s, "    <gravity>0 {} 0</gravity>", num(-m.gravity));
     s.push_str("    <length_units>meters</length_units>\n    <force_units>N</force_units>\n");
@@ -349,7 +369,7 @@ fn export_mjcf(m: &Model) -> String {
     let _ = writeln!(
         s,
         "  <!-- touchdown export of {}: the spec's x-y plane is MuJoCo's x-z plane -->",
-        m.spec
+        xml_comment(m.spec)
     );
     s.push_str("  <compiler angle=\"radian\" />\n");
     let _ = writeln!(s, "  <option gravity=\"0 0 {}\" />", num(-m.gravity));
@@ -430,7 +450,7 @@ fn export_urdf(m: &Model) -> String {
     s.push_str(XML_MARKER);
     s.push('\n');
     let _ = writeln!(s, "<robot name=\"{}\">", m.name);
-    let _ = writeln!(s, "  <!-- touchdown export of {}: the spec's x-y plane is URDF's x-z plane; gravity {} m/s^2 along -z -->", m.spec, num(m.gravity));
+    let _ = writeln!(s, "  <!-- touchdown export of {}: the spec's x-y plane is URDF's x-z plane; gravity {} m/s^2 along -z -->", xml_comment(m.spec), num(m.gravity));
     s.push_str("  <link name=\"world\" />\n");
     let (bx, by) = (m.coordinates[nseg], m.coordinates[nseg + 1]);
     let _ = writeln!(

@@ -109,18 +109,19 @@ fn bad_models_and_squats_exit_2() {
             && msg.contains("torso, arms, thigh, shank, foot"),
         "{msg}"
     );
+    // (In the test's own directory: `./target` need not exist when
+    // CARGO_TARGET_DIR is elsewhere.)
+    let nowhere = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-such-report");
     let (code, _, err) = run(&[
         "paper",
         "--model",
         "single_rod",
         "--out",
-        "target/no-such-report",
+        &nowhere.to_string_lossy(),
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("no [landing] section"), "{err}");
-    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("target/no-such-report")
-        .exists());
+    assert!(!nowhere.exists());
 }
 
 /// gymnast-rich.toml with the head locked to the trunk and forearm and hand
@@ -510,13 +511,14 @@ fn forward_is_the_inverse_of_inverse_and_energy_reports_momenta() {
         );
         assert_eq!(e["linear_momentum_kg_m_per_s"].as_array().unwrap().len(), 2);
     }
-    // Bad input: an unknown load name, a non-finite load, a missing rate.
+    // Bad input: an unknown load name, a non-finite load, a missing rate, an unknown key.
     let bad = [
         ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_z\": 1}}", "\"R_z\""),
         ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_y\": \"NaN\"}}", "R_y"),
         ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"unknowns\": {\"R_y\": 1e9}}", "R_y"),
         ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}}", "\"qd\""),
-        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qdd\": {}}", "\"qdd\""),
+        // (A `qdd` is ignored by forward, with a note; a key of no command is refused.)
+        ("{\"q\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qd\": {\"phi\": 0, \"X_F\": 0, \"Y_F\": 0}, \"qddd\": {}}", "unknown key \"qddd\" (expected q, qd, qdd, unknowns)"),
     ];
     for (i, (text, named)) in bad.iter().enumerate() {
         let p = dir.join(format!("bad{i}.json"));
@@ -686,4 +688,74 @@ fn paper_on_the_rich_model_is_the_five_rod_report_plus_three_joints() {
     for o in [o_rich, o_five] {
         std::fs::remove_dir_all(o).unwrap();
     }
+}
+
+/// `models` says what each coordinate is, and `models --template NAME`
+/// prints one state file that inverse, forward and energy all accept, each
+/// noting what it ignores.
+#[test]
+fn the_state_file_is_discoverable_and_one_file_serves_every_command() {
+    let (code, out, err) = run(&["models"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("  phi1 [rad]  the torso segment's angle from the vertical (up:"),
+        "{out}"
+    );
+    assert!(
+        out.contains("  Y_H  [m]  the base point's height, up (+y) positive"),
+        "{out}"
+    );
+    assert!(out.contains("--template NAME"), "{out}");
+    let (code, template, err) = run(&["models", "--template", "gymnast"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&template).unwrap();
+    for key in ["q", "qd", "qdd"] {
+        let names: Vec<&String> = v[key].as_object().unwrap().keys().collect();
+        assert_eq!(names.len(), touchdown::models::gymnast::N, "{key}");
+    }
+    assert!(v["unknowns"].as_object().unwrap().contains_key("m1"));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("template-gymnast.json");
+    std::fs::write(&path, &template).unwrap();
+    let p = path.to_string_lossy();
+    for (command, ignored) in [
+        ("inverse", "`unknowns` is not used by inverse"),
+        ("forward", "`qdd` is not used by forward"),
+        ("energy", "`qdd` and `unknowns` are not used by energy"),
+    ] {
+        let (code, _, err) = run(&[command, "--model", "gymnast", "--state", &p]);
+        assert_eq!(code, 0, "{command}: {err}");
+        assert!(err.contains(ignored), "{command}: {err}");
+    }
+    // An unknown model names the known ones.
+    let (code, _, err) = run(&["models", "--template", "nobody"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("unknown model") && err.contains("gymnast"),
+        "{err}"
+    );
+}
+
+/// `mat` without `--weight-kn` is the paper's gymnast (0.78 kN, Table 1).
+#[test]
+fn mat_defaults_to_the_papers_weight() {
+    let a = json(&[
+        "mat",
+        "--height",
+        "5",
+        "--stiffness-kn-per-m",
+        "32",
+        "--json",
+    ]);
+    let b = json(&[
+        "mat",
+        "--height",
+        "5",
+        "--stiffness-kn-per-m",
+        "32",
+        "--weight-kn",
+        "0.78",
+        "--json",
+    ]);
+    assert_eq!(a, b);
+    assert_eq!(a["weight_kn"], 0.78);
 }

@@ -465,6 +465,13 @@ fn options_outside_their_range_exit_2() {
         &dir,
         &["--heights: 33 values given; at most 32 are taken"],
     );
+    let mut many = vec![
+        "id", "--model", "gymnast", "--motion", "m.mot", "--loads", "m.mot",
+    ];
+    for _ in 0..65 {
+        many.extend(["--apply", "foot=ground"]);
+    }
+    refused(&many, &dir, &["65 values given; at most 64 are taken"]);
     // A typo in a plan is not another landing: refused when read.
     std::fs::write(
         dir.join("typo.json"),
@@ -668,4 +675,28 @@ fn a_setups_data_file_stays_in_its_directory_and_its_errors_quote_nothing() {
         &dir,
         &["grf/hand.xml:5: ExternalForce heel_plate: <applied_to_body> `hand` is not a segment"],
     );
+}
+
+#[test]
+fn paper_with_no_arguments_works_in_an_empty_directory() {
+    let dir = scratch("io-empty");
+    let (code, out, err) = run(&["paper"], &dir);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("report written to target/touchdown-report/report.md"),
+        "{out}"
+    );
+    assert!(complete(&dir.join("target/touchdown-report")));
+    // Again: the previous report is replaced.
+    let (code, _, err) = run(&["paper"], &dir);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        listing(&dir.join("target")),
+        vec!["touchdown-report".to_string()]
+    );
+    // A failing run makes no parent.
+    let other = scratch("io-empty-fail");
+    let (code, _, _) = run(&["paper", "--model", "single_rod"], &other);
+    assert_eq!(code, 2);
+    assert!(listing(&other).is_empty());
 }

@@ -350,17 +350,29 @@ fn simulate_rich(more: &[&str]) -> (i32, String, String) {
     run(&args)
 }
 
-/// `touchdown simulate --model gymnast_rich` without a plan: the
-/// 300-evaluation search behind it runs to its end on the rich model (exit
-/// 0, a finite peak, within strength). About 1.6 s in a release build, 30 s
-/// in a debug one: `cargo test --release --test it landing_sim --
-/// --include-ignored`.
+/// `touchdown simulate --model gymnast_rich` without a plan: the nominal
+/// plan, one evaluation and no search (exit 0, a finite peak, within
+/// strength), and it says so instead of the search's caveat.
 #[test]
-#[ignore = "30 s in a debug build (1.6 s in release): cargo test --release --test it landing_sim -- --include-ignored"]
 fn the_rich_model_is_simulated_without_a_plan() {
     let (code, out, err) = simulate_rich(&[]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        warnings[0].starts_with("no --plan: simulated the nominal plan"),
+        "{warnings:?}"
+    );
+    assert!(
+        !warnings.iter().any(|w| w.contains("stochastic search")),
+        "{warnings:?}"
+    );
+    assert_eq!(v["evaluations"], 1, "{out}");
     let peak = v["peak_vertical_grf_bw"].as_f64().unwrap();
     assert!(peak.is_finite() && peak > 1.0, "{peak}");
     let u = v["strength_utilization_max"].as_f64().unwrap();

@@ -6,6 +6,7 @@ mod dims;
 mod dynamics;
 mod eom;
 mod fresh;
+mod fuzz_formats;
 mod hostile_cli;
 mod hostile_io;
 mod landing_sim;
