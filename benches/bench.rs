@@ -469,3 +469,104 @@ mod trig {
         super::inverse::cycle(bencher, &angles(), |&x| x.sin_cos());
     }
 }
+
+/// `--spec FILE`: the run-time derivation and its tapes, beside the
+/// generated code in the same run (`inverse::generated`,
+/// `eom::forward_dynamics`).
+mod spec {
+    use super::*;
+    use touchdown::models::{Function, Model};
+
+    fn spec_text(file: &str) -> String {
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
+            .unwrap()
+    }
+
+    fn runtime() -> &'static Model {
+        static M: std::sync::OnceLock<&'static Model> = std::sync::OnceLock::new();
+        M.get_or_init(|| {
+            touchdown::spec_model::load(
+                &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("model-spec/gymnast.toml"),
+            )
+            .unwrap()
+        })
+    }
+
+    /// The five-rod spec's text to tapes: parse, derive, the generated
+    /// text, read back (what `--spec` adds before its first evaluation).
+    #[divan::bench(sample_count = 20, sample_size = 1)]
+    fn derive_and_prepare_gymnast(bencher: divan::Bencher) {
+        let src = spec_text("model-spec/gymnast.toml");
+        bencher.bench_local(|| {
+            let code =
+                touchdown_derive::render_code("model-spec/gymnast.toml", black_box(&src)).unwrap();
+            touchdown_derive::tape::Program::compile(&code).unwrap()
+        });
+    }
+
+    /// The same for the 20-segment serial chain of the scale benches.
+    #[divan::bench(sample_count = 5, sample_size = 1)]
+    fn derive_and_prepare_chain20(bencher: divan::Bencher) {
+        let src = touchdown_derive::chain_spec(20);
+        bencher.bench_local(|| {
+            touchdown_derive::render_program("chain20.toml", black_box(&src)).unwrap()
+        });
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn inverse_runtime(bencher: divan::Bencher) {
+        let m = runtime();
+        let mut out = [0.0; 7];
+        super::inverse::cycle(bencher, &states(), |(q, qd, qdd)| {
+            m.inverse_dynamics(q, qd, qdd, &mut out).unwrap();
+            out
+        });
+    }
+
+    #[divan::bench(sample_count = 2000, sample_size = 500)]
+    fn forward_runtime(bencher: divan::Bencher) {
+        let m = runtime();
+        let mut rng = ne::Rng(7);
+        let inputs: Vec<_> = states()
+            .into_iter()
+            .map(|(q, qd, _)| {
+                let tau = [0; 4].map(|_| rng.range(-200.0, 200.0));
+                let loads = [0; gymnast::LOAD_COUNT].map(|_| rng.range(-500.0, 500.0));
+                (q, qd, tau, loads)
+            })
+            .collect();
+        let mut out = [0.0; 7];
+        super::inverse::cycle(bencher, &inputs, |(q, qd, tau, loads)| {
+            let _ = m.forward_dynamics(q, qd, tau, loads, &mut out);
+            out
+        });
+        let _ = Function::ALL;
+    }
+
+    /// `touchdown id --spec model-spec/gymnast.toml` on the 1001 frames of
+    /// `id_process`, the whole process.
+    #[divan::bench(sample_count = 20, sample_size = 1)]
+    fn id_process_spec() {
+        let dir = id_inputs();
+        let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("model-spec/gymnast.toml");
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+            .args([
+                "id",
+                "--spec",
+                &spec.display().to_string(),
+                "--motion",
+                "motion.mot",
+                "--loads",
+                "loads.mot",
+                "--apply",
+                "foot=ground",
+                "--out",
+                "out-spec.sto",
+            ])
+            .current_dir(dir)
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+}

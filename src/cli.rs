@@ -78,6 +78,10 @@ struct PaperArgs {
     /// Model whose M_i and geometry stand beside the paper's.
     #[arg(long, default_value = "gymnast")]
     model: String,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// Print the whole report as JSON on stdout instead of the tables (the keys of report.json:
     /// table1, leg_fit, max_squat_m, mass_coefficients, optimum, moments_knm,
     /// moments_physical_knm, discrepancies; see the README); the report folder is written as well.
@@ -121,8 +125,12 @@ struct MatArgs {
 #[derive(clap::Args, Debug)]
 struct OptimizeArgs {
     /// A generated model (see `touchdown models`) or `paper` (the printed M_i with the fitted L_S).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// Falling height h (m), in (0, 100] (air resistance is neglected, eq. 1).
     #[arg(long, value_parser = height, allow_hyphen_values = true)]
     height: f64,
@@ -142,8 +150,12 @@ struct OptimizeArgs {
 #[derive(clap::Args, Debug)]
 struct InverseArgs {
     /// A generated model with a reaction contact (see `touchdown models`).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// JSON file {"q": {coordinate: value}, "qd": {…}, "qdd": {…}} in rad, m, s.
     #[arg(long)]
     state: PathBuf,
@@ -159,8 +171,12 @@ struct InverseArgs {
 #[derive(clap::Args, Debug)]
 struct ForwardArgs {
     /// A generated model (see `touchdown models`).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// JSON file {"q": {coordinate: value}, "qd": {…}, "unknowns": {name: value}} in rad, m, s, N, N·m;
     /// "unknowns" names joint moments and contact loads (those `inverse` returns, and the load
     /// contacts' NAME_fx, NAME_fy, NAME_m); a name left out carries no load.
@@ -178,8 +194,12 @@ struct ForwardArgs {
 #[derive(clap::Args, Debug)]
 struct EnergyArgs {
     /// A generated model (see `touchdown models`).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// JSON file {"q": {coordinate: value}, "qd": {…}} in rad, m, s.
     #[arg(long)]
     state: PathBuf,
@@ -195,6 +215,9 @@ struct EnergyArgs {
 /// The arguments of `touchdown models`.
 #[derive(clap::Args, Debug)]
 struct ModelsArgs {
+    /// A spec file (TOML) derived now: list it alone (and let --template name it).
+    #[arg(long, value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// Print a state file of model NAME that `inverse`, `forward` and `energy` all accept: every
     /// coordinate under q, qd, qdd (rad, m and their rates), every joint moment and load under
     /// unknowns (N, N·m), all zero; each command uses what it needs and notes what it ignores.
@@ -213,8 +236,12 @@ struct ModelsArgs {
 #[derive(clap::Args, Debug)]
 struct ExportArgs {
     /// A generated model (see `touchdown models`).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// The file format: osim (OpenSim 4), mjcf (MuJoCo), urdf.
     #[arg(long, value_enum)]
     format: crate::interchange::Format,
@@ -247,8 +274,12 @@ struct ImportArgs {
 #[derive(clap::Args, Debug)]
 struct SimulateArgs {
     /// A generated model with strength data (strength-spec/MODEL.toml).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1).
     #[arg(long, value_parser = drop_height, allow_hyphen_values = true)]
     height: f64,
@@ -261,6 +292,11 @@ struct SimulateArgs {
     /// touchdown, moderate stiffness), one evaluation and no search.
     #[arg(long)]
     plan: Option<PathBuf>,
+    /// The joints' torque generators: a strength file (the form of strength-spec/gymnast.toml),
+    /// or `scaled` (the elite gymnast's, every peak moment scaled by body mass); default the
+    /// model's strength-spec/MODEL.toml, and without one passive joints (zero moments, a note).
+    #[arg(long, value_name = "FILE|scaled")]
+    strength: Option<PathBuf>,
     /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
     ///
     /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
@@ -272,8 +308,12 @@ struct SimulateArgs {
 #[derive(clap::Args, Debug)]
 struct PredictArgs {
     /// A generated model with strength data (strength-spec/MODEL.toml).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// Drop height h (m), in [0.05, 10] (air resistance neglected, eq. 1); not with --sweep.
     #[arg(long, value_parser = drop_height, allow_hyphen_values = true, required_unless_present = "sweep", conflicts_with = "sweep")]
     height: Option<f64>,
@@ -326,6 +366,11 @@ struct PredictArgs {
     /// re-integration finds force between its nodes.
     #[arg(long, value_enum)]
     solver: Option<crate::collocation::Solver>,
+    /// The joints' torque generators: a strength file (the form of strength-spec/gymnast.toml),
+    /// or `scaled` (the elite gymnast's, every peak moment scaled by body mass); default the
+    /// model's strength-spec/MODEL.toml, and without one passive joints (zero moments, a note).
+    #[arg(long, value_name = "FILE|scaled")]
+    strength: Option<PathBuf>,
     /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
     /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
     /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
@@ -360,8 +405,12 @@ fn drop_height(s: &str) -> Result<f64, RangeError> {
 #[derive(clap::Args, Debug)]
 pub struct IdArgs {
     /// A generated model (see `touchdown models`).
-    #[arg(long)]
-    model: String,
+    #[arg(long, required_unless_present = "spec")]
+    model: Option<String>,
+    /// A spec file (TOML, docs/spec-format.md) derived when the command runs, instead of a
+    /// generated --model: the same derivation and equations, no Rust build.
+    #[arg(long, conflicts_with = "model", value_name = "FILE")]
+    spec: Option<PathBuf>,
     /// The motion: OpenSim .mot/.sto (header with inDegrees, endheader, a time column) or .csv.
     #[arg(long)]
     motion: PathBuf,
@@ -471,8 +520,16 @@ fn gravity(s: &str) -> Result<f64, RangeError> {
 /// A command that cannot run, with the reason for the user.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    #[error("--model {name}: unknown model; known: {known}")]
+    #[error("--model {name}: unknown model; known: {known} (a spec file of your own: --spec FILE.toml, derived when the command runs)")]
     UnknownModel { name: String, known: String },
+    #[error("give --model NAME or --spec FILE")]
+    NoModel,
+    #[error("--strength {file}: {reason}")]
+    StrengthFile { file: String, reason: String },
+    #[error(transparent)]
+    Strength(#[from] crate::strength::spec::StrengthError),
+    #[error(transparent)]
+    Spec(#[from] crate::spec_model::SpecModelError),
     #[error("--model {name}: {error}")]
     Model {
         name: String,
@@ -645,7 +702,58 @@ fn finite<T: Serialize + ?Sized>(v: &T, inputs: impl FnOnce() -> String) -> Resu
     }
 }
 
+/// `--strength FILE|scaled`: registers the strength for the model named
+/// `name` (see `strength::spec::give`).
+fn give_strength(name: &str, strength: Option<&std::path::Path>) -> Result<(), CliError> {
+    use crate::strength::spec::{from_text, give, scaled, Chosen};
+    let Some(path) = strength else {
+        return Ok(());
+    };
+    let m = model(name)?;
+    let chosen = if path == std::path::Path::new("scaled") {
+        scaled(m)?
+    } else {
+        let file = path.display().to_string();
+        let text = crate::input::read_capped(path, STATE_CAP).map_err(|e| {
+            use crate::input::ReadError;
+            CliError::StrengthFile {
+                file: file.clone(),
+                reason: match e {
+                    ReadError::Io(e) => format!("cannot be read: {e}"),
+                    ReadError::Directory => "is a directory, not a strength file".into(),
+                    ReadError::Special(what) => ReadError::special_phrase(what),
+                    ReadError::TooLarge => {
+                        "is larger than 1 MiB, the limit of a strength file".into()
+                    }
+                    ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
+                },
+            }
+        })?;
+        Chosen {
+            joints: from_text(m, &file, &text)?,
+            source: file,
+            note: None,
+        }
+    };
+    give(m.name, chosen);
+    Ok(())
+}
+
+/// The model a command names: `--spec FILE` derived now (and found by
+/// [`model`] under its name from then on), or `--model NAME`.
+fn chosen(name: Option<String>, spec: Option<&std::path::Path>) -> Result<String, CliError> {
+    match (spec, name) {
+        (Some(path), _) => Ok(crate::spec_model::load(path)?.name.to_string()),
+        (None, Some(name)) => Ok(name),
+        // clap requires one of them.
+        (None, None) => Err(CliError::NoModel),
+    }
+}
+
 fn model(name: &str) -> Result<&'static Model, CliError> {
+    if let Some(m) = crate::spec_model::loaded(name) {
+        return Ok(m);
+    }
     models::find(name).ok_or_else(|| CliError::UnknownModel {
         name: name.into(),
         known: models::MODELS
@@ -739,8 +847,10 @@ fn paper(a: PaperArgs, o: &mut String) -> Result<(), CliError> {
     let PaperArgs {
         out,
         model: name,
+        spec,
         json,
     } = a;
+    let name = chosen(Some(name), spec.as_deref())?;
     // The default report's parent is made where it is missing (the
     // installed binary, or a checkout built into another CARGO_TARGET_DIR),
     // once the report is computed; a given --out's parent must exist.
@@ -845,10 +955,12 @@ fn mat(a: MatArgs, o: &mut String) -> Result<(), CliError> {
 fn optimize(a: OptimizeArgs, o: &mut String) -> Result<(), CliError> {
     let OptimizeArgs {
         model: name,
+        spec,
         height,
         max_squat,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
     let (body, m) = if name == "paper" {
         let g = model("gymnast")?;
         let lim = body_from_model(g)
@@ -978,9 +1090,11 @@ fn state_of<T>(
 fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
     let InverseArgs {
         model: name,
+        spec,
         state,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
     let (m, file, (q, qd, qdd)) =
         state_of(&name, &state, "inverse", &["q", "qd", "qdd"], parse_state)?;
     if !m.has_closed_form() {
@@ -1023,9 +1137,11 @@ fn inverse(a: InverseArgs, o: &mut String) -> Result<(), CliError> {
 fn forward(a: ForwardArgs, o: &mut String) -> Result<(), CliError> {
     let ForwardArgs {
         model: name,
+        spec,
         state,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
     let (m, file, [q, qd, tau, loads]) = state_of(
         &name,
         &state,
@@ -1076,9 +1192,11 @@ fn forward(a: ForwardArgs, o: &mut String) -> Result<(), CliError> {
 fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
     let EnergyArgs {
         model: name,
+        spec,
         state,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
     let (m, file, [q, qd]) = state_of(&name, &state, "energy", &["q", "qd"], parse_energy_state)?;
     let (mut e, mut p, mut c) = ([0.0; 2], [0.0; 3], [0.0; 2]);
     let lengths = "lengths checked by parse_energy_state";
@@ -1133,7 +1251,15 @@ fn energy(a: EnergyArgs, o: &mut String) -> Result<(), CliError> {
 
 /// `touchdown models`.
 fn models(a: ModelsArgs, o: &mut String) -> Result<(), CliError> {
-    let ModelsArgs { template, json } = a;
+    let ModelsArgs {
+        spec,
+        template,
+        json,
+    } = a;
+    let only = match &spec {
+        Some(path) => Some(crate::spec_model::load(path)?),
+        None => None,
+    };
     if let Some(name) = template {
         let m = model(&name)?;
         // Written by hand to keep the model's order (a JSON map sorts).
@@ -1152,7 +1278,11 @@ fn models(a: ModelsArgs, o: &mut String) -> Result<(), CliError> {
         );
         return Ok(());
     }
-    let list: Vec<ModelOut> = models::MODELS
+    let all: Vec<&Model> = match only {
+        Some(m) => vec![m],
+        None => models::MODELS.iter().collect(),
+    };
+    let list: Vec<ModelOut> = all
         .iter()
         .map(|m| ModelOut {
             name: m.name.into(),
@@ -1225,10 +1355,12 @@ fn coordinate_meaning(m: &Model, k: usize) -> String {
 fn export(a: ExportArgs, o: &mut String) -> Result<(), CliError> {
     let ExportArgs {
         model: name,
+        spec,
         format,
         out,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
     let m = model(&name)?;
     let text = crate::interchange::export(m, format);
     if json {
@@ -1302,11 +1434,15 @@ fn import(a: ImportArgs, o: &mut String) -> Result<(), CliError> {
 fn simulate(a: SimulateArgs, o: &mut String) -> Result<(), CliError> {
     let SimulateArgs {
         model: name,
+        spec,
+        strength,
         height,
         surface,
         plan,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
+    give_strength(&name, strength.as_deref())?;
     let m = model(&name)?;
     let inputs = format!("touchdown simulate --model {name} --height {height} --surface {surface}");
     let out = crate::predict::simulate_command(m, height, &surface, plan.as_deref())?;
@@ -1319,6 +1455,8 @@ fn simulate(a: SimulateArgs, o: &mut String) -> Result<(), CliError> {
 fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
     let PredictArgs {
         model: name,
+        spec,
+        strength,
         height,
         surface,
         sweep,
@@ -1332,6 +1470,8 @@ fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
         solver,
         json,
     } = a;
+    let name = chosen(name, spec.as_deref())?;
+    give_strength(&name, strength.as_deref())?;
     let m = model(&name)?;
     match solver {
         Some(_) if method != crate::predict::Method::Collocation => {
@@ -1542,7 +1682,8 @@ fn write_or_print(
 /// and writes.
 fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
     use crate::id;
-    let m = model(&a.model)?;
+    let name = chosen(a.model.clone(), a.spec.as_deref())?;
+    let m = model(&name)?;
     let out_err = |p: &std::path::Path| {
         let arg = p.display().to_string();
         move |error: crate::out_file::FileError| CliError::OutFile { arg, error }

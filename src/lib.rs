@@ -60,6 +60,8 @@ pub mod report;
 #[cfg(feature = "std")]
 pub mod simulate;
 #[cfg(feature = "std")]
+pub mod spec_model;
+#[cfg(feature = "std")]
 #[path = "../derive/src/spec/names.rs"]
 mod spec_names;
 pub mod strength;

@@ -7,12 +7,101 @@
 //! model's constants and evaluators.
 
 /// A slice-based evaluator: (q, q̇, q̈, out) → whether the lengths fit.
-type Evaluator = fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool;
+pub type Evaluator = fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool;
 
 /// A slice-based evaluator of the equations of motion: (inputs, out) →
 /// `None` when a length does not fit, `Some(false)` when the generated
 /// function declined (a singular configuration), `Some(true)` on success.
-type EomEvaluator = fn(&[&[f64]], &mut [f64]) -> Option<bool>;
+pub type EomEvaluator = fn(&[&[f64]], &mut [f64]) -> Option<bool>;
+
+/// The functions of a model's equations, as the generated module names
+/// them (`inverse_dynamics`, …).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    InverseDynamics,
+    Residuals,
+    MassMatrix,
+    Bias,
+    ForwardDynamics,
+    InverseDynamicsWithLoads,
+    ResidualJacobian,
+    Energy,
+    Momentum,
+    CentreOfMass,
+    ContactPositions,
+    ContactVelocities,
+    JointAngles,
+    SegmentEnds,
+    LandingState,
+    ContactJacobians,
+}
+
+impl Function {
+    /// Every function, in the order of the generated module.
+    pub const ALL: [Function; 16] = [
+        Function::InverseDynamics,
+        Function::Residuals,
+        Function::MassMatrix,
+        Function::Bias,
+        Function::ForwardDynamics,
+        Function::InverseDynamicsWithLoads,
+        Function::ResidualJacobian,
+        Function::Energy,
+        Function::Momentum,
+        Function::CentreOfMass,
+        Function::ContactPositions,
+        Function::ContactVelocities,
+        Function::JointAngles,
+        Function::SegmentEnds,
+        Function::LandingState,
+        Function::ContactJacobians,
+    ];
+    /// The generated function's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Function::InverseDynamics => "inverse_dynamics",
+            Function::Residuals => "residuals",
+            Function::MassMatrix => "mass_matrix",
+            Function::Bias => "bias",
+            Function::ForwardDynamics => "forward_dynamics",
+            Function::InverseDynamicsWithLoads => "inverse_dynamics_with_loads",
+            Function::ResidualJacobian => "residual_jacobian",
+            Function::Energy => "energy",
+            Function::Momentum => "momentum",
+            Function::CentreOfMass => "centre_of_mass",
+            Function::ContactPositions => "contact_positions",
+            Function::ContactVelocities => "contact_velocities",
+            Function::JointAngles => "joint_angles",
+            Function::SegmentEnds => "segment_ends",
+            Function::LandingState => "landing_state",
+            Function::ContactJacobians => "contact_jacobians",
+        }
+    }
+}
+
+/// A model's equations evaluated at run time (a spec derived when the
+/// command runs, `--spec FILE`), with the generated evaluators' contract:
+/// `None` when a length does not fit, `Some(false)` when the function
+/// declined (a singular configuration), `Some(true)` on success. The
+/// library knows nothing of how they are derived.
+pub trait Equations: Sync {
+    fn eval(&self, f: Function, inputs: &[&[f64]], out: &mut [f64]) -> Option<bool>;
+    /// Whether the closed-form inverse dynamics exists.
+    fn has_closed_form(&self) -> bool;
+}
+
+/// How a [`Model`] evaluates its equations.
+#[derive(Clone, Copy)]
+pub enum Evaluators {
+    /// The code generated at build time (the registry's models).
+    Generated {
+        inverse: Option<Evaluator>,
+        residuals: Evaluator,
+        eom: [EomEvaluator; EOM_FUNCTIONS],
+    },
+    /// Equations derived at run time.
+    Runtime(&'static dyn Equations),
+}
 
 /// A generated model, for the runtime: constants and evaluators.
 #[derive(Clone, Copy)]
@@ -75,9 +164,7 @@ pub struct Model {
     /// The paper's landing (eqs 8–14) on this body: the spec's `[landing]`
     /// section (`LANDING_SEGMENTS`, `LANDING_ROLE_OF`), `None` without it.
     pub landing: Option<LandingMap>,
-    inverse: Option<Evaluator>,
-    residuals: Evaluator,
-    eom: [EomEvaluator; EOM_FUNCTIONS],
+    pub evaluators: Evaluators,
 }
 
 /// Which segments play the paper's five roles (`LANDING_ROLES`: torso,
@@ -92,7 +179,24 @@ pub struct LandingMap {
 }
 
 /// The equations-of-motion evaluators of the registry, by index.
-const EOM_FUNCTIONS: usize = 14;
+pub const EOM_FUNCTIONS: usize = 14;
+/// The function of each index.
+const EOM_FUNCTION: [Function; EOM_FUNCTIONS] = [
+    Function::MassMatrix,
+    Function::Bias,
+    Function::ForwardDynamics,
+    Function::InverseDynamicsWithLoads,
+    Function::ResidualJacobian,
+    Function::Energy,
+    Function::Momentum,
+    Function::CentreOfMass,
+    Function::ContactPositions,
+    Function::ContactVelocities,
+    Function::JointAngles,
+    Function::SegmentEnds,
+    Function::LandingState,
+    Function::ContactJacobians,
+];
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -132,11 +236,22 @@ impl Model {
     }
     /// Whether the closed-form inverse dynamics exists for this spec.
     pub fn has_closed_form(&self) -> bool {
-        self.inverse.is_some()
+        match self.evaluators {
+            Evaluators::Generated { inverse, .. } => inverse.is_some(),
+            Evaluators::Runtime(e) => e.has_closed_form(),
+        }
+    }
+    /// Whether the equations were derived at run time (`--spec`).
+    pub fn is_runtime(&self) -> bool {
+        matches!(self.evaluators, Evaluators::Runtime(_))
     }
     #[inline]
     fn eom(&self, k: usize, inputs: &[&[f64]], out: &mut [f64]) -> Result<(), EvalError> {
-        match (self.eom[k])(inputs, out) {
+        let r = match self.evaluators {
+            Evaluators::Generated { eom, .. } => (eom[k])(inputs, out),
+            Evaluators::Runtime(e) => e.eval(EOM_FUNCTION[k], inputs, out),
+        };
+        match r {
             None => Err(EvalError::Length),
             Some(false) => Err(EvalError::Singular),
             Some(true) => Ok(()),
@@ -253,9 +368,14 @@ impl Model {
         qdd: &[f64],
         out: &mut [f64],
     ) -> Result<(), LengthMismatch> {
-        match self.inverse {
-            Some(f) => self.call(f, q, qd, qdd, out),
-            None => Err(LengthMismatch { expected: 0 }),
+        match self.evaluators {
+            Evaluators::Generated {
+                inverse: Some(f), ..
+            } => self.call(f, q, qd, qdd, out),
+            Evaluators::Runtime(e) if e.has_closed_form() => {
+                self.call_runtime(e, Function::InverseDynamics, q, qd, qdd, out)
+            }
+            _ => Err(LengthMismatch { expected: 0 }),
         }
     }
     /// The Lagrange left sides E_q (free motion: all zero) into `out`.
@@ -267,7 +387,24 @@ impl Model {
         qdd: &[f64],
         out: &mut [f64],
     ) -> Result<(), LengthMismatch> {
-        self.call(self.residuals, q, qd, qdd, out)
+        match self.evaluators {
+            Evaluators::Generated { residuals, .. } => self.call(residuals, q, qd, qdd, out),
+            Evaluators::Runtime(e) => self.call_runtime(e, Function::Residuals, q, qd, qdd, out),
+        }
+    }
+    fn call_runtime(
+        &self,
+        e: &dyn Equations,
+        f: Function,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), LengthMismatch> {
+        match e.eval(f, &[q, qd, qdd], out) {
+            Some(true) => Ok(()),
+            _ => Err(LengthMismatch { expected: self.n() }),
+        }
     }
     #[inline]
     fn call(
@@ -430,6 +567,7 @@ macro_rules! registry {
                 }),
                 _ => None,
             },
+            evaluators: Evaluators::Generated {
             inverse: match $m::CLOSED_FORM {
                 Some(_) => Some((|q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]| {
                     let (Some(f), Ok(q), Ok(qd), Ok(qdd), Some(out)) = (
@@ -463,6 +601,7 @@ macro_rules! registry {
                 eom_fn!($m::landing_state; q, qd; parts),
                 eom_fn!($m::contact_jacobians; q),
             ],
+            },
         },)*];
     };
 }

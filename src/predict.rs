@@ -483,6 +483,8 @@ pub enum LandingError {
     Simulate(#[from] SimulateError),
     #[error("--plan {file}: {message}")]
     Plan { file: String, message: String },
+    #[error("model {0} has no joints, so there is no landing motion to optimise; `touchdown simulate --model {0}` drops it as it is")]
+    NoJoints(&'static str),
 }
 
 /// Values by name, in the names' order (the history's maps).
@@ -669,6 +671,9 @@ fn history(sim: &Simulation, joints: &[&str], every: f64) -> Vec<HistoryOut> {
 pub struct Inputs {
     pub surface: Surface,
     pub joints: Vec<Joint>,
+    /// Where the strength came from, and its note (passive, scaled).
+    pub strength_source: String,
+    pub strength_note: Option<String>,
     /// The joints' generators, contiguous.
     pub strength: Vec<JointStrength>,
 }
@@ -677,11 +682,14 @@ impl Inputs {
     /// The surface named `surface` and the strength of every joint of `m`.
     pub fn load(m: &'static Model, surface: &str) -> Result<Inputs, LandingError> {
         let surface = crate::surface::find(surface)?;
-        let joints = crate::strength::spec::for_model(m)?;
+        let chosen = crate::strength::spec::choose(m)?;
+        let joints = chosen.joints;
         Ok(Inputs {
             surface,
             strength: joints.iter().map(|j| j.strength).collect(),
             joints,
+            strength_source: chosen.source,
+            strength_note: chosen.note,
         })
     }
     /// The predictive landing from `height` with a search budget.
@@ -707,6 +715,10 @@ impl Inputs {
     pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
         let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
         let mut out = LandingOut::new(m, &self.surface, height, s, &names, feet(m, &self.joints));
+        out.strength_source = self.strength_source.clone();
+        if let Some(note) = &self.strength_note {
+            out.warnings.push(note.clone());
+        }
         out.warnings.extend(beyond_general_strength(
             &out.peak_joint_moments_nm_per_kg,
             &self.joints,
@@ -730,6 +742,9 @@ pub fn predict_command(
     solver: crate::collocation::Solver,
     progress: &dyn Fn(&str),
 ) -> Result<LandingOut, LandingError> {
+    if m.joint_segments.is_empty() {
+        return Err(LandingError::NoJoints(m.name));
+    }
     let inputs = Inputs::load(m, surface)?;
     let t0 = std::time::Instant::now();
     let budget = match method {

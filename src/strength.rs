@@ -239,6 +239,12 @@ pub mod spec {
             model: String,
             joints: String,
         },
+        #[error("--strength scaled: the elite gymnast's data have no joint named {joints} of model {model} (they have {known}); give a strength file (--strength FILE, the form of strength-spec/gymnast.toml) or name the joints as they are named there")]
+        NoScale {
+            model: String,
+            joints: String,
+            known: String,
+        },
     }
 
     #[derive(Deserialize)]
@@ -482,16 +488,159 @@ pub mod spec {
         Ok(out)
     }
 
-    /// The strength of every joint of `model`, in its joint order, from the
-    /// compiled-in strength files.
-    pub fn for_model(m: &crate::models::Model) -> Result<Vec<Joint>, StrengthError> {
-        let Some(&(_, file, src)) = crate::models::STRENGTH_SPECS.iter().find(|s| s.0 == m.name)
-        else {
-            return Err(StrengthError::NoFile {
-                model: m.name.into(),
+    /// Where a model's joint strength came from, and what a reader must
+    /// know of it.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct Chosen {
+        pub joints: Vec<Joint>,
+        /// The file (`strength-spec/MODEL.toml`, a `--strength FILE`), or
+        /// `passive`, or `scaled from FILE`.
+        pub source: String,
+        /// A note for the landing's warnings (passive, scaled), if any.
+        pub note: Option<String>,
+    }
+
+    /// The strength given on the command line for a model (`--strength`),
+    /// by model name, for the rest of the process (as `--spec` models are).
+    static GIVEN: std::sync::Mutex<Vec<(String, Chosen)>> = std::sync::Mutex::new(Vec::new());
+
+    /// Makes `chosen` the strength of the model named `model` in this
+    /// process (the CLI's `--strength`).
+    pub fn give(model: &str, chosen: Chosen) {
+        let mut g = GIVEN.lock().unwrap_or_else(|e| e.into_inner());
+        g.retain(|(m, _)| m != model);
+        g.push((model.to_string(), chosen));
+    }
+
+    /// The strength of every joint of `m`, in its joint order: what
+    /// [`give`] registered for it, else its compiled-in strength file, else
+    /// (no file) passive joints ([`passive`]), said in the note. A model
+    /// without joints needs none.
+    pub fn choose(m: &crate::models::Model) -> Result<Chosen, StrengthError> {
+        if let Some((_, c)) = GIVEN
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .find(|(n, _)| n == m.name)
+        {
+            return Ok(c.clone());
+        }
+        if m.joint_segments.is_empty() {
+            return Ok(Chosen {
+                joints: Vec::new(),
+                source: "none (the model has no joints)".into(),
+                note: None,
             });
+        }
+        match crate::models::STRENGTH_SPECS.iter().find(|s| s.0 == m.name) {
+            Some(&(_, file, src)) => Ok(Chosen {
+                joints: from_text(m, file, src)?,
+                source: file.into(),
+                note: None,
+            }),
+            None => Ok(Chosen {
+                joints: passive(m),
+                source: "passive".into(),
+                note: Some(format!("model {} has no strength data (strength-spec/{}.toml; --strength FILE gives a file, --strength scaled the elite gymnast's scaled by body mass): its joints are passive, zero joint moments but the range-of-motion stops, so the body lands as a linkage of rods, not as a gymnast", m.name, m.name)),
+            }),
+        }
+    }
+
+    /// The strength of every joint of `model`, in its joint order ([`choose`]).
+    pub fn for_model(m: &crate::models::Model) -> Result<Vec<Joint>, StrengthError> {
+        choose(m).map(|c| c.joints)
+    }
+
+    /// Joints without muscles: zero generators, the flexion the joint's
+    /// relative angle ψ, its range of motion ±180° (no stop within a
+    /// turn), a straight touchdown.
+    pub fn passive(m: &crate::models::Model) -> Vec<Joint> {
+        let zero = Generator {
+            peak: 0.0,
+            max_velocity: 10.0,
+            angle_at_peak: 0.0,
+            width: 1.0,
+            eccentric: 1.0,
+            half_velocity: 0.25,
         };
-        from_text(m, file, src)
+        let pi = core::f64::consts::PI;
+        m.joint_segments
+            .iter()
+            .map(|&seg| Joint {
+                name: m.joints[seg].to_string(),
+                sides: 1.0,
+                strength: JointStrength {
+                    extensors: zero,
+                    flexors: zero,
+                    sign: 1.0,
+                    offset: 0.0,
+                    range: (-pi, pi),
+                },
+                touchdown: (0.0, 0.0),
+                squat: 0.0,
+                touchdown_rate: (0.0, 0.0),
+            })
+            .collect()
+    }
+
+    /// The elite gymnast's generators (`strength-spec/gymnast.toml`, then
+    /// `gymnast_rich.toml` for the joints only it has), joint by joint by
+    /// name, with every peak moment scaled by body mass, m / m_ref
+    /// (geometric similarity: muscle force as the cross-section, m^(2/3),
+    /// moment arm as length, m^(1/3), so moment as m; Jaric 2002,
+    /// "Muscle strength testing: use of normalisation for body size",
+    /// Sports Med 32(10)); velocities, angles and ranges unchanged. An
+    /// assumption for a body without data of its own, said in the note.
+    pub fn scaled(m: &crate::models::Model) -> Result<Chosen, StrengthError> {
+        let mut refs = Vec::new();
+        for name in ["gymnast", "gymnast_rich"] {
+            let Some(&(_, file, src)) = crate::models::STRENGTH_SPECS.iter().find(|s| s.0 == name)
+            else {
+                continue;
+            };
+            let Some(r) = crate::models::find(name) else {
+                continue;
+            };
+            refs.push((file, r.total_mass, parse(file, src)?));
+        }
+        let mut out = Vec::new();
+        let mut missing = Vec::new();
+        let mut used = Vec::new();
+        for &seg in m.joint_segments {
+            let joint = m.joints[seg];
+            match refs.iter().find_map(|(f, mass, js)| {
+                js.iter().find(|j| j.name == joint).map(|j| (*f, *mass, j))
+            }) {
+                Some((file, mass, j)) => {
+                    let k = m.total_mass / mass;
+                    let mut j = j.clone();
+                    j.strength.extensors.peak *= k;
+                    j.strength.flexors.peak *= k;
+                    out.push(j);
+                    if !used.contains(&file) {
+                        used.push(file);
+                    }
+                }
+                None => missing.push(joint),
+            }
+        }
+        if !missing.is_empty() {
+            let known: Vec<String> = refs
+                .iter()
+                .flat_map(|(_, _, js)| js.iter().map(|j| j.name.clone()))
+                .collect();
+            return Err(StrengthError::NoScale {
+                model: m.name.into(),
+                joints: missing.join(", "),
+                known: known.join(", "),
+            });
+        }
+        let reference = refs.first().map_or(79.5, |r| r.1);
+        Ok(Chosen {
+            joints: out,
+            source: format!("scaled from {}", used.join(", ")),
+            note: Some(format!("strength scaled from the elite gymnast's ({}) by body mass, {:.1} / {:.1} kg: peak moments as body mass (geometric similarity), velocities and angles unchanged; an assumption, not a measurement of this body", used.join(", "), m.total_mass, reference)),
+        })
     }
 
     /// The strength of every joint of `model`, in its joint order, from the

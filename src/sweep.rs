@@ -164,6 +164,9 @@ pub fn sweep(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<SweepOut, LandingError> {
     use rayon::prelude::*;
+    if m.joint_segments.is_empty() {
+        return Err(LandingError::NoJoints(m.name));
+    }
     let t0 = std::time::Instant::now();
     let inputs = surfaces
         .iter()

@@ -914,6 +914,47 @@ pub fn code_stats(eq: &Equations) -> CodeStats {
 /// values) is outside the range `f32` holds in full precision (see
 /// [`DeriveError::ConstantRange`]): the `f32` function is always emitted.
 pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
+    let (header, parts, stats) = emit_parts(eq, true)?;
+    // One item at a time: prettyplease ends every item with a newline and
+    // puts nothing between items, so the pieces concatenate to the
+    // formatting of the whole file, while only one function's tokens and
+    // syntax tree are held at once.
+    let mut body = String::new();
+    for tokens in parts {
+        let mut file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
+        for item in &mut file.items {
+            if let syn::Item::Fn(f) = item {
+                if has_mixed_case_ident(quote!(#f)) {
+                    f.attrs.push(syn::parse_quote!(#[allow(non_snake_case)]));
+                }
+            }
+        }
+        body.push_str(&prettyplease::unparse(&file));
+    }
+    Ok((format!("{header}{body}"), stats))
+}
+
+/// The items [`emit_rust`] formats, unformatted and without the `f32`
+/// inverse dynamics: what a run-time evaluation reads
+/// ([`crate::tape::Program::from_items`]), without the cost of formatting
+/// and parsing the text again.
+pub fn emit_items(eq: &Equations) -> Result<Vec<syn::Item>, DeriveError> {
+    let (_, parts, _) = emit_parts(eq, false)?;
+    let mut items = Vec::new();
+    for tokens in parts {
+        let file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
+        items.extend(file.items);
+    }
+    Ok(items)
+}
+
+/// The file header and the items of the generated module, as token
+/// streams in the order of the file; `f32` says whether the inverse
+/// dynamics' `f32` twin is among them.
+fn emit_parts(
+    eq: &Equations,
+    f32: bool,
+) -> Result<(String, Vec<TokenStream>, CodeStats), DeriveError> {
     let m = &eq.model;
     let n = m.segments.len();
     let nq = n + 2;
@@ -937,7 +978,7 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         quote!(None)
     };
     let dy = &eq.dynamics;
-    let eom_code = eom::emit(eq, dy);
+    let eom_code = eom::emit(eq, dy, f32);
     let eom_bad = eom_code.bad;
     let eom_tokens = eom_code.tokens;
     let bad = |f: &Function| f.dag.consts.values().any(|c| !c.emittable());
@@ -1287,55 +1328,42 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
         #[allow(clippy::type_complexity)]
         pub const CLOSED_FORM: Option<fn(&[f64; N], &[f64; N], &[f64; N]) -> [f64; N]> = #closed_form_value;
     };
-    // The constants, then one function at a time: prettyplease ends every
-    // item with a newline and puts nothing between items, so the pieces
-    // concatenate to the formatting of the whole file, while only one
-    // function's tokens and syntax tree are held at once.
-    let unparse = |tokens: TokenStream| {
-        let mut file: syn::File = syn::parse2(tokens).expect("generated tokens parse");
-        for item in &mut file.items {
-            if let syn::Item::Fn(f) = item {
-                if has_mixed_case_ident(quote!(#f)) {
-                    f.attrs.push(syn::parse_quote!(#[allow(non_snake_case)]));
-                }
-            }
-        }
-        prettyplease::unparse(&file)
-    };
-    let mut body = unparse(tokens);
+    let mut parts = vec![tokens];
     if closed {
         let inv_body = inv.body(Float::F64);
-        body.push_str(&unparse(quote! {
+        parts.push(quote! {
             #(#[doc = #doc_inv])*
             #[inline]
             #[must_use]
             pub fn inverse_dynamics(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
                 #inv_body
             }
-        }));
+        });
+    }
+    if closed && f32 {
         let inv_body32 = inv.body(Float::F32);
-        body.push_str(&unparse(quote! {
+        parts.push(quote! {
             #(#[doc = #doc_inv32])*
             #[inline]
             #[must_use]
             pub fn inverse_dynamics_f32(q: &[f32; N], qd: &[f32; N], qdd: &[f32; N]) -> [f32; N] {
                 #inv_body32
             }
-        }));
+        });
     }
     drop(inv);
     let res_body = res.body(Float::F64);
     drop(res);
-    body.push_str(&unparse(quote! {
+    parts.push(quote! {
         #(#[doc = #doc_res])*
         #[inline]
         #[must_use]
         pub fn residuals(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N]) -> [f64; N] {
             #res_body
         }
-    }));
-    body.push_str(&unparse(eom_tokens));
-    body.push_str(&unparse(segment_ends_function(m)));
+    });
+    parts.push(eom_tokens);
+    parts.push(segment_ends_function(m));
     let title = m.title.replace('\n', " ");
     let source = m.source.replace('\n', " ");
     let header = format!(
@@ -1346,7 +1374,7 @@ pub fn emit_rust(eq: &Equations) -> Result<(String, CodeStats), DeriveError> {
          // Parameters: {source}\n\
          // As a module: `pub mod {name} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{name}.rs\")); }}`.\n"
     );
-    Ok((format!("{header}{body}"), stats))
+    Ok((header, parts, stats))
 }
 
 /// Whether `tokens` bind a local with both upper- and lower-case letters

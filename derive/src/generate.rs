@@ -29,6 +29,10 @@ pub enum GenerateError {
     Spec(SpecErrors),
     #[error("{0}")]
     Derive(DeriveError),
+    /// The generated code does not read back into run-time tapes (a
+    /// defect of the generator, never of a spec).
+    #[error("the generated code could not be evaluated at run time: {0}")]
+    Tape(String),
     #[error("two specs define the model \"{name}\": {first} and {second}")]
     DuplicateModel {
         name: String,
@@ -75,6 +79,27 @@ pub fn render(spec: &str, src: &str) -> Result<Generated, GenerateError> {
         audit,
         stats,
     })
+}
+
+/// The generated Rust of a spec's text `src`, named `spec`, without the
+/// audit: what a command evaluates at run time (`--spec FILE`, read back
+/// by [`crate::tape`]). The same text [`render`] writes.
+pub fn render_code(spec: &str, src: &str) -> Result<String, GenerateError> {
+    let model = crate::spec::parse(spec, src).map_err(GenerateError::Spec)?;
+    let eq = crate::mechanics::derive(&model).map_err(GenerateError::Derive)?;
+    crate::codegen::emit_rust(&eq)
+        .map(|(rust, _)| rust)
+        .map_err(GenerateError::Derive)
+}
+
+/// A spec's text `src`, named `spec`, derived and read into run-time
+/// tapes ([`crate::tape`]): the items of [`render_code`]'s text without
+/// formatting them (the fast path of `--spec FILE`).
+pub fn render_program(spec: &str, src: &str) -> Result<crate::tape::Program, GenerateError> {
+    let model = crate::spec::parse(spec, src).map_err(GenerateError::Spec)?;
+    let eq = crate::mechanics::derive(&model).map_err(GenerateError::Derive)?;
+    let items = crate::codegen::emit_items(&eq).map_err(GenerateError::Derive)?;
+    crate::tape::Program::from_items(&items).map_err(|e| GenerateError::Tape(e.to_string()))
 }
 
 /// [`render`] of a spec's raw bytes: at most [`MAX_SPEC_BYTES`] of UTF-8

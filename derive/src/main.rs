@@ -76,7 +76,11 @@ fn emit(text: &str) {
 /// (one per error of a spec) starting with `error: `.
 fn report(msg: impl std::fmt::Display) {
     for line in msg.to_string().lines() {
-        eprintln!("error: {line}");
+        if line.starts_with("error: ") {
+            eprintln!("{line}");
+        } else {
+            eprintln!("error: {line}");
+        }
     }
 }
 

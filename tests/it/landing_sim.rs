@@ -131,7 +131,7 @@ fn bad_landing_input_exits_2_and_names_it() {
         ),
         (
             "predict --model single_rod --height 0.5 --surface rigid",
-            "strength-spec/single_rod.toml",
+            "model single_rod has no joints",
         ),
         (
             "predict --model gymnast --height 20 --surface rigid",

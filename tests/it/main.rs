@@ -18,3 +18,4 @@ mod ne;
 mod optimum;
 mod plots;
 mod spec_errors;
+mod spec_model;

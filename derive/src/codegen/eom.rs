@@ -190,6 +190,8 @@ struct Emitter<'a> {
     large: bool,
     /// Whether a function had a constant outside the f32 range.
     bad: bool,
+    /// Whether the `f32` twins are emitted (not for a run-time evaluation).
+    f32: bool,
 }
 
 fn ty_tokens(ty: Float) -> TokenStream {
@@ -232,7 +234,7 @@ impl Emitter<'_> {
             "{doc}\n\n Cost after CSE: {} operations ({} multiplications) and {} sine/cosine evaluations. No allocation, no panics.",
             stats.ops, stats.muls, stats.trig_calls
         );
-        for &ty in float_types(self.large) {
+        for &ty in float_types(self.large || !self.f32) {
             let t = ty_tokens(ty);
             let name = fname(base, ty);
             let (stmts, res) = f.parts(ty);
@@ -281,7 +283,7 @@ fn chunks(res: Vec<TokenStream>, inner: usize) -> Vec<TokenStream> {
         .collect()
 }
 
-pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
+pub(super) fn emit(eq: &Equations, d: &Dynamics, f32: bool) -> EomCode {
     let n = d.n();
     let large = crate::mechanics::is_large(&eq.model);
     let mut e = Emitter {
@@ -290,6 +292,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         out: Vec::new(),
         large,
         bad: false,
+        f32,
     };
     let sy = &eq.symbols;
     let coords: Vec<&str> = sy.coords.iter().map(|c| c.name.as_str()).collect();
@@ -549,7 +552,7 @@ pub(super) fn emit(eq: &Equations, d: &Dynamics) -> EomCode {
         |t| quote!([#t; 2]),
         flat,
     );
-    let types = float_types(large);
+    let types = float_types(large || !f32);
     for &ty in types {
         let t = ty_tokens(ty);
         let name = fname("angular_momentum", ty);
@@ -786,7 +789,7 @@ fn forward_dynamics(e: &mut Emitter, fo: &Folded) -> CodeStats {
          No allocation, no panics.",
         ord, stats.ops, stats.muls, stats.trig_calls
     );
-    for &ty in float_types(e.large) {
+    for &ty in float_types(e.large || !e.f32) {
         let t = ty_tokens(ty);
         let name = fname("forward_dynamics", ty);
         let (stmts, _) = f.parts(ty);
