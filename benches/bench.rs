@@ -492,25 +492,34 @@ mod spec {
         })
     }
 
-    /// The five-rod spec's text to tapes: parse, derive, the generated
-    /// text, read back (what `--spec` adds before its first evaluation).
-    #[divan::bench(sample_count = 20, sample_size = 1)]
-    fn derive_and_prepare_gymnast(bencher: divan::Bencher) {
-        let src = spec_text("model-spec/gymnast.toml");
-        bencher.bench_local(|| {
-            let code =
-                touchdown_derive::render_code("model-spec/gymnast.toml", black_box(&src)).unwrap();
-            touchdown_derive::tape::Program::compile(&code).unwrap()
-        });
+    /// `touchdown models --spec FILE`, the whole process: the spec read,
+    /// parsed, checked and derived, its generated items read into tapes
+    /// (no evaluation, so nothing compiled to machine code yet).
+    fn models_process(spec: &std::path::Path) {
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+            .args(["models", "--spec", &spec.display().to_string()])
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
     }
 
-    /// The same for the 20-segment serial chain of the scale benches.
+    /// The five-rod spec, derived and prepared at run time.
+    #[divan::bench(sample_count = 20, sample_size = 1)]
+    fn derive_and_prepare_gymnast() {
+        models_process(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("model-spec/gymnast.toml"),
+        );
+    }
+
+    /// The 20-segment serial chain of the scale benches, the same way.
     #[divan::bench(sample_count = 5, sample_size = 1)]
-    fn derive_and_prepare_chain20(bencher: divan::Bencher) {
-        let src = touchdown_derive::chain_spec(20);
-        bencher.bench_local(|| {
-            touchdown_derive::render_program("chain20.toml", black_box(&src)).unwrap()
-        });
+    fn derive_and_prepare_chain20() {
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-spec");
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("chain20.toml");
+        std::fs::write(&path, touchdown_derive::chain_spec(20)).unwrap();
+        models_process(&path);
     }
 
     #[divan::bench(sample_count = 2000, sample_size = 500)]

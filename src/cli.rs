@@ -371,6 +371,11 @@ struct PredictArgs {
     /// model's strength-spec/MODEL.toml, and without one passive joints (zero moments, a note).
     #[arg(long, value_name = "FILE|scaled")]
     strength: Option<PathBuf>,
+    /// Report the search's and the interior point's progress on stderr (evaluations, best
+    /// peak, time left; iterations with objective, infeasibility and μ), at most a line a
+    /// second; on by default when stderr is a terminal, never with --json.
+    #[arg(long)]
+    progress: bool,
     /// Print JSON on stdout: model, height_m, surface, feasible, peak_vertical_grf_n, peak_vertical_grf_bw,
     /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
     /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
@@ -1457,6 +1462,7 @@ fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
         model: name,
         spec,
         strength,
+        progress: show_progress,
         height,
         surface,
         sweep,
@@ -1472,6 +1478,9 @@ fn predict(a: PredictArgs, o: &mut String) -> Result<(), CliError> {
     } = a;
     let name = chosen(name, spec.as_deref())?;
     give_strength(&name, strength.as_deref())?;
+    if !json && (show_progress || std::io::IsTerminal::is_terminal(&std::io::stderr())) {
+        crate::progress::enable();
+    }
     let m = model(&name)?;
     match solver {
         Some(_) if method != crate::predict::Method::Collocation => {

@@ -334,7 +334,7 @@ extern "C" fn eval_h(
 extern "C" fn intermediate(
     _mode: Index,
     iter: Index,
-    _obj: Number,
+    obj: Number,
     inf_pr: Number,
     inf_du: Number,
     mu: Number,
@@ -348,6 +348,7 @@ extern "C" fn intermediate(
     // Returning false stops the solve: past the deadline, and not on a
     // failure here.
     let mut go = true;
+    crate::progress::iteration("ipopt", iter.max(0) as usize, obj, inf_pr, mu);
     with(u, |d| {
         d.iterations = iter.max(0) as usize;
         d.last = [inf_pr, inf_du, mu];

@@ -56,6 +56,8 @@ mod out_path;
 #[cfg(feature = "std")]
 pub mod predict;
 #[cfg(feature = "std")]
+pub mod progress;
+#[cfg(feature = "std")]
 pub mod report;
 #[cfg(feature = "std")]
 pub mod simulate;

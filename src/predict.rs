@@ -337,6 +337,7 @@ impl Problem<'_> {
         // from the best feasible plan so far: every plan of a generation is
         // scored against the same threshold, so the search is repeatable.
         let abort = AtomicU64::new(f64::INFINITY.to_bits());
+        crate::progress::run_begins();
         let f = |x: &DVector<f64>| {
             let bw = f64::from_bits(abort.load(Ordering::Relaxed));
             self.cost(x.as_slice(), scale, bw)
@@ -353,11 +354,14 @@ impl Problem<'_> {
             if let Some(done) = cma.next_parallel() {
                 break done;
             }
+            let mut best_bw = None;
             if let Some(b) = cma.overall_best_individual() {
                 if b.value < INFEASIBLE_COST {
                     abort.store((ABORT_FACTOR * b.value).to_bits(), Ordering::Relaxed);
+                    best_bw = Some(b.value);
                 }
             }
+            crate::progress::search(cma.function_evals(), evaluations, best_bw);
         };
         let evals = cma.function_evals();
         let best = result
@@ -410,6 +414,11 @@ impl Problem<'_> {
             };
             // A global run, then a local polish from its best with a small
             // step: the starts are compared after their polish.
+            crate::progress::search_start(
+                seed as usize + 1,
+                self.starts + if rescue { rescues } else { 0 },
+                budget,
+            );
             let (x, e) = self.run(from, step, seed + 1, 1.0, budget);
             let (xp, ep) = self.run(&x, 0.05, 1000 + seed, 1.0, (budget / 3).max(50));
             evaluations += e + ep;

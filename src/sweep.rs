@@ -273,6 +273,7 @@ fn surface_run(
     let mut warm: Option<Vec<f64>> = None;
     for &h in heights {
         let t = std::time::Instant::now();
+        crate::progress::label(&format!("{surface}, h = {h} m"));
         let r = problem(h, warm.is_some()).solve_from(warm.as_deref())?;
         if r.best.feasible {
             warm = Some(r.x.clone());
@@ -304,6 +305,10 @@ fn surface_run(
             let misses = |s: &crate::predict::Scored| !s.feasible || s.peak_bw > top_bw;
             if misses(&found[i].0.best) {
                 let t = std::time::Instant::now();
+                crate::progress::label(&format!(
+                    "{surface}, h = {} m, again from above",
+                    heights[i]
+                ));
                 let x = found[j].0.x.clone();
                 let again = Problem {
                     rescue: false,

@@ -958,6 +958,25 @@ pub fn refine_reporting(
 /// refinements took 512 iterations at 10⁻⁸, 613 at the default.
 const REMESH_BOUND_PUSH: f64 = 1e-8;
 
+/// ripopt's per-iteration callback: the progress report, and on.
+unsafe extern "C" fn ripopt_iteration(
+    _mode: std::os::raw::c_int,
+    iter: std::os::raw::c_int,
+    obj: f64,
+    inf_pr: f64,
+    _inf_du: f64,
+    mu: f64,
+    _d_norm: f64,
+    _reg: f64,
+    _alpha_du: f64,
+    _alpha_pr: f64,
+    _ls: std::os::raw::c_int,
+    _user: *mut std::os::raw::c_void,
+) -> std::os::raw::c_int {
+    crate::progress::iteration("ripopt", iter.max(0) as usize, obj, inf_pr, mu);
+    1
+}
+
 /// The problem solved by `settings.solver` (Ipopt with the stall rule of
 /// `settings.stall`).
 fn solve(
@@ -967,7 +986,15 @@ fn solve(
 ) -> Result<Solved, CollocationError> {
     Ok(match settings.solver {
         Solver::Ripopt => {
+            // Every iteration reported (throttled) while progress is on.
+            if crate::progress::enabled() {
+                ripopt::intermediate::set_intermediate_callback(Some((
+                    ripopt_iteration,
+                    std::ptr::null_mut(),
+                )));
+            }
             let r = ripopt::solve(nlp, options);
+            ripopt::intermediate::set_intermediate_callback(None);
             let d = &r.diagnostics;
             Solved {
                 converged: matches!(r.status, SolveStatus::Optimal | SolveStatus::Acceptable),

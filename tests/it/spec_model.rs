@@ -511,3 +511,162 @@ fn strength_comes_from_a_file_a_scaling_or_nowhere() {
         );
     }
 }
+
+/// Views a generated result (an array or an array of arrays) as a slice.
+trait Flat {
+    fn flat(&self) -> Vec<f64>;
+}
+impl<const A: usize> Flat for [f64; A] {
+    fn flat(&self) -> Vec<f64> {
+        self.to_vec()
+    }
+}
+impl<const A: usize, const B: usize> Flat for [[f64; A]; B] {
+    fn flat(&self) -> Vec<f64> {
+        self.as_flattened().to_vec()
+    }
+}
+impl<const A: usize, const B: usize, const C: usize> Flat for [[[f64; A]; B]; C] {
+    fn flat(&self) -> Vec<f64> {
+        self.as_flattened().as_flattened().to_vec()
+    }
+}
+
+/// The run-time model of a test spec against its code generated at build
+/// time (`tests/models`), every function at 1000 seeded states.
+macro_rules! against_generated {
+    ($g:ident, $file:expr) => {{
+        use touchdown_test_models::$g as g;
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/specs")
+            .join($file);
+        let r = touchdown::spec_model::load(&path).unwrap();
+        assert_eq!(r.coordinates, &g::COORDINATES[..]);
+        assert_eq!(r.has_closed_form(), g::CLOSED_FORM.is_some());
+        let mut rng = Rng(0xC0FFEE ^ g::N as u64);
+        for _ in 0..1000 {
+            let q: [f64; g::N] = rng.vec(g::N, 1.5).try_into().unwrap();
+            let qd: [f64; g::N] = rng.vec(g::N, 3.0).try_into().unwrap();
+            let qdd: [f64; g::N] = rng.vec(g::N, 10.0).try_into().unwrap();
+            let tau: [f64; g::JOINT_COUNT] = rng.vec(g::JOINT_COUNT, 100.0).try_into().unwrap();
+            let loads: [f64; g::LOAD_COUNT] = rng.vec(g::LOAD_COUNT, 500.0).try_into().unwrap();
+            let check = |what: &str,
+                         ours: Result<Vec<f64>, touchdown::models::EvalError>,
+                         generated: Option<Vec<f64>>| {
+                match (ours, generated) {
+                    (Ok(a), Some(b)) => {
+                        agree(&a, &b).unwrap_or_else(|e| panic!("{}: {what}: {e}", $file))
+                    }
+                    (Err(_), None) => {}
+                    (a, b) => panic!(
+                        "{}: {what}: run time {:?}, generated {:?}",
+                        $file,
+                        a.is_ok(),
+                        b.is_some()
+                    ),
+                }
+            };
+            let run =
+                |len: usize, f: &dyn Fn(&mut [f64]) -> Result<(), touchdown::models::EvalError>| {
+                    let mut o = vec![0.0; len];
+                    f(&mut o).map(|()| o)
+                };
+            if let Some(f) = g::CLOSED_FORM {
+                let mut o = vec![0.0; g::N];
+                r.inverse_dynamics(&q, &qd, &qdd, &mut o).unwrap();
+                agree(&o, &f(&q, &qd, &qdd))
+                    .unwrap_or_else(|e| panic!("{}: inverse_dynamics: {e}", $file));
+            }
+            let mut o = vec![0.0; g::N];
+            r.residuals(&q, &qd, &qdd, &mut o).unwrap();
+            agree(&o, &g::residuals(&q, &qd, &qdd)).unwrap();
+            check(
+                "mass_matrix",
+                run(g::N * g::N, &|o| r.mass_matrix(&q, o)),
+                Some(g::mass_matrix(&q).flat()),
+            );
+            check(
+                "bias",
+                run(g::N, &|o| r.bias(&q, &qd, o)),
+                Some(g::bias(&q, &qd).flat()),
+            );
+            check(
+                "forward_dynamics",
+                run(g::N, &|o| r.forward_dynamics(&q, &qd, &tau, &loads, o)),
+                g::forward_dynamics(&q, &qd, &tau, &loads).map(|v| v.flat()),
+            );
+            check(
+                "inverse_dynamics_with_loads",
+                run(g::N, &|o| {
+                    r.inverse_dynamics_with_loads(&q, &qd, &qdd, &loads, o)
+                }),
+                Some(g::inverse_dynamics_with_loads(&q, &qd, &qdd, &loads).flat()),
+            );
+            check(
+                "residual_jacobian",
+                run(g::RESIDUAL_JACOBIAN_NNZ, &|o| {
+                    r.residual_jacobian([&q, &qd, &qdd, &tau, &loads], o)
+                }),
+                Some(g::residual_jacobian(&q, &qd, &qdd, &tau, &loads).flat()),
+            );
+            check(
+                "energy",
+                run(2, &|o| r.energy(&q, &qd, o)),
+                Some(g::energy(&q, &qd).flat()),
+            );
+            check(
+                "momentum",
+                run(3, &|o| r.momentum(&q, &qd, o)),
+                Some(g::momentum(&q, &qd).flat()),
+            );
+            check(
+                "centre_of_mass",
+                run(2, &|o| r.centre_of_mass(&q, o)),
+                Some(g::centre_of_mass(&q).flat()),
+            );
+            check(
+                "contact_positions",
+                run(2 * g::CONTACT_COUNT, &|o| r.contact_positions(&q, o)),
+                Some(g::contact_positions(&q).flat()),
+            );
+            check(
+                "contact_velocities",
+                run(2 * g::CONTACT_COUNT, &|o| r.contact_velocities(&q, &qd, o)),
+                Some(g::contact_velocities(&q, &qd).flat()),
+            );
+            check(
+                "contact_jacobians",
+                run(2 * g::CONTACT_COUNT * g::N, &|o| r.contact_jacobians(&q, o)),
+                Some(g::contact_jacobians(&q).flat()),
+            );
+            let ls = g::landing_state(&q, &qd);
+            let mut want = ls.contact_positions.flat();
+            want.extend(ls.contact_velocities.flat());
+            want.extend(ls.centre_of_mass.flat());
+            want.extend(ls.momentum.flat());
+            check(
+                "landing_state",
+                run(4 * g::CONTACT_COUNT + 5, &|o| r.landing_state(&q, &qd, o)),
+                Some(want),
+            );
+            check(
+                "joint_angles",
+                run(g::JOINT_COUNT, &|o| r.joint_angles_of(&q, o)),
+                Some(g::joint_angles(&q).flat()),
+            );
+            check(
+                "segment_ends",
+                run(4 * g::SEGMENT_COUNT, &|o| r.segment_ends(&q, o)),
+                Some(g::segment_ends(&q).flat()),
+            );
+        }
+    }};
+}
+
+#[test]
+fn specs_outside_model_spec_derived_at_run_time_are_their_generated_code() {
+    against_generated!(tree7, "tree7.toml");
+    against_generated!(two_on_base, "two-on-base.toml");
+    against_generated!(mid_contact, "mid-contact.toml");
+    against_generated!(loads_only, "loads-only.toml");
+}
