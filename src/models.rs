@@ -180,23 +180,6 @@ pub struct LandingMap {
 
 /// The equations-of-motion evaluators of the registry, by index.
 pub const EOM_FUNCTIONS: usize = 14;
-/// The function of each index.
-const EOM_FUNCTION: [Function; EOM_FUNCTIONS] = [
-    Function::MassMatrix,
-    Function::Bias,
-    Function::ForwardDynamics,
-    Function::InverseDynamicsWithLoads,
-    Function::ResidualJacobian,
-    Function::Energy,
-    Function::Momentum,
-    Function::CentreOfMass,
-    Function::ContactPositions,
-    Function::ContactVelocities,
-    Function::JointAngles,
-    Function::SegmentEnds,
-    Function::LandingState,
-    Function::ContactJacobians,
-];
 const MASS_MATRIX: usize = 0;
 const BIAS: usize = 1;
 const FORWARD: usize = 2;
@@ -249,7 +232,9 @@ impl Model {
     fn eom(&self, k: usize, inputs: &[&[f64]], out: &mut [f64]) -> Result<(), EvalError> {
         let r = match self.evaluators {
             Evaluators::Generated { eom, .. } => (eom[k])(inputs, out),
-            Evaluators::Runtime(e) => e.eval(EOM_FUNCTION[k], inputs, out),
+            // The registry's evaluators are `Function::ALL`'s order after
+            // inverse_dynamics and residuals.
+            Evaluators::Runtime(e) => e.eval(Function::ALL[2 + k], inputs, out),
         };
         match r {
             None => Err(EvalError::Length),

@@ -430,20 +430,20 @@ fn remove_report(dir: &Path) -> io::Result<()> {
     fs::remove_dir_all(dir)
 }
 
-/// Atomically exchanges two directories (Linux).
+/// Linux's `renameat2(from, to, flags)`.
 #[cfg(target_os = "linux")]
-fn exchange(a: &Path, b: &Path) -> io::Result<()> {
+fn renameat2(from: &Path, to: &Path, flags: libc::c_uint) -> io::Result<()> {
     use std::os::unix::ffi::OsStrExt;
-    let ca = std::ffi::CString::new(a.as_os_str().as_bytes())?;
-    let cb = std::ffi::CString::new(b.as_os_str().as_bytes())?;
+    let a = std::ffi::CString::new(from.as_os_str().as_bytes())?;
+    let b = std::ffi::CString::new(to.as_os_str().as_bytes())?;
     // SAFETY: both are valid NUL-terminated paths that live across the call.
     let r = unsafe {
         libc::renameat2(
             libc::AT_FDCWD,
-            ca.as_ptr(),
+            a.as_ptr(),
             libc::AT_FDCWD,
-            cb.as_ptr(),
-            libc::RENAME_EXCHANGE,
+            b.as_ptr(),
+            flags,
         )
     };
     if r == 0 {
@@ -451,6 +451,12 @@ fn exchange(a: &Path, b: &Path) -> io::Result<()> {
     } else {
         Err(io::Error::last_os_error())
     }
+}
+
+/// Atomically exchanges two directories (Linux).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> io::Result<()> {
+    renameat2(a, b, libc::RENAME_EXCHANGE)
 }
 
 #[cfg(not(target_os = "linux"))]
@@ -470,27 +476,9 @@ fn exchange_unsupported(e: &io::Error) -> bool {
 /// made there meanwhile); elsewhere a plain rename.
 fn rename_new(from: &Path, to: &Path) -> io::Result<()> {
     #[cfg(target_os = "linux")]
-    {
-        use std::os::unix::ffi::OsStrExt;
-        let ca = std::ffi::CString::new(from.as_os_str().as_bytes())?;
-        let cb = std::ffi::CString::new(to.as_os_str().as_bytes())?;
-        // SAFETY: both are valid NUL-terminated paths that live across the call.
-        let r = unsafe {
-            libc::renameat2(
-                libc::AT_FDCWD,
-                ca.as_ptr(),
-                libc::AT_FDCWD,
-                cb.as_ptr(),
-                libc::RENAME_NOREPLACE,
-            )
-        };
-        if r == 0 {
-            return Ok(());
-        }
-        let e = io::Error::last_os_error();
-        if !exchange_unsupported(&e) {
-            return Err(e);
-        }
+    match renameat2(from, to, libc::RENAME_NOREPLACE) {
+        Err(e) if exchange_unsupported(&e) => {}
+        other => return other,
     }
     fs::rename(from, to)
 }

@@ -292,29 +292,18 @@ fn osim_import_answers_or_says_where_and_every_spec_it_writes_derives() {
     });
 }
 
-const SETUP: &str = r#"<?xml version="1.0" encoding="UTF-8" ?>
-<OpenSimDocument Version="40000">
-	<ExternalLoads name="externalloads">
-		<objects>
-			<ExternalForce name="heel_plate">
-				<isDisabled>false</isDisabled>
-				<applied_to_body>foot</applied_to_body>
-				<force_expressed_in_body>ground</force_expressed_in_body>
-				<point_expressed_in_body>ground</point_expressed_in_body>
-				<force_identifier>ground_force_v</force_identifier>
-				<point_identifier>ground_force_p</point_identifier>
-				<torque_identifier>ground_torque_</torque_identifier>
-			</ExternalForce>
-		</objects>
-		<datafile>grf/<!-- plate -->loads.mot</datafile>
-	</ExternalLoads>
-</OpenSimDocument>
-"#;
-
 #[test]
 fn external_loads_setups_answer_or_say_where() {
-    run("external-loads", &[SETUP.to_string()], cases(300), |text| {
-        match touchdown::id::parse_external_loads("setup.xml", text) {
+    // OpenSim's own setup, its data file's name with a comment inside.
+    let setup = crate::motion_cli::EXTERNAL_LOADS.replace(
+        "<datafile>loads.mot",
+        "<datafile>grf/<!-- plate -->loads.mot",
+    );
+    run(
+        "external-loads",
+        &[setup],
+        cases(300),
+        |text| match touchdown::id::parse_external_loads("setup.xml", text) {
             Ok(_) => Ok(Accepted),
             Err(e) => {
                 let msg = e.to_string();
@@ -324,8 +313,8 @@ fn external_loads_setups_answer_or_say_where() {
                     Err(format!("error without setup.xml:LINE: {msg}"))
                 }
             }
-        }
-    });
+        },
+    );
 }
 
 /// A gymnast motion: 12 frames at 100 Hz, OpenSim's layout or CSV.

@@ -569,32 +569,12 @@ fn an_unknown_label_flood_is_refused_at_once() {
     );
 }
 
-/// The ExternalLoads setup of `motion_cli`, with a data file `data`.
+/// The ExternalLoads setup of `motion_cli`, with a data file `data` (its
+/// `<datafile>` on line 33).
 fn setup_with(data: &str) -> String {
-    format!(
-        r#"<?xml version="1.0" encoding="UTF-8" ?>
-<OpenSimDocument Version="40000">
-	<ExternalLoads name="externalloads">
-		<objects>
-			<ExternalForce name="heel_plate">
-				<applied_to_body>foot</applied_to_body>
-				<force_expressed_in_body>ground</force_expressed_in_body>
-				<point_expressed_in_body>ground</point_expressed_in_body>
-				<force_identifier>ground_force_v</force_identifier>
-				<point_identifier>ground_force_p</point_identifier>
-				<torque_identifier>ground_torque_</torque_identifier>
-			</ExternalForce>
-			<ExternalForce name="toe_plate">
-				<applied_to_body>foot</applied_to_body>
-				<force_identifier>1_ground_force_v</force_identifier>
-				<point_identifier>1_ground_force_p</point_identifier>
-				<torque_identifier>1_ground_torque_</torque_identifier>
-			</ExternalForce>
-		</objects>
-		<datafile>{data}</datafile>
-	</ExternalLoads>
-</OpenSimDocument>
-"#
+    crate::motion_cli::EXTERNAL_LOADS.replace(
+        "<datafile>loads.mot</datafile>",
+        &format!("<datafile>{data}</datafile>"),
     )
 }
 
@@ -645,7 +625,7 @@ fn a_setups_data_file_stays_in_its_directory_and_its_errors_quote_nothing() {
             &as_refs(&args),
             &dir,
             &[
-                &format!("{f}:20: <datafile>"),
+                &format!("{f}:33: <datafile>"),
                 "outside the setup's directory",
                 "--datafile-anywhere",
             ],

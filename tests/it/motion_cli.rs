@@ -441,7 +441,7 @@ fn a_csv_motion_in_radians_gives_what_the_mot_in_degrees_gives() {
 }
 
 /// OpenSim 4's ExternalLoads setup, as its GUI saves it.
-const EXTERNAL_LOADS: &str = r#"<?xml version="1.0" encoding="UTF-8" ?>
+pub const EXTERNAL_LOADS: &str = r#"<?xml version="1.0" encoding="UTF-8" ?>
 <OpenSimDocument Version="40000">
 	<ExternalLoads name="externalloads">
 		<objects>
