@@ -477,11 +477,6 @@ mod spec {
     use super::*;
     use touchdown::models::{Function, Model};
 
-    fn spec_text(file: &str) -> String {
-        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
-            .unwrap()
-    }
-
     fn runtime() -> &'static Model {
         static M: std::sync::OnceLock<&'static Model> = std::sync::OnceLock::new();
         M.get_or_init(|| {
