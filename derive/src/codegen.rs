@@ -1201,6 +1201,18 @@ fn emit_parts(
         stats.muls,
         stats.trig_calls
     );
+    // A spec without the closed form has no `inverse_dynamics` to link to.
+    let (doc_unknowns, doc_operations) = if closed {
+        (
+            " The unknowns in the order [`inverse_dynamics`] returns them.",
+            " Arithmetic operations of one [`inverse_dynamics`] call after CSE.",
+        )
+    } else {
+        (
+            " The unknowns of the closed form: none, this spec has none (see [`CLOSED_FORM`]).",
+            " Arithmetic operations of the closed form after CSE: 0, this spec has none (see [`CLOSED_FORM`]).",
+        )
+    };
     let doc_inv32 = " [`inverse_dynamics`] in `f32`, for embedded targets (same expression graph, constants rounded once to `f32`).".to_string();
     let doc_res = format!(
         " The left sides E_q = d/dt(∂L/∂q̇) − ∂L/∂q of the Lagrange equations (2), one per coordinate [{}],\n \
@@ -1236,7 +1248,7 @@ fn emit_parts(
         pub const COORDINATES: [&str; N] = [#(#coords),*];
         /// Units of the coordinates.
         pub const COORDINATE_UNITS: [&str; N] = [#(#coord_units),*];
-        /// The unknowns in the order [`inverse_dynamics`] returns them.
+        #[doc = #doc_unknowns]
         pub const UNKNOWNS: [&str; UNKNOWN_COUNT] = [#(#unknowns),*];
         /// Units of the unknowns.
         pub const UNKNOWN_UNITS: [&str; UNKNOWN_COUNT] = [#(#unknown_units),*];
@@ -1274,7 +1286,7 @@ fn emit_parts(
         pub const MASS_COEFFICIENTS: [f64; SEGMENT_COUNT] = #mcoef;
         /// Horizontal mass coefficients [kg·m] of R_x = M·Ẍ + Σ Mx_i d²(sin φ_i)/dt².
         pub const MASS_COEFFICIENTS_X: [f64; SEGMENT_COUNT] = #mcoef_x;
-        /// Arithmetic operations of one [`inverse_dynamics`] call after CSE.
+        #[doc = #doc_operations]
         pub const OPERATIONS: usize = #ops;
         /// Indices in [`UNKNOWNS`] of the reaction contact's force_x, force_y and moment (`None`: not an unknown).
         pub const REACTION_UNKNOWNS: [Option<usize>; 3] = [#(#reaction_unknowns),*];
