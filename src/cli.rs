@@ -425,7 +425,7 @@ pub struct IdArgs {
     /// OpenSim's ExternalLoads setup (.xml): its datafile (beside the setup or below it) and its ExternalForces (applied_to_body, identifiers; expressed in the ground), instead of --loads.
     #[arg(long, conflicts_with = "loads")]
     external_loads: Option<PathBuf>,
-    /// Let the ExternalLoads setup's <datafile> name any file (an absolute path, `..`), not only one beside the setup or below it.
+    /// Let the ExternalLoads setup's `<datafile>` name any file (an absolute path, `..`), not only one beside the setup or below it.
     #[arg(long, requires = "external_loads")]
     datafile_anywhere: bool,
     /// SEG=PREFIX: the load PREFIX_force_v{x,y}, PREFIX_force_p{x,y}, PREFIX_torque_z acts on segment SEG (repeatable).

@@ -411,14 +411,16 @@ impl OutDir {
 }
 
 /// The test hook of the crash-injection test (`tests/it/hostile_io.rs`):
-/// with `TOUCHDOWN_TEST_CRASH_AT` set to a step's name the process aborts
-/// there, as a kill would stop it. The steps: `staging` (one file of the
+/// with `TOUCHDOWN_TEST_CRASH_AT` set to a step's name the process stops
+/// there at once, as a kill would stop it. The steps: `staging` (one file of the
 /// new report written), `staged` (all written), `aside` (the old report
 /// moved to its holder: the two-rename swap only), `swapped`, `removing`
 /// (the old report's marker removed, its files not yet).
 fn crash_point(step: &str) {
     if std::env::var_os("TOUCHDOWN_TEST_CRASH_AT").is_some_and(|v| v == step) {
-        std::process::abort();
+        // As a kill would: no cleanup of what was written (an exit, not an
+        // abort, so that no core file lands beside the report).
+        std::process::exit(134);
     }
 }
 
