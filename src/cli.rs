@@ -1675,12 +1675,16 @@ fn write_or_print(
     match out {
         None => o.push_str(text),
         Some(p) => {
-            crate::out_file::write(p, text.as_bytes(), marker, by).map_err(|error| {
-                CliError::OutFile {
-                    arg: p.display().to_string(),
-                    error,
-                }
-            })?;
+            let notes =
+                crate::out_file::write(p, text.as_bytes(), marker, by).map_err(|error| {
+                    CliError::OutFile {
+                        arg: p.display().to_string(),
+                        error,
+                    }
+                })?;
+            for n in notes {
+                eprintln!("note: {n}");
+            }
             say!(o, "wrote {}", p.display());
         }
     }
@@ -1765,8 +1769,11 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         tell(&written);
     }
     if let Some(p) = &a.out {
-        crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
+        let notes = crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
             .map_err(out_err(p))?;
+        for n in notes {
+            eprintln!("note: {n}");
+        }
     }
     if a.json {
         push_json(o, &res);

@@ -485,19 +485,6 @@ fn rename_new(from: &Path, to: &Path) -> io::Result<()> {
     fs::rename(from, to)
 }
 
-/// Whether the process `pid` is running (Linux: `/proc/PID`; elsewhere
-/// assumed running, so that nothing of another run is touched).
-fn alive(pid: u32) -> bool {
-    if pid == std::process::id() {
-        return true;
-    }
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        true
-    }
-}
-
 /// The leftovers of a crashed run beside the target `name` in `parent`:
 /// `.NAME.touchdown-new-PID-N` (a new report being written, or after the
 /// exchange the previous one being removed) and `.NAME.touchdown-old-PID-N`
@@ -511,33 +498,7 @@ fn alive(pid: u32) -> bool {
 pub fn recover(parent: &Path, name: &OsStr) -> (Vec<String>, bool) {
     let mut notes = Vec::new();
     let mut restored = false;
-    let Ok(entries) = fs::read_dir(parent) else {
-        return (notes, restored);
-    };
-    let mut prefix = OsString::from(".");
-    prefix.push(name);
-    prefix.push(".touchdown-");
-    let prefix = prefix.to_string_lossy().into_owned();
-    let mut found: Vec<(String, PathBuf)> = Vec::new();
-    for e in entries.flatten() {
-        let n = e.file_name().to_string_lossy().into_owned();
-        let Some(rest) = n.strip_prefix(&prefix) else {
-            continue;
-        };
-        let mut parts = rest.split('-');
-        let (Some(kind), Some(pid), Some(k), None) =
-            (parts.next(), parts.next(), parts.next(), parts.next())
-        else {
-            continue;
-        };
-        let (Ok(pid), true) = (pid.parse::<u32>(), k.parse::<u32>().is_ok()) else {
-            continue;
-        };
-        if (kind == "new" || kind == "old") && !alive(pid) {
-            found.push((kind.to_string(), e.path()));
-        }
-    }
-    found.sort();
+    let found = crate::out_path::leftovers(parent, name, &["new", "old"]);
     let target = parent.join(name);
     for (kind, path) in found {
         let shown = path.display();

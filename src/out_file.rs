@@ -119,9 +119,29 @@ pub fn check(path: &Path, marker: &str, by: &'static str) -> Result<bool, FileRe
 }
 
 /// Writes `bytes` to `path` under the rules of [`check`] (checked again
-/// here), atomically.
-pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Result<(), FileError> {
+/// here), atomically; first removes the temporary files
+/// `.NAME.touchdown-tmp-PID-N` that a crashed run left beside it (regular
+/// files of a process no longer running) and returns a note of each.
+pub fn write(
+    path: &Path,
+    bytes: &[u8],
+    marker: &str,
+    by: &'static str,
+) -> Result<Vec<String>, FileError> {
     check(path, marker, by)?;
+    let mut notes = Vec::new();
+    if let Some(name) = path.file_name() {
+        for (_, p) in crate::out_path::leftovers(&parent_of(path), name, &["tmp"]) {
+            let regular = fs::symlink_metadata(&p).is_ok_and(|m| m.is_file());
+            if regular && fs::remove_file(&p).is_ok() {
+                notes.push(format!(
+                    "removed {}, left by a run of touchdown that stopped while writing {}",
+                    p.display(),
+                    path.display()
+                ));
+            }
+        }
+    }
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -150,5 +170,5 @@ pub fn write(path: &Path, bytes: &[u8], marker: &str, by: &'static str) -> Resul
     if result.is_err() {
         let _ = fs::remove_file(&tmp_path);
     }
-    result
+    result.map(|()| notes)
 }

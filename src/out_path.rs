@@ -72,3 +72,50 @@ pub(crate) fn fresh_sibling<T>(
     }
     Err(SiblingError::Exhausted)
 }
+
+/// Whether the process `pid` is running (Linux: `/proc/PID`; elsewhere
+/// assumed running, so that nothing of another run is touched).
+pub(crate) fn alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// The siblings `.NAME.touchdown-KIND-PID-N` of a target named `name` in
+/// `parent` that a process no longer running left, KIND among `kinds`:
+/// (KIND, path), sorted.
+pub(crate) fn leftovers(parent: &Path, name: &OsStr, kinds: &[&str]) -> Vec<(String, PathBuf)> {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return Vec::new();
+    };
+    let mut prefix = OsString::from(".");
+    prefix.push(name);
+    prefix.push(".touchdown-");
+    let prefix = prefix.to_string_lossy().into_owned();
+    let mut found = Vec::new();
+    for e in entries.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = n.strip_prefix(&prefix) else {
+            continue;
+        };
+        let mut parts = rest.split('-');
+        let (Some(kind), Some(pid), Some(k), None) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            continue;
+        };
+        let (Ok(pid), true) = (pid.parse::<u32>(), k.parse::<u32>().is_ok()) else {
+            continue;
+        };
+        if kinds.contains(&kind) && !alive(pid) {
+            found.push((kind.to_string(), e.path()));
+        }
+    }
+    found.sort();
+    found
+}

@@ -680,3 +680,32 @@ fn paper_with_no_arguments_works_in_an_empty_directory() {
     assert_eq!(code, 2);
     assert!(listing(&other).is_empty());
 }
+
+#[test]
+fn a_temporary_file_left_by_a_crashed_run_is_removed_by_the_next() {
+    let dir = scratch("io-tmp");
+    let rec = simulate(30);
+    write_mot(&rec, &dir.join("m.mot"), None);
+    // What `--out x.sto` leaves when killed before its rename (a PID
+    // beyond Linux's limit: no longer running), and one of a running
+    // process, which is left alone.
+    let dead = dir.join(".x.sto.touchdown-tmp-4294967294-0");
+    std::fs::write(&dead, "half a table").unwrap();
+    let running = format!(".x.sto.touchdown-tmp-{}-0", std::process::id());
+    std::fs::write(dir.join(&running), "being written").unwrap();
+    let (code, _, err) = run(
+        &[
+            "id", "--model", "gymnast", "--motion", "m.mot", "--out", "x.sto",
+        ],
+        &dir,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("note: removed") && err.contains("while writing x.sto"),
+        "{err}"
+    );
+    assert_eq!(
+        listing(&dir),
+        vec![running, "m.mot".to_string(), "x.sto".to_string()]
+    );
+}
