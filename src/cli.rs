@@ -84,7 +84,7 @@ struct PaperArgs {
     spec: Option<PathBuf>,
     /// Print the whole report as JSON on stdout instead of the tables (the keys of report.json:
     /// table1, leg_fit, max_squat_m, mass_coefficients, optimum, moments_knm,
-    /// moments_physical_knm, discrepancies; see the README); the report folder is written as well.
+    /// moments_physical_knm, discrepancies; see docs/commands.md); the report folder is written as well.
     ///
     /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
     #[arg(long)]
@@ -297,7 +297,7 @@ struct SimulateArgs {
     /// model's strength-spec/MODEL.toml, and without one passive joints (zero moments, a note).
     #[arg(long, value_name = "FILE|scaled")]
     strength: Option<PathBuf>,
-    /// Print JSON on stdout: the keys of `predict --json` that apply (see the README).
+    /// Print JSON on stdout: the keys of `predict --json` that apply (see docs/commands.md).
     ///
     /// Errors, under --json, go to stderr as {"error": message, "exit_code": N}.
     #[arg(long)]
@@ -380,7 +380,7 @@ struct PredictArgs {
     /// time_to_peak_s, peak_joint_moments_nm_per_kg, strength_utilization_max, cop_within_foot,
     /// max_mat_compression_m, starts_agreeing, solve_time_s, method, kkt_residual (null with
     /// shooting), collocation {status, iterations, ...} (null with shooting), plan, history [...]
-    /// (see the README);
+    /// (see docs/commands.md);
     /// with --sweep: model, heights_m, surfaces, rows [...], highest_feasible_height_m,
     /// measured, differences, warnings, solve_time_s.
     ///

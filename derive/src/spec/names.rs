@@ -6,7 +6,7 @@
 
 /// The largest model: a serial chain of this many segments derives, with
 /// its code (the equations of motion included) and audit, in about 46 s of
-/// CPU and 3.9 GB (README, "Speed");
+/// CPU and 3.9 GB (docs/performance.md, "Scale");
 /// the symbol count stays within the algebra's 13-bit variable indices.
 pub const MAX_SEGMENTS: usize = 500;
 
