@@ -358,14 +358,12 @@ fn id_inputs() -> &'static std::path::Path {
     })
 }
 
-#[divan::bench(sample_count = 30, sample_size = 1)]
-fn id_process() {
-    let dir = id_inputs();
+/// `touchdown id` on the `id_inputs` with the model named by `model`
+/// (`--model NAME` or `--spec FILE`), the whole process, into `out`.
+fn run_id(model: [&str; 2], out: &str) {
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
+        .args(["id", model[0], model[1]])
         .args([
-            "id",
-            "--model",
-            "gymnast",
             "--motion",
             "motion.mot",
             "--loads",
@@ -373,13 +371,18 @@ fn id_process() {
             "--apply",
             "foot=ground",
             "--out",
-            "out.sto",
+            out,
         ])
-        .current_dir(dir)
+        .current_dir(id_inputs())
         .stdout(std::process::Stdio::null())
         .status()
         .unwrap();
     assert!(status.success());
+}
+
+#[divan::bench(sample_count = 30, sample_size = 1)]
+fn id_process() {
+    run_id(["--model", "gymnast"], "out.sto");
 }
 
 /// The collocation's derivatives on the 95-interval mesh Ipopt starts from
@@ -551,26 +554,7 @@ mod spec {
     /// `id_process`, the whole process.
     #[divan::bench(sample_count = 20, sample_size = 1)]
     fn id_process_spec() {
-        let dir = id_inputs();
         let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("model-spec/gymnast.toml");
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_touchdown"))
-            .args([
-                "id",
-                "--spec",
-                &spec.display().to_string(),
-                "--motion",
-                "motion.mot",
-                "--loads",
-                "loads.mot",
-                "--apply",
-                "foot=ground",
-                "--out",
-                "out-spec.sto",
-            ])
-            .current_dir(dir)
-            .stdout(std::process::Stdio::null())
-            .status()
-            .unwrap();
-        assert!(status.success());
+        super::run_id(["--spec", &spec.display().to_string()], "out-spec.sto");
     }
 }

@@ -719,21 +719,11 @@ fn give_strength(name: &str, strength: Option<&std::path::Path>) -> Result<(), C
         scaled(m)?
     } else {
         let file = path.display().to_string();
-        let text = crate::input::read_capped(path, STATE_CAP).map_err(|e| {
-            use crate::input::ReadError;
-            CliError::StrengthFile {
+        let text =
+            crate::input::read_capped(path, STATE_CAP).map_err(|e| CliError::StrengthFile {
                 file: file.clone(),
-                reason: match e {
-                    ReadError::Io(e) => format!("cannot be read: {e}"),
-                    ReadError::Directory => "is a directory, not a strength file".into(),
-                    ReadError::Special(what) => ReadError::special_phrase(what),
-                    ReadError::TooLarge => {
-                        "is larger than 1 MiB, the limit of a strength file".into()
-                    }
-                    ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
-                },
-            }
-        })?;
+                reason: e.describe("a strength file", STATE_CAP),
+            })?;
         Chosen {
             joints: from_text(m, &file, &text)?,
             source: file,
@@ -833,12 +823,17 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     result.map(|()| buf)
 }
 
+/// Tells on stderr what writing an output cleaned up after a crashed run.
+fn notes(list: &[String]) {
+    for n in list {
+        eprintln!("note: {n}");
+    }
+}
+
 /// Tells on stderr what a report's writing cleaned up after a crashed
 /// run, and an old report it could not remove.
 fn tell(written: &out_dir::Written) {
-    for n in &written.notes {
-        eprintln!("note: {n}");
-    }
+    notes(&written.notes);
     if let Some((p, e)) = &written.leftover {
         eprintln!(
             "warning: the previous report, moved to {}, could not be removed: {e}",
@@ -1675,16 +1670,14 @@ fn write_or_print(
     match out {
         None => o.push_str(text),
         Some(p) => {
-            let notes =
+            let written =
                 crate::out_file::write(p, text.as_bytes(), marker, by).map_err(|error| {
                     CliError::OutFile {
                         arg: p.display().to_string(),
                         error,
                     }
                 })?;
-            for n in notes {
-                eprintln!("note: {n}");
-            }
+            notes(&written);
             say!(o, "wrote {}", p.display());
         }
     }
@@ -1769,11 +1762,9 @@ fn id(a: IdArgs, o: &mut String) -> Result<(), CliError> {
         tell(&written);
     }
     if let Some(p) = &a.out {
-        let notes = crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
+        let written = crate::out_file::write(p, sto.as_bytes(), id::MARKER, "touchdown id")
             .map_err(out_err(p))?;
-        for n in notes {
-            eprintln!("note: {n}");
-        }
+        notes(&written);
     }
     if a.json {
         push_json(o, &res);

@@ -153,9 +153,7 @@ pub fn parse_external_loads(file: &str, text: &str) -> Result<Setup, IdError> {
         .descendants()
         .find(|n| n.has_tag_name("ExternalLoads"))
         .ok_or_else(|| bad(1, "no <ExternalLoads> element".into()))?;
-    fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
-        n.children().find(|c| c.has_tag_name(tag))
-    }
+    use crate::xml::child;
     let text_of = |n: roxmltree::Node, tag: &str| child(n, tag).map(crate::xml::text_of);
     let data_el = child(el, "datafile").filter(|d| !crate::xml::text_of(*d).is_empty());
     let data_el = data_el.ok_or_else(|| bad(line(el), "no <datafile>".into()))?;

@@ -25,9 +25,16 @@ pub enum ReadError {
 
 impl ReadError {
     /// The reason as a phrase after the file's name, for the readers whose
-    /// errors are plain text (`is a FIFO, not a regular file`).
-    pub fn special_phrase(what: &str) -> String {
-        format!("is {what}, not a regular file (touchdown reads only regular files, so that it never waits on a pipe or reads an endless device)")
+    /// errors are plain text: `kind` names the file (`a plan file`), `cap`
+    /// is the limit it was read with.
+    pub fn describe(&self, kind: &str, cap: u64) -> String {
+        match self {
+            ReadError::Io(e) => format!("cannot be read: {e}"),
+            ReadError::Directory => format!("is a directory, not {kind}"),
+            ReadError::Special(what) => format!("is {what}, not a regular file (touchdown reads only regular files, so that it never waits on a pipe or reads an endless device)"),
+            ReadError::TooLarge => format!("is larger than {cap} bytes ({} MiB), the limit of {kind}", cap >> 20),
+            ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
+        }
     }
 }
 

@@ -15,7 +15,7 @@ pub type Evaluator = fn(&[f64], &[f64], &[f64], &mut [f64]) -> bool;
 pub type EomEvaluator = fn(&[&[f64]], &mut [f64]) -> Option<bool>;
 
 /// The functions of a model's equations, as the generated module names
-/// them (`inverse_dynamics`, …).
+/// them (`inverse_dynamics`, …), declared in the order of [`Function::ALL`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Function {
     InverseDynamics,
@@ -56,6 +56,11 @@ impl Function {
         Function::LandingState,
         Function::ContactJacobians,
     ];
+    /// Its place in [`Function::ALL`] (the declaration order).
+    #[inline]
+    pub fn index(self) -> usize {
+        self as usize
+    }
     /// The generated function's name.
     pub fn name(self) -> &'static str {
         match self {
@@ -601,4 +606,16 @@ pub static STRENGTH_SPECS: &[(&str, &str, &str)] =
 /// The model with this name, if the build generated one.
 pub fn find(name: &str) -> Option<&'static Model> {
     MODELS.iter().find(|m| m.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Function;
+
+    #[test]
+    fn a_functions_index_is_its_place_in_all() {
+        for (i, f) in Function::ALL.iter().enumerate() {
+            assert_eq!(f.index(), i, "{}", f.name());
+        }
+    }
 }

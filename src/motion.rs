@@ -158,6 +158,20 @@ pub fn quoted(t: &str) -> String {
     s
 }
 
+/// `t` with its control characters escaped (`\n` for a newline): text a
+/// user supplied (a file name) that must stay on its line of an output.
+pub fn escape_controls(t: &str) -> String {
+    let mut s = String::with_capacity(t.len());
+    for c in t.chars() {
+        if c.is_control() {
+            s.extend(c.escape_default());
+        } else {
+            s.push(c);
+        }
+    }
+    s
+}
+
 impl TableError {
     /// The message without any text of the file (for a file the user did
     /// not name: the data file an ExternalLoads setup points to).
@@ -527,20 +541,8 @@ pub fn write_sto(
     let _ = writeln!(s, "inDegrees=no");
     // A header value (a file name) with a newline would end the header
     // early: control characters are written escaped.
-    let escaped = |t: &str| -> String {
-        t.chars()
-            .flat_map(|c| {
-                let e: Vec<char> = if c.is_control() {
-                    c.escape_default().collect()
-                } else {
-                    vec![c]
-                };
-                e
-            })
-            .collect()
-    };
     for (k, v) in header {
-        let _ = writeln!(s, "{}={}", escaped(k), escaped(v));
+        let _ = writeln!(s, "{}={}", escape_controls(k), escape_controls(v));
     }
     s.push_str("endheader\ntime");
     for l in labels {

@@ -1158,18 +1158,8 @@ pub fn simulate_command(
         file: file.clone(),
         message,
     };
-    let text = crate::input::read_capped(path, PLAN_CAP).map_err(|e| {
-        use crate::input::ReadError;
-        plan_err(match e {
-            ReadError::Io(e) => e.to_string(),
-            ReadError::Directory => "is a directory, not a plan file".into(),
-            ReadError::Special(what) => ReadError::special_phrase(what),
-            ReadError::TooLarge => {
-                format!("is larger than {PLAN_CAP} bytes (1 MiB), the limit of a plan file")
-            }
-            ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
-        })
-    })?;
+    let text = crate::input::read_capped(path, PLAN_CAP)
+        .map_err(|e| plan_err(e.describe("a plan file", PLAN_CAP)))?;
     let plan: Plan = serde_json::from_str(&text).map_err(|e| plan_err(e.to_string()))?;
     simulated(plan, GIVEN_PLAN_NOTE).map_err(|e| match e {
         // The plan's own faults are the plan file's.

@@ -49,23 +49,11 @@ pub fn load(path: &Path) -> Result<&'static Model, SpecModelError> {
 
 fn derive_model(path: &Path) -> Result<&'static Model, SpecModelError> {
     let file = path.display().to_string();
-    let text =
-        crate::input::read_capped(path, touchdown_derive::MAX_SPEC_BYTES as u64).map_err(|e| {
-            use crate::input::ReadError;
-            SpecModelError::Read {
-                file: file.clone(),
-                reason: match e {
-                    ReadError::Io(e) => format!("cannot be read: {e}"),
-                    ReadError::Directory => "is a directory, not a spec file".into(),
-                    ReadError::Special(what) => ReadError::special_phrase(what),
-                    ReadError::TooLarge => format!(
-                        "is larger than {} bytes (1 MiB), the limit of a spec",
-                        touchdown_derive::MAX_SPEC_BYTES
-                    ),
-                    ReadError::NotUtf8 { line, .. } => format!("line {line}: not UTF-8 text"),
-                },
-            }
-        })?;
+    let cap = touchdown_derive::MAX_SPEC_BYTES as u64;
+    let text = crate::input::read_capped(path, cap).map_err(|e| SpecModelError::Read {
+        file: file.clone(),
+        reason: e.describe("a spec file", cap),
+    })?;
     // The derivation's errors, one a line, without its own `error: `
     // prefix (the command prints its errors with one).
     let program = touchdown_derive::render_program(&file, &text).map_err(|e| match e {
@@ -103,7 +91,7 @@ thread_local! {
 
 impl Equations for Tapes {
     fn eval(&self, f: Function, inputs: &[&[f64]], out: &mut [f64]) -> Option<bool> {
-        let index = Function::ALL.iter().position(|&g| g == f)?;
+        let index = f.index();
         let tape = self.functions[index].as_ref()?;
         let native = self.native[index].get_or_init(|| {
             touchdown_derive::tape::jit::compile(&[(f.name(), tape)])
@@ -174,9 +162,40 @@ impl Consts<'_> {
             format!("{name} is not an array of numbers")
         })?))
     }
+    fn string(&self, name: &str) -> Result<&'static str, String> {
+        match self.get(name)? {
+            Value::Str(s) => Ok(leak_str(s)),
+            _ => Err(format!("{name} is not a string")),
+        }
+    }
+    fn bools(&self, name: &str) -> Result<&'static [bool], String> {
+        let v: Option<Vec<bool>> = self
+            .list(name)?
+            .iter()
+            .map(|v| match v {
+                Value::Bool(b) => Some(*b),
+                _ => None,
+            })
+            .collect();
+        Ok(leak(v.ok_or_else(|| {
+            format!("{name} is not an array of booleans")
+        })?))
+    }
+    fn pairs(&self, name: &str) -> Result<&'static [(usize, usize)], String> {
+        let v: Option<Vec<(usize, usize)>> = self
+            .list(name)?
+            .iter()
+            .map(|v| match v.list()? {
+                [a, b] => Some((as_usize(a)?, as_usize(b)?)),
+                _ => None,
+            })
+            .collect();
+        Ok(leak(v.ok_or_else(|| {
+            format!("{name} is not an array of pairs")
+        })?))
+    }
     fn indices(&self, name: &str) -> Result<Vec<usize>, String> {
-        let v: Option<Vec<usize>> = self.list(name)?.iter().map(as_usize).collect();
-        v.ok_or_else(|| format!("{name} is not an array of indices"))
+        index_list(self.get(name)?).ok_or_else(|| format!("{name} is not an array of indices"))
     }
     fn opt_indices(&self, name: &str) -> Result<Vec<Option<usize>>, String> {
         self.list(name)?
@@ -191,6 +210,11 @@ impl Consts<'_> {
     }
 }
 
+/// An array of indices.
+fn index_list(v: &Value) -> Option<Vec<usize>> {
+    v.list()?.iter().map(as_usize).collect()
+}
+
 fn as_usize(v: &Value) -> Option<usize> {
     match v {
         Value::Num(x) if *x >= 0.0 && x.fract() == 0.0 && *x < 1e15 => Some(*x as usize),
@@ -200,46 +224,21 @@ fn as_usize(v: &Value) -> Option<usize> {
 
 fn from_program(p: Program) -> Result<&'static Model, String> {
     let c = Consts(&p);
-    let parent: Vec<Option<usize>> = c.opt_indices("PARENT")?;
-    let bools: Option<Vec<bool>> = c
-        .list("CONTACT_IS_LOAD")?
-        .iter()
-        .map(|v| match v {
-            Value::Bool(b) => Some(*b),
-            _ => None,
-        })
-        .collect();
-    let ranges: Option<Vec<(usize, usize)>> = c
-        .list("CONTACT_LOAD_RANGES")?
-        .iter()
-        .map(|v| match v.list()? {
-            [a, b] => Some((as_usize(a)?, as_usize(b)?)),
-            _ => None,
-        })
-        .collect();
     let reaction = c.opt_indices("REACTION_UNKNOWNS")?;
     let reaction_unknowns: [Option<usize>; 3] = reaction
         .try_into()
         .map_err(|_| "REACTION_UNKNOWNS has not 3 entries".to_string())?;
     let landing = match (c.get("LANDING_SEGMENTS")?, c.get("LANDING_ROLE_OF")?) {
         (Value::Opt(Some(roles)), Value::Opt(Some(role_of))) => {
-            let roles: Option<Vec<usize>> = roles
-                .list()
-                .map(|l| l.iter().map(as_usize).collect())
-                .unwrap_or(None);
-            let role_of: Option<Vec<usize>> = role_of
-                .list()
-                .map(|l| l.iter().map(as_usize).collect())
-                .unwrap_or(None);
-            match (roles, role_of) {
-                (Some(r), Some(o)) => Some(LandingMap {
-                    roles: r
-                        .try_into()
-                        .map_err(|_| "LANDING_SEGMENTS has not 5 entries".to_string())?,
-                    role_of: leak(o),
-                }),
-                _ => return Err("the landing map is not arrays of indices".into()),
-            }
+            let (Some(roles), Some(role_of)) = (index_list(roles), index_list(role_of)) else {
+                return Err("the landing map is not arrays of indices".into());
+            };
+            Some(LandingMap {
+                roles: roles
+                    .try_into()
+                    .map_err(|_| "LANDING_SEGMENTS has not 5 entries".to_string())?,
+                role_of: leak(role_of),
+            })
         }
         _ => None,
     };
@@ -254,21 +253,15 @@ fn from_program(p: Program) -> Result<&'static Model, String> {
         functions.push(tape);
     }
     let model = Model {
-        name: leak_str(match c.get("NAME")? {
-            Value::Str(s) => s,
-            _ => return Err("NAME is not a string".into()),
-        }),
-        spec: leak_str(match c.get("SPEC")? {
-            Value::Str(s) => s,
-            _ => return Err("SPEC is not a string".into()),
-        }),
+        name: c.string("NAME")?,
+        spec: c.string("SPEC")?,
         coordinates: c.strs("COORDINATES")?,
         coordinate_units: c.strs("COORDINATE_UNITS")?,
         unknowns: c.strs("UNKNOWNS")?,
         unknown_units: c.strs("UNKNOWN_UNITS")?,
         segments: c.strs("SEGMENTS")?,
         joints: c.strs("JOINTS")?,
-        parent: leak(parent),
+        parent: leak(c.opt_indices("PARENT")?),
         attach: c.nums("ATTACH")?,
         length: c.nums("LENGTH")?,
         com: c.nums("COM")?,
@@ -291,8 +284,8 @@ fn from_program(p: Program) -> Result<&'static Model, String> {
         contacts: c.strs("CONTACTS")?,
         contact_segments: leak(c.indices("CONTACT_SEGMENTS")?),
         contact_points_at: c.nums("CONTACT_POINTS_AT")?,
-        contact_is_load: leak(bools.ok_or("CONTACT_IS_LOAD is not an array of booleans")?),
-        contact_load_ranges: leak(ranges.ok_or("CONTACT_LOAD_RANGES is not an array of pairs")?),
+        contact_is_load: c.bools("CONTACT_IS_LOAD")?,
+        contact_load_ranges: c.pairs("CONTACT_LOAD_RANGES")?,
         inverse_outputs: c.strs("INVERSE_OUTPUTS")?,
         inverse_output_units: c.strs("INVERSE_OUTPUT_UNITS")?,
         residual_jacobian_rows: leak(c.indices("RESIDUAL_JACOBIAN_ROWS")?),

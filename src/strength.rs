@@ -231,8 +231,6 @@ pub mod spec {
             col: usize,
             message: String,
         },
-        #[error("model {model} has no strength data (strength-spec/{model}.toml); the predictive landing needs a torque generator for every joint")]
-        NoFile { model: String },
         #[error("{file}: no strength data for the joint(s) {joints} of model {model}")]
         Missing {
             file: String,
@@ -603,37 +601,33 @@ pub mod spec {
             };
             refs.push((file, r.total_mass, parse(file, src)?));
         }
-        let mut out = Vec::new();
-        let mut missing = Vec::new();
-        let mut used = Vec::new();
-        for &seg in m.joint_segments {
-            let joint = m.joints[seg];
-            match refs.iter().find_map(|(f, mass, js)| {
+        let found = by_joint(m, |joint| {
+            refs.iter().find_map(|(f, mass, js)| {
                 js.iter().find(|j| j.name == joint).map(|j| (*f, *mass, j))
-            }) {
-                Some((file, mass, j)) => {
-                    let k = m.total_mass / mass;
-                    let mut j = j.clone();
-                    j.strength.extensors.peak *= k;
-                    j.strength.flexors.peak *= k;
-                    out.push(j);
-                    if !used.contains(&file) {
-                        used.push(file);
-                    }
-                }
-                None => missing.push(joint),
-            }
-        }
-        if !missing.is_empty() {
+            })
+        });
+        let found = found.map_err(|missing| {
             let known: Vec<String> = refs
                 .iter()
                 .flat_map(|(_, _, js)| js.iter().map(|j| j.name.clone()))
                 .collect();
-            return Err(StrengthError::NoScale {
+            StrengthError::NoScale {
                 model: m.name.into(),
                 joints: missing.join(", "),
                 known: known.join(", "),
-            });
+            }
+        })?;
+        let mut out = Vec::new();
+        let mut used = Vec::new();
+        for (file, mass, j) in found {
+            let k = m.total_mass / mass;
+            let mut j = j.clone();
+            j.strength.extensors.peak *= k;
+            j.strength.flexors.peak *= k;
+            out.push(j);
+            if !used.contains(&file) {
+                used.push(file);
+            }
         }
         let reference = refs.first().map_or(79.5, |r| r.1);
         Ok(Chosen {
@@ -653,22 +647,34 @@ pub mod spec {
         src: &str,
     ) -> Result<Vec<Joint>, StrengthError> {
         let all = parse(file, src)?;
+        by_joint(m, |joint| all.iter().find(|j| j.name == joint).cloned()).map_err(|missing| {
+            StrengthError::Missing {
+                file: file.into(),
+                model: m.name.into(),
+                joints: missing.join(", "),
+            }
+        })
+    }
+
+    /// `find`'s entry for every joint of `m`, in its joint order, or the
+    /// names of the joints it has none for.
+    fn by_joint<T>(
+        m: &crate::models::Model,
+        find: impl Fn(&str) -> Option<T>,
+    ) -> Result<Vec<T>, Vec<&'static str>> {
         let mut out = Vec::new();
         let mut missing = Vec::new();
         for &seg in m.joint_segments {
             let joint = m.joints[seg];
-            match all.iter().find(|j| j.name == joint) {
-                Some(j) => out.push(j.clone()),
+            match find(joint) {
+                Some(x) => out.push(x),
                 None => missing.push(joint),
             }
         }
-        if !missing.is_empty() {
-            return Err(StrengthError::Missing {
-                file: file.into(),
-                model: m.name.into(),
-                joints: missing.join(", "),
-            });
+        if missing.is_empty() {
+            Ok(out)
+        } else {
+            Err(missing)
         }
-        Ok(out)
     }
 }

@@ -33,6 +33,11 @@ pub fn parse(text: &str) -> Result<roxmltree::Document<'_>, XmlError> {
     })
 }
 
+/// The first child element of `n` named `tag`.
+pub fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    n.children().find(|c| c.has_tag_name(tag))
+}
+
 /// The concatenated text of `n`'s text children, trimmed: a comment or a
 /// processing instruction inside an element does not cut its text short.
 pub fn text_of(n: roxmltree::Node) -> String {

@@ -37,9 +37,8 @@ pub use chain::chain_spec;
 pub use codegen::{code_stats, emit_items, emit_rust, CodeStats};
 pub use eom::{dynamics, Dynamics, Input, Point};
 pub use generate::{
-    ensure_file_contents, generate, generate_dir, modules_source, render, render_bytes,
-    render_code, render_dir, render_path, render_program, write_dir, Builder, Check, GenerateError,
-    Generated, MODULES_FILE,
+    ensure_file_contents, generate, generate_dir, modules_source, render, render_bytes, render_dir,
+    render_path, render_program, write_dir, Builder, Check, GenerateError, Generated, MODULES_FILE,
 };
 pub use mechanics::{
     derive, derive_in, kappa, DeriveError, Equations, Form, MassCoefficient, SolutionStep, Symbols,

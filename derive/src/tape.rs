@@ -48,9 +48,12 @@ impl Value {
 }
 
 /// One register operation. Registers hold `f64`; the inputs occupy the
-/// first registers, the literals the next ones.
+/// first registers, every other is written by one op before it is read.
 #[derive(Clone, Copy, Debug)]
 enum Op {
+    /// Literal number `k` of [`Function::literals`] into a register (once,
+    /// at its first use: the code is straight-line).
+    Const(u32, u32),
     Add(u32, u32, u32),
     Sub(u32, u32, u32),
     Mul(u32, u32, u32),
@@ -219,7 +222,6 @@ struct Compiler<'a> {
     literal_regs: BTreeMap<u64, u32>,
     ops: Vec<Op>,
     next: u32,
-    inputs: u32,
 }
 
 impl<'a> Compiler<'a> {
@@ -232,7 +234,6 @@ impl<'a> Compiler<'a> {
             literal_regs: BTreeMap::new(),
             ops: Vec::new(),
             next: 0,
-            inputs: 0,
         }
     }
 
@@ -260,7 +261,6 @@ impl<'a> Compiler<'a> {
             self.params.insert(name.clone(), (self.next, *len));
             self.next += *len as u32;
         }
-        self.inputs = self.next;
         let optional = matches!(&f.sig.output, syn::ReturnType::Type(_, t) if matches!(&**t, syn::Type::Path(p) if p.path.segments.last().is_some_and(|s| s.ident == "Option")));
         let mut outputs = Vec::new();
         let n = f.block.stmts.len();
@@ -287,47 +287,15 @@ impl<'a> Compiler<'a> {
                 _ => return Err("a statement the generator does not write".into()),
             }
         }
-        // Literals follow the inputs: renumber every register above them.
-        let lits = self.literals.len() as u32;
-        let shift = |r: u32, inputs: u32| if r >= inputs { r + lits } else { r };
-        let inputs = self.inputs;
-        let lit_base = inputs;
-        let map = |r: u32| -> u32 {
-            if r & LITERAL != 0 {
-                lit_base + (r & !LITERAL)
-            } else {
-                shift(r, inputs)
-            }
-        };
-        let ops = self
-            .ops
-            .iter()
-            .map(|op| match *op {
-                Op::Add(d, a, b) => Op::Add(map(d), map(a), map(b)),
-                Op::Sub(d, a, b) => Op::Sub(map(d), map(a), map(b)),
-                Op::Mul(d, a, b) => Op::Mul(map(d), map(a), map(b)),
-                Op::Div(d, a, b) => Op::Div(map(d), map(a), map(b)),
-                Op::Neg(d, a) => Op::Neg(map(d), map(a)),
-                Op::Recip(d, a) => Op::Recip(map(d), map(a)),
-                Op::Sqrt(d, a) => Op::Sqrt(map(d), map(a)),
-                Op::Sin(d, a) => Op::Sin(map(d), map(a)),
-                Op::Cos(d, a) => Op::Cos(map(d), map(a)),
-                Op::SinCos(s, c, a) => Op::SinCos(map(s), map(c), map(a)),
-                Op::Greater(a, b) => Op::Greater(map(a), map(b)),
-                Op::GreaterEq(a, b) => Op::GreaterEq(map(a), map(b)),
-                Op::Less(a, b) => Op::Less(map(a), map(b)),
-                Op::LessEq(a, b) => Op::LessEq(map(a), map(b)),
-            })
-            .collect();
         let f = Function {
             params,
             optional,
-            registers: (self.next + lits) as usize,
+            registers: self.next as usize,
             literals: self.literals,
-            ops,
-            outputs: outputs.into_iter().map(map).collect(),
+            ops: self.ops,
+            outputs,
         };
-        // The invariant `eval`'s unchecked accesses rest on.
+        // So that `eval` indexes no register beyond the file.
         if f.max_register().is_some_and(|r| r as usize >= f.registers) {
             return Err("a register beyond the register file".into());
         }
@@ -435,11 +403,13 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
+    /// The register of the literal `x`, loaded by a `Const` at its first use.
     fn literal(&mut self, x: f64) -> u32 {
         if let Some(&r) = self.literal_regs.get(&x.to_bits()) {
             return r;
         }
-        let r = LITERAL | self.literals.len() as u32;
+        let r = self.fresh();
+        self.ops.push(Op::Const(r, self.literals.len() as u32));
         self.literals.push(x);
         self.literal_regs.insert(x.to_bits(), r);
         r
@@ -543,9 +513,6 @@ impl<'a> Compiler<'a> {
     }
 }
 
-/// The tag of a literal's register before renumbering.
-const LITERAL: u32 = 1 << 31;
-
 fn callee(c: &syn::ExprCall) -> String {
     match &*c.func {
         Expr::Path(p) => path_string(&p.path),
@@ -565,6 +532,7 @@ impl Function {
             Op::Neg(d, a) | Op::Recip(d, a) | Op::Sqrt(d, a) | Op::Sin(d, a) | Op::Cos(d, a) => {
                 [d, a, a]
             }
+            Op::Const(d, _) => [d, d, d],
             Op::Greater(a, b) | Op::GreaterEq(a, b) | Op::Less(a, b) | Op::LessEq(a, b) => {
                 [a, b, b]
             }
@@ -592,8 +560,8 @@ impl Function {
         if inputs.len() != self.params.len() || out.len() < self.outputs.len() {
             return None;
         }
-        // Every register is written before it is read (inputs and
-        // literals here, the rest by the ops in order): no zeroing.
+        // Every register is written before it is read (the inputs here,
+        // the rest by the ops in order): no zeroing.
         if registers.len() < self.registers {
             registers.resize(self.registers, 0.0);
         }
@@ -606,9 +574,9 @@ impl Function {
             r[k..k + len].copy_from_slice(x);
             k += len;
         }
-        r[k..k + self.literals.len()].copy_from_slice(&self.literals);
         for op in &self.ops {
             match *op {
+                Op::Const(d, k) => r[d as usize] = self.literals[k as usize],
                 Op::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
                 Op::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
                 Op::Sub(d, a, b) => r[d as usize] = r[a as usize] - r[b as usize],
@@ -616,10 +584,10 @@ impl Function {
                 Op::Neg(d, a) => r[d as usize] = -r[a as usize],
                 Op::Recip(d, a) => r[d as usize] = r[a as usize].recip(),
                 Op::Sqrt(d, a) => r[d as usize] = r[a as usize].sqrt(),
-                Op::Sin(d, a) => r[d as usize] = libm_sin(r[a as usize]),
-                Op::Cos(d, a) => r[d as usize] = libm_cos(r[a as usize]),
+                Op::Sin(d, a) => r[d as usize] = libm::sin(r[a as usize]),
+                Op::Cos(d, a) => r[d as usize] = libm::cos(r[a as usize]),
                 Op::SinCos(s, c, a) => {
-                    let (sv, cv) = libm_sincos(r[a as usize]);
+                    let (sv, cv) = libm::sincos(r[a as usize]);
                     r[s as usize] = sv;
                     r[c as usize] = cv;
                 }
@@ -635,17 +603,6 @@ impl Function {
         }
         Some(true)
     }
-}
-
-/// The generated code's `libm::sincos`, `sin`, `cos`: the same functions.
-fn libm_sincos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
-}
-fn libm_sin(x: f64) -> f64 {
-    libm::sin(x)
-}
-fn libm_cos(x: f64) -> f64 {
-    libm::cos(x)
 }
 
 #[cfg(test)]
@@ -753,7 +710,7 @@ mod generated {
 /// generated code, at the speed of compiled code.
 #[cfg(feature = "jit")]
 pub mod jit {
-    use super::{libm_sincos, Function, Op};
+    use super::{Function, Op};
     use cranelift_codegen::ir::{
         condcodes::FloatCC, types, AbiParam, InstBuilder, MemFlagsData, StackSlotData,
         StackSlotKind, UserFuncName,
@@ -765,7 +722,7 @@ pub mod jit {
 
     /// The sine and cosine of `x`, for the compiled code.
     extern "C" fn sincos(x: f64, s: *mut f64, c: *mut f64) {
-        let (sv, cv) = libm_sincos(x);
+        let (sv, cv) = libm::sincos(x);
         // SAFETY: the compiled code passes two distinct, aligned stack
         // slots of 8 bytes.
         unsafe {
@@ -774,10 +731,10 @@ pub mod jit {
         }
     }
     extern "C" fn sin(x: f64) -> f64 {
-        super::libm_sin(x)
+        libm::sin(x)
     }
     extern "C" fn cos(x: f64) -> f64 {
-        super::libm_cos(x)
+        libm::cos(x)
     }
 
     /// A compiled function: up to [`MAX_PARAMS`] input pointers and the
@@ -929,12 +886,15 @@ pub mod jit {
                         match vals[r] {
                             Some(x) => x,
                             None => {
-                                let x = if r < inputs {
-                                    let (p, i) = input_of[r];
-                                    b.ins().load(types::F64, flags, args[p], (8 * i) as i32)
-                                } else {
-                                    b.ins().f64const(f.literals[r - inputs])
-                                };
+                                // Only an input is read before an op
+                                // writes it (the tape's contract).
+                                if r >= inputs {
+                                    return Err(JitError(format!(
+                                        "{name}: register {r} read before it is written"
+                                    )));
+                                }
+                                let (p, i) = input_of[r];
+                                let x = b.ins().load(types::F64, flags, args[p], (8 * i) as i32);
                                 vals[r] = Some(x);
                                 x
                             }
@@ -943,6 +903,9 @@ pub mod jit {
                 }
                 for op in &f.ops {
                     match *op {
+                        Op::Const(d, k) => {
+                            vals[d as usize] = Some(b.ins().f64const(f.literals[k as usize]));
+                        }
                         Op::Add(d, x, y) => {
                             let (x, y) = (v!(x), v!(y));
                             vals[d as usize] = Some(b.ins().fadd(x, y));

@@ -16,6 +16,7 @@
 //! writes is derived). Every pass is linear in the file's size.
 
 use super::{num, InterchangeError, TOML_MARKER};
+use crate::motion::{escape_controls, quoted};
 use crate::spec_names::{check_ident, reserved, MAX_SEGMENTS, MAX_SPEC_BYTES};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fmt::Write as _;
@@ -124,7 +125,7 @@ impl<'a> Ctx<'a> {
         }
     }
     fn child(&self, n: Node<'a>, tag: &str) -> Option<Node<'a>> {
-        n.children().find(|c| c.has_tag_name(tag))
+        crate::xml::child(n, tag)
     }
     fn text(&self, n: Node<'a>, tag: &str) -> Option<(Node<'a>, String)> {
         self.child(n, tag).map(|c| (c, crate::xml::text_of(c)))
@@ -148,7 +149,7 @@ impl<'a> Ctx<'a> {
                 file: self.file.into(),
                 line: self.line(c),
                 element: tag.into(),
-                text: short(&t),
+                text: quoted(&t),
                 expected: match count {
                     1 => "a finite number",
                     3 => "three finite numbers",
@@ -161,15 +162,6 @@ impl<'a> Ctx<'a> {
     fn objects(&self, n: Node<'a>, set: &str) -> Option<Node<'a>> {
         self.child(n, set).and_then(|b| self.child(b, "objects"))
     }
-}
-
-/// A text for a message: at most 80 characters, control characters escaped.
-fn short(t: &str) -> String {
-    let mut s: String = t.chars().take(80).flat_map(char::escape_debug).collect();
-    if t.chars().nth(80).is_some() {
-        s.push('…');
-    }
-    s
 }
 
 /// A number for a message: plain where that is short, else `1e300`.
@@ -306,14 +298,14 @@ fn bodies<'a>(cx: &Ctx<'a>, model: Node<'a>) -> Result<Bodies<'a>, InterchangeEr
         if !b.has_tag_name("Body") {
             return Err(cx.unsupported(
                 b,
-                format!("<{}> in the BodySet", short(b.tag_name().name())),
+                format!("<{}> in the BodySet", quoted(b.tag_name().name())),
             ));
         }
         let name = b.attribute("name").unwrap_or("").to_string();
         let mass = cx.numbers(b, "mass", 1)?.map(|v| v[0]).unwrap_or(0.0);
         let com = cx.numbers(b, "mass_center", 3)?.unwrap_or(vec![0.0; 3]);
         let inertia = cx.numbers(b, "inertia", 6)?.unwrap_or(vec![0.0; 6]);
-        let shown = short(&name);
+        let shown = quoted(&name);
         if mass.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(cx.unsupported(
                 b,
@@ -394,7 +386,7 @@ fn joint<'a>(
 ) -> Result<Joint<'a>, InterchangeError> {
     let kind = j.tag_name().name();
     let jname = j.attribute("name").unwrap_or("").to_string();
-    let shown = short(&jname);
+    let shown = quoted(&jname);
     let coords: Vec<Node> = cx
         .child(j, "coordinates")
         .map(|c| {
@@ -423,7 +415,7 @@ fn joint<'a>(
             vec![coord_names[2].clone(), coord_names[3].clone(), coord_names[4].clone()]
         }
         other => {
-            return Err(cx.unsupported(j, format!("joint {shown} is a {}; a spec has a planar (or sagittal free) joint at the root and pin joints", short(other))))
+            return Err(cx.unsupported(j, format!("joint {shown} is a {}; a spec has a planar (or sagittal free) joint at the root and pin joints", quoted(other))))
         }
     };
     let want = if kind == "PinJoint" { 1 } else { 3 };
@@ -451,7 +443,7 @@ fn joint<'a>(
             let t = cx.numbers(f, "translation", 3)?.unwrap_or(vec![0.0; 3]);
             let o = cx.numbers(f, "orientation", 3)?.unwrap_or(vec![0.0; 3]);
             if o.iter().any(|&v| v != 0.0) {
-                return Err(cx.unsupported(f, format!("joint {shown}: frame {} is rotated ({} {} {} rad); a spec's joint frames are aligned with the bodies", short(&fname), o[0], o[1], o[2])));
+                return Err(cx.unsupported(f, format!("joint {shown}: frame {} is rotated ({} {} {} rad); a spec's joint frames are aligned with the bodies", quoted(&fname), o[0], o[1], o[2])));
             }
             frames.insert(fname, (parent, [t[0], t[1], t[2]]));
         }
@@ -473,8 +465,8 @@ fn joint<'a>(
                 n,
                 format!(
                     "joint {shown}: frame `{}` is on `{}`, which is neither ground nor a body",
-                    short(&label),
-                    short(target)
+                    quoted(&label),
+                    quoted(target)
                 ),
             )
         })?;
@@ -486,7 +478,7 @@ fn joint<'a>(
         return Err(cx.unsupported(j, format!("joint {shown}: its child is the ground")));
     };
     if ct != [0.0; 3] {
-        return Err(cx.unsupported(j, format!("joint {shown}: the child frame is offset ({} {} {} m) from body {}'s origin; a spec's body origin is its proximal joint", ct[0], ct[1], ct[2], short(&bodies.list[child].name))));
+        return Err(cx.unsupported(j, format!("joint {shown}: the child frame is offset ({} {} {} m) from body {}'s origin; a spec's body origin is its proximal joint", ct[0], ct[1], ct[2], quoted(&bodies.list[child].name))));
     }
     if at[2] != 0.0 {
         return Err(cx.unsupported(
@@ -532,11 +524,11 @@ fn tree<'a>(
     for (k, j) in joints.iter().enumerate() {
         if joint_of[j.child].replace(k).is_some() {
             let b = &bodies.list[j.child];
-            return Err(cx.structure(j.node, format!("body {} is the child of a second joint, {}; a spec's segment hangs on exactly one", short(&b.name), short(&j.name))));
+            return Err(cx.structure(j.node, format!("body {} is the child of a second joint, {}; a spec's segment hangs on exactly one", quoted(&b.name), quoted(&j.name))));
         }
         match j.parent {
             None if root.is_some() => {
-                return Err(cx.structure(j.node, format!("joint {} is a second joint to the ground; a spec has exactly one (the root's planar joint)", short(&j.name))))
+                return Err(cx.structure(j.node, format!("joint {} is a second joint to the ground; a spec has exactly one (the root's planar joint)", quoted(&j.name))))
             }
             None => root = Some(k),
             Some(p) => children[p].push(k),
@@ -562,7 +554,7 @@ fn tree<'a>(
                     body.node,
                     format!(
                         "body {} is the child of no joint; a spec's segment hangs on exactly one",
-                        short(&body.name)
+                        quoted(&body.name)
                     ),
                 ));
             }
@@ -592,7 +584,7 @@ fn tree<'a>(
     if order.len() < nb {
         let b = (0..nb).find(|&b| !placed[b]).unwrap_or(0);
         let j = &joints[joint_of_body[b]];
-        return Err(cx.structure(j.node, format!("the joints form a loop (joint {} and body {} are on it, not on the tree from the ground)", short(&j.name), short(&bodies.list[b].name))));
+        return Err(cx.structure(j.node, format!("the joints form a loop (joint {} and body {} are on it, not on the tree from the ground)", quoted(&j.name), quoted(&bodies.list[b].name))));
     }
     Ok(Tree {
         joint_of: joint_of_body,
@@ -652,20 +644,20 @@ fn geometry<'a>(
     let mut sigma = vec![0.0; nb];
     let mut length = vec![0.0; nb];
     for (b, body) in bodies.list.iter().enumerate() {
-        let bn = short(&body.name);
+        let bn = quoted(&body.name);
         let distal_name = format!("{}_distal", body.name);
         let mut pts: Vec<(String, Node, [f64; 3])> =
             vec![(format!("the centre of mass of {bn}"), body.node, body.com)];
         for &k in &tree.children[b] {
             let j = &joints[k];
-            pts.push((format!("joint {}", short(&j.name)), j.node, j.at));
+            pts.push((format!("joint {}", quoted(&j.name)), j.node, j.at));
         }
         for mk in &markers[b] {
             if mk.name.starts_with("contact_")
                 || mk.name.starts_with("load_")
                 || mk.name == distal_name
             {
-                pts.push((format!("marker {}", short(&mk.name)), mk.node, mk.at));
+                pts.push((format!("marker {}", quoted(&mk.name)), mk.node, mk.at));
             }
         }
         for (what, n, p) in &pts {
@@ -746,7 +738,7 @@ fn check_name<'a>(
     space: Option<&mut HashSet<String>>,
 ) -> Result<(), InterchangeError> {
     let refuse = |why: &str| {
-        cx.unsupported(at, format!("{what} `{}` {why}; a spec's names are ASCII letters, digits and '_' from a letter, not a Rust keyword (rename it in the .osim)", short(name)))
+        cx.unsupported(at, format!("{what} `{}` {why}; a spec's names are ASCII letters, digits and '_' from a letter, not a Rust keyword (rename it in the .osim)", quoted(name)))
     };
     check_ident(name).map_err(|e| refuse(&e))?;
     if local {
@@ -756,7 +748,7 @@ fn check_name<'a>(
     }
     if let Some(space) = space {
         if !space.insert(name.to_string()) {
-            return Err(cx.unsupported(at, format!("{what} `{}`: the name is already a coordinate, moment or reaction of the spec (they share one namespace)", short(name))));
+            return Err(cx.unsupported(at, format!("{what} `{}`: the name is already a coordinate, moment or reaction of the spec (they share one namespace)", quoted(name))));
         }
     }
     Ok(())
@@ -824,7 +816,7 @@ fn names<'a>(
                     *n,
                     format!(
                         "the limits of {} are {} to {} rad",
-                        short(&body.name),
+                        quoted(&body.name),
                         figure(*lo),
                         figure(*hi)
                     ),
@@ -835,7 +827,7 @@ fn names<'a>(
         if j.parent.is_some() {
             if !joint_names.insert(j.name.as_str()) {
                 return Err(
-                    cx.unsupported(j.node, format!("joint {} is named twice", short(&j.name)))
+                    cx.unsupported(j.node, format!("joint {} is named twice", quoted(&j.name)))
                 );
             }
             check_name(cx, j.node, "the joint", &j.name, false, None)?;
@@ -869,7 +861,7 @@ fn names<'a>(
             };
             check_name(cx, mk.node, "the contact", cname, false, None)?;
             if !contact_names.insert(cname.to_string()) {
-                return Err(cx.unsupported(mk.node, format!("contact {} is named twice (markers contact_NAME and load_NAME share their names)", short(cname))));
+                return Err(cx.unsupported(mk.node, format!("contact {} is named twice (markers contact_NAME and load_NAME share their names)", quoted(cname))));
             }
             let reactions = if load {
                 [String::new(), String::new(), String::new()]
@@ -909,20 +901,6 @@ fn names<'a>(
     })
 }
 
-/// Text for a TOML comment: control characters (a newline above all)
-/// escaped, so that no name or path can end the comment.
-fn comment(t: &str) -> String {
-    let mut s = String::with_capacity(t.len());
-    for c in t.chars() {
-        if c.is_control() {
-            s.extend(c.escape_unicode());
-        } else {
-            s.push(c);
-        }
-    }
-    s
-}
-
 #[allow(clippy::too_many_arguments)]
 fn emit(
     file: &str,
@@ -942,7 +920,7 @@ fn emit(
     let _ = writeln!(
         t,
         "# imported from {}: a planar OpenSim model; check the names, then `cargo build` derives it.",
-        comment(file)
+        escape_controls(file)
     );
     t.push_str("\n[model]\n");
     let _ = writeln!(t, "name = {}", toml_str(&head.name));
@@ -994,7 +972,7 @@ fn emit(
             );
         }
         if s > 0.0 && !j.coords[0].ends_with("_ccw") {
-            let _ = writeln!(t, "# OpenSim's coordinate {} is counter-clockwise, this segment's angle clockwise: rename it {}_ccw in a motion for `touchdown id`", comment(&j.coords[0]), comment(&j.coords[0]));
+            let _ = writeln!(t, "# OpenSim's coordinate {} is counter-clockwise, this segment's angle clockwise: rename it {}_ccw in a motion for `touchdown id`", escape_controls(&j.coords[0]), escape_controls(&j.coords[0]));
         }
     }
     for &b in &tree.order {

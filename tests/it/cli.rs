@@ -3,7 +3,8 @@
 
 use std::process::Command;
 
-fn run(args: &[&str]) -> (i32, String, String) {
+/// Runs the binary in the checkout's root: (exit code, stdout, stderr).
+pub fn run(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_touchdown"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -16,7 +17,8 @@ fn run(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn json(args: &[&str]) -> serde_json::Value {
+/// The binary's `--json` output of `args` (exit code 0).
+pub fn json(args: &[&str]) -> serde_json::Value {
     let (code, out, err) = run(args);
     assert_eq!(code, 0, "{args:?}: {err}");
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {out}"))

@@ -59,15 +59,17 @@ fn the_surfaces_file_parses_and_names_its_surfaces() {
     );
 }
 
-#[test]
-fn a_rigid_rod_on_the_paper_mats_reproduces_table_1() {
+/// The single rod dropped from 5 m (Table 1's fall), and the paper's mats
+/// as `surface-spec/surfaces.toml` names them with their closed-form
+/// parameters (Table 1 A, B, C).
+pub fn table1() -> (Fall, [(&'static str, Mat); 3]) {
     let m = models::find("single_rod").unwrap();
     let fall = Fall {
         mass: m.total_mass,
         height: 5.0,
         gravity: m.gravity,
     };
-    for (name, mat) in [
+    let mats = [
         (
             "paper-a",
             Mat {
@@ -92,7 +94,14 @@ fn a_rigid_rod_on_the_paper_mats_reproduces_table_1() {
                 plastic: Some(0.1),
             },
         ),
-    ] {
+    ];
+    (fall, mats)
+}
+
+#[test]
+fn a_rigid_rod_on_the_paper_mats_reproduces_table_1() {
+    let (fall, mats) = table1();
+    for (name, mat) in mats {
         let want = closed_form(fall, mat).unwrap().reaction();
         let s = surface::find(name).unwrap();
         let sim = rod_on(&s, 5.0);

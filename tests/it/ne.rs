@@ -246,6 +246,10 @@ impl Rng {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
     }
+    /// `n` values in [−scale, scale].
+    pub fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {
+        (0..n).map(|_| scale * (2.0 * self.next() - 1.0)).collect()
+    }
     /// A random state: angles in [−π, π], base in [−1, 1] m, rates and
     /// accelerations of either sign.
     pub fn state(&mut self, n_seg: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {

@@ -6,19 +6,8 @@
 use std::path::Path;
 use touchdown::models::{self, Model};
 
-/// xorshift64*.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {
-        (0..n).map(|_| scale * (2.0 * self.next() - 1.0)).collect()
-    }
-}
+use crate::cli::{json, run};
+use crate::ne::Rng;
 
 fn runtime(m: &Model) -> &'static Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(m.spec);
@@ -27,13 +16,7 @@ fn runtime(m: &Model) -> &'static Model {
 
 /// Whether two results agree to 1e-12 of their scale.
 fn agree(a: &[f64], b: &[f64]) -> Result<(), String> {
-    let scale = b.iter().fold(1.0f64, |s, x| s.max(x.abs()));
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        if (x - y).abs() > 1e-12 * scale || x.is_nan() != y.is_nan() {
-            return Err(format!("entry {i}: {x} against {y}"));
-        }
-    }
-    Ok(())
+    agree_to(a, b, 1e-12)
 }
 
 /// Runs `f` on both models with the same inputs and compares.
@@ -181,7 +164,7 @@ fn every_registry_spec_derived_at_run_time_is_its_generated_model() {
 /// symmetric mass matrix, energy from M).
 #[test]
 fn specs_outside_model_spec_derive_at_run_time_and_obey_newton_euler() {
-    use crate::ne::{Body, Rng as NeRng};
+    use crate::ne::Body;
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/specs");
     let mut seen = 0;
     for name in ["tree7", "two-on-base", "mid-contact", "loads-only"] {
@@ -191,7 +174,7 @@ fn specs_outside_model_spec_derive_at_run_time_and_obey_newton_euler() {
         let spec = touchdown_derive::parse(name, &src).unwrap();
         let body = Body::from_spec(&spec);
         let n = m.n();
-        let mut rng = NeRng(0xA11 ^ n as u64);
+        let mut rng = Rng(0xA11 ^ n as u64);
         let mut r2 = Rng(0xB22 + n as u64);
         assert_eq!(m.has_closed_form(), name != "loads-only", "{name}");
         for _ in 0..1000 {
@@ -258,10 +241,12 @@ fn specs_outside_model_spec_derive_at_run_time_and_obey_newton_euler() {
     assert_eq!(seen, 4);
 }
 
+/// Whether two results agree to `tol` of their scale (and are NaN at the
+/// same places).
 fn agree_to(a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
     let scale = b.iter().fold(1.0f64, |s, x| s.max(x.abs()));
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        if (x - y).abs() > tol * scale {
+        if (x - y).abs() > tol * scale || x.is_nan() != y.is_nan() {
             return Err(format!("entry {i}: {x} against {y}"));
         }
     }
@@ -273,23 +258,10 @@ fn agree_to(a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
 /// path is the same text).
 #[test]
 fn every_command_gives_the_same_json_for_the_model_and_its_spec() {
-    use std::process::Command;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("spec-model-cli");
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp).unwrap();
-    let run = |args: &[String]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_touchdown"))
-            .args(args)
-            .current_dir(root)
-            .output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let run = |args: &[String]| run(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let rec = crate::motion_id::simulate(30);
     let motion = tmp.join("m.mot");
     crate::motion_id::write_mot(&rec, &motion, None);
@@ -297,7 +269,7 @@ fn every_command_gives_the_same_json_for_the_model_and_its_spec() {
     for m in models::MODELS {
         let state = tmp.join(format!("{}.json", m.name));
         let (code, template, err) = run(&["models".into(), "--template".into(), m.name.into()]);
-        assert_eq!(code, Some(0), "{err}");
+        assert_eq!(code, 0, "{err}");
         std::fs::write(&state, template).unwrap();
         let s = state.display().to_string();
         let mut commands: Vec<Vec<String>> = vec![
@@ -344,7 +316,7 @@ fn every_command_gives_the_same_json_for_the_model_and_its_spec() {
             };
             let a = run(&with("--model", m.name.into()));
             let b = run(&with("--spec", m.spec.into()));
-            assert_eq!(a.0, Some(0), "{} {c:?}: {}", m.name, a.2);
+            assert_eq!(a.0, 0, "{} {c:?}: {}", m.name, a.2);
             let strip_time = |s: &str| {
                 s.lines()
                     .filter(|l| !l.contains("solve_time_s"))
@@ -370,25 +342,7 @@ fn every_command_gives_the_same_json_for_the_model_and_its_spec() {
 /// rod reproducing Table 1 from the command line.
 #[test]
 fn strength_comes_from_a_file_a_scaling_or_nowhere() {
-    use std::process::Command;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_touchdown"))
-            .args(args)
-            .current_dir(root)
-            .output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
-    let json = |args: &[&str]| -> serde_json::Value {
-        let (code, out, err) = run(args);
-        assert_eq!(code, Some(0), "{args:?}: {err}");
-        serde_json::from_str(&out).unwrap()
-    };
     let base = [
         "simulate",
         "--model",
@@ -431,7 +385,7 @@ fn strength_comes_from_a_file_a_scaling_or_nowhere() {
         "--strength",
         "scaled",
     ]);
-    assert_eq!(code, Some(2));
+    assert_eq!(code, 2);
     assert!(
         err.contains("no joint named lumbar, hip_a, hip_b, knee_a of model tree7"),
         "{err}"
@@ -455,44 +409,13 @@ fn strength_comes_from_a_file_a_scaling_or_nowhere() {
     // A bad strength file: file:line:col.
     std::fs::write(&copy, "[[joint]]\nname = 3\n").unwrap();
     let (code, _, err) = run(&with_file[..with_file.len()]);
-    assert_eq!(code, Some(2));
+    assert_eq!(code, 2);
     assert!(err.contains(&format!("{c}:2:")), "{err}");
     // Table 1 from the command line: the single rod from 5 m on the
     // paper's mats, against the mats' closed forms (`touchdown::mat`, not
     // the simulation).
-    use touchdown::mat::{Fall, Mat};
-    let m = models::find("single_rod").unwrap();
-    let fall = Fall {
-        mass: m.total_mass,
-        height: 5.0,
-        gravity: m.gravity,
-    };
-    for (surface, mat) in [
-        (
-            "paper-a",
-            Mat {
-                stiffness: Some(32e3),
-                elastic_limit: None,
-                plastic: None,
-            },
-        ),
-        (
-            "paper-b",
-            Mat {
-                stiffness: None,
-                elastic_limit: None,
-                plastic: Some(0.1),
-            },
-        ),
-        (
-            "paper-c",
-            Mat {
-                stiffness: Some(32e3),
-                elastic_limit: Some(0.12),
-                plastic: Some(0.1),
-            },
-        ),
-    ] {
+    let (fall, mats) = crate::landing_sim::table1();
+    for (surface, mat) in mats {
         let v = json(&[
             "simulate",
             "--model",
