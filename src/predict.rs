@@ -579,6 +579,7 @@ impl LandingOut {
         s: &Scored,
         joints: &[&str],
         feet: f64,
+        searched: bool,
     ) -> LandingOut {
         let sim = &s.simulation;
         let mut peak = std::collections::BTreeMap::new();
@@ -628,7 +629,7 @@ impl LandingOut {
             kkt_residual: None,
             collocation: None,
             plan: s.plan.clone(),
-            warnings: plausibility(s, surface, feet, height),
+            warnings: plausibility(s, surface, feet, height, searched),
             history: history(sim, joints, 1e-3),
         }
     }
@@ -721,9 +722,18 @@ impl Inputs {
             rescue: true,
         }
     }
-    pub(crate) fn out(&self, m: &'static Model, height: f64, s: &Scored) -> LandingOut {
+    /// The output of `s`; `searched`: it is the search's (its caveat and
+    /// its reading of infeasibility among the warnings).
+    pub(crate) fn out(
+        &self,
+        m: &'static Model,
+        height: f64,
+        s: &Scored,
+        searched: bool,
+    ) -> LandingOut {
         let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
-        let mut out = LandingOut::new(m, &self.surface, height, s, &names, feet(m, &self.joints));
+        let feet = feet(m, &self.joints);
+        let mut out = LandingOut::new(m, &self.surface, height, s, &names, feet, searched);
         out.strength_source = self.strength_source.clone();
         if let Some(note) = &self.strength_note {
             out.warnings.push(note.clone());
@@ -762,7 +772,7 @@ pub fn predict_command(
     };
     let problem = inputs.problem(m, height, budget, starts);
     let r = problem.solve()?;
-    let mut out = inputs.out(m, height, &r.best);
+    let mut out = inputs.out(m, height, &r.best, true);
     out.strength_needed_factor = r.strength_needed;
     out.evaluations = r.evaluations;
     out.start_peaks_bw = r.start_peaks_bw;
@@ -1020,7 +1030,7 @@ pub fn collocated(
         violation: 0.0,
         feasible: true,
     };
-    let mut out = inputs.out(m, height, &landing);
+    let mut out = inputs.out(m, height, &landing, true);
     let simulation = landing.simulation;
     // Every node: the collocated landing is its nodes.
     let names: Vec<&str> = inputs.joints.iter().map(|j| j.name.as_str()).collect();
@@ -1127,6 +1137,9 @@ pub fn mesh_warnings(c: &crate::collocation::Collocation) -> Vec<String> {
 /// The note of a `simulate` without `--plan`.
 pub const NOMINAL_NOTE: &str = "no --plan: simulated the nominal plan (upright touchdown, the joints yielding under moderate stiffness), one evaluation and no search; `touchdown predict` finds the optimal landing and prints its plan under \"plan\"";
 
+/// The note of a `simulate` of a model without joints.
+const RIGID_NOTE: &str = "the model has no joints: it falls as one rigid body, as the paper's rod of Table 1, so its peak is the surface's reaction to a rigid impact, not a landing a body with joints would make";
+
 /// The note of a `simulate --plan FILE`.
 const GIVEN_PLAN_NOTE: &str = "simulated the plan given (one evaluation, no search)";
 
@@ -1143,15 +1156,19 @@ pub fn simulate_command(
     let simulated = |plan: Plan, note: &str| -> Result<LandingOut, LandingError> {
         let t0 = std::time::Instant::now();
         let s = inputs.problem(m, height, 1, 1).score(plan, 1.0, true)?;
-        let mut out = inputs.out(m, height, &s);
+        let mut out = inputs.out(m, height, &s, false);
         out.solve_time_s = t0.elapsed().as_secs_f64();
-        out.warnings.retain(|w| w != SEARCH_CAVEAT);
         out.warnings.insert(0, note.to_string());
         Ok(out)
     };
     let Some(path) = plan else {
         let nominal = inputs.problem(m, height, 1, 1).nominal();
-        return simulated(nominal, NOMINAL_NOTE);
+        let note = if m.joint_segments.is_empty() {
+            RIGID_NOTE
+        } else {
+            NOMINAL_NOTE
+        };
+        return simulated(nominal, note);
     };
     let file = path.display().to_string();
     let plan_err = |message: String| LandingError::Plan {
@@ -1175,16 +1192,29 @@ pub fn simulate_command(
 /// The first warning of a searched landing.
 const SEARCH_CAVEAT: &str = "the optimum comes from a stochastic search (CMA-ES) over a plan family: independent starts may disagree (starts_agreeing); the surface's model and its assumptions are in surface_source (docs/landing.md)";
 
-/// A searched landing's warnings: the search's caveat, its infeasibility,
-/// and what a reader must know beside its numbers: a peak outside
-/// measured landings (gymnasts' drop landings from 0.32–1.28 m peak at
-/// 3.9–11 body weights, McNitt-Gray 1993), beyond a heel's tolerance, or
-/// the mat at its full thickness.
-fn plausibility(s: &Scored, surface: &Surface, feet: f64, height: f64) -> Vec<String> {
+/// A landing's warnings: for a searched one the search's caveat; its
+/// infeasibility; and what a reader must know beside its numbers: a peak
+/// outside measured landings (gymnasts' drop landings from 0.32–1.28 m
+/// peak at 3.9–11 body weights, McNitt-Gray 1993), beyond a heel's
+/// tolerance, or the mat at its full thickness.
+fn plausibility(
+    s: &Scored,
+    surface: &Surface,
+    feet: f64,
+    height: f64,
+    searched: bool,
+) -> Vec<String> {
     let (sim, feasible) = (&s.simulation, s.feasible);
-    let mut w = vec![SEARCH_CAVEAT.to_string()];
+    let mut w = Vec::new();
+    if searched {
+        w.push(SEARCH_CAVEAT.to_string());
+    }
     if !feasible {
-        w.push("not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string());
+        w.push(if searched {
+            "not feasible: the numbers describe the best attempt found, which leaves the joints' range, does not come to rest or falls; they are not a landing within strength (strength_needed_factor says how much more would do)".to_string()
+        } else {
+            "not feasible: this landing leaves the joints' range, does not come to rest or falls; its numbers are not a landing within strength".to_string()
+        });
     }
     w.extend(beyond_measured(s.peak_bw, height, feasible));
     w.extend(beyond_heel_tolerance(

@@ -407,7 +407,7 @@ fn landed(
 ) -> Landed {
     let mut pending: Vec<Pending> = Vec::new();
     for (&h, (r, time)) in heights.iter().zip(run.found) {
-        let mut out = inputs.out(m, h, &r.best);
+        let mut out = inputs.out(m, h, &r.best, true);
         out.evaluations = r.evaluations;
         out.solve_time_s = time;
         out.strength_needed_factor = r.strength_needed;
